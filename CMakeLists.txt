@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(relia VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 false positive on "literal" + std::string (GCC bug 105329).
+  add_compile_options(-Wno-restrict)
+endif()
+option(RELIA_WERROR "Treat warnings as errors" OFF)
+if(RELIA_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# libzip's CMake config in Debian 12 needs the zipcmp tools; pkg-config does not.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Data flows one way: model <- drivers <- replay <- daemon.
+add_subdirectory(model)
+add_subdirectory(drivers)
+add_subdirectory(replay)
+add_subdirectory(daemon)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,17 @@
+// Whole-file reads and atomic writes shared by the recording and importer code.
+#pragma once
+
+#include "relia/model/result.hpp"
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+namespace relia::replay {
+
+model::Result<std::vector<std::byte>> read_file(const std::filesystem::path& path);
+// Writes `bytes` to `path` through a temporary file and rename.
+model::Status write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
+
+}  // namespace relia::replay

@@ -1,0 +1,70 @@
+// Bounds-checked little-endian reads from a byte span; every failure names the
+// source and the byte offset. Internal to replay/.
+#pragma once
+
+#include "relia/model/result.hpp"
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+namespace relia::replay {
+
+static_assert(std::endian::native == std::endian::little, "file formats assume a little-endian host");
+
+class ByteReader {
+public:
+    ByteReader(std::span<const std::byte> bytes, std::string_view name) : bytes_(bytes), name_(name) {}
+
+    std::size_t offset() const { return offset_; }
+    std::size_t remaining() const { return bytes_.size() - offset_; }
+    void seek(std::size_t offset) { offset_ = offset; }
+
+    model::Error error_at(std::size_t offset, std::string_view what) const
+    {
+        return model::Error{std::string(name_) + ": at byte offset " + std::to_string(offset) + ": " + std::string(what)};
+    }
+
+    // Reads a trivially copyable value; false (and error set) when too short.
+    template <class T>
+    bool read(T& value, std::string_view field, model::Error& error)
+    {
+        static_assert(std::is_trivially_copyable_v<T>);
+        if (remaining() < sizeof(T)) {
+            error = truncated(field, sizeof(T));
+            return false;
+        }
+        std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
+        offset_ += sizeof(T);
+        return true;
+    }
+
+    bool read_string(std::string& value, std::size_t length, std::string_view field, model::Error& error)
+    {
+        if (remaining() < length) {
+            error = truncated(field, length);
+            return false;
+        }
+        value.assign(reinterpret_cast<const char*>(bytes_.data() + offset_), length);
+        offset_ += length;
+        return true;
+    }
+
+private:
+    model::Error truncated(std::string_view field, std::size_t need) const
+    {
+        return error_at(offset_, "truncated: " + std::string(field) + " needs " + std::to_string(need) +
+                                     " bytes, " + std::to_string(remaining()) + " left");
+    }
+
+    std::span<const std::byte> bytes_;
+    std::string_view name_;
+    std::size_t offset_ = 0;
+};
+
+}  // namespace relia::replay

@@ -1,0 +1,218 @@
+#include "relia/replay/recording.hpp"
+
+#include "byte_reader.hpp"
+#include "relia/replay/file_io.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace relia::replay {
+namespace {
+
+constexpr std::uint32_t kFixedHeaderSize = 44;  // header without the two strings
+constexpr std::uint32_t kFrameSize = model::kJointCount * 16 + 12;
+constexpr float kUnitTolerance = 1e-3f;
+
+void put_bytes(std::vector<std::byte>& out, const void* data, std::size_t size)
+{
+    const std::size_t at = out.size();
+    out.resize(at + size);
+    std::memcpy(out.data() + at, data, size);
+}
+
+template <class T>
+void put(std::vector<std::byte>& out, const T& value)
+{
+    put_bytes(out, &value, sizeof(T));
+}
+
+void put_string(std::vector<std::byte>& out, const std::string& s)
+{
+    put(out, static_cast<std::uint32_t>(s.size()));
+    put_bytes(out, s.data(), s.size());
+}
+
+}  // namespace
+
+std::vector<std::byte> serialize_recording(const Recording& recording)
+{
+    std::vector<std::byte> out;
+    const auto header_size =
+        static_cast<std::uint32_t>(kFixedHeaderSize + recording.provenance.size() + recording.licence.size());
+    out.reserve(header_size + recording.frames.size() * kFrameSize);
+    put_bytes(out, kRecordingMagic, sizeof(kRecordingMagic));
+    put(out, kRecordingVersion);
+    put(out, header_size);
+    put(out, recording.frame_rate);
+    put(out, static_cast<std::uint32_t>(recording.frames.size()));
+    put(out, static_cast<std::uint32_t>(model::kJointCount));
+    put(out, kFrameSize);
+    put_string(out, recording.provenance);
+    put_string(out, recording.licence);
+    for (const model::LocalPose& pose : recording.frames) {
+        for (const Eigen::Quaternionf& q : pose.rotations) {
+            const Eigen::Quaternionf n = q.normalized();
+            put(out, n.w());
+            put(out, n.x());
+            put(out, n.y());
+            put(out, n.z());
+        }
+        for (int k = 0; k < 3; ++k) put(out, pose.root_position[k]);
+    }
+    return out;
+}
+
+Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_view name)
+{
+    ByteReader in(bytes, name);
+    Error error;
+    char magic[8];
+    if (!in.read(magic, "magic", error)) return error;
+    if (!std::equal(magic, magic + 8, kRecordingMagic))
+        return in.error_at(0, "not a Relia recording (wrong magic; expected \"RELIAREC\")");
+
+    std::uint32_t version = 0, header_size = 0, frame_count = 0, joint_count = 0, frame_size = 0;
+    std::uint32_t provenance_len = 0, licence_len = 0;
+    Recording rec;
+    if (!in.read(version, "version", error)) return error;
+    if (version > kRecordingVersion)
+        return in.error_at(8, "format version " + std::to_string(version) + " is newer than this build reads (" +
+                                  std::to_string(kRecordingVersion) + "); update Relia");
+    if (version == 0) return in.error_at(8, "format version 0 is invalid");
+    if (!in.read(header_size, "header size", error) || !in.read(rec.frame_rate, "frame rate", error) ||
+        !in.read(frame_count, "frame count", error) || !in.read(joint_count, "joint count", error) ||
+        !in.read(frame_size, "frame size", error))
+        return error;
+    if (!std::isfinite(rec.frame_rate) || rec.frame_rate <= 0.0 || rec.frame_rate > 10000.0)
+        return in.error_at(16, "frame rate " + std::to_string(rec.frame_rate) + " Hz is not a plausible rate");
+    if (joint_count != model::kJointCount)
+        return in.error_at(28, "joint count " + std::to_string(joint_count) + ", expected " +
+                                   std::to_string(model::kJointCount) + " (SMPL-22)");
+    if (frame_size != kFrameSize)
+        return in.error_at(32, "frame size " + std::to_string(frame_size) + " does not add up: " +
+                                   std::to_string(joint_count) + " joints need " + std::to_string(kFrameSize));
+    if (!in.read(provenance_len, "provenance length", error) ||
+        !in.read_string(rec.provenance, provenance_len, "provenance", error))
+        return error;
+    if (!in.read(licence_len, "licence length", error) || !in.read_string(rec.licence, licence_len, "licence", error))
+        return error;
+    if (header_size < in.offset() || header_size > bytes.size())
+        return in.error_at(12, "header size " + std::to_string(header_size) + " does not add up (fields end at " +
+                                   std::to_string(in.offset()) + ", file is " + std::to_string(bytes.size()) +
+                                   " bytes)");
+    const std::uint64_t expected = header_size + std::uint64_t(frame_count) * frame_size;
+    if (bytes.size() < expected)
+        return in.error_at(bytes.size(), "truncated: header promises " + std::to_string(frame_count) +
+                                             " frames (" + std::to_string(expected) + " bytes), file ends after " +
+                                             std::to_string((bytes.size() - header_size) / frame_size) + " whole frames");
+    if (bytes.size() > expected)
+        return in.error_at(expected, std::to_string(bytes.size() - expected) + " bytes after the last of " +
+                                         std::to_string(frame_count) + " frames");
+
+    in.seek(header_size);
+    rec.frames.resize(frame_count);
+    for (std::uint32_t f = 0; f < frame_count; ++f) {
+        model::LocalPose& pose = rec.frames[f];
+        for (int j = 0; j < model::kJointCount; ++j) {
+            const std::size_t at = in.offset();
+            float wxyz[4];
+            if (!in.read(wxyz, "rotation", error)) return error;
+            const Eigen::Quaternionf q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
+            if (!q.coeffs().allFinite())
+                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(model::kJointNames[j]) +
+                                           ": rotation is NaN or Inf");
+            if (std::abs(q.norm() - 1.0f) > kUnitTolerance)
+                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(model::kJointNames[j]) +
+                                           ": rotation is not a unit quaternion (norm " + std::to_string(q.norm()) + ")");
+            pose.rotations[j] = q.normalized();
+        }
+        const std::size_t at = in.offset();
+        float xyz[3];
+        if (!in.read(xyz, "root position", error)) return error;
+        pose.root_position = Eigen::Vector3f(xyz[0], xyz[1], xyz[2]);
+        if (!pose.root_position.allFinite())
+            return in.error_at(at, "frame " + std::to_string(f) + ": root position is NaN or Inf");
+    }
+    return rec;
+}
+
+Result<Recording> read_recording(const std::filesystem::path& path)
+{
+    auto bytes = read_file(path);
+    if (!bytes) return bytes.error();
+    return parse_recording(*bytes, path.string());
+}
+
+Status write_recording(const Recording& recording, const std::filesystem::path& path)
+{
+    return write_file_atomically(path, serialize_recording(recording));
+}
+
+namespace {
+
+model::LocalPose interpolate(const model::LocalPose& a, const model::LocalPose& b, float t)
+{
+    model::LocalPose out;
+    for (int j = 0; j < model::kJointCount; ++j) out.rotations[j] = a.rotations[j].slerp(t, b.rotations[j]);
+    out.root_position = (1.0f - t) * a.root_position + t * b.root_position;
+    return out;
+}
+
+// Source frame `s` (fractional) by linear interpolation, clamped to the ends.
+model::LocalPose sample_at(const std::vector<model::LocalPose>& frames, double s)
+{
+    const double last = static_cast<double>(frames.size() - 1);
+    s = std::clamp(s, 0.0, last);
+    const auto i = static_cast<std::size_t>(std::floor(s));
+    if (i + 1 >= frames.size()) return frames.back();
+    return interpolate(frames[i], frames[i + 1], static_cast<float>(s - i));
+}
+
+// Triangle-filtered pose around source frame `s` with half-width `radius`
+// frames. Quaternions are averaged after aligning their signs with the
+// centre sample, which is accurate for the small spread within one window.
+model::LocalPose filtered_at(const std::vector<model::LocalPose>& frames, double s, double radius)
+{
+    const model::LocalPose centre = sample_at(frames, s);
+    model::LocalPose out;
+    Eigen::Vector4f sums[model::kJointCount];
+    for (auto& v : sums) v.setZero();
+    Eigen::Vector3f position_sum = Eigen::Vector3f::Zero();
+    double weight_sum = 0.0;
+    const auto last = static_cast<long>(frames.size()) - 1;
+    for (long k = static_cast<long>(std::ceil(s - radius)); k <= static_cast<long>(std::floor(s + radius)); ++k) {
+        const double w = 1.0 - std::abs(k - s) / radius;
+        if (w <= 0.0) continue;
+        const model::LocalPose& f = frames[std::clamp(k, 0L, last)];
+        for (int j = 0; j < model::kJointCount; ++j) {
+            Eigen::Vector4f q = f.rotations[j].coeffs();
+            if (q.dot(centre.rotations[j].coeffs()) < 0.0f) q = -q;
+            sums[j] += static_cast<float>(w) * q;
+        }
+        position_sum += static_cast<float>(w) * f.root_position;
+        weight_sum += w;
+    }
+    for (int j = 0; j < model::kJointCount; ++j) out.rotations[j].coeffs() = sums[j].normalized();
+    out.root_position = position_sum / static_cast<float>(weight_sum);
+    return out;
+}
+
+}  // namespace
+
+Recording resample(const Recording& recording, double frame_rate)
+{
+    Recording out{frame_rate, recording.provenance, recording.licence, {}};
+    if (recording.frames.empty()) return out;
+    const double ratio = recording.frame_rate / frame_rate;  // source frames per output frame
+    const auto count = static_cast<std::size_t>(std::floor((recording.frames.size() - 1) / ratio + 1e-9)) + 1;
+    out.frames.reserve(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        const double s = i * ratio;
+        out.frames.push_back(ratio > 1.0 + 1e-9 ? filtered_at(recording.frames, s, ratio)
+                                                : sample_at(recording.frames, s));
+    }
+    return out;
+}
+
+}  // namespace relia::replay

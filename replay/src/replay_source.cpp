@@ -1,0 +1,77 @@
+#include "relia/replay/replay_source.hpp"
+
+#include <cmath>
+#include <ctime>
+
+namespace relia::replay {
+
+ReplaySource::ReplaySource(Recording recording, const ReplayOptions& options)
+    : recording_(std::move(recording)),
+      options_(options),
+      loss_(options.loss, options.seed),
+      period_ns_(static_cast<std::int64_t>(std::llround(1e9 / recording_.frame_rate)))
+{
+    const model::Skeleton skeleton;
+    tracker_poses_.reserve(recording_.frames.size());
+    model::GlobalPose global;
+    for (const model::LocalPose& pose : recording_.frames) {
+        skeleton.forward(pose, global);
+        auto& poses = tracker_poses_.emplace_back();
+        for (int r = 0; r < model::kTrackerRoleCount; ++r) poses[r] = global.joint(model::kTrackerJoint[r]);
+    }
+    finished_ = recording_.frames.empty();
+}
+
+void ReplaySource::rewind()
+{
+    loss_.reset();
+    next_ = 0;
+    start_ns_ = 0;
+    finished_ = recording_.frames.empty();
+}
+
+drivers::PollResult ReplaySource::poll(drivers::TrackerFrame& frame, std::chrono::nanoseconds timeout)
+{
+    if (finished_) return drivers::PollResult::Finished;
+    const std::int64_t now = drivers::monotonic_now_ns();
+    if (next_ == 0) start_ns_ = now;
+    const std::int64_t due = start_ns_ + static_cast<std::int64_t>(next_) * period_ns_;
+    if (options_.pacing == Pacing::RealTime && due > now) {
+        if (due - now > timeout.count()) {
+            const std::int64_t until = now + timeout.count();
+            const timespec ts{static_cast<time_t>(until / 1'000'000'000), static_cast<long>(until % 1'000'000'000)};
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
+            return drivers::PollResult::Timeout;
+        }
+        const timespec ts{static_cast<time_t>(due / 1'000'000'000), static_cast<long>(due % 1'000'000'000)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
+    }
+
+    const std::size_t index = recording_frame(next_);
+    const std::uint8_t lost = loss_.next_lost_mask();
+    frame.timestamp_ns = due;
+    frame.sequence = next_;
+    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+        const bool present = r != static_cast<int>(model::TrackerRole::Pelvis) || options_.with_pelvis;
+        drivers::TrackerSample& sample = frame.trackers[r];
+        if (present && !(lost & (1u << r))) {
+            sample.pose = tracker_poses_[index][r];
+            sample.flags = drivers::kTrackerValid;
+        } else {
+            sample = drivers::TrackerSample{};  // a lost tracker carries no pose
+        }
+    }
+    ++next_;
+    if (!options_.loop && next_ >= recording_.frames.size()) finished_ = true;
+    return drivers::PollResult::Frame;
+}
+
+drivers::DeviceStatus ReplaySource::status() const
+{
+    if (finished_) return {drivers::DeviceState::Finished, "replay: end of recording"};
+    return {drivers::DeviceState::Connected,
+            "replay: " + recording_.provenance + " at " + std::to_string(recording_.frame_rate) + " Hz, loss " +
+                describe(options_.loss)};
+}
+
+}  // namespace relia::replay
