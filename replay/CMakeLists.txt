@@ -1,6 +1,7 @@
 add_library(relia_replay
   src/amass.cpp
   src/bvh.cpp
+  src/dataset.cpp
   src/file_io.cpp
   src/loss.cpp
   src/npz.cpp
@@ -11,4 +12,4 @@ add_library(relia_replay
 target_include_directories(relia_replay PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(relia_replay PUBLIC relia_drivers relia_model PRIVATE PkgConfig::LIBZIP)
+target_link_libraries(relia_replay PUBLIC relia_drivers relia_model PRIVATE PkgConfig::LIBZIP Threads::Threads)

@@ -2,7 +2,6 @@
 
 #include "relia/model/rotations.hpp"
 
-#include <Eigen/SVD>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -44,17 +43,37 @@ std::vector<std::string_view> split_words(std::string_view line)
     return words;
 }
 
-// The rotation that best maps each `from` direction onto its `to` direction
-// (Kabsch; the shortest arc for a single pair).
-Eigen::Matrix3d best_fit_rotation(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to)
+// The rotation that turns `primary_from` exactly onto `primary_to` and then,
+// about that axis, turns `side_from` as close to `side_to` as it can.
+Eigen::Matrix3d align_bones(const Eigen::Vector3d& primary_from, const Eigen::Vector3d& primary_to,
+                            const std::vector<Eigen::Vector3d>& side_from, const std::vector<Eigen::Vector3d>& side_to)
 {
-    if (from.size() == 1) return Eigen::Quaterniond::FromTwoVectors(from[0], to[0]).toRotationMatrix();
-    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-    for (std::size_t i = 0; i < from.size(); ++i) h += to[i].normalized() * from[i].normalized().transpose();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    return svd.matrixU() * d * svd.matrixV().transpose();
+    const Eigen::Quaterniond arc = Eigen::Quaterniond::FromTwoVectors(primary_from, primary_to);
+    const Eigen::Vector3d axis = primary_to.normalized();
+    double sin_sum = 0.0, cos_sum = 0.0;
+    for (std::size_t i = 0; i < side_from.size(); ++i) {
+        const Eigen::Vector3d a = arc * side_from[i], b = side_to[i];
+        const Eigen::Vector3d pa = a - a.dot(axis) * axis, pb = b - b.dot(axis) * axis;
+        sin_sum += axis.dot(pa.cross(pb));
+        cos_sum += pa.dot(pb);
+    }
+    const double twist = side_from.empty() ? 0.0 : std::atan2(sin_sum, cos_sum);
+    return (Eigen::AngleAxisd(twist, axis) * arc).toRotationMatrix();
+}
+
+// The child of `joint` that leads on toward the head, or its only child; -1
+// when it has several and none leads to the head.
+int primary_child(int joint, const std::array<int, model::kJointCount>& mapped_parent, const JointMap& map)
+{
+    int only = -1, count = 0;
+    for (int c = 0; c < model::kJointCount; ++c) {
+        if (mapped_parent[c] != joint || !map.joints[c]) continue;
+        ++count;
+        only = c;
+        for (int k = 15; k >= 0; k = model::kParents[k])
+            if (k == c) return c;
+    }
+    return count == 1 ? only : -1;
 }
 
 double median(std::vector<double> v)
@@ -144,9 +163,11 @@ Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
 std::string_view bandai_joint_map_text()
 {
     // Axes from ../shared/data/README.md ("Bandai joint axes, measured"). The
-    // hands' twist was measured on frame 0 of
-    // dataset-2_raise-up-both-hands_normal_010.bvh (standing, arms hanging) so
-    // that the palms face the thighs there.
+    // hands take the forearm's axes: on frame 0 of
+    // dataset-2_raise-up-both-hands_normal_010.bvh (standing, arms hanging) a
+    // hand is within 9 degrees of its forearm, palm toward the thigh, and the
+    // elbows of the punch, bow and raise-up files hinge about SMPL's -y/+y axes
+    // as they must, so the arm chain's twist carries over as it is.
     return R"(# Bandai Namco Research Motion dataset -> SMPL-22 (built into relia)
 units cm
 pelvis          Hips        -Y  X  Z
@@ -157,11 +178,11 @@ head            Head         Z  X  Y
 left_collar     Shoulder_L   X  Y  Z
 left_shoulder   UpperArm_L   X  Y  Z
 left_elbow      LowerArm_L   X  Y  Z
-left_wrist      Hand_L       X  Y  Z  twist 0
+left_wrist      Hand_L       X  Y  Z
 right_collar    Shoulder_R   X -Y -Z
 right_shoulder  UpperArm_R   X -Y -Z
 right_elbow     LowerArm_R   X -Y -Z
-right_wrist     Hand_R       X -Y -Z  twist 0
+right_wrist     Hand_R       X -Y -Z
 left_hip        UpperLeg_L   Y -X  Z
 left_knee       LowerLeg_L   Y -X  Z
 left_ankle      Foot_L       Y  Z  X
@@ -228,19 +249,39 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
                                                     : smpl.bone_offset(j).cast<double>();
             axes = axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
         }
-        std::vector<Eigen::Vector3d> from, to;
-        for (int c = 0; c < model::kJointCount; ++c) {
-            if (mapped_parent[c] != j || !map.joints[c]) continue;
+        // Bones in SMPL rest coordinates (through `axes`) and in source coordinates.
+        const auto bones = [&](int c) -> Result<std::pair<Eigen::Vector3d, Eigen::Vector3d>> {
             const auto bone = zero_pose_bone(motion, source[j], source[c]);
             if (!bone)
                 return Error{"joint map: " + map.joints[c]->source + " (" + std::string(model::kJointNames[c]) +
                              ") does not descend from " + entry.source + " (" + std::string(model::kJointNames[j]) +
                              ") in the BVH hierarchy"};
-            if (bone->norm() < 1e-9) continue;
-            from.push_back(axes * (smpl.rest_joints()[c] - smpl.rest_joints()[j]).cast<double>());
-            to.push_back(*bone);
+            return std::pair{Eigen::Vector3d(axes * (smpl.rest_joints()[c] - smpl.rest_joints()[j]).cast<double>()),
+                             *bone};
+        };
+        const int primary = primary_child(j, mapped_parent, map);
+        std::vector<Eigen::Vector3d> side_from, side_to;
+        std::pair<Eigen::Vector3d, Eigen::Vector3d> primary_bone;
+        for (int c = 0; c < model::kJointCount; ++c) {
+            if (mapped_parent[c] != j || !map.joints[c]) continue;
+            auto bone = bones(c);
+            if (!bone) return bone.error();
+            if (c == primary) {
+                primary_bone = *bone;
+            } else {
+                side_from.push_back(bone->first);
+                side_to.push_back(bone->second);
+            }
         }
-        const Eigen::Matrix3d correction = from.empty() ? Eigen::Matrix3d::Identity() : best_fit_rotation(from, to);
+        // Two side branches (hips, collars): their joining line sets the twist,
+        // since where each sits relative to the joint is body shape, not motion.
+        if (side_from.size() == 2) {
+            side_from = {side_from[0] - side_from[1]};
+            side_to = {side_to[0] - side_to[1]};
+        }
+        Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+        if (primary >= 0 && primary_bone.second.norm() > 1e-9)
+            correction = align_bones(primary_bone.first, primary_bone.second, side_from, side_to);
         alignment[j] = Eigen::Quaterniond(correction * axes).normalized();
     }
 
@@ -267,8 +308,20 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
     report.units_to_metres = units;
     report.leg_scale = leg_scale;
     report.frames = motion.frame_count;
-    for (int c = 0; c < model::kJointCount; ++c)
-        if (map.joints[c] && mapped_parent[c] >= 0) report.bones.push_back({mapped_parent[c], c, 0.0, 0.0});
+    // The bones compared: each link into a mapped joint, except that the two
+    // side branches of a joint (hips, collars) are compared as the line joining them.
+    for (int j = 0; j < model::kJointCount; ++j) {
+        if (!map.joints[j]) continue;
+        const int primary = primary_child(j, mapped_parent, map);
+        std::vector<int> sides;
+        for (int c = 0; c < model::kJointCount; ++c) {
+            if (mapped_parent[c] != j || !map.joints[c]) continue;
+            if (c == primary) report.bones.push_back({j, c, 0.0, 0.0});
+            else sides.push_back(c);
+        }
+        if (sides.size() == 2) report.bones.push_back({sides[1], sides[0], 0.0, 0.0});
+        else for (int c : sides) report.bones.push_back({j, c, 0.0, 0.0});
+    }
     for (int j : kTrackerJoints)
         if (map.joints[j]) report.orientations.push_back({j, 0.0, 0.0});
 
@@ -284,7 +337,15 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
             global[j] = map.joints[j] ? (rot[source[j]] * alignment[j]).normalized() : global[p];
             pose.rotations[j] = (p < 0 ? global[j] : global[p].conjugate() * global[j]).cast<float>().normalized();
         }
-        pose.root_position = (leg_scale * units * pos[source[0]]).cast<float>();
+        // The root follows the hip joints (their midpoint) where both are
+        // mapped: how far above them the pelvis joint sits is body shape.
+        Eigen::Vector3d anchor = pos[source[0]];
+        Eigen::Vector3d anchor_offset = Eigen::Vector3d::Zero();
+        if (source[1] >= 0 && source[2] >= 0) {
+            anchor = 0.5 * (pos[source[1]] + pos[source[2]]);
+            anchor_offset = global[0] * (0.5 * (smpl.rest_joints()[1] + smpl.rest_joints()[2])).cast<double>();
+        }
+        pose.root_position = (leg_scale * units * anchor - anchor_offset).cast<float>();
 
         smpl.forward(pose, fk);
         for (RetargetReport::Bone& bone : report.bones) {

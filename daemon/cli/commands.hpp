@@ -1,0 +1,11 @@
+// Subcommands of the relia tool; each registers itself on the CLI11 app.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace relia::cli {
+
+void add_convert_commands(CLI::App& app);  // convert amass|bvh, dataset build
+void add_replay_command(CLI::App& app);    // replay
+
+}  // namespace relia::cli

@@ -1,0 +1,11 @@
+#include "commands.hpp"
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay)"};
+    app.require_subcommand(1);
+    relia::cli::add_convert_commands(app);
+    relia::cli::add_replay_command(app);
+    CLI11_PARSE(app, argc, argv);
+    return 0;
+}
