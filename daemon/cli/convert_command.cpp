@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <unistd.h>
 
 namespace relia::cli {
 namespace fs = std::filesystem;
@@ -92,15 +93,28 @@ void convert_bvh(const ConvertOptions& o)
     }
 }
 
-void print_progress(std::size_t done, std::size_t total, std::chrono::steady_clock::time_point start)
-{
-    constexpr int kWidth = 40;
-    const int filled = static_cast<int>(kWidth * done / total);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu files, %.0f s", filled, "########################################",
-                 kWidth - filled, "", done, total, elapsed);
-    if (done == total) std::fputc('\n', stderr);
-}
+// A progress bar redrawn in place on a terminal; elsewhere (logs, CI) a line
+// every 10 %.
+class ProgressBar {
+public:
+    void update(std::size_t done, std::size_t total)
+    {
+        constexpr int kWidth = 40;
+        const int percent = static_cast<int>(100 * done / total);
+        const bool tty = isatty(STDERR_FILENO);
+        if (percent == last_percent_ || (!tty && percent / 10 == last_percent_ / 10 && done != total)) return;
+        last_percent_ = percent;
+        const int filled = kWidth * percent / 100;
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        std::fprintf(stderr, "%s[%.*s%*s] %zu/%zu files, %.1f s%s", tty ? "\r" : "", filled,
+                     "########################################", kWidth - filled, "", done, total, elapsed,
+                     tty && done != total ? "" : "\n");
+    }
+
+private:
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+    int last_percent_ = -1;
+};
 
 }  // namespace
 
@@ -139,7 +153,8 @@ void add_convert_commands(CLI::App& app)
         if (o.split.empty()) o.split = bandai->parent_path() / "bandai-test-split.txt";
         if (o.cache.empty()) o.cache = o.output / "cache";
         const auto start = std::chrono::steady_clock::now();
-        o.progress = [start](std::size_t done, std::size_t total) { print_progress(done, total, start); };
+        auto bar = std::make_shared<ProgressBar>();
+        o.progress = [bar](std::size_t done, std::size_t total) { bar->update(done, total); };
         std::fprintf(stderr, "unpacking %s into %s (once; later runs reuse it)\n", o.archive.c_str(), o.cache.c_str());
         auto summary = rp::build_bandai_dataset(o);
         if (!summary) fail(summary.error().message);

@@ -77,6 +77,13 @@ int BvhMotion::find(std::string_view name) const
     return -1;
 }
 
+double BvhMotion::frame_rate() const
+{
+    const double rate = 1.0 / frame_time;
+    const double whole = std::round(rate);
+    return std::abs(rate - whole) < 1e-4 * rate ? whole : rate;
+}
+
 void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations, std::vector<Eigen::Vector3d>& positions) const
 {
     rotations.resize(joints.size());

@@ -70,12 +70,13 @@ Eigen::Matrix<S, 3, 1> axis_angle_from_matrix(const Eigen::Matrix<S, 3, 3>& r)
     return axis_angle_from_quaternion(Eigen::Quaternion<S>(r));
 }
 
-// Geodesic angle between two rotations, radians in [0, pi].
+// Geodesic angle between two rotations, radians in [0, pi]; atan2 of the
+// relative rotation keeps it exact near 0, where acos of a dot product is not.
 template <class S>
 S rotation_angle_between(const Eigen::Quaternion<S>& a, const Eigen::Quaternion<S>& b)
 {
-    const S d = std::min(S(1), std::abs(a.normalized().dot(b.normalized())));
-    return S(2) * std::acos(d);
+    const Eigen::Quaternion<S> d = a.normalized().conjugate() * b.normalized();
+    return S(2) * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 // Angle between two non-zero vectors, radians in [0, pi]; atan2 keeps it exact near 0.

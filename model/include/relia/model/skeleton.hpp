@@ -64,7 +64,7 @@ public:
     // Approximate standing height (top of head to floor) of the mean shape:
     // head joint to the lowest foot joint, plus 3 cm down to the sole and 10 cm
     // up to the top of the head. The SMPL mesh itself is not used.
-    static constexpr float kMeanShapeHeight = 1.626f;
+    static constexpr float kMeanShapeHeight = 1.62626f;
 
     // The mean shape scaled uniformly by `scale` (1 = the SMPL mean shape).
     explicit Skeleton(float scale = 1.0f);

@@ -34,7 +34,9 @@ struct BvhMotion {
     std::vector<double> values;  // frame_count x channel_count, rotations in degrees
 
     int find(std::string_view name) const;  // -1 when absent
-    double frame_rate() const { return 1.0 / frame_time; }
+    // 1 / frame_time, snapped to a whole number of Hz when within 0.01 % of
+    // one: files write 1/30 s as 0.0333333, which is not quite 30 Hz.
+    double frame_rate() const;
     const double* frame(int f) const { return values.data() + static_cast<std::size_t>(f) * channel_count; }
 
     // Global rotations and positions (in file units) of every joint at frame f.

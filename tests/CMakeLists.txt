@@ -1,0 +1,48 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test-only helpers: synthetic BVH files with a known SMPL pose behind them.
+add_library(relia_test_support STATIC support/synthetic_bvh.cpp)
+target_include_directories(relia_test_support PUBLIC support)
+target_link_libraries(relia_test_support PUBLIC relia_replay)
+
+add_executable(relia_tests
+  amass_test.cpp
+  bvh_test.cpp
+  dataset_test.cpp
+  loss_test.cpp
+  recording_test.cpp
+  replay_source_test.cpp
+  retarget_test.cpp
+  rotations_test.cpp
+  skeleton_test.cpp
+)
+target_link_libraries(relia_tests PRIVATE relia_test_support relia_replay PkgConfig::LIBZIP GTest::gtest_main)
+target_compile_definitions(relia_tests PRIVATE
+  RELIA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
+gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
+
+# The relia tool as a person runs it: real processes, real files.
+set(sample ${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec)
+add_test(NAME cli.replay_sample_summary
+  COMMAND relia replay ${sample} --fast --summary --loss instantaneous:0.5 --seed 7)
+set_tests_properties(cli.replay_sample_summary PROPERTIES
+  PASS_REGULAR_EXPRESSION "frames replayed; lost: head (4[5-9]|5[0-5])\\.[0-9]% left_hand (4[5-9]|5[0-5])\\.[0-9]%")
+add_test(NAME cli.replay_rejects_bad_loss COMMAND relia replay ${sample} --loss sometimes)
+set_tests_properties(cli.replay_rejects_bad_loss PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.replay_rejects_missing_file COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/no-such.rrec)
+set_tests_properties(cli.replay_rejects_missing_file PROPERTIES WILL_FAIL TRUE)
+add_executable(write_fixture support/write_fixture.cpp)
+target_link_libraries(write_fixture PRIVATE relia_test_support)
+set(fixture_bvh ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.bvh)
+add_test(NAME cli.write_fixture COMMAND write_fixture ${fixture_bvh})
+set_tests_properties(cli.write_fixture PROPERTIES FIXTURES_SETUP bandai_bvh)
+add_test(NAME cli.convert_bvh_builtin_map
+  COMMAND relia convert bvh ${fixture_bvh} -o ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.rrec)
+set_tests_properties(cli.convert_bvh_builtin_map PROPERTIES FIXTURES_REQUIRED bandai_bvh
+  PASS_REGULAR_EXPRESSION "59 frames at 60 Hz.*mean bone error 0\\.0[0-9] deg, worst tracker orientation 0\\.0[0-9] deg")
+add_test(NAME cli.replay_converted
+  COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.rrec --fast --every 1)
+set_tests_properties(cli.replay_converted PROPERTIES DEPENDS cli.convert_bvh_builtin_map
+  FIXTURES_REQUIRED bandai_bvh PASS_REGULAR_EXPRESSION "59 frames replayed")

@@ -1,0 +1,153 @@
+#include "synthetic_bvh.hpp"
+
+#include "relia/replay/retarget.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+namespace relia::testing {
+namespace {
+
+std::string axis_name(const Eigen::Vector3d& v)
+{
+    for (int k = 0; k < 3; ++k) {
+        if (v[k] > 0.5) return std::string(1, static_cast<char>('X' + k));
+        if (v[k] < -0.5) return "-" + std::string(1, static_cast<char>('X' + k));
+    }
+    return "?";
+}
+
+}  // namespace
+
+SyntheticRig SyntheticRig::bandai()
+{
+    SyntheticRig rig;
+    const auto map = replay::parse_joint_map(replay::bandai_joint_map_text(), "bandai");
+    for (int j = 0; j < model::kJointCount; ++j) {
+        rig.axes[j] = Eigen::Matrix3d::Identity();
+        rig.rotation_order[j] = "ZXY";
+        if (map->joints[j]) {
+            rig.names[j] = map->joints[j]->source;
+            rig.axes[j] = map->joints[j]->axes;
+        }
+    }
+    rig.ground_root = true;
+    return rig;
+}
+
+SyntheticRig SyntheticRig::random(std::mt19937& rng)
+{
+    // The 24 rotations among signed axis permutations.
+    std::vector<Eigen::Matrix3d> cube;
+    const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (const auto& p : perms)
+        for (int signs = 0; signs < 8; ++signs) {
+            Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+            for (int k = 0; k < 3; ++k) m(p[k], k) = (signs >> k) & 1 ? -1.0 : 1.0;
+            if (m.determinant() > 0) cube.push_back(m);
+        }
+    const char* orders[] = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
+    SyntheticRig rig;
+    for (int j = 0; j < model::kJointCount; ++j) {
+        rig.names[j] = "src_" + std::string(model::kJointNames[j]);
+        rig.axes[j] = cube[rng() % cube.size()];
+        rig.rotation_order[j] = orders[rng() % 6];
+    }
+    rig.units_per_metre = 1.0;
+    return rig;
+}
+
+std::string SyntheticRig::joint_map() const
+{
+    std::ostringstream out;
+    out << "# synthetic rig\nunits " << (units_per_metre == 1.0 ? "m" : "cm") << "\n";
+    for (int j = 0; j < model::kJointCount; ++j) {
+        if (names[j].empty()) continue;
+        out << model::kJointNames[j] << " " << names[j];
+        for (int k = 0; k < 3; ++k) out << " " << axis_name(axes[j].col(k));
+        out << "\n";
+    }
+    return out.str();
+}
+
+std::string SyntheticRig::bvh(const std::vector<model::LocalPose>& poses, double frame_time) const
+{
+    const model::Skeleton smpl;
+    const auto source_parent = [&](int j) {
+        int p = model::kParents[j];
+        while (p >= 0 && names[p].empty()) p = model::kParents[p];
+        return p;
+    };
+    // Hierarchy: SMPL order restricted to the rig's joints, written depth first.
+    std::ostringstream out;
+    out.precision(10);
+    out << "HIERARCHY\n";
+    std::vector<int> order;  // joints in the order their channels appear
+    const auto write_joint = [&](auto&& self, int j, int depth) -> void {
+        const std::string indent(depth, '\t');
+        const int p = source_parent(j);
+        const bool is_root = p < 0 && !ground_root;
+        out << indent << (is_root ? "ROOT " : "JOINT ") << names[j] << "\n" << indent << "{\n";
+        Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+        if (p >= 0) offset = units_per_metre * axes[p] * (smpl.rest_joints()[j] - smpl.rest_joints()[p]).cast<double>();
+        out << indent << "\tOFFSET " << offset.x() << " " << offset.y() << " " << offset.z() << "\n";
+        out << indent << "\tCHANNELS " << (p < 0 ? 6 : 3) << (p < 0 ? " Xposition Yposition Zposition" : "");
+        for (char c : rotation_order[j]) out << " " << c << "rotation";
+        out << "\n";
+        order.push_back(j);
+        bool leaf = true;
+        for (int c = 0; c < model::kJointCount; ++c)
+            if (!names[c].empty() && source_parent(c) == j) {
+                self(self, c, depth + 1);
+                leaf = false;
+            }
+        if (leaf) out << indent << "\tEnd Site\n" << indent << "\t{\n" << indent << "\t\tOFFSET 0 5 0\n" << indent << "\t}\n";
+        out << indent << "}\n";
+    };
+    if (ground_root) out << "ROOT joint_Root\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+    write_joint(write_joint, 0, ground_root ? 1 : 0);
+    if (ground_root) out << "}\n";
+
+    out << "MOTION\nFrames: " << poses.size() << "\nFrame Time: " << frame_time << "\n";
+    model::GlobalPose global;
+    for (const model::LocalPose& pose : poses) {
+        smpl.forward(pose, global);
+        if (ground_root) out << "0 0 0 0 0 0 ";
+        for (int j : order) {
+            // Source global frame B = G * axes^-1; local = B_parent^-1 * B.
+            const Eigen::Matrix3d b = global.rotations[j].cast<double>().toRotationMatrix() * axes[j].transpose();
+            Eigen::Matrix3d local = b;
+            const int p = source_parent(j);
+            if (p >= 0)
+                local = axes[p] * global.rotations[p].cast<double>().toRotationMatrix().transpose() * b;
+            else {
+                const Eigen::Vector3d position = units_per_metre * pose.root_position.cast<double>();
+                out << position.x() << " " << position.y() << " " << position.z() << " ";
+            }
+            const std::string& o = rotation_order[j];
+            const Eigen::Vector3d e = local.eulerAngles(o[0] - 'X', o[1] - 'X', o[2] - 'X') * (180.0 / std::numbers::pi);
+            out << e[0] << " " << e[1] << " " << e[2] << " ";
+        }
+        out << "\n";
+    }
+    return out.str();
+}
+
+std::vector<model::LocalPose> random_poses(const SyntheticRig& rig, int count, double max_angle, std::mt19937& rng)
+{
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<model::LocalPose> poses;
+    for (int f = 0; f < count; ++f) {
+        model::LocalPose pose = model::LocalPose::rest(Eigen::Vector3f(0.3f * u(rng), 0.95f + 0.05f * u(rng), 0.3f * u(rng)));
+        for (int j = 0; j < model::kJointCount; ++j) {
+            if (rig.names[j].empty()) continue;
+            const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+            pose.rotations[j] = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(max_angle * u(rng)), axis.cast<float>()));
+        }
+        poses.push_back(pose);
+    }
+    return poses;
+}
+
+}  // namespace relia::testing
