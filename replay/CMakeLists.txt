@@ -13,3 +13,5 @@ target_include_directories(relia_replay PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_replay PUBLIC relia_drivers relia_model PRIVATE PkgConfig::LIBZIP Threads::Threads)
+
+install(FILES recordings/bandai-sample.rrec DESTINATION ${CMAKE_INSTALL_DATADIR}/relia/recordings)
