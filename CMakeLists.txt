@@ -24,6 +24,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
+# The trainer (model/train) is optional: built when libtorch is installed.
+find_package(Torch QUIET)
 
 # Data flows one way: model <- drivers <- replay <- daemon.
 add_subdirectory(model)

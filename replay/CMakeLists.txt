@@ -2,7 +2,6 @@ add_library(relia_replay
   src/amass.cpp
   src/bvh.cpp
   src/dataset.cpp
-  src/file_io.cpp
   src/loss.cpp
   src/npz.cpp
   src/recording.cpp

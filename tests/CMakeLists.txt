@@ -8,6 +8,7 @@ target_link_libraries(relia_test_support PUBLIC relia_replay)
 
 add_executable(relia_tests
   amass_test.cpp
+  animator_test.cpp
   bvh_test.cpp
   dataset_test.cpp
   loss_test.cpp
@@ -22,6 +23,16 @@ target_compile_definitions(relia_tests PRIVATE
   RELIA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
 gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
+
+# The tests that need libtorch: the trainer, and parity of Eigen and torch.
+if(TARGET relia_train)
+  add_executable(relia_torch_tests parity_test.cpp trainer_test.cpp)
+  target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
+  target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)
+  target_compile_definitions(relia_torch_tests PRIVATE
+    RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
+  gtest_discover_tests(relia_torch_tests DISCOVERY_TIMEOUT 120)
+endif()
 
 # The relia tool as a person runs it: real processes, real files.
 set(sample ${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec)

@@ -2,7 +2,7 @@
 
 #include "relia/replay/amass.hpp"
 #include "relia/replay/dataset.hpp"
-#include "relia/replay/file_io.hpp"
+#include "relia/model/file_io.hpp"
 #include "relia/replay/retarget.hpp"
 
 #include <chrono>
@@ -69,7 +69,7 @@ void convert_bvh(const ConvertOptions& o)
     std::string map_text(rp::bandai_joint_map_text());
     std::string map_name = "built-in Bandai joint map";
     if (!o.joint_map.empty()) {
-        auto bytes = rp::read_file(o.joint_map);
+        auto bytes = relia::model::read_file(o.joint_map);
         if (!bytes) fail(bytes.error().message);
         map_text.assign(reinterpret_cast<const char*>(bytes->data()), bytes->size());
         map_name = o.joint_map.string();

@@ -6,6 +6,9 @@ int main(int argc, char** argv)
     app.require_subcommand(1);
     relia::cli::add_convert_commands(app);
     relia::cli::add_replay_command(app);
+#ifdef RELIA_HAVE_TORCH
+    relia::cli::add_train_commands(app);
+#endif
     CLI11_PARSE(app, argc, argv);
     return 0;
 }

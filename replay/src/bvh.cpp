@@ -1,6 +1,6 @@
 #include "relia/replay/bvh.hpp"
 
-#include "relia/replay/file_io.hpp"
+#include "relia/model/file_io.hpp"
 
 #include <cctype>
 #include <charconv>
@@ -8,6 +8,7 @@
 #include <numbers>
 
 namespace relia::replay {
+using model::read_file;
 namespace {
 
 // Splits the text into whitespace-separated tokens, tracking line numbers.

@@ -1,6 +1,6 @@
 #include "relia/replay/dataset.hpp"
 
-#include "relia/replay/file_io.hpp"
+#include "relia/model/file_io.hpp"
 #include "relia/replay/retarget.hpp"
 
 #include <algorithm>

@@ -1,6 +1,6 @@
 #include "relia/replay/npz.hpp"
 
-#include "byte_reader.hpp"
+#include "relia/model/byte_reader.hpp"
 
 #include <charconv>
 #include <cstring>
@@ -8,6 +8,7 @@
 #include <zip.h>
 
 namespace relia::replay {
+using model::ByteReader;
 namespace {
 
 // The value of `key` in the header dict, e.g. 'descr': '<f8' -> "'<f8'".

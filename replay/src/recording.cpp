@@ -1,13 +1,16 @@
 #include "relia/replay/recording.hpp"
 
-#include "byte_reader.hpp"
-#include "relia/replay/file_io.hpp"
+#include "relia/model/byte_reader.hpp"
+#include "relia/model/file_io.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
 namespace relia::replay {
+using model::ByteReader;
+using model::read_file;
+using model::write_file_atomically;
 namespace {
 
 constexpr std::uint32_t kFixedHeaderSize = 44;  // header without the two strings

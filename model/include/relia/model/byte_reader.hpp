@@ -1,5 +1,5 @@
 // Bounds-checked little-endian reads from a byte span; every failure names the
-// source and the byte offset. Internal to replay/.
+// source and the byte offset. Shared by the file formats of model/ and replay/.
 #pragma once
 
 #include "relia/model/result.hpp"
@@ -13,7 +13,7 @@
 #include <string_view>
 #include <type_traits>
 
-namespace relia::replay {
+namespace relia::model {
 
 static_assert(std::endian::native == std::endian::little, "file formats assume a little-endian host");
 
@@ -25,14 +25,14 @@ public:
     std::size_t remaining() const { return bytes_.size() - offset_; }
     void seek(std::size_t offset) { offset_ = offset; }
 
-    model::Error error_at(std::size_t offset, std::string_view what) const
+    Error error_at(std::size_t offset, std::string_view what) const
     {
-        return model::Error{std::string(name_) + ": at byte offset " + std::to_string(offset) + ": " + std::string(what)};
+        return Error{std::string(name_) + ": at byte offset " + std::to_string(offset) + ": " + std::string(what)};
     }
 
     // Reads a trivially copyable value; false (and error set) when too short.
     template <class T>
-    bool read(T& value, std::string_view field, model::Error& error)
+    bool read(T& value, std::string_view field, Error& error)
     {
         static_assert(std::is_trivially_copyable_v<T>);
         if (remaining() < sizeof(T)) {
@@ -44,7 +44,7 @@ public:
         return true;
     }
 
-    bool read_string(std::string& value, std::size_t length, std::string_view field, model::Error& error)
+    bool read_string(std::string& value, std::size_t length, std::string_view field, Error& error)
     {
         if (remaining() < length) {
             error = truncated(field, length);
@@ -56,7 +56,7 @@ public:
     }
 
 private:
-    model::Error truncated(std::string_view field, std::size_t need) const
+    Error truncated(std::string_view field, std::size_t need) const
     {
         return error_at(offset_, "truncated: " + std::string(field) + " needs " + std::to_string(need) +
                                      " bytes, " + std::to_string(remaining()) + " left");
@@ -67,4 +67,4 @@ private:
     std::size_t offset_ = 0;
 };
 
-}  // namespace relia::replay
+}  // namespace relia::model

@@ -1,4 +1,4 @@
-#include "relia/replay/file_io.hpp"
+#include "relia/model/file_io.hpp"
 
 #include <cerrno>
 #include <cstring>
@@ -6,42 +6,42 @@
 #include <system_error>
 #include <unistd.h>
 
-namespace relia::replay {
+namespace relia::model {
 
-model::Result<std::vector<std::byte>> read_file(const std::filesystem::path& path)
+Result<std::vector<std::byte>> read_file(const std::filesystem::path& path)
 {
     std::ifstream in(path, std::ios::binary);
-    if (!in) return model::Error{path.string() + ": cannot open: " + std::strerror(errno)};
+    if (!in) return Error{path.string() + ": cannot open: " + std::strerror(errno)};
     in.seekg(0, std::ios::end);
     const auto size = static_cast<std::size_t>(in.tellg());
     in.seekg(0);
     std::vector<std::byte> bytes(size);
     if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size)))
-        return model::Error{path.string() + ": read failed"};
+        return Error{path.string() + ": read failed"};
     return bytes;
 }
 
-model::Status write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes)
+Status write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes)
 {
     const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(getpid());
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) return model::Error{tmp.string() + ": cannot create: " + std::strerror(errno)};
+        if (!out) return Error{tmp.string() + ": cannot create: " + std::strerror(errno)};
         out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
         out.flush();
         if (!out) {
             std::error_code ignored;
             std::filesystem::remove(tmp, ignored);
-            return model::Error{tmp.string() + ": write failed (disk full?)"};
+            return Error{tmp.string() + ": write failed (disk full?)"};
         }
     }
     std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
     if (ec) {
         std::filesystem::remove(tmp, ec);
-        return model::Error{path.string() + ": cannot move the written file into place: " + ec.message()};
+        return Error{path.string() + ": cannot move the written file into place: " + ec.message()};
     }
-    return model::Ok{};
+    return Ok{};
 }
 
-}  // namespace relia::replay
+}  // namespace relia::model

@@ -8,10 +8,10 @@
 #include <span>
 #include <vector>
 
-namespace relia::replay {
+namespace relia::model {
 
-model::Result<std::vector<std::byte>> read_file(const std::filesystem::path& path);
+Result<std::vector<std::byte>> read_file(const std::filesystem::path& path);
 // Writes `bytes` to `path` through a temporary file and rename.
-model::Status write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
+Status write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
-}  // namespace relia::replay
+}  // namespace relia::model

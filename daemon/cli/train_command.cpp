@@ -1,0 +1,88 @@
+#include "commands.hpp"
+
+#include "relia/replay/recording.hpp"
+#include "relia/train/trainer.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+namespace relia::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const std::string& message)
+{
+    std::cerr << "relia: " << message << "\n";
+    std::exit(1);
+}
+
+std::vector<train::Clip> load_clips(const fs::path& dir)
+{
+    std::vector<fs::path> files;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.is_regular_file() && e.path().extension() == ".rrec") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) fail(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
+    std::vector<train::Clip> clips;
+    for (const fs::path& f : files) {
+        auto rec = replay::read_recording(f);
+        if (!rec) fail(rec.error().message);
+        if (std::abs(rec->frame_rate - replay::kModelFrameRate) > 1e-9) *rec = replay::resample(*rec, replay::kModelFrameRate);
+        clips.push_back({f.filename().string(), std::move(rec->frames)});
+    }
+    return clips;
+}
+
+}  // namespace
+
+void add_train_commands(CLI::App& app)
+{
+    auto o = std::make_shared<train::TrainOptions>();
+    auto config = std::make_shared<std::string>("default");
+    auto data = std::make_shared<fs::path>();
+    CLI::App* cmd = app.add_subcommand("train", "train the animator network on recordings (libtorch, CPU)");
+    cmd->add_option("--config", *config, "network config: paper, default or tiny")->capture_default_str();
+    cmd->add_option("--data", *data, "folder of training recordings (e.g. DIR/train of `relia dataset build`)")
+        ->required()->check(CLI::ExistingDirectory);
+    cmd->add_option("-o,--output", o->run_dir, "run folder: checkpoints, log.tsv; an existing run resumes")->required();
+    cmd->add_option("--iterations", o->iterations, "total iterations")->capture_default_str();
+    cmd->add_option("--batch", o->batch, "sequences per iteration")->capture_default_str();
+    cmd->add_option("--length", o->length, "frames per sequence (L)")->capture_default_str();
+    cmd->add_option("--lr", o->learning_rate, "initial learning rate")->capture_default_str();
+    cmd->add_option("--halve-every", o->halve_every, "halve the learning rate every N iterations (0: iterations/6)");
+    cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")->capture_default_str();
+    cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+    cmd->callback([o, config, data] {
+        const model::NetworkConfig* c = model::find_config(*config);
+        if (!c) fail("unknown config \"" + *config + "\" (paper, default or tiny)");
+        o->config = *c;
+        o->log = [](const std::string& line) {
+            std::printf("%s\n", line.c_str());
+            std::fflush(stdout);
+        };
+        const auto clips = load_clips(*data);
+        std::printf("training config %s on %zu recordings from %s\n", c->name.c_str(), clips.size(), data->c_str());
+        auto result = train::train(clips, *o);
+        if (!result) fail(result.error().message);
+        std::printf("done: %d iterations in %.0f s, final loss %.4f, validation MPJPE %.2f cm\n",
+                    result->iterations_done, result->seconds, result->last.total, result->validation_mpjpe_cm);
+    });
+
+    auto run = std::make_shared<fs::path>();
+    auto out = std::make_shared<fs::path>();
+    CLI::App* exp = app.add_subcommand("export", "write a training run's latest checkpoint as a weights file (.rlw)");
+    exp->add_option("run", *run, "run folder")->required()->check(CLI::ExistingDirectory);
+    exp->add_option("-o,--output", *out, "weights file")->required();
+    exp->callback([run, out] {
+        auto weights = train::load_run(*run);
+        if (!weights) fail(weights.error().message);
+        if (auto written = model::write_weights(*weights, *out); !written) fail(written.error().message);
+        std::printf("%s -> %s (config %s, %zu tensors)\n", run->c_str(), out->c_str(), weights->config.name.c_str(),
+                    weights->tensors.size());
+    });
+}
+
+}  // namespace relia::cli

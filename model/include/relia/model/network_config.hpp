@@ -1,0 +1,74 @@
+// The ReliaAvatar network's sizes, and the one list of its weight tensors
+// (names and shapes) that the libtorch trainer and the Eigen animator share.
+//
+// Structure (paper section 3.3), with the choices the paper leaves open:
+// - Regression encoder: a sparse FC (block-diagonal: per tracker, one block for
+//   each of orientation, rotational velocity, position, linear velocity, each
+//   to d/4) gives one d-token per tracker; the tracker's validity bit joins it
+//   and one GRU (weights shared by the trackers, state per tracker) runs over
+//   time. Upsampling: a fully connected layer from the T tracker tokens
+//   (flattened) to 22 joint tokens; there is no natural order along which to
+//   interpolate trackers into joints, so the layer learns the mapping.
+// - Prediction encoder: a sparse FC over y(t-1) (blocks: local rotations, their
+//   velocities, positions, their velocities, each to d/4), a GRU, then a fully
+//   connected expansion from the d-token to 22 joint tokens.
+// - Joint-relation Transformer over the 22 tokens of width 2d (concatenated
+//   along features) plus learned joint embeddings: pre-norm encoder layers
+//   (pre-norm trains stably without warm-up on short CPU runs), ReLU FFN of
+//   width 2 x 2d, no dropout (the loss simulation already regularises, and the
+//   short runs here underfit rather than overfit), a final LayerNorm.
+// - SFC decoder: a two-layer MLP per joint (2d -> d -> 9), all joints at once:
+//   6D local rotation and position.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace relia::model {
+
+struct NetworkConfig {
+    std::string name;
+    std::uint32_t trackers = 3;     // head and hands; 4 adds the pelvis
+    std::uint32_t width = 128;      // d: GRU size and token width of each path
+    std::uint32_t layers = 2;       // Transformer encoder layers (of width 2d)
+    std::uint32_t heads = 4;        // attention heads
+    std::uint32_t ffn_width = 512;  // Transformer feed-forward width
+
+    std::uint32_t token_width() const { return 2 * width; }
+    bool operator==(const NetworkConfig&) const = default;
+};
+
+// Per tracker: orientation 6D, rotational velocity 6D, position, linear velocity.
+inline constexpr int kTrackerFeatures = 18;
+// y(t): 22 local rotations 6D + their velocities + 22 positions + their velocities.
+inline constexpr int kFeedbackFeatures = 22 * (6 + 6 + 3 + 3);
+inline constexpr int kDecodedPerJoint = 9;  // 6D rotation + position
+
+// `paper`: GRU 256, Transformer 4 layers of 512 (section 4.1), 8 heads, FFN 1024.
+// `default`: small enough to train on a 2-core CPU (see model/README.md).
+// `tiny`: for tests.
+const NetworkConfig* find_config(std::string_view name);
+std::vector<std::string_view> config_names();
+
+struct TensorSpec {
+    std::string name;
+    std::vector<std::uint32_t> shape;
+    std::size_t size() const;
+};
+
+// Every weight tensor of the network for `config`, in file order. Linear
+// weights are [out, in] as in PyTorch.
+std::vector<TensorSpec> weight_layout(const NetworkConfig& config);
+
+// Block structure of the two sparse FC encoders: block i maps input columns
+// [in_offset, in_offset + in_size) to output rows [out_offset, out_offset + out_size).
+struct SparseBlock {
+    std::uint32_t in_offset, in_size, out_offset, out_size;
+};
+std::vector<SparseBlock> regression_blocks(const NetworkConfig& config);  // input T x 18, output T x d
+std::vector<SparseBlock> prediction_blocks(const NetworkConfig& config);  // input 396, output d
+
+}  // namespace relia::model

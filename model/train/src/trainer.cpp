@@ -1,0 +1,314 @@
+#include "relia/train/trainer.hpp"
+
+#include "relia/model/animator.hpp"
+#include "relia/model/features.hpp"
+#include "relia/model/metrics.hpp"
+#include "relia/model/rotations.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+namespace relia::train {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kLossWeights[5] = {0.02, 1.0, 1.0, 1.0, 0.5};  // ori, rot, SMPL pos, decoded pos, velocity
+
+// Ground truth of one clip, computed once: tracker poses and joint positions by
+// forward kinematics.
+struct PreparedClip {
+    const Clip* clip;
+    std::vector<model::GlobalPose> global;
+};
+
+double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+struct Batch {
+    SequenceInput input;
+    torch::Tensor truth_sixd;      // [B, L, 22, 6] local 6D, root in the canonical frame
+    torch::Tensor truth_canonical; // [B, L, 22, 3]
+    torch::Tensor truth_world;     // [B, L, 22, 3]
+};
+
+Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<double>& cumulative, int batch, int length,
+                 int trackers, double p, std::mt19937_64& rng)
+{
+    const int features = model::feature_count(trackers);
+    std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
+        origin(batch * length * 3), sixd(batch * length * 22 * 6), canonical(batch * length * 22 * 3),
+        world(batch * length * 22 * 3);
+    for (int b = 0; b < batch; ++b) {
+        const double u = uniform(rng) * cumulative.back();
+        const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
+        const PreparedClip& clip = clips[std::min(c, clips.size() - 1)];
+        const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.global.size() - length + 1));
+        const std::vector<std::uint8_t> lost = simulated_loss(length, p, rng);
+        model::FeatureBuilder builder(trackers);
+        for (int t = 0; t < length; ++t) {
+            const std::size_t i = static_cast<std::size_t>(b) * length + t;
+            const model::GlobalPose& g = clip.global[start + t];
+            const model::LocalPose& local = clip.clip->frames[start + t];
+            model::TrackerInput in;
+            for (int r = 0; r < trackers; ++r) {
+                in.poses[r] = g.joint(model::kTrackerJoint[r]);
+                if (!(lost[t] & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            }
+            model::CanonicalFrame frame;
+            builder.push(in, f.data() + i * features, frame);
+            const Eigen::Matrix3f rc = frame.rotation();
+            Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + i * 9) = rc;
+            Eigen::Map<Eigen::Vector3f>(origin.data() + i * 3) = frame.origin;
+            for (int j = 0; j < model::kJointCount; ++j) {
+                Eigen::Matrix3f r = local.rotations[j].toRotationMatrix();
+                if (j == 0) r = rc.transpose() * g.rotations[0].toRotationMatrix();
+                Eigen::Map<model::Vec6<float>>(sixd.data() + (i * 22 + j) * 6) = model::sixd_from_matrix(r);
+                Eigen::Map<Eigen::Vector3f>(canonical.data() + (i * 22 + j) * 3) = rc.transpose() * (g.positions[j] - frame.origin);
+                Eigen::Map<Eigen::Vector3f>(world.data() + (i * 22 + j) * 3) = g.positions[j];
+            }
+        }
+    }
+    const auto tensor = [](std::vector<float>& v, std::vector<std::int64_t> shape) {
+        return torch::from_blob(v.data(), shape, torch::kFloat32).clone();
+    };
+    return {{tensor(f, {batch, length, features}), tensor(rot, {batch, length, 3, 3}), tensor(origin, {batch, length, 3})},
+            tensor(sixd, {batch, length, 22, 6}), tensor(canonical, {batch, length, 22, 3}),
+            tensor(world, {batch, length, 22, 3})};
+}
+
+// Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3].
+torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Tensor& root, const torch::Tensor& offsets)
+{
+    std::vector<torch::Tensor> global(model::kJointCount), position(model::kJointCount);
+    global[0] = rotations.select(2, 0);
+    position[0] = root;
+    for (int j = 1; j < model::kJointCount; ++j) {
+        const int parent = model::kParents[j];
+        global[j] = torch::matmul(global[parent], rotations.select(2, j));
+        position[j] = position[parent] + torch::matmul(global[parent], offsets[j]);
+    }
+    return torch::stack(position, 2);
+}
+
+LossTerms compute_losses(const TorchNetwork& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
+{
+    const SequenceOutput out = net.forward(batch.input);
+    const torch::Tensor sixd = sixd_from_matrix(out.rotations);
+    const torch::Tensor orientation = torch::l1_loss(sixd.select(2, 0), batch.truth_sixd.select(2, 0));
+    const torch::Tensor rotation = torch::l1_loss(sixd, batch.truth_sixd);
+    // SMPL positions: forward kinematics of the predicted rotations from the true pelvis.
+    const torch::Tensor fk = forward_kinematics(out.rotations, batch.truth_canonical.select(2, 0), offsets);
+    const torch::Tensor fk_position = torch::l1_loss(fk, batch.truth_canonical);
+    const torch::Tensor decoded_position = torch::l1_loss(out.positions, batch.truth_canonical);
+    const torch::Tensor fk_world =
+        torch::matmul(fk.unsqueeze(-2), batch.input.rotation.transpose(-1, -2).unsqueeze(2)).squeeze(-2) +
+        batch.input.origin.unsqueeze(2);
+    const auto velocity_of = [](const torch::Tensor& p) {
+        return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
+    };
+    const torch::Tensor velocity = torch::l1_loss(velocity_of(fk_world), velocity_of(batch.truth_world));
+    total = kLossWeights[0] * orientation + kLossWeights[1] * rotation + kLossWeights[2] * fk_position +
+            kLossWeights[3] * decoded_position + kLossWeights[4] * velocity;
+    return {orientation.item<double>(), rotation.item<double>(), fk_position.item<double>(),
+            decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
+}
+
+std::string config_line(const model::NetworkConfig& c)
+{
+    return c.name + " " + std::to_string(c.trackers) + " " + std::to_string(c.width) + " " + std::to_string(c.layers) +
+           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+}
+
+model::Result<model::NetworkConfig> read_config(const fs::path& run_dir)
+{
+    std::ifstream in(run_dir / "config.txt");
+    model::NetworkConfig c;
+    if (!(in >> c.name >> c.trackers >> c.width >> c.layers >> c.heads >> c.ffn_width))
+        return model::Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a training run folder?"};
+    return c;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng)
+{
+    std::vector<std::uint8_t> lost(length, 0);
+    const double treatment = uniform(rng);
+    if (treatment < 1.0 / 3.0) return lost;  // standard
+    if (treatment < 2.0 / 3.0) {             // instantaneous
+        for (auto& m : lost)
+            for (int r = 0; r < model::kTrackerRoleCount; ++r)
+                if (uniform(rng) < p) m |= static_cast<std::uint8_t>(1u << r);
+        return lost;
+    }
+    for (int t = length / 2; t < length; ++t) lost[t] = 0x0F;  // prolonged: the second half
+    return lost;
+}
+
+double streaming_mpjpe_cm(const model::Weights& weights, const std::vector<const Clip*>& clips)
+{
+    model::Animator animator(weights);
+    const model::Skeleton skeleton;
+    model::ErrorTotals totals(60.0);
+    model::GlobalPose truth;
+    for (const Clip* clip : clips) {
+        animator.reset();
+        totals.restart_sequence();
+        for (const model::LocalPose& frame : clip->frames) {
+            skeleton.forward(frame, truth);
+            model::TrackerInput in;
+            for (std::uint32_t r = 0; r < weights.config.trackers; ++r) {
+                in.poses[r] = truth.joint(model::kTrackerJoint[r]);
+                in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            }
+            const model::BodyPose& pose = animator.step(in);
+            totals.add(pose.positions, pose.local_rotations, truth.positions, frame.rotations);
+        }
+    }
+    return totals.mpjpe_cm();
+}
+
+model::Result<model::Weights> load_run(const fs::path& run_dir)
+{
+    auto config = read_config(run_dir);
+    if (!config) return config.error();
+    const fs::path params = run_dir / "parameters.pt";
+    if (!fs::exists(params)) return model::Error{params.string() + ": no checkpoint yet"};
+    TorchNetwork net(*config);
+    std::vector<torch::Tensor> loaded;
+    torch::load(loaded, params.string());
+    if (loaded.size() != net.parameters().size())
+        return model::Error{params.string() + ": holds " + std::to_string(loaded.size()) + " tensors, config \"" +
+                            config->name + "\" has " + std::to_string(net.parameters().size())};
+    torch::NoGradGuard no_grad;
+    for (std::size_t i = 0; i < loaded.size(); ++i) net.parameters()[i].copy_(loaded[i]);
+    return net.to_weights();
+}
+
+model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
+{
+    const auto log = [&](const std::string& line) {
+        if (o.log) o.log(line);
+    };
+    torch::set_num_threads(1);
+    torch::manual_seed(static_cast<std::uint64_t>(o.seed));
+    std::error_code ec;
+    fs::create_directories(o.run_dir, ec);
+    if (ec) return model::Error{o.run_dir.string() + ": cannot create the run folder: " + ec.message()};
+
+    // Held-out clips for validation: every validation_share-th one.
+    std::vector<PreparedClip> training;
+    std::vector<const Clip*> validation;
+    const model::Skeleton skeleton;
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+        const auto share = static_cast<std::size_t>(std::max(o.validation_share, 0));
+        if (share > 0 && i % share == share - 1) {
+            if (static_cast<int>(validation.size()) < o.validation_clips) validation.push_back(&clips[i]);
+            continue;
+        }
+        if (static_cast<int>(clips[i].frames.size()) < o.length) continue;
+        PreparedClip p{&clips[i], {}};
+        for (const model::LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
+        training.push_back(std::move(p));
+    }
+    if (training.empty()) return model::Error{"no training clip has the " + std::to_string(o.length) + " frames a sequence needs"};
+    std::vector<double> cumulative;
+    double sum = 0;
+    for (const PreparedClip& c : training) cumulative.push_back(sum += c.global.size() - o.length + 1);
+
+    TorchNetwork net(o.config);
+    torch::optim::Adam optimizer(net.parameters(), torch::optim::AdamOptions(o.learning_rate));
+    int start = 0;
+    const fs::path params = o.run_dir / "parameters.pt", optimizer_state = o.run_dir / "optimizer.pt",
+                   state = o.run_dir / "iteration.txt";
+    if (fs::exists(params) && fs::exists(state)) {
+        auto config = read_config(o.run_dir);
+        if (!config || !(*config == o.config))
+            return model::Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
+        std::vector<torch::Tensor> loaded;
+        torch::load(loaded, params.string());
+        torch::NoGradGuard no_grad;
+        for (std::size_t i = 0; i < loaded.size(); ++i) net.parameters()[i].copy_(loaded[i]);
+        torch::load(optimizer, optimizer_state.string());
+        std::ifstream(state) >> start;
+        log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
+    } else {
+        std::ofstream(o.run_dir / "config.txt") << config_line(o.config) << "\n";
+    }
+
+    torch::Tensor offsets = torch::zeros({model::kJointCount, 3});
+    for (int j = 0; j < model::kJointCount; ++j)
+        for (int k = 0; k < 3; ++k) offsets[j][k] = skeleton.bone_offset(j)[k];
+
+    const int halve_every = o.halve_every > 0 ? o.halve_every : std::max(1, o.iterations / 6);
+    std::ofstream history(o.run_dir / "log.tsv", std::ios::app);
+    if (start == 0) history << "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
+    TrainResult result;
+    result.iterations_done = start;
+    LossTerms window;
+    int window_count = 0;
+    const auto begin = std::chrono::steady_clock::now();
+    const auto save = [&](int iteration) {
+        std::vector<torch::Tensor> detached;
+        for (auto& p : net.parameters()) detached.push_back(p.detach());
+        torch::save(detached, (params.string() + ".tmp"));
+        torch::save(optimizer, (optimizer_state.string() + ".tmp"));
+        fs::rename(params.string() + ".tmp", params);
+        fs::rename(optimizer_state.string() + ".tmp", optimizer_state);
+        std::ofstream(state) << iteration << "\n";
+    };
+    for (int it = start; it < o.iterations; ++it) {
+        const double lr = o.learning_rate * std::pow(0.5, it / halve_every);
+        for (auto& group : optimizer.param_groups())
+            static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+        std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
+        const Batch batch = make_batch(training, cumulative, o.batch, o.length, static_cast<int>(o.config.trackers),
+                                       o.instantaneous_p, rng);
+        torch::Tensor total;
+        optimizer.zero_grad();
+        const LossTerms terms = compute_losses(net, batch, offsets, total);
+        total.backward();
+        optimizer.step();
+        window.orientation += terms.orientation;
+        window.rotation += terms.rotation;
+        window.fk_position += terms.fk_position;
+        window.decoded_position += terms.decoded_position;
+        window.velocity += terms.velocity;
+        window.total += terms.total;
+        ++window_count;
+
+        const int done = it + 1;
+        const bool validate = !validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
+        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(net.to_weights(), validation);
+        if (done % o.log_every == 0 || validate || done == o.iterations) {
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+            const double rate = (done - start) / seconds;
+            const auto n = static_cast<double>(window_count);
+            LossTerms mean{window.orientation / n, window.rotation / n, window.fk_position / n,
+                           window.decoded_position / n, window.velocity / n, window.total / n};
+            char line[320];
+            std::snprintf(line, sizeof line,
+                          "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
+                          "%.2f it/s  ETA %.0f min%s",
+                          done, o.iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
+                          mean.decoded_position, mean.velocity, lr, rate, (o.iterations - done) / rate / 60.0,
+                          validate ? ("  val MPJPE " + std::to_string(result.validation_mpjpe_cm).substr(0, 5) + " cm").c_str() : "");
+            log(line);
+            history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
+                    << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.total << '\t'
+                    << (validate ? std::to_string(result.validation_mpjpe_cm) : "") << '\n';
+            history.flush();
+            if (result.iterations_done < start + o.log_every) result.first = mean;
+            result.last = mean;
+            window = LossTerms{};
+            window_count = 0;
+        }
+        if (done % o.checkpoint_every == 0 || done == o.iterations) save(done);
+        result.iterations_done = done;
+    }
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    return result;
+}
+
+}  // namespace relia::train
