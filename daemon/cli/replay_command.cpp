@@ -1,10 +1,14 @@
 #include "commands.hpp"
 
+#include "relia/model/animator.hpp"
+#include "relia/model/metrics.hpp"
 #include "relia/replay/replay_source.hpp"
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 
 namespace relia::cli {
 namespace rp = relia::replay;
@@ -22,7 +26,17 @@ struct ReplayCommandOptions {
     bool pelvis = false;
     unsigned every = 6;
     double rate = rp::kModelFrameRate;
+    bool animate = false;
+    std::string model;  // empty: the shipped default
 };
+
+void print_body(const model::BodyPose& pose, double mpjpe_cm)
+{
+    const Eigen::Vector3f& pelvis = pose.positions[0];
+    std::printf("  | body%s pelvis (%6.3f %6.3f %6.3f) ankles y %5.3f %5.3f  MPJPE %5.1f cm\n",
+                pose.predicted ? " (predicted)" : "", pelvis.x(), pelvis.y(), pelvis.z(), pose.positions[7].y(),
+                pose.positions[8].y(), mpjpe_cm);
+}
 
 void print_frame(const drv::TrackerFrame& frame, std::int64_t start_ns, int roles)
 {
@@ -37,7 +51,6 @@ void print_frame(const drv::TrackerFrame& frame, std::int64_t start_ns, int role
         else
             std::printf("  %.*s %-23s", static_cast<int>(role.size()), role.data(), "   -- lost --");
     }
-    std::printf("\n");
     std::fflush(stdout);
 }
 
@@ -68,6 +81,22 @@ int run_replay(const ReplayCommandOptions& o)
                 o.fast ? "as fast as possible" : "real time", rp::describe(*loss).c_str(),
                 static_cast<unsigned long long>(o.seed));
 
+    std::optional<model::Animator> animator;
+    if (o.animate) {
+        const auto path = o.model.empty() ? model::default_weights_path() : std::filesystem::path(o.model);
+        auto loaded = model::Animator::load(path);
+        if (!loaded) {
+            std::cerr << "relia: " << loaded.error().message << "\n";
+            return 1;
+        }
+        animator.emplace(std::move(*loaded));
+        std::printf("# animating with %s (config %s); MPJPE against the recording's own body\n", path.c_str(),
+                    animator->config().name.c_str());
+    }
+    const model::Skeleton skeleton;
+    model::ErrorTotals totals(o.rate);
+    model::GlobalPose truth;
+
     const int roles = o.pelvis ? model::kTrackerRoleCount : model::kTrackerRoleCount - 1;
     std::uint64_t frames = 0;
     std::uint64_t lost[model::kTrackerRoleCount] = {};
@@ -80,13 +109,25 @@ int run_replay(const ReplayCommandOptions& o)
         if (frames == 0) start_ns = frame.timestamp_ns;
         ++frames;
         for (int r = 0; r < roles; ++r) lost[r] += !frame.trackers[r].valid();
-        if (!o.summary && frame.sequence % o.every == 0) print_frame(frame, start_ns, roles);
+        const bool show = !o.summary && frame.sequence % o.every == 0;
+        if (show) print_frame(frame, start_ns, roles);
+        if (animator) {
+            const model::BodyPose& pose = animator->step(frame.model_input());
+            const model::LocalPose& expected = source.recording().frames[source.recording_frame(frame.sequence)];
+            skeleton.forward(expected, truth);
+            totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
+            if (show) print_body(pose, model::mpjpe_cm(pose.positions, truth.positions));
+        }
+        if (show && !animator) std::printf("\n");
     }
     std::printf("# %llu frames replayed; lost:", static_cast<unsigned long long>(frames));
     for (int r = 0; r < roles; ++r)
         std::printf(" %s %.1f%%", std::string(model::kTrackerRoleNames[r]).c_str(),
                     frames ? 100.0 * lost[r] / frames : 0.0);
     std::printf("\n");
+    if (animator)
+        std::printf("# body error over %ld frames: MPJPE %.2f cm, MPJRE %.2f deg (geodesic), MPJVE %.2f cm/s\n",
+                    totals.frames(), totals.mpjpe_cm(), totals.mpjre_deg(), totals.mpjve_cm_s());
     return 0;
 }
 
@@ -105,6 +146,8 @@ void add_replay_command(CLI::App& app)
     cmd->add_flag("--pelvis", o->pelvis, "4-tracker setup: add the pelvis tracker");
     cmd->add_option("--every", o->every, "print every Nth frame")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--rate", o->rate, "tracker rate, Hz (the recording is resampled)")->capture_default_str();
+    cmd->add_flag("--animate", o->animate, "run the animator on the stream and print the body and its error");
+    cmd->add_option("--model", o->model, "weights file for --animate (default: the shipped model)");
     cmd->callback([o] {
         if (const int rc = run_replay(*o); rc != 0) std::exit(rc);
     });

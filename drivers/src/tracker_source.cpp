@@ -12,6 +12,14 @@ std::uint8_t TrackerFrame::validity_mask() const
     return mask;
 }
 
+model::TrackerInput TrackerFrame::model_input() const
+{
+    model::TrackerInput input;
+    for (int r = 0; r < kTrackerRoleCount; ++r) input.poses[r] = trackers[r].pose;
+    input.valid_mask = validity_mask();
+    return input;
+}
+
 std::string_view device_state_name(DeviceState state)
 {
     switch (state) {

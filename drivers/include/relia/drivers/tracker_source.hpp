@@ -3,6 +3,7 @@
 // with validity flags, stamped with CLOCK_MONOTONIC time.
 #pragma once
 
+#include "relia/model/features.hpp"
 #include "relia/model/skeleton.hpp"
 
 #include <array>
@@ -39,6 +40,8 @@ struct TrackerFrame {
     const TrackerSample& operator[](TrackerRole role) const { return trackers[static_cast<int>(role)]; }
     // Bit r set when the tracker of role r is valid.
     std::uint8_t validity_mask() const;
+    // The animator's input: the poses and the validity mask.
+    model::TrackerInput model_input() const;
 };
 
 enum class DeviceState : std::uint8_t {
