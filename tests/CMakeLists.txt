@@ -24,6 +24,18 @@ target_compile_definitions(relia_tests PRIVATE
   RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
 gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
 
+# step() allocates nothing: a binary of its own, since it replaces malloc.
+add_executable(relia_allocation_tests allocation_test.cpp)
+target_link_libraries(relia_allocation_tests PRIVATE relia_model GTest::gtest_main)
+gtest_discover_tests(relia_allocation_tests)
+
+# Benchmarks: built, not run as tests (timings belong in reports, not assertions).
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(relia_bench bench/animator_bench.cpp)
+  target_link_libraries(relia_bench PRIVATE relia_model benchmark::benchmark)
+endif()
+
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
   add_executable(relia_torch_tests parity_test.cpp trainer_test.cpp)

@@ -11,13 +11,14 @@
 #include <optional>
 
 namespace relia::cli {
+namespace fs = std::filesystem;
 namespace rp = relia::replay;
 namespace drv = relia::drivers;
 
 namespace {
 
 struct ReplayCommandOptions {
-    std::string file;
+    std::string input;
     std::string loss = "none";
     std::uint64_t seed = 1;
     bool fast = false;
@@ -30,15 +31,7 @@ struct ReplayCommandOptions {
     std::string model;  // empty: the shipped default
 };
 
-void print_body(const model::BodyPose& pose, double mpjpe_cm)
-{
-    const Eigen::Vector3f& pelvis = pose.positions[0];
-    std::printf("  | body%s pelvis (%6.3f %6.3f %6.3f) ankles y %5.3f %5.3f  MPJPE %5.1f cm\n",
-                pose.predicted ? " (predicted)" : "", pelvis.x(), pelvis.y(), pelvis.z(), pose.positions[7].y(),
-                pose.positions[8].y(), mpjpe_cm);
-}
-
-void print_frame(const drv::TrackerFrame& frame, std::int64_t start_ns, int roles)
+void print_trackers(const drv::TrackerFrame& frame, std::int64_t start_ns, int roles)
 {
     std::printf("%7llu %8.3f s", static_cast<unsigned long long>(frame.sequence),
                 (frame.timestamp_ns - start_ns) * 1e-9);
@@ -51,7 +44,76 @@ void print_frame(const drv::TrackerFrame& frame, std::int64_t start_ns, int role
         else
             std::printf("  %.*s %-23s", static_cast<int>(role.size()), role.data(), "   -- lost --");
     }
-    std::fflush(stdout);
+}
+
+void print_body(const model::BodyPose& pose, double mpjpe_cm)
+{
+    const Eigen::Vector3f& pelvis = pose.positions[0];
+    std::printf("  | body%s pelvis (%6.3f %6.3f %6.3f) ankles y %5.3f %5.3f  MPJPE %5.1f cm",
+                pose.predicted ? " (predicted)" : "", pelvis.x(), pelvis.y(), pelvis.z(), pose.positions[7].y(),
+                pose.positions[8].y(), mpjpe_cm);
+}
+
+void print_errors(const char* label, const model::ErrorTotals& totals)
+{
+    std::printf("# %s: %ld frames, MPJPE %.2f cm, MPJRE %.2f deg (geodesic), MPJVE %.2f cm/s\n", label,
+                totals.frames(), totals.mpjpe_cm(), totals.mpjre_deg(), totals.mpjve_cm_s());
+}
+
+// Plays one recording; with an animator, adds its error against the recording to `totals`.
+void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpec& loss, model::Animator* animator,
+          model::ErrorTotals& totals, bool print_stream)
+{
+    auto recording = rp::read_recording(file);
+    if (!recording) {
+        std::cerr << "relia: " << recording.error().message << "\n";
+        std::exit(1);
+    }
+    std::printf("# %s: %zu frames at %g Hz (%.1f s), %s\n# licence: %s\n", recording->provenance.c_str(),
+                recording->frames.size(), recording->frame_rate, recording->duration_s(), file.c_str(),
+                recording->licence.c_str());
+    if (std::abs(recording->frame_rate - o.rate) > 1e-9) *recording = rp::resample(*recording, o.rate);
+    rp::ReplayOptions options{o.fast ? rp::Pacing::AsFastAsPossible : rp::Pacing::RealTime, o.loop, loss, o.seed,
+                              o.pelvis};
+    rp::ReplaySource source(std::move(*recording), options);
+    const model::Skeleton skeleton;
+    model::GlobalPose truth;
+    model::ErrorTotals file_totals(o.rate);
+    if (animator) animator->reset();
+
+    const int roles = o.pelvis ? model::kTrackerRoleCount : model::kTrackerRoleCount - 1;
+    std::uint64_t frames = 0;
+    std::uint64_t lost[model::kTrackerRoleCount] = {};
+    std::int64_t start_ns = 0;
+    drv::TrackerFrame frame;
+    totals.restart_sequence();
+    for (;;) {
+        const drv::PollResult result = source.poll(frame, std::chrono::seconds(1));
+        if (result == drv::PollResult::Finished) break;
+        if (result != drv::PollResult::Frame) continue;
+        if (frames == 0) start_ns = frame.timestamp_ns;
+        ++frames;
+        for (int r = 0; r < roles; ++r) lost[r] += !frame.trackers[r].valid();
+        const bool show = print_stream && frame.sequence % o.every == 0;
+        if (show) print_trackers(frame, start_ns, roles);
+        if (animator) {
+            const model::BodyPose& pose = animator->step(frame.model_input());
+            const model::LocalPose& expected = source.recording().frames[source.recording_frame(frame.sequence)];
+            skeleton.forward(expected, truth);
+            totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
+            file_totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
+            if (show) print_body(pose, model::mpjpe_cm(pose.positions, truth.positions));
+        }
+        if (show) {
+            std::printf("\n");
+            std::fflush(stdout);
+        }
+    }
+    std::printf("# %llu frames replayed; lost:", static_cast<unsigned long long>(frames));
+    for (int r = 0; r < roles; ++r)
+        std::printf(" %s %.1f%%", std::string(model::kTrackerRoleNames[r]).c_str(), frames ? 100.0 * lost[r] / frames : 0.0);
+    std::printf("\n");
+    if (animator) print_errors("body error", file_totals);
 }
 
 int run_replay(const ReplayCommandOptions& o)
@@ -61,73 +123,37 @@ int run_replay(const ReplayCommandOptions& o)
         std::cerr << "relia: " << loss.error().message << "\n";
         return 2;
     }
-    auto recording = rp::read_recording(o.file);
-    if (!recording) {
-        std::cerr << "relia: " << recording.error().message << "\n";
-        return 1;
+    std::vector<fs::path> files;
+    if (fs::is_directory(o.input)) {
+        for (const auto& e : fs::recursive_directory_iterator(o.input))
+            if (e.is_regular_file() && e.path().extension() == ".rrec") files.push_back(e.path());
+        std::sort(files.begin(), files.end());
+        if (files.empty()) {
+            std::cerr << "relia: " << o.input << ": no .rrec recordings in this folder\n";
+            return 1;
+        }
+    } else {
+        files.push_back(o.input);
     }
-    std::printf("# %s: %zu frames at %g Hz (%.1f s), %s\n# licence: %s\n", recording->provenance.c_str(),
-                recording->frames.size(), recording->frame_rate, recording->duration_s(), o.file.c_str(),
-                recording->licence.c_str());
-    if (std::abs(recording->frame_rate - o.rate) > 1e-9) *recording = rp::resample(*recording, o.rate);
-    rp::ReplayOptions options;
-    options.pacing = o.fast ? rp::Pacing::AsFastAsPossible : rp::Pacing::RealTime;
-    options.loop = o.loop;
-    options.loss = *loss;
-    options.seed = o.seed;
-    options.with_pelvis = o.pelvis;
-    rp::ReplaySource source(std::move(*recording), options);
-    std::printf("# replay at %g Hz, %s, loss: %s (seed %llu); positions in metres, y up\n", o.rate,
-                o.fast ? "as fast as possible" : "real time", rp::describe(*loss).c_str(),
-                static_cast<unsigned long long>(o.seed));
-
     std::optional<model::Animator> animator;
     if (o.animate) {
-        const auto path = o.model.empty() ? model::default_weights_path() : std::filesystem::path(o.model);
+        const fs::path path = o.model.empty() ? model::default_weights_path() : fs::path(o.model);
         auto loaded = model::Animator::load(path);
         if (!loaded) {
             std::cerr << "relia: " << loaded.error().message << "\n";
             return 1;
         }
         animator.emplace(std::move(*loaded));
-        std::printf("# animating with %s (config %s); MPJPE against the recording's own body\n", path.c_str(),
+        std::printf("# animating with %s (config %s); error against the recording's own body\n", path.c_str(),
                     animator->config().name.c_str());
     }
-    const model::Skeleton skeleton;
+    std::printf("# replay at %g Hz, %s, loss: %s (seed %llu); positions in metres, y up\n", o.rate,
+                o.fast ? "as fast as possible" : "real time", rp::describe(*loss).c_str(),
+                static_cast<unsigned long long>(o.seed));
     model::ErrorTotals totals(o.rate);
-    model::GlobalPose truth;
-
-    const int roles = o.pelvis ? model::kTrackerRoleCount : model::kTrackerRoleCount - 1;
-    std::uint64_t frames = 0;
-    std::uint64_t lost[model::kTrackerRoleCount] = {};
-    std::int64_t start_ns = 0;
-    drv::TrackerFrame frame;
-    for (;;) {
-        const drv::PollResult result = source.poll(frame, std::chrono::seconds(1));
-        if (result == drv::PollResult::Finished) break;
-        if (result != drv::PollResult::Frame) continue;
-        if (frames == 0) start_ns = frame.timestamp_ns;
-        ++frames;
-        for (int r = 0; r < roles; ++r) lost[r] += !frame.trackers[r].valid();
-        const bool show = !o.summary && frame.sequence % o.every == 0;
-        if (show) print_frame(frame, start_ns, roles);
-        if (animator) {
-            const model::BodyPose& pose = animator->step(frame.model_input());
-            const model::LocalPose& expected = source.recording().frames[source.recording_frame(frame.sequence)];
-            skeleton.forward(expected, truth);
-            totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
-            if (show) print_body(pose, model::mpjpe_cm(pose.positions, truth.positions));
-        }
-        if (show && !animator) std::printf("\n");
-    }
-    std::printf("# %llu frames replayed; lost:", static_cast<unsigned long long>(frames));
-    for (int r = 0; r < roles; ++r)
-        std::printf(" %s %.1f%%", std::string(model::kTrackerRoleNames[r]).c_str(),
-                    frames ? 100.0 * lost[r] / frames : 0.0);
-    std::printf("\n");
-    if (animator)
-        std::printf("# body error over %ld frames: MPJPE %.2f cm, MPJRE %.2f deg (geodesic), MPJVE %.2f cm/s\n",
-                    totals.frames(), totals.mpjpe_cm(), totals.mpjre_deg(), totals.mpjve_cm_s());
+    for (const fs::path& file : files)
+        play(file, o, *loss, animator ? &*animator : nullptr, totals, !o.summary && files.size() == 1);
+    if (animator && files.size() > 1) print_errors(("all " + std::to_string(files.size()) + " recordings").c_str(), totals);
     return 0;
 }
 
@@ -136,8 +162,9 @@ int run_replay(const ReplayCommandOptions& o)
 void add_replay_command(CLI::App& app)
 {
     auto o = std::make_shared<ReplayCommandOptions>();
-    CLI::App* cmd = app.add_subcommand("replay", "play a recording as tracker input and print the tracker stream");
-    cmd->add_option("file", o->file, "recording (.rrec)")->required()->check(CLI::ExistingFile);
+    CLI::App* cmd = app.add_subcommand("replay", "play recordings as tracker input; print the tracker stream (and the body)");
+    cmd->add_option("input", o->input, "recording (.rrec) or a folder of them (played one after another)")
+        ->required()->check(CLI::ExistingPath);
     cmd->add_option("--loss", o->loss, "none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps")->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed of the loss injection")->capture_default_str();
     cmd->add_flag("--fast", o->fast, "as fast as possible instead of real time");

@@ -1,0 +1,57 @@
+// The animator's step() must not allocate: this binary counts every malloc
+// (operator new and Eigen both end there) while a step runs.
+#include "relia/model/animator.hpp"
+
+#include <atomic>
+#include <cstdlib>
+#include <gtest/gtest.h>
+#include <random>
+
+extern "C" void* __libc_malloc(std::size_t size);
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+
+extern "C" void* malloc(std::size_t size)
+{
+    if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+    return __libc_malloc(size);
+}
+
+using namespace relia::model;
+
+TEST(Animator, StepAllocatesNothing)
+{
+    for (const char* name : {"tiny", "default"}) {
+        const NetworkConfig& config = *find_config(name);
+        std::mt19937 rng(2);
+        std::normal_distribution<float> n(0.0f, 0.1f);
+        Weights w{config, {}};
+        for (const TensorSpec& spec : weight_layout(config)) {
+            Tensor t{spec.name, spec.shape, std::vector<float>(spec.size())};
+            for (float& v : t.values) v = n(rng);
+            w.tensors.push_back(std::move(t));
+        }
+        Animator animator(w);
+        TrackerInput in;
+        for (int r = 0; r < 3; ++r) in.poses[r].position = Eigen::Vector3f(0.1f * r, 1.2f + 0.2f * (r == 0), 0.0f);
+        for (int f = 0; f < 200; ++f) {
+            in.valid_mask = f % 50 < 40 ? 0b111 : (f % 3 ? 0b001 : 0);
+            in.poses[1].position.x() += 0.001f;
+            allocations = 0;
+            counting = true;
+            const BodyPose& pose = animator.step(in);
+            counting = false;
+            ASSERT_EQ(allocations.load(), 0) << name << ", frame " << f;
+            ASSERT_TRUE(pose.positions[20].allFinite());
+        }
+        // The counter works: an allocation while counting is seen.
+        counting = true;
+        void* p = std::malloc(64);
+        counting = false;
+        std::free(p);
+        EXPECT_EQ(allocations.load(), 1);
+    }
+}
