@@ -27,6 +27,7 @@ gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
 # step() allocates nothing: a binary of its own, since it replaces malloc.
 add_executable(relia_allocation_tests allocation_test.cpp)
 target_link_libraries(relia_allocation_tests PRIVATE relia_model GTest::gtest_main)
+target_include_directories(relia_allocation_tests PRIVATE support)
 gtest_discover_tests(relia_allocation_tests)
 
 # Benchmarks: built, not run as tests (timings belong in reports, not assertions).
@@ -34,6 +35,7 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(relia_bench bench/animator_bench.cpp)
   target_link_libraries(relia_bench PRIVATE relia_model benchmark::benchmark)
+  target_include_directories(relia_bench PRIVATE support)
 endif()
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.

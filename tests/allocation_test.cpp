@@ -1,11 +1,11 @@
 // The animator's step() must not allocate: this binary counts every malloc
 // (operator new and Eigen both end there) while a step runs.
 #include "relia/model/animator.hpp"
+#include "random_weights.hpp"
 
 #include <atomic>
 #include <cstdlib>
 #include <gtest/gtest.h>
-#include <random>
 
 extern "C" void* __libc_malloc(std::size_t size);
 
@@ -26,15 +26,7 @@ TEST(Animator, StepAllocatesNothing)
 {
     for (const char* name : {"tiny", "default"}) {
         const NetworkConfig& config = *find_config(name);
-        std::mt19937 rng(2);
-        std::normal_distribution<float> n(0.0f, 0.1f);
-        Weights w{config, {}};
-        for (const TensorSpec& spec : weight_layout(config)) {
-            Tensor t{spec.name, spec.shape, std::vector<float>(spec.size())};
-            for (float& v : t.values) v = n(rng);
-            w.tensors.push_back(std::move(t));
-        }
-        Animator animator(w);
+        Animator animator(relia::testing::random_weights(config, 2));
         TrackerInput in;
         for (int r = 0; r < 3; ++r) in.poses[r].position = Eigen::Vector3f(0.1f * r, 1.2f + 0.2f * (r == 0), 0.0f);
         for (int f = 0; f < 200; ++f) {

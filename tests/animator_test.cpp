@@ -2,6 +2,7 @@
 #include "relia/model/features.hpp"
 #include "relia/model/metrics.hpp"
 #include "relia/model/weights.hpp"
+#include "random_weights.hpp"
 
 #include <cstring>
 #include <gtest/gtest.h>
@@ -10,24 +11,9 @@
 
 using namespace relia;
 using namespace relia::model;
+using relia::testing::random_weights;
 
 namespace {
-
-// A random network of `config`: deterministic values of the right shapes.
-Weights random_weights(const NetworkConfig& config, unsigned seed = 1)
-{
-    std::mt19937 rng(seed);
-    std::normal_distribution<float> n(0.0f, 0.1f);
-    Weights w{config, {}};
-    for (const TensorSpec& spec : weight_layout(config)) {
-        Tensor t{spec.name, spec.shape, std::vector<float>(spec.size())};
-        for (float& v : t.values) v = n(rng);
-        if (spec.name.find("norm") != std::string::npos && spec.name.ends_with(".weight"))
-            for (float& v : t.values) v += 1.0f;
-        w.tensors.push_back(std::move(t));
-    }
-    return w;
-}
 
 // Tracker poses of a moving body, optionally moved and turned about +y.
 std::vector<TrackerInput> body_stream(int frames, const Eigen::Vector3f& shift, float yaw, bool lose = true)

@@ -1,6 +1,6 @@
 #include "relia/model/weights.hpp"
 
-#include "relia/model/byte_reader.hpp"
+#include "relia/model/bytes.hpp"
 #include "relia/model/file_io.hpp"
 
 #include <cmath>
@@ -13,19 +13,6 @@ namespace {
 
 constexpr char kMagic[8] = {'R', 'E', 'L', 'I', 'A', 'W', 'T', 'S'};
 constexpr std::uint8_t kFloat32 = 1;
-
-void put_bytes(std::vector<std::byte>& out, const void* data, std::size_t size)
-{
-    const std::size_t at = out.size();
-    out.resize(at + size);
-    std::memcpy(out.data() + at, data, size);
-}
-
-template <class T>
-void put(std::vector<std::byte>& out, const T& value)
-{
-    put_bytes(out, &value, sizeof value);
-}
 
 std::uint32_t crc32_of(std::span<const std::byte> bytes)
 {
@@ -52,29 +39,29 @@ const Tensor* Weights::find(std::string_view name) const
 std::vector<std::byte> serialize_weights(const Weights& w)
 {
     std::vector<std::byte> out;
-    put_bytes(out, kMagic, sizeof kMagic);
-    put(out, kWeightsVersion);
-    put(out, static_cast<std::uint32_t>(w.config.name.size()));
-    put_bytes(out, w.config.name.data(), w.config.name.size());
+    append_bytes(out, kMagic, sizeof kMagic);
+    append(out, kWeightsVersion);
+    append(out, static_cast<std::uint32_t>(w.config.name.size()));
+    append_bytes(out, w.config.name.data(), w.config.name.size());
     for (std::uint32_t v : {w.config.trackers, w.config.width, w.config.layers, w.config.heads, w.config.ffn_width})
-        put(out, v);
-    put(out, static_cast<std::uint32_t>(w.tensors.size()));
+        append(out, v);
+    append(out, static_cast<std::uint32_t>(w.tensors.size()));
     std::size_t table_size = 0;
     for (const Tensor& t : w.tensors) table_size += 4 + t.name.size() + 2 + 4 * t.shape.size() + 16;
     std::uint64_t offset = out.size() + table_size;
     for (const Tensor& t : w.tensors) {
-        put(out, static_cast<std::uint32_t>(t.name.size()));
-        put_bytes(out, t.name.data(), t.name.size());
-        put(out, kFloat32);
-        put(out, static_cast<std::uint8_t>(t.shape.size()));
-        for (std::uint32_t d : t.shape) put(out, d);
+        append(out, static_cast<std::uint32_t>(t.name.size()));
+        append_bytes(out, t.name.data(), t.name.size());
+        append(out, kFloat32);
+        append(out, static_cast<std::uint8_t>(t.shape.size()));
+        for (std::uint32_t d : t.shape) append(out, d);
         const std::uint64_t bytes = t.values.size() * sizeof(float);
-        put(out, offset);
-        put(out, bytes);
+        append(out, offset);
+        append(out, bytes);
         offset += bytes;
     }
-    for (const Tensor& t : w.tensors) put_bytes(out, t.values.data(), t.values.size() * sizeof(float));
-    put(out, crc32_of(out));
+    for (const Tensor& t : w.tensors) append_bytes(out, t.values.data(), t.values.size() * sizeof(float));
+    append(out, crc32_of(out));
     return out;
 }
 

@@ -1,6 +1,6 @@
 #include "relia/replay/npz.hpp"
 
-#include "relia/model/byte_reader.hpp"
+#include "relia/model/bytes.hpp"
 
 #include <charconv>
 #include <cstring>

@@ -1,6 +1,6 @@
 #include "relia/replay/recording.hpp"
 
-#include "relia/model/byte_reader.hpp"
+#include "relia/model/bytes.hpp"
 #include "relia/model/file_io.hpp"
 
 #include <algorithm>
@@ -8,6 +8,8 @@
 #include <cstring>
 
 namespace relia::replay {
+using model::append;
+using model::append_bytes;
 using model::ByteReader;
 using model::read_file;
 using model::write_file_atomically;
@@ -17,23 +19,10 @@ constexpr std::uint32_t kFixedHeaderSize = 44;  // header without the two string
 constexpr std::uint32_t kFrameSize = model::kJointCount * 16 + 12;
 constexpr float kUnitTolerance = 1e-3f;
 
-void put_bytes(std::vector<std::byte>& out, const void* data, std::size_t size)
+void append_string(std::vector<std::byte>& out, const std::string& s)
 {
-    const std::size_t at = out.size();
-    out.resize(at + size);
-    std::memcpy(out.data() + at, data, size);
-}
-
-template <class T>
-void put(std::vector<std::byte>& out, const T& value)
-{
-    put_bytes(out, &value, sizeof(T));
-}
-
-void put_string(std::vector<std::byte>& out, const std::string& s)
-{
-    put(out, static_cast<std::uint32_t>(s.size()));
-    put_bytes(out, s.data(), s.size());
+    append(out, static_cast<std::uint32_t>(s.size()));
+    append_bytes(out, s.data(), s.size());
 }
 
 }  // namespace
@@ -44,24 +33,24 @@ std::vector<std::byte> serialize_recording(const Recording& recording)
     const auto header_size =
         static_cast<std::uint32_t>(kFixedHeaderSize + recording.provenance.size() + recording.licence.size());
     out.reserve(header_size + recording.frames.size() * kFrameSize);
-    put_bytes(out, kRecordingMagic, sizeof(kRecordingMagic));
-    put(out, kRecordingVersion);
-    put(out, header_size);
-    put(out, recording.frame_rate);
-    put(out, static_cast<std::uint32_t>(recording.frames.size()));
-    put(out, static_cast<std::uint32_t>(model::kJointCount));
-    put(out, kFrameSize);
-    put_string(out, recording.provenance);
-    put_string(out, recording.licence);
+    append_bytes(out, kRecordingMagic, sizeof(kRecordingMagic));
+    append(out, kRecordingVersion);
+    append(out, header_size);
+    append(out, recording.frame_rate);
+    append(out, static_cast<std::uint32_t>(recording.frames.size()));
+    append(out, static_cast<std::uint32_t>(model::kJointCount));
+    append(out, kFrameSize);
+    append_string(out, recording.provenance);
+    append_string(out, recording.licence);
     for (const model::LocalPose& pose : recording.frames) {
         for (const Eigen::Quaternionf& q : pose.rotations) {
             const Eigen::Quaternionf n = q.normalized();
-            put(out, n.w());
-            put(out, n.x());
-            put(out, n.y());
-            put(out, n.z());
+            append(out, n.w());
+            append(out, n.x());
+            append(out, n.y());
+            append(out, n.z());
         }
-        for (int k = 0; k < 3; ++k) put(out, pose.root_position[k]);
+        for (int k = 0; k < 3; ++k) append(out, pose.root_position[k]);
     }
     return out;
 }

@@ -1,4 +1,5 @@
-// Bounds-checked little-endian reads from a byte span; every failure names the
+// Little-endian bytes for the project's file formats: appending values to a
+// buffer, and bounds-checked reads from a span where every failure names the
 // source and the byte offset. Shared by the file formats of model/ and replay/.
 #pragma once
 
@@ -12,10 +13,25 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <vector>
 
 namespace relia::model {
 
 static_assert(std::endian::native == std::endian::little, "file formats assume a little-endian host");
+
+inline void append_bytes(std::vector<std::byte>& out, const void* data, std::size_t size)
+{
+    const std::size_t at = out.size();
+    out.resize(at + size);
+    if (size) std::memcpy(out.data() + at, data, size);
+}
+
+template <class T>
+void append(std::vector<std::byte>& out, const T& value)
+{
+    static_assert(std::is_trivially_copyable_v<T>);
+    append_bytes(out, &value, sizeof value);
+}
 
 class ByteReader {
 public:
