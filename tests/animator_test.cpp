@@ -5,6 +5,7 @@
 #include "random_weights.hpp"
 
 #include <cstring>
+#include <limits>
 #include <gtest/gtest.h>
 #include <numbers>
 #include <random>
@@ -139,6 +140,21 @@ TEST(Animator, ThousandFramesWithoutTrackersStayFinite)
             ASSERT_TRUE(pose.local_rotations[j].coeffs().allFinite()) << "frame " << t;
             ASSERT_NEAR(pose.local_rotations[j].norm(), 1.0f, 1e-4f);
         }
+    }
+}
+
+TEST(Animator, NaNTrackerPosesCountAsLost)
+{
+    Animator animator(random_weights(*find_config("tiny"), 6));
+    auto stream = body_stream(20, Eigen::Vector3f::Zero(), 0.0f, false);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    stream[10].poses[1].position.x() = nan;
+    stream[11].poses[0].orientation.coeffs().setConstant(nan);
+    stream[12].poses[2].orientation.coeffs().setZero();
+    for (std::size_t t = 0; t < stream.size(); ++t) {
+        const BodyPose& pose = animator.step(stream[t]);
+        EXPECT_EQ(pose.valid_trackers, t >= 10 && t <= 12 ? 2 : 3) << t;
+        for (int j = 0; j < kJointCount; ++j) ASSERT_TRUE(pose.positions[j].allFinite()) << t;
     }
 }
 

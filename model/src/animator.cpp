@@ -2,6 +2,7 @@
 
 #include "relia/model/rotations.hpp"
 
+#include <bit>
 #include <cmath>
 
 namespace relia::model {
@@ -262,8 +263,10 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
     }
     if (!decoded_.allFinite()) {
         // Cannot happen with finite weights and inputs; if it does, hold the
-        // last pose and start over rather than pass NaN on.
+        // last pose and start the recurrence over rather than pass NaN on.
+        const BodyPose held = pose_;
         reset();
+        pose_ = held;
         return;
     }
     const Eigen::Matrix3f to_world = frame.rotation();
@@ -292,9 +295,7 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
 const BodyPose& Animator::step(const TrackerInput& input)
 {
     CanonicalFrame frame;
-    features_.push(input, input_features_.data(), frame);
-    int valid = 0;
-    for (std::uint32_t r = 0; r < config_.trackers; ++r) valid += input.valid(static_cast<int>(r));
+    const int valid = std::popcount(static_cast<unsigned>(features_.push(input, input_features_.data(), frame)));
     encode_regression(input_features_.data());
     build_feedback(frame);
     encode_prediction();

@@ -30,15 +30,22 @@ void FeatureBuilder::reset()
     frame_ = CanonicalFrame{};
 }
 
-void FeatureBuilder::push(const TrackerInput& input, float* features, CanonicalFrame& frame)
+std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, CanonicalFrame& frame)
 {
     constexpr int kHead = static_cast<int>(TrackerRole::Head);
-    if (input.valid(kHead)) frame_ = CanonicalFrame::from_head(input.poses[kHead]);
+    std::uint8_t usable = 0;
+    for (int r = 0; r < trackers_; ++r) {
+        const RigidPose& pose = input.poses[r];
+        if (input.valid(r) && pose.position.allFinite() && pose.orientation.coeffs().allFinite() &&
+            pose.orientation.norm() > 0.5f)
+            usable |= static_cast<std::uint8_t>(1u << r);
+    }
+    if (usable & (1u << kHead)) frame_ = CanonicalFrame::from_head(input.poses[kHead]);
     frame = frame_;
     const Eigen::Matrix3f to_canonical = frame_.rotation().transpose();
     for (int r = 0; r < trackers_; ++r) {
         float* out = features + r * kTrackerFeatures;
-        if (!input.valid(r)) {
+        if (!(usable & (1u << r))) {
             for (int k = 0; k < kTrackerFeatures; ++k) out[k] = 0.0f;
             features[trackers_ * kTrackerFeatures + r] = 0.0f;
             continue;
@@ -61,7 +68,8 @@ void FeatureBuilder::push(const TrackerInput& input, float* features, CanonicalF
         features[trackers_ * kTrackerFeatures + r] = 1.0f;
         previous_[r] = pose;
     }
-    previous_valid_ = input.valid_mask;
+    previous_valid_ = usable;
+    return usable;
 }
 
 }  // namespace relia::model

@@ -48,8 +48,10 @@ public:
     explicit FeatureBuilder(int trackers);
 
     // Writes feature_count(trackers) values to `features` and the canonical
-    // frame they are expressed in to `frame`. Allocates nothing.
-    void push(const TrackerInput& input, float* features, CanonicalFrame& frame);
+    // frame they are expressed in to `frame`; returns the trackers actually
+    // used: a pose marked valid but holding NaN/Inf or a zero quaternion
+    // counts as lost. Allocates nothing.
+    std::uint8_t push(const TrackerInput& input, float* features, CanonicalFrame& frame);
     void reset();
 
 private:
