@@ -4,6 +4,7 @@
 #include "synthetic_bvh.hpp"
 
 #include <gtest/gtest.h>
+#include <numbers>
 
 using namespace relia;
 using namespace relia::replay;
@@ -80,6 +81,26 @@ TEST(Retarget, RecoversAKnownPoseThroughTheBandaiRig)
     EXPECT_LT(result.report.mean_bone_error_deg(), 0.01);
     EXPECT_LT(result.report.max_orientation_error_deg(), 0.01);
     EXPECT_EQ(result.report.orientations.size(), 3u);
+}
+
+TEST(Retarget, TwistTurnsAJointFrameAboutItsBone)
+{
+    // A rig whose left hand frame is turned 30 degrees about the forearm; the
+    // map says so with "twist 30", and the pose comes back.
+    std::mt19937 rng(6);
+    SyntheticRig rig = SyntheticRig::bandai();
+    const model::Skeleton smpl;
+    const Eigen::Vector3d forearm = smpl.bone_offset(20).cast<double>().normalized();
+    rig.axes[20] = rig.axes[20] * Eigen::AngleAxisd(30.0 * std::numbers::pi / 180.0, forearm).toRotationMatrix();
+    const auto poses = relia::testing::random_poses(rig, 10, 0.6, rng);
+    std::string map(bandai_joint_map_text());
+    const std::string hand = "Hand_L       X  Y  Z";
+    map.replace(map.find(hand), hand.size(), hand + " twist 30");
+    expect_same_motion(poses, run(rig, poses, map).recording);
+    // Without the twist the hand is off by those 30 degrees.
+    const Retargeted plain = run(rig, poses, std::string(bandai_joint_map_text()));
+    EXPECT_NEAR(model::rotation_angle_between(plain.recording.frames[3].rotations[20], poses[3].rotations[20]) * 180 / std::numbers::pi,
+                30.0, 0.5);
 }
 
 TEST(Retarget, RecoversAKnownPoseWithRandomAxesAndChannelOrders)
