@@ -64,7 +64,10 @@ void add_train_commands(CLI::App& app)
             std::fflush(stdout);
         };
         const auto clips = load_clips(*data);
-        std::printf("training config %s on %zu recordings from %s\n", c->name.c_str(), clips.size(), data->c_str());
+        std::size_t weights = 0;
+        for (const model::TensorSpec& spec : model::weight_layout(*c)) weights += spec.size();
+        std::printf("training config %s (%zu weights) on %zu recordings from %s\n", c->name.c_str(), weights,
+                    clips.size(), data->c_str());
         auto result = train::train(clips, *o);
         if (!result) fail(result.error().message);
         std::printf("done: %d iterations in %.0f s, final loss %.4f, validation MPJPE %.2f cm\n",
