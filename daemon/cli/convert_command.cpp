@@ -155,7 +155,7 @@ void add_convert_commands(CLI::App& app)
         const auto start = std::chrono::steady_clock::now();
         auto bar = std::make_shared<ProgressBar>();
         o.progress = [bar](std::size_t done, std::size_t total) { bar->update(done, total); };
-        std::fprintf(stderr, "unpacking %s into %s (once; later runs reuse it)\n", o.archive.c_str(), o.cache.c_str());
+        std::fprintf(stderr, "archive %s, unpacked in %s (kept; later runs reuse it)\n", o.archive.c_str(), o.cache.c_str());
         auto summary = rp::build_bandai_dataset(o);
         if (!summary) fail(summary.error().message);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

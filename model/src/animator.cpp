@@ -93,7 +93,7 @@ Animator::Animator(const Weights& w) : config_(w.config), features_(static_cast<
     prediction_token_.setZero(d);
     regression_joint_tokens_.setZero(kJointCount * d);
     prediction_joint_tokens_.setZero(kJointCount * d);
-    hidden_scratch_.setZero(std::max(config_.ffn_width, d));
+    hidden_scratch_.setZero(d);
     tokens_.setZero(kJointCount, width);
     normed_.setZero(kJointCount, width);
     qkv_.setZero(kJointCount, 3 * width);
@@ -253,9 +253,8 @@ void Animator::run_transformer()
 
 void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
 {
-    const int d = static_cast<int>(config_.width);
     for (int j = 0; j < kJointCount; ++j) {
-        auto hidden = hidden_scratch_.head(d);
+        auto& hidden = hidden_scratch_;
         hidden.noalias() = decoder_hidden_[j] * normed_.row(j).transpose();
         hidden = (hidden + decoder_hidden_bias_.row(j).transpose()).cwiseMax(0.0f);
         decoded_.row(j).noalias() = (decoder_out_[j] * hidden).transpose();

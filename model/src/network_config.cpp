@@ -1,5 +1,7 @@
 #include "relia/model/network_config.hpp"
 
+#include <span>
+
 
 namespace relia::model {
 namespace {
@@ -36,13 +38,18 @@ std::size_t TensorSpec::size() const
     return n;
 }
 
-std::vector<SparseBlock> regression_blocks(const NetworkConfig& config)
+namespace {
+
+// One block per input group, each to d/4 outputs, laid out back to back;
+// `repeat` copies of the group list (one per tracker for the regression path).
+std::vector<SparseBlock> quarter_blocks(const NetworkConfig& config, std::span<const std::uint32_t> groups,
+                                        std::uint32_t repeat)
 {
     std::vector<SparseBlock> blocks;
     const std::uint32_t quarter = config.width / 4;
     std::uint32_t in = 0, out = 0;
-    for (std::uint32_t t = 0; t < config.trackers; ++t)
-        for (std::uint32_t g : kTrackerGroups) {
+    for (std::uint32_t r = 0; r < repeat; ++r)
+        for (std::uint32_t g : groups) {
             blocks.push_back({in, g, out, quarter});
             in += g;
             out += quarter;
@@ -50,17 +57,16 @@ std::vector<SparseBlock> regression_blocks(const NetworkConfig& config)
     return blocks;
 }
 
+}  // namespace
+
+std::vector<SparseBlock> regression_blocks(const NetworkConfig& config)
+{
+    return quarter_blocks(config, kTrackerGroups, config.trackers);
+}
+
 std::vector<SparseBlock> prediction_blocks(const NetworkConfig& config)
 {
-    std::vector<SparseBlock> blocks;
-    const std::uint32_t quarter = config.width / 4;
-    std::uint32_t in = 0, out = 0;
-    for (std::uint32_t g : kFeedbackGroups) {
-        blocks.push_back({in, g, out, quarter});
-        in += g;
-        out += quarter;
-    }
-    return blocks;
+    return quarter_blocks(config, kFeedbackGroups, 1);
 }
 
 std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
