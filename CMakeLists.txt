@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(relia VERSION 0.1.0 LANGUAGES CXX)
+project(relia VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,6 +33,7 @@ add_subdirectory(model)
 add_subdirectory(drivers)
 add_subdirectory(replay)
 add_subdirectory(daemon)
+add_subdirectory(systemd)
 
 include(CTest)
 if(BUILD_TESTING)

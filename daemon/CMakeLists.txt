@@ -1,10 +1,45 @@
-# relia: the command-line tool (convert, dataset, replay).
+# relia_daemon: configuration, the fixed-rate loop, the shared-memory
+# publisher, the notify protocol. reliad: the daemon. relia: the CLI tool.
+pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
+
+add_library(relia_daemon
+  src/config.cpp
+  src/log.cpp
+  src/notify.cpp
+  src/publisher.cpp
+  src/service.cpp
+  src/source_thread.cpp
+  src/tick_loop.cpp
+)
+target_include_directories(relia_daemon PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(relia_daemon PUBLIC relia_replay PRIVATE PkgConfig::TOMLPLUSPLUS Threads::Threads)
+set(RELIA_CONFIG_FILE "/etc/relia/reliad.toml" CACHE FILEPATH "where reliad reads its configuration by default")
+target_compile_definitions(relia_daemon PRIVATE RELIA_DEFAULT_CONFIG="${RELIA_CONFIG_FILE}")
+
+# The consumer client: a header-only C API with a pkg-config file.
+add_library(relia_client INTERFACE)
+target_include_directories(relia_client INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+configure_file(relia-client.pc.in relia-client.pc @ONLY)
+install(FILES include/relia/relia_client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/relia)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/relia-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+add_executable(reliad reliad/main.cpp)
+target_link_libraries(reliad PRIVATE relia_daemon CLI11::CLI11)
+install(TARGETS reliad RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES reliad.example.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/relia)
+
+# relia: the command-line tool (convert, dataset, replay, watch).
 add_executable(relia
   cli/main.cpp
   cli/convert_command.cpp
   cli/replay_command.cpp
+  cli/watch_command.cpp
 )
-target_link_libraries(relia PRIVATE relia_replay CLI11::CLI11)
+target_link_libraries(relia PRIVATE relia_replay relia_client CLI11::CLI11)
 if(TARGET relia_train)
   target_sources(relia PRIVATE cli/train_command.cpp)
   target_link_libraries(relia PRIVATE relia_train)

@@ -2,10 +2,11 @@
 
 int main(int argc, char** argv)
 {
-    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay)"};
+    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, watch)"};
     app.require_subcommand(1);
     relia::cli::add_convert_commands(app);
     relia::cli::add_replay_command(app);
+    relia::cli::add_watch_command(app);
 #ifdef RELIA_HAVE_TORCH
     relia::cli::add_train_commands(app);
 #endif

@@ -207,4 +207,11 @@ Recording resample(const Recording& recording, double frame_rate)
     return out;
 }
 
+std::filesystem::path default_recording_path()
+{
+    const std::filesystem::path installed = RELIA_INSTALLED_RECORDING;
+    if (std::filesystem::exists(installed)) return installed;
+    return RELIA_SOURCE_RECORDING;
+}
+
 }  // namespace relia::replay

@@ -58,6 +58,9 @@ Result<Recording> read_recording(const std::filesystem::path& path);
 // failed write never leaves a truncated recording behind.
 Status write_recording(const Recording& recording, const std::filesystem::path& path);
 
+// The bundled sample recording: installed, or else in this source tree.
+std::filesystem::path default_recording_path();
+
 // Resampled to `frame_rate`: slerp/lerp between neighbouring frames when
 // upsampling; when downsampling, a triangle low-pass filter as wide as the
 // rate ratio before sampling, so motion faster than the new Nyquist rate does

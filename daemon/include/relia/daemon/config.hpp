@@ -1,0 +1,80 @@
+// reliad's configuration: a TOML file (daemon/reliad.example.toml documents
+// every key). Unknown keys and bad values are errors naming the key and line.
+#pragma once
+
+#include "relia/model/result.hpp"
+#include "relia/model/skeleton.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace relia::daemon {
+
+enum class LogLevel : std::uint8_t { Error = 3, Warning = 4, Info = 6, Debug = 7 };  // syslog priorities
+
+struct OutputConfig {
+    std::string name = "relia";  // the segment is /dev/shm/<name>
+    std::uint32_t mode = 0640;
+    std::string group;  // empty: the daemon's own group
+    std::uint32_t slots = 64;
+};
+
+struct RealtimeConfig {
+    bool enabled = true;  // SCHED_FIFO on the loop thread; a warning when not permitted
+    int priority = 20;
+    bool lock_memory = true;  // mlockall
+};
+
+// A tracker source instance, e.g. [sources.replay].
+struct SourceConfig {
+    std::string name;    // the table name, referred to by roles
+    std::string driver;  // "replay" (hardware drivers come with issue 6)
+    // driver = "replay":
+    std::filesystem::path file;
+    bool loop = true;
+    std::string loss = "none";  // replay::parse_loss_spec syntax
+    std::uint64_t seed = 1;
+};
+
+// Which source and sensor feed a tracker role, and the device-to-joint offset
+// (a controller's origin is not the wrist): joint = device * offset.
+struct RoleBinding {
+    int source = -1;  // index into DaemonConfig::sources
+    model::TrackerRole sensor = model::TrackerRole::Head;
+    model::RigidPose offset;
+};
+
+struct DaemonConfig {
+    std::string origin;  // the file it came from, for messages; "built-in defaults" otherwise
+    LogLevel log_level = LogLevel::Info;
+    double frame_rate = 60.0;
+    float height = model::Skeleton::kMeanShapeHeight;  // metres
+    std::filesystem::path model;                       // empty: the shipped default
+    float max_tracker_distance = 10.0f;  // metres from the origin; farther is a bad sample
+    OutputConfig output;
+    RealtimeConfig realtime;
+    std::vector<SourceConfig> sources;
+    std::array<std::optional<RoleBinding>, model::kTrackerRoleCount> roles;
+
+    // Bit r set when role r is fed by some source.
+    std::uint32_t configured_mask() const;
+};
+
+// The configuration used when the default file does not exist: the bundled
+// recording replayed in a loop, feeding head and both hands.
+DaemonConfig default_config();
+
+model::Result<DaemonConfig> parse_config(std::string_view text, const std::string& file_name);
+model::Result<DaemonConfig> load_config(const std::filesystem::path& file);
+
+// Where reliad looks without --config.
+std::filesystem::path default_config_path();
+
+std::string_view log_level_name(LogLevel level);
+
+}  // namespace relia::daemon

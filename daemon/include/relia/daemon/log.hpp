@@ -1,0 +1,20 @@
+// Logging to stderr with the "<N>" priority prefixes journald understands
+// (sd-daemon(3)), one write() per line. Not for the real-time loop: it
+// formats strings; the loop counts events and the supervisor logs them.
+#pragma once
+
+#include "relia/daemon/config.hpp"
+
+#include <string_view>
+
+namespace relia::daemon {
+
+void set_log_level(LogLevel level);
+void log(LogLevel level, std::string_view message);
+
+inline void log_error(std::string_view message) { log(LogLevel::Error, message); }
+inline void log_warning(std::string_view message) { log(LogLevel::Warning, message); }
+inline void log_info(std::string_view message) { log(LogLevel::Info, message); }
+inline void log_debug(std::string_view message) { log(LogLevel::Debug, message); }
+
+}  // namespace relia::daemon

@@ -1,0 +1,52 @@
+// The shared-memory output: one writer, any number of read-only readers.
+// The layout is relia/relia_client.h, which consumers include as well.
+#pragma once
+
+#include "relia/daemon/config.hpp"
+#include "relia/model/result.hpp"
+#include "relia/relia_client.h"
+
+#include <cstdint>
+#include <string>
+
+namespace relia::daemon {
+
+class Publisher {
+public:
+    // Creates /dev/shm/<name> with exactly `output.mode` and `output.group`,
+    // holding a lock on it for as long as the publisher lives (readers see a
+    // dead daemon by the lock). A segment left by a crashed daemon is
+    // replaced; one that a live daemon holds is an error.
+    static model::Result<Publisher> create(const OutputConfig& output, double frame_rate,
+                                           std::uint32_t configured_mask);
+
+    Publisher(Publisher&& other) noexcept;
+    Publisher& operator=(Publisher&&) = delete;
+    Publisher(const Publisher&) = delete;
+    ~Publisher();  // removes the segment: readers see the daemon gone
+
+    // Numbers, checksums and writes the frame into the next slot under its
+    // sequence lock; updates the newest-frame index and the heartbeat.
+    // Allocates nothing, never waits.
+    void publish(relia_frame& frame);
+    void heartbeat(std::int64_t now_ns);
+    void add_overrun();
+    void set_configured_mask(std::uint32_t mask);
+
+    const std::string& path() const { return path_; }
+    std::uint64_t epoch() const { return header_->epoch; }
+    std::uint64_t frames_published() const { return next_frame_ - 1; }
+
+private:
+    Publisher(int fd, void* map, std::size_t size, std::string path);
+    relia_slot& slot(std::uint64_t frame_number);
+
+    int fd_ = -1;
+    void* map_ = nullptr;
+    std::size_t size_ = 0;
+    std::string path_;  // "/name" as shm_open takes it
+    relia_header* header_ = nullptr;
+    std::uint64_t next_frame_ = 1;
+};
+
+}  // namespace relia::daemon

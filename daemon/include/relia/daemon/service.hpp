@@ -1,0 +1,54 @@
+// reliad's parts put together: the output, the sources on their threads and
+// the loop on its own, built from a configuration and rebuilt on reload
+// without dropping the output.
+#pragma once
+
+#include "relia/daemon/config.hpp"
+#include "relia/daemon/publisher.hpp"
+#include "relia/daemon/source_thread.hpp"
+#include "relia/daemon/tick_loop.hpp"
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace relia::daemon {
+
+class Service {
+public:
+    // Loads the model, opens the sources, creates the output and starts
+    // ticking. Errors name the file or key at fault.
+    static model::Result<std::unique_ptr<Service>> start(const DaemonConfig& config);
+    Service(const DaemonConfig& config, Publisher publisher);  // idle until start() launches it
+    ~Service();  // stops the loop and the sources, removes the output
+    Service(const Service&) = delete;
+    Service& operator=(const Service&) = delete;
+
+    // Builds everything the new configuration needs first, and only then
+    // swaps it in: on error the old configuration keeps running. The output
+    // (its name, epoch and frame numbers) stays; output changes need a restart.
+    model::Status reload(const DaemonConfig& config);
+
+    const LoopStats& stats() const { return stats_; }
+    const Publisher& publisher() const { return publisher_; }
+    const DaemonConfig& config() const { return config_; }
+    // For people and the systemd STATUS line: rate, output, each tracker, sources.
+    std::string status_line() const;
+
+private:
+    struct Pipeline;
+
+    model::Result<std::unique_ptr<Pipeline>> prepare(const DaemonConfig& config);
+    void launch(Pipeline& pipeline, const RealtimeConfig& realtime);
+    void halt();
+
+    DaemonConfig config_;
+    Publisher publisher_;
+    TrackerInputs inputs_;
+    LoopStats stats_;
+    std::unique_ptr<Pipeline> pipeline_;
+};
+
+}  // namespace relia::daemon

@@ -1,0 +1,52 @@
+// A tracker source polled on its own thread, handing each sample to the loop
+// through the latest-value slot of every role it feeds.
+#pragma once
+
+#include "relia/daemon/config.hpp"
+#include "relia/daemon/tick_loop.hpp"
+#include "relia/drivers/tracker_source.hpp"
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace relia::daemon {
+
+// Sensor `sensor` of the source feeds tracker role `role`.
+struct Route {
+    model::TrackerRole sensor;
+    int role;
+};
+
+class SourceThread {
+public:
+    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes, TrackerInputs& inputs);
+    ~SourceThread();  // stops and joins
+    SourceThread(const SourceThread&) = delete;
+    SourceThread& operator=(const SourceThread&) = delete;
+
+    void start();
+    drivers::DeviceStatus status() const;
+    std::string_view name() const { return source_->name(); }
+    // CLOCK_MONOTONIC stamp of the first sample; 0 before it.
+    std::int64_t first_sample_ns() const { return first_sample_ns_.load(std::memory_order_acquire); }
+
+private:
+    void run(std::stop_token stop);
+
+    std::unique_ptr<drivers::TrackerSource> source_;
+    std::vector<Route> routes_;
+    TrackerInputs& inputs_;
+    std::atomic<std::int64_t> first_sample_ns_{0};
+    mutable std::mutex status_mutex_;
+    drivers::DeviceStatus status_;
+    std::jthread thread_;
+};
+
+// The source a [sources.NAME] table describes; `with_pelvis` when some role
+// reads its pelvis sensor.
+model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(const SourceConfig& config, bool with_pelvis);
+
+}  // namespace relia::daemon

@@ -1,0 +1,74 @@
+// The fixed-rate loop: each tick takes the newest sample of every tracker,
+// rejects bad ones, runs the animator and publishes the body. It never
+// allocates, never blocks on a driver or a consumer, and never publishes NaN.
+#pragma once
+
+#include "relia/daemon/config.hpp"
+#include "relia/daemon/latest_value.hpp"
+#include "relia/daemon/publisher.hpp"
+#include "relia/model/animator.hpp"
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+namespace relia::daemon {
+
+// What a driver thread hands to the loop for one tracker role.
+struct TrackerReading {
+    model::RigidPose pose;     // device pose, world frame
+    std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when measured
+    bool valid = false;        // the driver's own verdict
+};
+
+using TrackerInputs = std::array<LatestValue<TrackerReading>, model::kTrackerRoleCount>;
+
+// Counters the loop updates and the supervisor reads.
+struct LoopStats {
+    std::atomic<std::uint64_t> ticks{0};
+    std::atomic<std::uint64_t> overruns{0};
+    std::atomic<std::uint64_t> held_frames{0};  // the model's output was not finite
+    std::array<std::atomic<std::uint64_t>, model::kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
+    std::atomic<std::uint32_t> last_mask{0};
+};
+
+// A tracker sample the model may use: finite, within `max_distance` of the
+// origin, with a unit quaternion (normalised here when nearly unit).
+bool plausible(model::RigidPose& pose, float max_distance);
+
+class TickLoop {
+public:
+    // `stats` outlives the loop, so counts carry over a configuration reload.
+    TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
+             LoopStats& stats);
+
+    // One tick scheduled at `tick_time_ns`.
+    void tick(std::int64_t tick_time_ns);
+    // Ticks on absolute CLOCK_MONOTONIC deadlines, the first at
+    // `first_tick_ns`, until `stop` is set. A tick that wakes a period or more
+    // late is counted as an overrun and the deadlines are re-based on now.
+    void run(std::int64_t first_tick_ns, const std::atomic<bool>& stop);
+
+    std::int64_t period_ns() const { return period_ns_; }
+
+private:
+    bool take_input(int role, std::int64_t& oldest_sample_ns);
+    void fill_body(const model::BodyPose& body);
+
+    model::Animator animator_;
+    Publisher& publisher_;
+    TrackerInputs& inputs_;
+    std::array<model::RigidPose, model::kTrackerRoleCount> offsets_{};
+    std::uint32_t configured_mask_;
+    float max_distance_;
+    float scale_;  // user height / the model's mean-shape height
+    double period_;
+    std::int64_t period_ns_;
+
+    model::TrackerInput input_;
+    relia_frame frame_{};
+    bool have_body_ = false;  // frame_ holds a good body to fall back on
+    LoopStats& stats_;
+};
+
+}  // namespace relia::daemon

@@ -1,0 +1,273 @@
+/* Relia shared-memory output: the layout reliad publishes and a header-only
+ * reader for consumers, usable from C (C99 and later) and C++ with GCC or
+ * Clang. No library to link: `pkg-config --cflags relia-client`.
+ *
+ *   relia_client client;
+ *   relia_open(&client, NULL);            // "relia": /dev/shm/relia
+ *   relia_frame frame;
+ *   if (relia_read_latest(&client, &frame) == RELIA_OK) { ... }
+ *   relia_close(&client);
+ *
+ * One writer (reliad), any number of read-only readers. The segment is a
+ * header followed by a ring of frame slots, each guarded by its own sequence
+ * lock: readers never block the writer and never return a torn frame. The
+ * reader re-attaches by itself when the daemon restarts (the epoch changes)
+ * and reports RELIA_DEAD within a tick of the daemon dying (it holds a lock
+ * on the segment while it lives) or hanging (the heartbeat goes stale).
+ *
+ * Conventions: right-handed, +y up, metres, floor at y = 0; quaternions are
+ * (x, y, z, w); times are CLOCK_MONOTONIC nanoseconds. */
+#ifndef RELIA_CLIENT_H
+#define RELIA_CLIENT_H
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdint.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
+#define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
+#define RELIA_ABI_MINOR 0                 /* bumped when fields are appended */
+#define RELIA_JOINT_COUNT 22
+#define RELIA_TRACKER_COUNT 4             /* head, left hand, right hand, pelvis */
+#define RELIA_DEFAULT_NAME "relia"
+#define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
+
+/* relia_frame.flags */
+#define RELIA_FRAME_PREDICTED 1u /* no tracker was valid: the model's prediction path alone */
+#define RELIA_FRAME_HELD 2u      /* the model's output was unusable; the previous body is repeated */
+
+/* Return values. */
+#define RELIA_OK 0
+#define RELIA_NO_FRAME 1     /* attached and alive, but no frame (yet, or none that old) */
+#define RELIA_NOT_FOUND 2    /* no daemon is publishing under this name (yet); retry later */
+#define RELIA_DEAD 3         /* the publisher died or hung; the next call looks for a new one */
+#define RELIA_PERMISSION 4   /* the segment exists but this user may not read it (group relia) */
+#define RELIA_INCOMPATIBLE 5 /* another ABI major version, or sizes this header does not know */
+
+typedef struct relia_pose {
+    float position[3];    /* metres, world */
+    float orientation[4]; /* unit quaternion x, y, z, w */
+} relia_pose;
+
+typedef struct relia_frame {
+    uint32_t checksum;        /* FNV-1a of the bytes after this field: relia_frame_checksum() */
+    uint32_t flags;           /* RELIA_FRAME_* */
+    uint64_t frame_number;    /* 1, 2, ... within an epoch; consecutive unless ticks overran */
+    int64_t sample_time_ns;   /* oldest valid tracker sample used; tick_time_ns when none */
+    int64_t tick_time_ns;     /* the tick's scheduled time (the loop's fixed-rate grid) */
+    int64_t publish_time_ns;  /* when the frame was written */
+    uint32_t validity_mask;   /* bit r: tracker of role r was valid (head, left, right, pelvis) */
+    float confidence;         /* valid trackers / configured trackers, 0..1 */
+    relia_pose trackers[RELIA_TRACKER_COUNT];          /* what the model saw (offsets applied); zero when invalid */
+    float local_rotations[RELIA_JOINT_COUNT][4];       /* SMPL-22, relative to the parent; joint 0 global */
+    float positions[RELIA_JOINT_COUNT][3];             /* world joint positions */
+    float root_translation[3];                         /* world position of the pelvis joint */
+    uint32_t reserved;
+} relia_frame;
+
+typedef struct relia_slot {
+    uint64_t sequence; /* odd while being written */
+    relia_frame frame;
+} __attribute__((aligned(64))) relia_slot;
+
+typedef struct relia_header {
+    uint64_t magic;                 /* RELIA_MAGIC, stored last when the segment is ready */
+    uint16_t abi_major, abi_minor;
+    uint32_t header_size;           /* offset of the first slot */
+    uint32_t frame_size;            /* sizeof(relia_frame) of the publisher */
+    uint32_t slot_size;
+    uint32_t slot_count;
+    uint32_t joint_count;
+    uint32_t tracker_count;
+    float frame_rate;               /* Hz */
+    uint32_t coordinate_convention; /* RELIA_COORDINATES_* */
+    int32_t clock_id;               /* CLOCK_MONOTONIC */
+    int32_t publisher_pid;
+    uint32_t configured_mask;       /* trackers the configuration feeds */
+    uint64_t epoch;                 /* random, new on every daemon start */
+    /* Updated every tick, atomically: */
+    int64_t heartbeat_ns;           /* CLOCK_MONOTONIC of the last tick, even with every tracker lost */
+    uint64_t latest_frame;          /* frame_number of the newest complete frame; 0 before the first */
+    uint64_t overruns;              /* ticks that missed their deadline by a period or more */
+} __attribute__((aligned(64))) relia_header;
+
+typedef struct relia_client {
+    char name[64];
+    int fd;                      /* -1 while detached */
+    const relia_header* header;
+    size_t size;
+    uint64_t epoch;              /* of the attached publisher */
+    uint64_t attaches;           /* how many times it attached: > 1 after a daemon restart */
+    int64_t stale_after_ns;      /* heartbeat age that counts as hung */
+} relia_client;
+
+/* FNV-1a over the frame after its checksum field. */
+static inline uint32_t relia_frame_checksum(const relia_frame* frame)
+{
+    const unsigned char* p = (const unsigned char*)frame + sizeof(frame->checksum);
+    const unsigned char* end = (const unsigned char*)frame + sizeof(*frame);
+    uint32_t hash = 2166136261u;
+    for (; p != end; ++p) hash = (hash ^ *p) * 16777619u;
+    return hash;
+}
+
+static inline int64_t relia_now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static inline void relia_detach_(relia_client* c)
+{
+    if (c->header) munmap((void*)c->header, c->size);
+    if (c->fd >= 0) close(c->fd);
+    c->header = NULL;
+    c->fd = -1;
+    c->size = 0;
+}
+
+/* The daemon holds a write lock on the segment for as long as it runs. */
+static inline int relia_publisher_alive_(int fd)
+{
+    struct flock lock;
+    memset(&lock, 0, sizeof lock);
+    lock.l_type = F_WRLCK;
+    lock.l_whence = SEEK_SET;
+    if (fcntl(fd, F_GETLK, &lock) != 0) return 0; /* sees the daemon's OFD lock too */
+    return lock.l_type != F_UNLCK;
+}
+
+static inline int relia_attach_(relia_client* c)
+{
+    char path[80] = "/";
+    strncat(path, c->name, sizeof path - 2);
+    int fd = shm_open(path, O_RDONLY, 0);
+    if (fd < 0) return errno == EACCES ? RELIA_PERMISSION : RELIA_NOT_FOUND;
+    struct stat st;
+    if (fstat(fd, &st) != 0 || (size_t)st.st_size < sizeof(relia_header)) {
+        close(fd);
+        return RELIA_NOT_FOUND; /* being created */
+    }
+    void* map = mmap(NULL, (size_t)st.st_size, PROT_READ, MAP_SHARED, fd, 0);
+    if (map == MAP_FAILED) {
+        close(fd);
+        return RELIA_NOT_FOUND;
+    }
+    const relia_header* h = (const relia_header*)map;
+    int result = RELIA_OK;
+    if (__atomic_load_n(&h->magic, __ATOMIC_ACQUIRE) != RELIA_MAGIC) {
+        result = RELIA_NOT_FOUND; /* not initialised yet */
+    } else if (h->abi_major != RELIA_ABI_MAJOR || h->frame_size < sizeof(relia_frame) ||
+               h->slot_size < sizeof(relia_slot) || h->slot_count == 0 ||
+               h->joint_count != RELIA_JOINT_COUNT || h->tracker_count != RELIA_TRACKER_COUNT ||
+               (uint64_t)h->header_size + (uint64_t)h->slot_size * h->slot_count > (uint64_t)st.st_size) {
+        result = RELIA_INCOMPATIBLE;
+    } else if (!relia_publisher_alive_(fd)) {
+        result = RELIA_DEAD; /* left behind by a crashed daemon */
+    }
+    if (result != RELIA_OK) {
+        munmap(map, (size_t)st.st_size);
+        close(fd);
+        return result;
+    }
+    c->fd = fd;
+    c->header = h;
+    c->size = (size_t)st.st_size;
+    c->epoch = h->epoch;
+    c->attaches += 1;
+    /* Hung: no tick for six periods, and never less than 50 ms. */
+    int64_t period = (int64_t)(1e9 / (h->frame_rate > 0 ? h->frame_rate : 60.0f));
+    c->stale_after_ns = 6 * period > 50000000 ? 6 * period : 50000000;
+    return RELIA_OK;
+}
+
+/* Attached to a live publisher? Attaches (again) when needed. */
+static inline int relia_check(relia_client* c)
+{
+    if (!c->header) return relia_attach_(c);
+    int64_t heartbeat = __atomic_load_n(&c->header->heartbeat_ns, __ATOMIC_ACQUIRE);
+    if (!relia_publisher_alive_(c->fd) || relia_now_ns() - heartbeat > c->stale_after_ns) {
+        relia_detach_(c);
+        return RELIA_DEAD;
+    }
+    return RELIA_OK;
+}
+
+/* `name` NULL means RELIA_DEFAULT_NAME. The client is usable whatever this
+ * returns (the result of the first attach); release it with relia_close(). */
+static inline int relia_open(relia_client* c, const char* name)
+{
+    memset(c, 0, sizeof *c);
+    c->fd = -1;
+    strncpy(c->name, name ? name : RELIA_DEFAULT_NAME, sizeof c->name - 1);
+    return relia_attach_(c);
+}
+
+static inline void relia_close(relia_client* c) { relia_detach_(c); }
+
+static inline const relia_slot* relia_slot_(const relia_client* c, uint64_t frame_number)
+{
+    const char* base = (const char*)c->header + c->header->header_size;
+    return (const relia_slot*)(base + (frame_number % c->header->slot_count) * c->header->slot_size);
+}
+
+/* Copies the slot's frame if it holds `frame_number` and was not being
+ * written meanwhile. 1 on success. */
+static inline int relia_copy_slot_(const relia_slot* slot, uint64_t frame_number, relia_frame* out)
+{
+    uint64_t before = __atomic_load_n(&slot->sequence, __ATOMIC_ACQUIRE);
+    if (before & 1u) return 0;
+    memcpy(out, (const void*)&slot->frame, sizeof *out);
+    __atomic_thread_fence(__ATOMIC_ACQUIRE);
+    uint64_t after = __atomic_load_n(&slot->sequence, __ATOMIC_RELAXED);
+    return before == after && out->frame_number == frame_number;
+}
+
+/* The newest complete frame. */
+static inline int relia_read_latest(relia_client* c, relia_frame* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    for (;;) {
+        uint64_t latest = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE);
+        if (latest == 0) return RELIA_NO_FRAME;
+        if (relia_copy_slot_(relia_slot_(c, latest), latest, out)) return RELIA_OK;
+        /* The writer lapped us while copying: take the newer frame. */
+    }
+}
+
+/* The newest frame whose sample_time_ns is at or before `sample_time_ns`,
+ * among the frames still in the ring (slot_count of them). */
+static inline int relia_read_at_or_before(relia_client* c, int64_t sample_time_ns, relia_frame* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        uint64_t latest = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE);
+        uint64_t span = c->header->slot_count - 1u; /* the slot after the newest may be mid-write */
+        uint64_t oldest = latest > span ? latest - span + 1u : 1u;
+        uint64_t n = latest;
+        for (; n >= oldest && n > 0; --n) {
+            if (!relia_copy_slot_(relia_slot_(c, n), n, out)) break; /* lapped: rescan from the new newest */
+            if (out->sample_time_ns <= sample_time_ns) return RELIA_OK;
+        }
+        if (n < oldest || n == 0) return RELIA_NO_FRAME;
+    }
+    return RELIA_NO_FRAME;
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* RELIA_CLIENT_H */

@@ -1,0 +1,138 @@
+// reliad: the tracking daemon. Reads the configuration, publishes the body
+// over shared memory at a fixed rate, speaks the systemd notify protocol;
+// SIGTERM/SIGINT stop it, SIGHUP reloads the configuration.
+#include "relia/daemon/log.hpp"
+#include "relia/daemon/notify.hpp"
+#include "relia/daemon/service.hpp"
+#include "relia/model/weights.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <sys/mman.h>
+#include <unistd.h>
+
+namespace {
+
+using namespace relia::daemon;
+using namespace std::chrono_literals;
+
+struct Options {
+    std::string config_file;
+    bool check = false;
+};
+
+relia::model::Result<DaemonConfig> read_configuration(const Options& options)
+{
+    if (!options.config_file.empty()) return load_config(options.config_file);
+    const std::filesystem::path file = default_config_path();
+    if (std::filesystem::exists(file)) return load_config(file);
+    DaemonConfig config = default_config();
+    config.origin = "built-in defaults (no " + file.string() + ")";
+    return config;
+}
+
+void lock_memory(const DaemonConfig& config)
+{
+    if (!config.realtime.enabled || !config.realtime.lock_memory) return;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        log_warning(std::string("realtime: cannot lock memory (") + std::strerror(errno) +
+                    "); pages may be swapped out. Allow it with LimitMEMLOCK= or set [realtime] lock_memory = false");
+}
+
+int run(const Options& options)
+{
+    // Signals are taken by this thread alone, with sigtimedwait; every
+    // thread started from here on inherits the block.
+    sigset_t signals;
+    sigemptyset(&signals);
+    for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals, s);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+    const Notifier notifier = Notifier::from_environment();
+    relia::model::Result<DaemonConfig> config = read_configuration(options);
+    if (!config) {
+        log_error("configuration: " + config.error().message);
+        notifier.send("STATUS=bad configuration: " + config.error().message);
+        return 1;
+    }
+    if (options.check) {
+        std::printf("%s: configuration is valid\n", config->origin.c_str());
+        return 0;
+    }
+    set_log_level(config->log_level);
+    log_info("configuration: " + config->origin);
+    lock_memory(*config);
+
+    relia::model::Result<std::unique_ptr<Service>> service = Service::start(*config);
+    if (!service) {
+        log_error(service.error().message);
+        notifier.send("STATUS=failed to start: " + service.error().message);
+        return 1;
+    }
+    const Publisher& publisher = (*service)->publisher();
+    char epoch[32];
+    std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
+    log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
+             (config->model.empty() ? relia::model::default_weights_path() : config->model).string());
+    notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + (*service)->status_line());
+
+    // Supervision: the watchdog is fed only while the loop is ticking.
+    const auto watchdog = notifier.watchdog_interval();
+    const std::chrono::nanoseconds wake = watchdog ? std::min<std::chrono::nanoseconds>(*watchdog / 2, 1s) : 1s;
+    const timespec timeout{static_cast<time_t>(wake.count() / 1'000'000'000), static_cast<long>(wake.count() % 1'000'000'000)};
+    std::uint64_t ticks_seen = 0, overruns_logged = 0;
+    int wakes_since_status = 0;
+    for (;;) {
+        const int signal = sigtimedwait(&signals, nullptr, &timeout);
+        if (signal == SIGTERM || signal == SIGINT) {
+            log_info(std::string("stopping on ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT"));
+            notifier.send("STOPPING=1");
+            break;
+        }
+        if (signal == SIGHUP) {
+            notifier.send("RELOADING=1");
+            relia::model::Result<DaemonConfig> next = read_configuration(options);
+            relia::model::Status reloaded = next ? (*service)->reload(*next) : relia::model::Status(next.error());
+            if (reloaded)
+                log_info("reloaded the configuration: " + next->origin);
+            else
+                log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
+            notifier.send("READY=1\nSTATUS=" + (*service)->status_line());
+        }
+        const LoopStats& stats = (*service)->stats();
+        const std::uint64_t ticks = stats.ticks.load(std::memory_order_acquire);
+        if (ticks != ticks_seen) notifier.send("WATCHDOG=1");
+        ticks_seen = ticks;
+        const std::uint64_t overruns = stats.overruns.load();
+        if (overruns != overruns_logged) {
+            log_warning(std::to_string(overruns - overruns_logged) + " ticks overran their period (" +
+                        std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
+            overruns_logged = overruns;
+        }
+        if (++wakes_since_status * wake >= 5s || signal == SIGHUP) {
+            notifier.send("STATUS=" + (*service)->status_line());
+            log_debug((*service)->status_line());
+            wakes_since_status = 0;
+        }
+    }
+    service->reset();
+    log_info("stopped");
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"reliad: full-body tracking daemon. Publishes a 22-joint SMPL body over shared memory."};
+    Options options;
+    app.add_option("-c,--config", options.config_file,
+                   "configuration file (default " + default_config_path().string() +
+                       "; built-in defaults when that does not exist)");
+    app.add_flag("--check", options.check, "check the configuration and exit");
+    CLI11_PARSE(app, argc, argv);
+    return run(options);
+}

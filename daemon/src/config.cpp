@@ -1,0 +1,380 @@
+#include "relia/daemon/config.hpp"
+
+#include "relia/model/file_io.hpp"
+#include "relia/model/rotations.hpp"
+#include "relia/replay/loss.hpp"
+#include "relia/replay/recording.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <initializer_list>
+#include <numbers>
+#include <sstream>
+
+namespace relia::daemon {
+namespace {
+
+using model::Error;
+using model::Result;
+using model::Status;
+
+// Reads one table: every lookup records the key as known, so that finish()
+// can reject the keys nobody asked for.
+class TableReader {
+public:
+    TableReader(const toml::table& table, std::string file, std::string path)
+        : table_(table), file_(std::move(file)), path_(std::move(path))
+    {
+    }
+
+    Error error_at(const toml::source_region& where, const std::string& key, const std::string& what) const
+    {
+        return Error{file_ + ":" + std::to_string(where.begin.line) + ": '" + qualified(key) + "' " + what};
+    }
+    std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+    const toml::node* find(const std::string& key)
+    {
+        known_.push_back(key);
+        return table_.get(key);
+    }
+
+    template <class T>
+    Status number(const std::string& key, T& out, double low, double high, const char* unit = "")
+    {
+        const toml::node* node = find(key);
+        if (!node) return model::Ok{};
+        const std::optional<double> value = node->is_number() ? node->value<double>() : std::nullopt;
+        if (!value || !std::isfinite(*value) || *value < low || *value > high)
+            return error_at(node->source(), key,
+                            "must be a number from " + format(low) + " to " + format(high) + unit + " (got " +
+                                describe(*node) + ")");
+        if constexpr (std::is_integral_v<T>) {
+            if (!node->is_integer())
+                return error_at(node->source(), key, "must be a whole number (got " + describe(*node) + ")");
+        }
+        out = static_cast<T>(*value);
+        return model::Ok{};
+    }
+
+    Status boolean(const std::string& key, bool& out)
+    {
+        const toml::node* node = find(key);
+        if (!node) return model::Ok{};
+        if (!node->is_boolean()) return error_at(node->source(), key, "must be true or false (got " + describe(*node) + ")");
+        out = *node->value<bool>();
+        return model::Ok{};
+    }
+
+    Status string(const std::string& key, std::string& out)
+    {
+        const toml::node* node = find(key);
+        if (!node) return model::Ok{};
+        if (!node->is_string()) return error_at(node->source(), key, "must be a string (got " + describe(*node) + ")");
+        out = *node->value<std::string>();
+        return model::Ok{};
+    }
+
+    // One of `choices`; its index.
+    Status choice(const std::string& key, std::initializer_list<std::string_view> choices, int& out)
+    {
+        std::string text;
+        if (Status s = string(key, text); !s) return s;
+        if (!table_.get(key)) return model::Ok{};
+        int index = 0;
+        std::string listed;
+        for (std::string_view c : choices) {
+            if (c == text) {
+                out = index;
+                return model::Ok{};
+            }
+            listed += (index++ ? ", " : "") + std::string(c);
+        }
+        return error_at(table_.get(key)->source(), key, "must be one of " + listed + " (got \"" + text + "\")");
+    }
+
+    // A 3-vector of numbers.
+    Status vector3(const std::string& key, Eigen::Vector3f& out, double limit)
+    {
+        const toml::node* node = find(key);
+        if (!node) return model::Ok{};
+        const toml::array* array = node->as_array();
+        bool good = array && array->size() == 3;
+        for (std::size_t i = 0; good && i < 3; ++i) {
+            const std::optional<double> v = (*array)[i].is_number() ? (*array)[i].value<double>() : std::nullopt;
+            good = v && std::isfinite(*v) && std::abs(*v) <= limit;
+            if (good) out[static_cast<int>(i)] = static_cast<float>(*v);
+        }
+        if (!good)
+            return error_at(node->source(), key,
+                            "must be three numbers within +-" + format(limit) + " (got " + describe(*node) + ")");
+        return model::Ok{};
+    }
+
+    const toml::table* subtable(const std::string& key, Status& status)
+    {
+        const toml::node* node = find(key);
+        if (!node) return nullptr;
+        if (!node->is_table()) status = error_at(node->source(), key, "must be a table ([" + qualified(key) + "])");
+        return node->as_table();
+    }
+
+    // Every key not asked for is an error.
+    Status finish() const
+    {
+        for (auto&& [key, node] : table_) {
+            const std::string name(key.str());
+            bool known = false;
+            for (const std::string& k : known_) known = known || k == name;
+            if (!known) {
+                std::string listed;
+                for (const std::string& k : known_) listed += (listed.empty() ? "" : ", ") + k;
+                return Error{file_ + ":" + std::to_string(key.source().begin.line) + ": unknown key '" +
+                             qualified(name) + "'" + (listed.empty() ? "" : " (known here: " + listed + ")")};
+            }
+        }
+        return model::Ok{};
+    }
+
+    const std::string& file() const { return file_; }
+    const std::string& path() const { return path_; }
+    const toml::table& table() const { return table_; }
+
+private:
+    static std::string format(double v)
+    {
+        std::string s = std::to_string(v);
+        s.erase(s.find_last_not_of('0') + 1);
+        if (!s.empty() && s.back() == '.') s.pop_back();
+        return s;
+    }
+    static std::string describe(const toml::node& node)
+    {
+        std::ostringstream out;
+        node.visit([&](auto&& n) { out << n; });
+        return out.str();
+    }
+
+    const toml::table& table_;
+    std::string file_, path_;
+    std::vector<std::string> known_;
+};
+
+Result<int> role_named(std::string_view name)
+{
+    for (int r = 0; r < model::kTrackerRoleCount; ++r)
+        if (model::kTrackerRoleNames[r] == name) return r;
+    return Error{};
+}
+
+std::string role_list()
+{
+    std::string out;
+    for (std::string_view n : model::kTrackerRoleNames) out += (out.empty() ? "" : ", ") + std::string(n);
+    return out;
+}
+
+Status read_output(TableReader& reader, OutputConfig& output)
+{
+    if (Status s = reader.string("name", output.name); !s) return s;
+    const bool name_ok = !output.name.empty() && output.name.size() < 60 &&
+                         output.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") ==
+                             std::string::npos;
+    if (!name_ok)
+        return reader.error_at(reader.table().get("name")->source(), "name",
+                               "must be 1-59 letters, digits, '-', '_' or '.' (got \"" + output.name + "\")");
+    std::string mode;
+    if (Status s = reader.string("mode", mode); !s) return s;
+    if (!mode.empty()) {
+        char* end = nullptr;
+        const unsigned long value = std::strtoul(mode.c_str(), &end, 8);
+        const auto& where = reader.table().get("mode")->source();
+        if (*end != '\0' || value > 0777)
+            return reader.error_at(where, "mode", "must be an octal mode such as \"0640\" (got \"" + mode + "\")");
+        if (value & 0002)
+            return reader.error_at(where, "mode", "must not be world-writable (got \"" + mode + "\")");
+        if (!(value & 0200))
+            return reader.error_at(where, "mode", "must let the daemon write (owner w) (got \"" + mode + "\")");
+        output.mode = static_cast<std::uint32_t>(value);
+    }
+    if (Status s = reader.string("group", output.group); !s) return s;
+    if (Status s = reader.number("slots", output.slots, 4, 4096); !s) return s;
+    return reader.finish();
+}
+
+Status read_realtime(TableReader& reader, RealtimeConfig& realtime)
+{
+    if (Status s = reader.boolean("enabled", realtime.enabled); !s) return s;
+    if (Status s = reader.number("priority", realtime.priority, 1, 99); !s) return s;
+    if (Status s = reader.boolean("lock_memory", realtime.lock_memory); !s) return s;
+    return reader.finish();
+}
+
+Status read_source(TableReader& reader, SourceConfig& source)
+{
+    int driver = -1;
+    if (Status s = reader.choice("driver", {"replay"}, driver); !s) return s;
+    if (driver < 0)
+        return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: replay)"};
+    source.driver = "replay";
+    std::string file;
+    if (Status s = reader.string("file", file); !s) return s;
+    source.file = file.empty() ? replay::default_recording_path() : std::filesystem::path(file);
+    if (Status s = reader.boolean("loop", source.loop); !s) return s;
+    if (Status s = reader.string("loss", source.loss); !s) return s;
+    if (const auto spec = replay::parse_loss_spec(source.loss); !spec)
+        return reader.error_at(reader.table().get("loss")->source(), "loss", spec.error().message);
+    if (Status s = reader.number("seed", source.seed, 0, 9.0e15); !s) return s;
+    return reader.finish();
+}
+
+Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, int role, RoleBinding& binding)
+{
+    std::string source;
+    if (Status s = reader.string("source", source); !s) return s;
+    for (std::size_t i = 0; i < sources.size(); ++i)
+        if (sources[i].name == source) binding.source = static_cast<int>(i);
+    if (binding.source < 0) {
+        std::string listed;
+        for (const SourceConfig& s : sources) listed += (listed.empty() ? "" : ", ") + s.name;
+        const toml::node* node = reader.table().get("source");
+        const std::string what = "must name a [sources.NAME] table (" +
+                                 (listed.empty() ? std::string("there are none") : "have: " + listed) + ")";
+        if (!node) return Error{reader.file() + ": [" + reader.path() + "] needs 'source': it " + what};
+        return reader.error_at(node->source(), "source", what + ", got \"" + source + "\"");
+    }
+    std::string sensor(model::kTrackerRoleNames[role]);  // a replay's trackers are named by role
+    if (Status s = reader.string("sensor", sensor); !s) return s;
+    const Result<int> sensor_role = role_named(sensor);
+    if (!sensor_role)
+        return reader.error_at(reader.table().get("sensor")->source(), "sensor",
+                               "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
+    binding.sensor = static_cast<model::TrackerRole>(*sensor_role);
+    if (Status s = reader.vector3("offset_position", binding.offset.position, 1.0); !s) return s;
+    Eigen::Vector3f degrees = Eigen::Vector3f::Zero();
+    if (Status s = reader.vector3("offset_rotation", degrees, 360.0); !s) return s;
+    const Eigen::Vector3f radians = degrees * static_cast<float>(std::numbers::pi / 180.0);
+    binding.offset.orientation = Eigen::AngleAxisf(radians.x(), Eigen::Vector3f::UnitX()) *
+                                 Eigen::AngleAxisf(radians.y(), Eigen::Vector3f::UnitY()) *
+                                 Eigen::AngleAxisf(radians.z(), Eigen::Vector3f::UnitZ());
+    return reader.finish();
+}
+
+Status read_top(TableReader& top, DaemonConfig& config)
+{
+    int level = 2;
+    if (Status s = top.choice("log_level", {"error", "warning", "info", "debug"}, level); !s) return s;
+    config.log_level = std::array{LogLevel::Error, LogLevel::Warning, LogLevel::Info, LogLevel::Debug}[level];
+    if (Status s = top.number("frame_rate", config.frame_rate, 1.0, 1000.0, " Hz"); !s) return s;
+    if (Status s = top.number("height", config.height, 0.5, 2.5, " m"); !s) return s;
+    std::string model_file;
+    if (Status s = top.string("model", model_file); !s) return s;
+    config.model = model_file;
+    if (Status s = top.number("max_tracker_distance", config.max_tracker_distance, 0.5, 1000.0, " m"); !s) return s;
+
+    Status status = model::Ok{};
+    if (const toml::table* t = top.subtable("output", status)) {
+        TableReader reader(*t, top.file(), "output");
+        if (Status s = read_output(reader, config.output); !s) return s;
+    }
+    if (!status) return status;
+    if (const toml::table* t = top.subtable("realtime", status)) {
+        TableReader reader(*t, top.file(), "realtime");
+        if (Status s = read_realtime(reader, config.realtime); !s) return s;
+    }
+    if (!status) return status;
+    if (const toml::table* t = top.subtable("sources", status)) {
+        TableReader sources(*t, top.file(), "sources");
+        for (auto&& [key, node] : *t) {
+            const std::string name(key.str());
+            const toml::table* table = sources.subtable(name, status);
+            if (!status) return status;
+            TableReader reader(*table, top.file(), "sources." + name);
+            SourceConfig& source = config.sources.emplace_back();
+            source.name = name;
+            if (Status s = read_source(reader, source); !s) return s;
+        }
+    }
+    if (!status) return status;
+    if (const toml::table* t = top.subtable("roles", status)) {
+        TableReader roles(*t, top.file(), "roles");
+        for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+            const std::string name(model::kTrackerRoleNames[r]);
+            const toml::table* table = roles.subtable(name, status);
+            if (!status) return status;
+            if (!table) continue;
+            TableReader reader(*table, top.file(), "roles." + name);
+            RoleBinding binding;
+            if (Status s = read_role(reader, config.sources, r, binding); !s) return s;
+            config.roles[r] = binding;
+        }
+        if (Status s = roles.finish(); !s) return s;
+    }
+    if (!status) return status;
+    if (Status s = top.finish(); !s) return s;
+    if (config.configured_mask() == 0)
+        return Error{top.file() + ": no tracker role is fed: add a [roles.head] table (and others) naming a source"};
+    return model::Ok{};
+}
+
+}  // namespace
+
+std::uint32_t DaemonConfig::configured_mask() const
+{
+    std::uint32_t mask = 0;
+    for (int r = 0; r < model::kTrackerRoleCount; ++r)
+        if (roles[r]) mask |= 1u << r;
+    return mask;
+}
+
+DaemonConfig default_config()
+{
+    DaemonConfig config;
+    config.origin = "built-in defaults";
+    SourceConfig& source = config.sources.emplace_back();
+    source.name = "replay";
+    source.driver = "replay";
+    source.file = replay::default_recording_path();
+    for (model::TrackerRole role : {model::TrackerRole::Head, model::TrackerRole::LeftHand, model::TrackerRole::RightHand})
+        config.roles[static_cast<int>(role)] = RoleBinding{0, role, {}};
+    return config;
+}
+
+Result<DaemonConfig> parse_config(std::string_view text, const std::string& file_name)
+{
+    toml::table table;
+    try {
+        table = toml::parse(text, file_name);
+    } catch (const toml::parse_error& error) {
+        return Error{file_name + ":" + std::to_string(error.source().begin.line) + ": " +
+                     std::string(error.description())};
+    }
+    DaemonConfig config;
+    config.origin = file_name;
+    TableReader top(table, file_name, "");
+    if (Status s = read_top(top, config); !s) return s.error();
+    return config;
+}
+
+Result<DaemonConfig> load_config(const std::filesystem::path& file)
+{
+    Result<std::vector<std::byte>> bytes = model::read_file(file);
+    if (!bytes) return bytes.error();
+    return parse_config(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), file.string());
+}
+
+std::filesystem::path default_config_path() { return RELIA_DEFAULT_CONFIG; }
+
+std::string_view log_level_name(LogLevel level)
+{
+    switch (level) {
+    case LogLevel::Error: return "error";
+    case LogLevel::Warning: return "warning";
+    case LogLevel::Info: return "info";
+    case LogLevel::Debug: return "debug";
+    }
+    return "info";
+}
+
+}  // namespace relia::daemon

@@ -1,0 +1,175 @@
+#include "relia/daemon/publisher.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <grp.h>
+#include <sys/mman.h>
+#include <sys/random.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+namespace relia::daemon {
+namespace {
+
+using model::Error;
+using model::Result;
+
+std::string errno_text() { return std::strerror(errno); }
+
+// The process holding a write lock on the segment, or 0 when none does.
+pid_t lock_holder(int fd)
+{
+    struct flock lock{};
+    lock.l_type = F_WRLCK;
+    lock.l_whence = SEEK_SET;
+    if (fcntl(fd, F_GETLK, &lock) != 0 || lock.l_type == F_UNLCK) return 0;
+    return lock.l_pid > 0 ? lock.l_pid : -1;  // -1: an OFD lock, holder unknown
+}
+
+Result<gid_t> group_id(const std::string& name)
+{
+    std::vector<char> buffer(16384);
+    group entry{};
+    group* found = nullptr;
+    if (getgrnam_r(name.c_str(), &entry, buffer.data(), buffer.size(), &found) != 0 || !found)
+        return Error{"output.group '" + name +
+                     "': no such group (install systemd/relia.sysusers with systemd-sysusers, or set output.group = \"\")"};
+    return found->gr_gid;
+}
+
+// Opens the segment exclusively, replacing one that no live daemon holds.
+Result<int> create_segment(const std::string& path, std::uint32_t mode)
+{
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        const int fd = shm_open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+        if (fd >= 0) return fd;
+        if (errno != EEXIST) return Error{"cannot create /dev/shm" + path + ": " + errno_text()};
+        const int old = shm_open(path.c_str(), O_RDONLY | O_CLOEXEC, 0);
+        if (old >= 0) {
+            const pid_t holder = lock_holder(old);
+            close(old);
+            if (holder != 0)
+                return Error{"/dev/shm" + path + " is published by a running reliad" +
+                             (holder > 0 ? " (pid " + std::to_string(holder) + ")" : std::string()) +
+                             ": stop it, or set output.name to another name"};
+        }
+        // Left behind by a daemon that died: readers still mapping it see it
+        // dead (no lock) and re-attach to the new one by name.
+        if (shm_unlink(path.c_str()) != 0 && errno != ENOENT)
+            return Error{"cannot remove the stale /dev/shm" + path + ": " + errno_text()};
+    }
+    return Error{"cannot create /dev/shm" + path + ": another process keeps creating it"};
+}
+
+}  // namespace
+
+Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask)
+{
+    const std::string path = "/" + output.name;
+    Result<int> fd = create_segment(path, output.mode);
+    if (!fd) return fd.error();
+    // From here on the publisher owns the fd and unlinks the segment on error.
+    const std::size_t header_size = sizeof(relia_header);
+    const std::size_t size = header_size + sizeof(relia_slot) * output.slots;
+    Publisher publisher(*fd, nullptr, size, path);
+
+    struct flock lock{};
+    lock.l_type = F_WRLCK;
+    lock.l_whence = SEEK_SET;
+    if (fcntl(*fd, F_OFD_SETLK, &lock) != 0) return Error{"cannot lock /dev/shm" + path + ": " + errno_text()};
+    // shm_open's mode passes through the umask; set it exactly.
+    if (fchmod(*fd, output.mode) != 0) return Error{"cannot set the mode of /dev/shm" + path + ": " + errno_text()};
+    if (!output.group.empty()) {
+        Result<gid_t> gid = group_id(output.group);
+        if (!gid) return gid.error();
+        if (fchown(*fd, static_cast<uid_t>(-1), *gid) != 0)
+            return Error{"cannot give /dev/shm" + path + " to group '" + output.group + "': " + errno_text() +
+                         " (run as root or as a member of the group)"};
+    }
+    if (ftruncate(*fd, static_cast<off_t>(size)) != 0)
+        return Error{"cannot size /dev/shm" + path + " to " + std::to_string(size) + " bytes: " + errno_text()};
+    void* map = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, *fd, 0);
+    if (map == MAP_FAILED) return Error{"cannot map /dev/shm" + path + ": " + errno_text()};
+    publisher.map_ = map;
+    publisher.header_ = static_cast<relia_header*>(map);
+
+    relia_header& h = *publisher.header_;
+    h.abi_major = RELIA_ABI_MAJOR;
+    h.abi_minor = RELIA_ABI_MINOR;
+    h.header_size = static_cast<std::uint32_t>(header_size);
+    h.frame_size = sizeof(relia_frame);
+    h.slot_size = sizeof(relia_slot);
+    h.slot_count = output.slots;
+    h.joint_count = RELIA_JOINT_COUNT;
+    h.tracker_count = RELIA_TRACKER_COUNT;
+    h.frame_rate = static_cast<float>(frame_rate);
+    h.coordinate_convention = RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES;
+    h.clock_id = CLOCK_MONOTONIC;
+    h.publisher_pid = getpid();
+    h.configured_mask = configured_mask;
+    if (getrandom(&h.epoch, sizeof h.epoch, 0) != sizeof h.epoch)
+        return Error{"cannot draw a random epoch: " + errno_text()};
+    std::atomic_ref(h.magic).store(RELIA_MAGIC, std::memory_order_release);  // ready
+    return publisher;
+}
+
+Publisher::Publisher(int fd, void* map, std::size_t size, std::string path)
+    : fd_(fd), map_(map), size_(size), path_(std::move(path)), header_(static_cast<relia_header*>(map))
+{
+}
+
+Publisher::Publisher(Publisher&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)),
+      map_(std::exchange(other.map_, nullptr)),
+      size_(other.size_),
+      path_(std::move(other.path_)),
+      header_(std::exchange(other.header_, nullptr)),
+      next_frame_(other.next_frame_)
+{
+}
+
+Publisher::~Publisher()
+{
+    if (fd_ < 0) return;
+    shm_unlink(path_.c_str());  // before the lock goes, so no one replaces it meanwhile
+    if (map_) munmap(map_, size_);
+    close(fd_);
+}
+
+relia_slot& Publisher::slot(std::uint64_t frame_number)
+{
+    char* base = static_cast<char*>(map_) + header_->header_size;
+    return *reinterpret_cast<relia_slot*>(base + (frame_number % header_->slot_count) * header_->slot_size);
+}
+
+void Publisher::publish(relia_frame& frame)
+{
+    frame.frame_number = next_frame_;
+    frame.checksum = relia_frame_checksum(&frame);
+    relia_slot& target = slot(next_frame_);
+    std::atomic_ref sequence(target.sequence);
+    const std::uint64_t s = sequence.load(std::memory_order_relaxed);
+    sequence.store(s + 1, std::memory_order_relaxed);  // odd: being written
+    std::atomic_thread_fence(std::memory_order_release);
+    std::memcpy(&target.frame, &frame, sizeof frame);
+    sequence.store(s + 2, std::memory_order_release);
+    std::atomic_ref(header_->latest_frame).store(next_frame_, std::memory_order_release);
+    ++next_frame_;
+}
+
+void Publisher::heartbeat(std::int64_t now_ns)
+{
+    std::atomic_ref(header_->heartbeat_ns).store(now_ns, std::memory_order_release);
+}
+
+void Publisher::add_overrun() { std::atomic_ref(header_->overruns).fetch_add(1, std::memory_order_relaxed); }
+
+void Publisher::set_configured_mask(std::uint32_t mask)
+{
+    std::atomic_ref(header_->configured_mask).store(mask, std::memory_order_relaxed);
+}
+
+}  // namespace relia::daemon

@@ -1,0 +1,162 @@
+#include "relia/daemon/service.hpp"
+
+#include "relia/daemon/log.hpp"
+#include "relia/model/weights.hpp"
+
+#include <cmath>
+#include <pthread.h>
+#include <sched.h>
+#include <cstring>
+
+namespace relia::daemon {
+
+using namespace std::chrono_literals;
+
+struct Service::Pipeline {
+    std::unique_ptr<TickLoop> loop;
+    std::vector<std::unique_ptr<SourceThread>> sources;
+    std::atomic<bool> stop{false};
+    std::thread thread;
+};
+
+namespace {
+
+// The loop's first tick: a quarter period after the first sample, so a source
+// running at the loop's rate lands well inside each period instead of racing
+// the tick; now, when no sample comes within half a second.
+std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& sources, std::int64_t period_ns)
+{
+    const std::int64_t give_up = drivers::monotonic_now_ns() + 500'000'000;
+    while (drivers::monotonic_now_ns() < give_up) {
+        for (const auto& source : sources) {
+            if (const std::int64_t first = source->first_sample_ns()) {
+                std::int64_t tick = first + period_ns / 4;
+                while (tick < drivers::monotonic_now_ns()) tick += period_ns;
+                return tick;
+            }
+        }
+        std::this_thread::sleep_for(1ms);
+    }
+    return drivers::monotonic_now_ns();
+}
+
+void make_realtime(const RealtimeConfig& realtime)
+{
+    if (!realtime.enabled) return;
+    sched_param param{};
+    param.sched_priority = realtime.priority;
+    if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param))
+        log_warning("realtime: cannot run the loop with SCHED_FIFO priority " + std::to_string(realtime.priority) +
+                    " (" + std::strerror(error) +
+                    "); running with normal scheduling. Allow it with LimitRTPRIO= (the service file does) or set "
+                    "[realtime] enabled = false");
+    else
+        log_info("realtime: loop thread runs SCHED_FIFO priority " + std::to_string(realtime.priority));
+}
+
+}  // namespace
+
+model::Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
+{
+    model::Result<Publisher> publisher = Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    if (!publisher) return publisher.error();
+    auto service = std::make_unique<Service>(config, std::move(*publisher));
+    model::Result<std::unique_ptr<Pipeline>> pipeline = service->prepare(config);
+    if (!pipeline) return pipeline.error();
+    service->pipeline_ = std::move(*pipeline);
+    service->launch(*service->pipeline_, config.realtime);
+    return service;
+}
+
+Service::Service(const DaemonConfig& config, Publisher publisher) : config_(config), publisher_(std::move(publisher)) {}
+
+Service::~Service() { halt(); }
+
+model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& config)
+{
+    const std::filesystem::path model_file = config.model.empty() ? model::default_weights_path() : config.model;
+    model::Result<model::Animator> animator = model::Animator::load(model_file);
+    if (!animator) return animator.error();
+    if (std::abs(config.frame_rate - 60.0) > 1e-6)
+        log_warning("frame_rate = " + std::to_string(config.frame_rate) +
+                    " Hz, but the model was trained at 60 Hz: expect worse motion");
+
+    auto pipeline = std::make_unique<Pipeline>();
+    for (std::size_t s = 0; s < config.sources.size(); ++s) {
+        std::vector<Route> routes;
+        bool pelvis = false;
+        for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+            if (!config.roles[r] || config.roles[r]->source != static_cast<int>(s)) continue;
+            routes.push_back({config.roles[r]->sensor, r});
+            pelvis = pelvis || config.roles[r]->sensor == model::TrackerRole::Pelvis;
+        }
+        if (routes.empty()) {
+            log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
+            continue;
+        }
+        model::Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], pelvis);
+        if (!source) return source.error();
+        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_));
+    }
+    pipeline->loop = std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_);
+    return pipeline;
+}
+
+void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime)
+{
+    for (auto& source : pipeline.sources) source->start();
+    pipeline.thread = std::thread([&pipeline, realtime] {
+        make_realtime(realtime);
+        pipeline.loop->run(first_tick(pipeline.sources, pipeline.loop->period_ns()), pipeline.stop);
+    });
+}
+
+void Service::halt()
+{
+    if (!pipeline_) return;
+    pipeline_->stop.store(true);
+    if (pipeline_->thread.joinable()) pipeline_->thread.join();
+    pipeline_.reset();  // joins the source threads
+}
+
+model::Status Service::reload(const DaemonConfig& config)
+{
+    if (config.output.name != config_.output.name || config.output.mode != config_.output.mode ||
+        config.output.group != config_.output.group || config.output.slots != config_.output.slots ||
+        config.frame_rate != config_.frame_rate)
+        log_warning("reload: [output] and frame_rate changes take effect at the next restart; keeping /dev/shm" +
+                    publisher_.path());
+    DaemonConfig applied = config;
+    applied.output = config_.output;
+    applied.frame_rate = config_.frame_rate;
+    model::Result<std::unique_ptr<Pipeline>> next = prepare(applied);
+    if (!next) return next.error();
+    halt();
+    pipeline_ = std::move(*next);
+    publisher_.set_configured_mask(applied.configured_mask());
+    config_ = applied;
+    set_log_level(config_.log_level);
+    launch(*pipeline_, config_.realtime);
+    return model::Ok{};
+}
+
+std::string Service::status_line() const
+{
+    std::string line = std::to_string(static_cast<int>(std::lround(config_.frame_rate))) + " Hz to /dev/shm" +
+                       publisher_.path() + ":";
+    const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
+    const std::uint32_t configured = config_.configured_mask();
+    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+        if (!(configured & (1u << r))) continue;
+        line += " " + std::string(model::kTrackerRoleNames[r]) + ((mask & (1u << r)) ? " ok" : " lost");
+    }
+    line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
+    if (pipeline_)
+        for (const auto& source : pipeline_->sources) {
+            const drivers::DeviceStatus status = source->status();
+            line += "; " + std::string(source->name()) + " " + std::string(drivers::device_state_name(status.state));
+        }
+    return line;
+}
+
+}  // namespace relia::daemon

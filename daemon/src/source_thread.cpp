@@ -1,0 +1,86 @@
+#include "relia/daemon/source_thread.hpp"
+
+#include "relia/daemon/log.hpp"
+#include "relia/replay/replay_source.hpp"
+
+namespace relia::daemon {
+
+using namespace std::chrono_literals;
+
+SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes,
+                           TrackerInputs& inputs)
+    : source_(std::move(source)), routes_(std::move(routes)), inputs_(inputs), status_(source_->status())
+{
+}
+
+SourceThread::~SourceThread()
+{
+    if (thread_.joinable()) {
+        thread_.request_stop();
+        thread_.join();
+    }
+}
+
+void SourceThread::start()
+{
+    thread_ = std::jthread([this](std::stop_token stop) { run(stop); });
+}
+
+drivers::DeviceStatus SourceThread::status() const
+{
+    std::lock_guard lock(status_mutex_);
+    return status_;
+}
+
+void SourceThread::run(std::stop_token stop)
+{
+    drivers::TrackerFrame frame;
+    drivers::DeviceState last_state = status_.state;
+    int polls_since_status = 0;
+    while (!stop.stop_requested()) {
+        // A short timeout keeps stop (and reload) prompt.
+        const drivers::PollResult result = source_->poll(frame, 20ms);
+        if (result == drivers::PollResult::Frame) {
+            for (const Route& route : routes_) {
+                const drivers::TrackerSample& sample = frame[route.sensor];
+                inputs_[route.role].publish({sample.pose, frame.timestamp_ns, sample.valid()});
+            }
+            if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
+                first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);
+        }
+        // Status strings are built by the source: ask about once a second while streaming.
+        if (result == drivers::PollResult::Frame && ++polls_since_status < 60) continue;
+        polls_since_status = 0;
+        drivers::DeviceStatus now = source_->status();
+        if (now.state != last_state) {
+            log(now.state == drivers::DeviceState::Connected ? LogLevel::Info : LogLevel::Warning,
+                std::string(source_->name()) + ": " + std::string(drivers::device_state_name(now.state)) + ": " +
+                    now.message);
+            last_state = now.state;
+        }
+        {
+            std::lock_guard lock(status_mutex_);
+            status_ = std::move(now);
+        }
+        if (result == drivers::PollResult::Finished) return;  // its trackers stay lost from now on
+        if (result == drivers::PollResult::Error) std::this_thread::sleep_for(200ms);
+    }
+}
+
+model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(const SourceConfig& config, bool with_pelvis)
+{
+    model::Result<replay::Recording> recording = replay::read_recording(config.file);
+    if (!recording) return model::Error{"[sources." + config.name + "] " + recording.error().message};
+    const model::Result<replay::LossSpec> loss = replay::parse_loss_spec(config.loss);
+    if (!loss) return loss.error();
+    replay::ReplayOptions options;
+    options.pacing = replay::Pacing::RealTime;
+    options.loop = config.loop;
+    options.loss = *loss;
+    options.seed = config.seed;
+    options.with_pelvis = with_pelvis;
+    return std::unique_ptr<drivers::TrackerSource>(
+        std::make_unique<replay::ReplaySource>(std::move(*recording), options));
+}
+
+}  // namespace relia::daemon

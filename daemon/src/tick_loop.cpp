@@ -1,0 +1,162 @@
+#include "relia/daemon/tick_loop.hpp"
+
+#include "relia/drivers/tracker_source.hpp"
+
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <ctime>
+
+namespace relia::daemon {
+namespace {
+
+void sleep_until(std::int64_t deadline_ns)
+{
+    const timespec ts{static_cast<time_t>(deadline_ns / 1'000'000'000), static_cast<long>(deadline_ns % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
+}
+
+void store(const Eigen::Quaternionf& q, float (&out)[4])
+{
+    out[0] = q.x();
+    out[1] = q.y();
+    out[2] = q.z();
+    out[3] = q.w();
+}
+
+void store(const Eigen::Vector3f& v, float (&out)[3])
+{
+    out[0] = v.x();
+    out[1] = v.y();
+    out[2] = v.z();
+}
+
+bool finite_body(const model::BodyPose& body)
+{
+    bool finite = body.root_translation.allFinite();
+    for (int j = 0; j < model::kJointCount; ++j)
+        finite = finite && body.positions[j].allFinite() && body.local_rotations[j].coeffs().allFinite();
+    return finite;
+}
+
+}  // namespace
+
+bool plausible(model::RigidPose& pose, float max_distance)
+{
+    if (!pose.position.allFinite() || !pose.orientation.coeffs().allFinite()) return false;
+    if (pose.position.norm() > max_distance) return false;
+    const float norm = pose.orientation.norm();
+    if (std::abs(norm - 1.0f) > 1e-2f) return false;
+    pose.orientation.coeffs() /= norm;
+    return true;
+}
+
+TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
+                   LoopStats& stats)
+    : animator_(std::move(animator)),
+      publisher_(publisher),
+      inputs_(inputs),
+      configured_mask_(config.configured_mask()),
+      max_distance_(config.max_tracker_distance),
+      scale_(config.height / model::Skeleton::kMeanShapeHeight),
+      period_(1e9 / config.frame_rate),
+      period_ns_(static_cast<std::int64_t>(std::llround(period_))),
+      stats_(stats)
+{
+    for (int r = 0; r < model::kTrackerRoleCount; ++r)
+        if (config.roles[r]) offsets_[r] = config.roles[r]->offset;
+    for (int r = 0; r < model::kTrackerRoleCount; ++r) store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
+}
+
+bool TickLoop::take_input(int role, std::int64_t& oldest_sample_ns)
+{
+    TrackerReading reading;
+    // No fresh sample this tick: invalid for the model, whatever came before.
+    if (!inputs_[role].take(reading) || !reading.valid || !(configured_mask_ & (1u << role))) return false;
+    const model::RigidPose& offset = offsets_[role];
+    model::RigidPose joint;
+    joint.position = reading.pose.position + reading.pose.orientation * offset.position;
+    joint.orientation = reading.pose.orientation * offset.orientation;
+    if (!plausible(joint, max_distance_)) {
+        stats_.rejected[role].fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    store(joint.position, frame_.trackers[role].position);
+    store(joint.orientation, frame_.trackers[role].orientation);
+    input_.poses[role] = {joint.position / scale_, joint.orientation};  // into the model's body size
+    if (reading.timestamp_ns < oldest_sample_ns) oldest_sample_ns = reading.timestamp_ns;
+    return true;
+}
+
+void TickLoop::fill_body(const model::BodyPose& body)
+{
+    for (int j = 0; j < model::kJointCount; ++j) {
+        store(body.local_rotations[j], frame_.local_rotations[j]);
+        store(Eigen::Vector3f(body.positions[j] * scale_), frame_.positions[j]);
+    }
+    store(Eigen::Vector3f(body.root_translation * scale_), frame_.root_translation);
+}
+
+void TickLoop::tick(std::int64_t tick_time_ns)
+{
+    std::int64_t oldest_sample_ns = INT64_MAX;
+    input_.valid_mask = 0;
+    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+        if (take_input(r, oldest_sample_ns)) {
+            input_.valid_mask |= static_cast<std::uint8_t>(1u << r);
+        } else {
+            frame_.trackers[r] = relia_pose{};
+            store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
+        }
+    }
+
+    const model::BodyPose& body = animator_.step(input_);
+    frame_.flags = body.predicted ? RELIA_FRAME_PREDICTED : 0u;
+    if (finite_body(body)) {
+        fill_body(body);
+        have_body_ = true;
+    } else {
+        // The animator already guards against this; the output never carries NaN either way.
+        stats_.held_frames.fetch_add(1, std::memory_order_relaxed);
+        if (!have_body_) {  // nothing to hold yet: identity rotations at the origin
+            for (int j = 0; j < model::kJointCount; ++j) {
+                store(Eigen::Quaternionf::Identity(), frame_.local_rotations[j]);
+                store(Eigen::Vector3f::Zero(), frame_.positions[j]);
+            }
+            store(Eigen::Vector3f::Zero(), frame_.root_translation);
+        }
+        frame_.flags |= RELIA_FRAME_HELD;
+    }
+    frame_.validity_mask = input_.valid_mask;
+    frame_.confidence = configured_mask_ ? static_cast<float>(std::popcount(static_cast<std::uint32_t>(input_.valid_mask))) /
+                                               static_cast<float>(std::popcount(configured_mask_))
+                                         : 0.0f;
+    frame_.tick_time_ns = tick_time_ns;
+    frame_.sample_time_ns = oldest_sample_ns == INT64_MAX ? tick_time_ns : oldest_sample_ns;
+    frame_.publish_time_ns = drivers::monotonic_now_ns();
+    publisher_.publish(frame_);
+    publisher_.heartbeat(frame_.publish_time_ns);
+    stats_.last_mask.store(input_.valid_mask, std::memory_order_relaxed);
+    stats_.ticks.fetch_add(1, std::memory_order_release);
+}
+
+void TickLoop::run(std::int64_t first_tick_ns, const std::atomic<bool>& stop)
+{
+    std::int64_t base = first_tick_ns;
+    std::int64_t index = 0;  // ticks since `base`; deadlines computed from it do not drift
+    while (!stop.load(std::memory_order_relaxed)) {
+        std::int64_t deadline = base + std::llround(static_cast<double>(index) * period_);
+        sleep_until(deadline);
+        const std::int64_t now = drivers::monotonic_now_ns();
+        if (now - deadline >= period_ns_) {
+            stats_.overruns.fetch_add(1, std::memory_order_relaxed);
+            publisher_.add_overrun();
+            base = deadline = now;
+            index = 0;
+        }
+        tick(deadline);
+        ++index;
+    }
+}
+
+}  // namespace relia::daemon

@@ -1,0 +1,11 @@
+# The service, its system user and the udev rules, installed where systemd
+# and udev look (under the prefix: /usr/local/lib/... is searched too).
+set(RELIA_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH "systemd unit directory")
+set(RELIA_SYSUSERS_DIR "${CMAKE_INSTALL_PREFIX}/lib/sysusers.d" CACHE PATH "sysusers.d directory")
+set(RELIA_UDEV_RULES_DIR "${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d" CACHE PATH "udev rules directory")
+
+set(RELIA_RELIAD_PATH "${CMAKE_INSTALL_FULL_BINDIR}/reliad")
+configure_file(reliad.service.in reliad.service @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/reliad.service DESTINATION ${RELIA_SYSTEMD_UNIT_DIR})
+install(FILES relia.sysusers DESTINATION ${RELIA_SYSUSERS_DIR} RENAME relia.conf)
+install(FILES 70-relia.rules DESTINATION ${RELIA_UDEV_RULES_DIR})
