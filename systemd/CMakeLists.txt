@@ -5,7 +5,9 @@ set(RELIA_SYSUSERS_DIR "${CMAKE_INSTALL_PREFIX}/lib/sysusers.d" CACHE PATH "sysu
 set(RELIA_UDEV_RULES_DIR "${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d" CACHE PATH "udev rules directory")
 
 set(RELIA_RELIAD_PATH "${CMAKE_INSTALL_FULL_BINDIR}/reliad")
+set(RELIA_DOC_DIR "${CMAKE_INSTALL_FULL_DOCDIR}")
 configure_file(reliad.service.in reliad.service @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/reliad.service DESTINATION ${RELIA_SYSTEMD_UNIT_DIR})
 install(FILES relia.sysusers DESTINATION ${RELIA_SYSUSERS_DIR} RENAME relia.conf)
 install(FILES 70-relia.rules DESTINATION ${RELIA_UDEV_RULES_DIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

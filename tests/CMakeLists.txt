@@ -71,3 +71,34 @@ add_test(NAME cli.replay_converted
   COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.rrec --fast --every 1)
 set_tests_properties(cli.replay_converted PROPERTIES DEPENDS cli.convert_bvh_builtin_map
   FIXTURES_REQUIRED bandai_bvh PASS_REGULAR_EXPRESSION "59 frames replayed")
+
+# The daemon: configuration, publisher and loop in-process; reliad as a real
+# process with reader processes written in C against the client header.
+add_executable(check_reader support/check_reader.c)
+target_link_libraries(check_reader PRIVATE relia_client m)
+target_compile_options(check_reader PRIVATE -Wall -Wextra -Wpedantic)
+add_executable(relia_daemon_tests
+  daemon/config_test.cpp
+  daemon/daemon_process_test.cpp
+  daemon/publisher_test.cpp
+  daemon/tick_loop_test.cpp
+)
+target_link_libraries(relia_daemon_tests PRIVATE relia_daemon GTest::gtest_main)
+target_include_directories(relia_daemon_tests PRIVATE support)
+target_compile_definitions(relia_daemon_tests PRIVATE
+  RELIAD_PATH="$<TARGET_FILE:reliad>"
+  CHECK_READER_PATH="$<TARGET_FILE:check_reader>"
+  RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml")
+add_dependencies(relia_daemon_tests reliad check_reader)
+gtest_discover_tests(relia_daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The service file as systemd reads it, pointing at the reliad built here.
+set(RELIA_RELIAD_PATH "$<TARGET_FILE:reliad>")
+set(RELIA_DOC_DIR "${PROJECT_SOURCE_DIR}")
+configure_file(${PROJECT_SOURCE_DIR}/systemd/reliad.service.in ${CMAKE_CURRENT_BINARY_DIR}/reliad.service.genex @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service INPUT ${CMAKE_CURRENT_BINARY_DIR}/reliad.service.genex)
+add_test(NAME systemd.verify_unit
+  COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze verify \"$1\"" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
+set_tests_properties(systemd.verify_unit PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME cli.reliad_checks_example_config COMMAND reliad --check --config ${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml)
+set_tests_properties(cli.reliad_checks_example_config PROPERTIES PASS_REGULAR_EXPRESSION "configuration is valid")

@@ -1,5 +1,7 @@
 #include "relia/daemon/publisher.hpp"
 
+#include "relia/drivers/tracker_source.hpp"
+
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -112,6 +114,7 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     h.configured_mask = configured_mask;
     if (getrandom(&h.epoch, sizeof h.epoch, 0) != sizeof h.epoch)
         return Error{"cannot draw a random epoch: " + errno_text()};
+    h.heartbeat_ns = drivers::monotonic_now_ns();
     std::atomic_ref(h.magic).store(RELIA_MAGIC, std::memory_order_release);  // ready
     return publisher;
 }

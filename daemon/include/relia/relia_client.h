@@ -196,7 +196,9 @@ static inline int relia_check(relia_client* c)
 {
     if (!c->header) return relia_attach_(c);
     int64_t heartbeat = __atomic_load_n(&c->header->heartbeat_ns, __ATOMIC_ACQUIRE);
-    if (!relia_publisher_alive_(c->fd) || relia_now_ns() - heartbeat > c->stale_after_ns) {
+    /* Before its first frame a starting daemon is judged by its lock alone. */
+    int started = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE) != 0;
+    if (!relia_publisher_alive_(c->fd) || (started && relia_now_ns() - heartbeat > c->stale_after_ns)) {
         relia_detach_(c);
         return RELIA_DEAD;
     }

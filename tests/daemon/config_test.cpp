@@ -1,0 +1,165 @@
+#include "relia/daemon/config.hpp"
+
+#include <gtest/gtest.h>
+
+namespace relia::daemon {
+namespace {
+
+using model::TrackerRole;
+
+std::string error_of(const std::string& text)
+{
+    const model::Result<DaemonConfig> config = parse_config(text, "test.toml");
+    EXPECT_FALSE(config.ok()) << "accepted:\n" << text;
+    return config.ok() ? std::string() : config.error().message;
+}
+
+constexpr const char* kMinimal = R"(
+[sources.replay]
+driver = "replay"
+[roles.head]
+source = "replay"
+)";
+
+TEST(Config, ExampleFileIsTheBuiltInDefault)
+{
+    const model::Result<DaemonConfig> file = load_config(RELIA_EXAMPLE_CONFIG);
+    ASSERT_TRUE(file.ok()) << file.error().message;
+    const DaemonConfig defaults = default_config();
+    EXPECT_EQ(file->frame_rate, defaults.frame_rate);
+    EXPECT_FLOAT_EQ(file->height, 1.63f);
+    EXPECT_EQ(file->output.name, defaults.output.name);
+    EXPECT_EQ(file->output.mode, 0640u);
+    EXPECT_EQ(file->output.slots, defaults.output.slots);
+    ASSERT_EQ(file->sources.size(), 1u);
+    EXPECT_EQ(file->sources[0].file, defaults.sources[0].file);
+    EXPECT_EQ(file->configured_mask(), defaults.configured_mask());
+    EXPECT_EQ(file->configured_mask(), 0b0111u);
+    EXPECT_EQ(file->log_level, LogLevel::Info);
+}
+
+TEST(Config, ReadsEveryKey)
+{
+    const model::Result<DaemonConfig> config = parse_config(R"(
+log_level = "debug"
+frame_rate = 90
+height = 1.80
+model = "/opt/m.rlw"
+max_tracker_distance = 5
+[output]
+name = "body-2"
+mode = "0660"
+group = "video"
+slots = 8
+[realtime]
+enabled = false
+priority = 40
+lock_memory = false
+[sources.rec]
+driver = "replay"
+file = "/tmp/x.rrec"
+loop = false
+loss = "prolonged:40"
+seed = 9
+[roles.pelvis]
+source = "rec"
+sensor = "pelvis"
+offset_position = [0.0, 0.1, 0.0]
+offset_rotation = [90, 0, 0]
+)",
+                                                            "test.toml");
+    ASSERT_TRUE(config.ok()) << config.error().message;
+    EXPECT_EQ(config->log_level, LogLevel::Debug);
+    EXPECT_EQ(config->frame_rate, 90.0);
+    EXPECT_FLOAT_EQ(config->height, 1.8f);
+    EXPECT_EQ(config->model, "/opt/m.rlw");
+    EXPECT_FLOAT_EQ(config->max_tracker_distance, 5.0f);
+    EXPECT_EQ(config->output.name, "body-2");
+    EXPECT_EQ(config->output.mode, 0660u);
+    EXPECT_EQ(config->output.group, "video");
+    EXPECT_EQ(config->output.slots, 8u);
+    EXPECT_FALSE(config->realtime.enabled);
+    EXPECT_EQ(config->realtime.priority, 40);
+    EXPECT_FALSE(config->realtime.lock_memory);
+    ASSERT_EQ(config->sources.size(), 1u);
+    EXPECT_EQ(config->sources[0].file, "/tmp/x.rrec");
+    EXPECT_FALSE(config->sources[0].loop);
+    EXPECT_EQ(config->sources[0].loss, "prolonged:40");
+    EXPECT_EQ(config->sources[0].seed, 9u);
+    EXPECT_EQ(config->configured_mask(), 0b1000u);
+    const RoleBinding& pelvis = *config->roles[3];
+    EXPECT_EQ(pelvis.source, 0);
+    EXPECT_EQ(pelvis.sensor, TrackerRole::Pelvis);
+    EXPECT_TRUE(pelvis.offset.position.isApprox(Eigen::Vector3f(0, 0.1f, 0)));
+    // 90 degrees about x takes +y to +z.
+    EXPECT_TRUE((pelvis.offset.orientation * Eigen::Vector3f::UnitY()).isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
+}
+
+TEST(Config, UnknownKeysNameTheKeyAndLine)
+{
+    EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
+              "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, height, model, "
+              "max_tracker_distance, output, realtime, sources, roles)");
+    EXPECT_NE(error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
+              std::string::npos);
+    EXPECT_NE(error_of(std::string(kMinimal) + "[roles.lefthand]\nsource = \"replay\"\n")
+                  .find("test.toml:6: unknown key 'roles.lefthand'"),
+              std::string::npos);
+    EXPECT_NE(error_of(std::string(kMinimal) + "offset = [1, 2, 3]\n").find("unknown key 'roles.head.offset'"),
+              std::string::npos);
+}
+
+TEST(Config, BadValuesNameTheKeyLineAndValue)
+{
+    EXPECT_EQ(error_of(std::string("height = 17\n") + kMinimal),
+              "test.toml:1: 'height' must be a number from 0.5 to 2.5 m (got 17)");
+    EXPECT_EQ(error_of(std::string("frame_rate = \"fast\"\n") + kMinimal),
+              "test.toml:1: 'frame_rate' must be a number from 1 to 1000 Hz (got 'fast')");
+    EXPECT_EQ(error_of(std::string("log_level = \"loud\"\n") + kMinimal),
+              "test.toml:1: 'log_level' must be one of error, warning, info, debug (got \"loud\")");
+    EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nmode = \"0666\"\n"),
+              "test.toml:7: 'output.mode' must not be world-writable (got \"0666\")");
+    EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nslots = 2.5\n"),
+              "test.toml:7: 'output.slots' must be a number from 4 to 4096 (got 2.5)");
+    EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nname = \"../etc\"\n"),
+              "test.toml:7: 'output.name' must be 1-59 letters, digits, '-', '_' or '.' (got \"../etc\")");
+    EXPECT_EQ(error_of(std::string(kMinimal) + "[realtime]\nenabled = 1\n"),
+              "test.toml:7: 'realtime.enabled' must be true or false (got 1)");
+    EXPECT_NE(error_of(std::string(kMinimal) + "offset_position = [0, 0]\n")
+                  .find("test.toml:6: 'roles.head.offset_position' must be three numbers"),
+              std::string::npos);
+    EXPECT_NE(error_of("[sources.replay]\ndriver = \"replay\"\nloss = \"sometimes\"\n[roles.head]\nsource = \"replay\"\n")
+                  .find("test.toml:3: 'sources.replay.loss' "),
+              std::string::npos);
+    EXPECT_EQ(error_of("[sources.hydra]\ndriver = \"hydra\"\n[roles.head]\nsource = \"hydra\"\n"),
+              "test.toml:2: 'sources.hydra.driver' must be one of replay (got \"hydra\")");
+}
+
+TEST(Config, RolesMustNameASource)
+{
+    EXPECT_EQ(error_of("[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsource = \"hmd\"\n"),
+              "test.toml:4: 'roles.head.source' must name a [sources.NAME] table (have: replay), got \"hmd\"");
+    EXPECT_EQ(error_of("[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsensor = \"head\"\n"),
+              "test.toml: [roles.head] needs 'source': it must name a [sources.NAME] table (have: replay)");
+    EXPECT_EQ(error_of("[sources.replay]\ndriver = \"replay\"\n"),
+              "test.toml: no tracker role is fed: add a [roles.head] table (and others) naming a source");
+    EXPECT_EQ(error_of("[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsource = \"replay\"\nsensor = \"hat\"\n"),
+              "test.toml:5: 'roles.head.sensor' must be one of head, left_hand, right_hand, pelvis for a replay "
+              "source (got \"hat\")");
+}
+
+TEST(Config, SyntaxErrorsNameTheLine)
+{
+    const std::string message = error_of("height = 1.7\n[output\nname = \"x\"\n");
+    EXPECT_EQ(message.rfind("test.toml:2: ", 0), 0u) << message;
+}
+
+TEST(Config, MissingFileSaysSo)
+{
+    const model::Result<DaemonConfig> config = load_config("/nonexistent/reliad.toml");
+    ASSERT_FALSE(config.ok());
+    EXPECT_NE(config.error().message.find("/nonexistent/reliad.toml"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace relia::daemon

@@ -1,0 +1,233 @@
+// reliad as a real process: readers in other processes, kill -9 and restart,
+// the notify protocol on a socket this test listens on, configuration errors.
+#include "child_process.hpp"
+#include "relia/relia_client.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/socket.h>
+#include <sys/un.h>
+
+namespace relia::daemon {
+namespace {
+
+using namespace std::chrono_literals;
+using test::ChildProcess;
+
+class DaemonProcess : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        name_ = "relia-proc-" + std::to_string(getpid()) + "-" + std::to_string(std::hash<std::string>{}(info->name()) % 100000);
+        dir_ = std::filesystem::temp_directory_path() / name_;
+        std::filesystem::remove_all(dir_);
+        std::filesystem::create_directories(dir_);
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+
+    std::string write_config(double rate, int slots, const std::string& loss = "none", const std::string& extra = "")
+    {
+        std::ostringstream text;
+        text << "frame_rate = " << rate << "\nlog_level = \"debug\"\n" << extra << "[output]\nname = \"" << name_
+             << "\"\nslots = " << slots << "\n[realtime]\nenabled = false\n"
+             << "[sources.replay]\ndriver = \"replay\"\nloss = \"" << loss << "\"\n"
+             << "[roles.head]\nsource = \"replay\"\n[roles.left_hand]\nsource = \"replay\"\n"
+             << "[roles.right_hand]\nsource = \"replay\"\n";
+        write_file(config_path(), text.str());
+        return config_path();
+    }
+    static void write_file(const std::filesystem::path& path, const std::string& text)
+    {
+        std::ofstream(path) << text;
+    }
+    std::string config_path() const { return (dir_ / "reliad.toml").string(); }
+    std::string log_path() const { return (dir_ / "reliad.log").string(); }
+    std::string log_text() const
+    {
+        std::ifstream in(log_path());
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    }
+
+    // Reads until a frame arrives (true) or `timeout` passes.
+    static bool wait_for_frame(relia_client& client, relia_frame& frame, std::chrono::milliseconds timeout)
+    {
+        const auto until = std::chrono::steady_clock::now() + timeout;
+        while (std::chrono::steady_clock::now() < until) {
+            if (relia_read_latest(&client, &frame) == RELIA_OK) return true;
+            std::this_thread::sleep_for(1ms);
+        }
+        return false;
+    }
+
+    std::string name_;
+    std::filesystem::path dir_;
+};
+
+TEST_F(DaemonProcess, SeveralReaderProcessesSeeEveryFrameIntactAndInOrder)
+{
+    // 500 Hz into a 4-slot ring: the writer laps slow readers all the time.
+    ChildProcess daemon({RELIAD_PATH, "--config", write_config(500, 4)}, {}, log_path());
+    ASSERT_TRUE(daemon.started());
+    std::vector<std::unique_ptr<ChildProcess>> readers;
+    std::vector<std::string> outputs;
+    for (int i = 0; i < 3; ++i) {
+        outputs.push_back((dir_ / ("reader" + std::to_string(i) + ".txt")).string());
+        readers.push_back(std::make_unique<ChildProcess>(std::vector<std::string>{CHECK_READER_PATH, name_, "3"},
+                                                         std::vector<std::string>{}, outputs.back()));
+    }
+    for (int i = 0; i < 3; ++i) {
+        const std::optional<int> code = readers[i]->wait(20s);
+        std::ifstream in(outputs[i]);
+        const std::string report(std::istreambuf_iterator<char>(in), {});
+        ASSERT_TRUE(code.has_value()) << "reader " << i << " hung";
+        EXPECT_EQ(*code, 0) << "reader " << i << ": " << report << "\ndaemon:\n" << log_text();
+        unsigned long long frames = 0, reads = 0;
+        ASSERT_EQ(std::sscanf(report.c_str(), "frames %llu reads %llu", &frames, &reads), 2) << report;
+        EXPECT_GT(frames, 300u) << report;  // 3 s at 500 Hz is 1500; the machine is shared
+        EXPECT_GE(reads, frames);
+    }
+    daemon.signal(SIGTERM);
+    EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
+}
+
+TEST_F(DaemonProcess, AReaderNoticesKillNineAndFollowsTheRestartedDaemon)
+{
+    const std::string config = write_config(60, 64);
+    auto daemon = std::make_unique<ChildProcess>(std::vector<std::string>{RELIAD_PATH, "--config", config},
+                                                 std::vector<std::string>{}, log_path());
+    relia_client client;
+    relia_open(&client, name_.c_str());
+    relia_frame frame;
+    ASSERT_TRUE(wait_for_frame(client, frame, 10s)) << log_text();
+    const std::uint64_t first_epoch = client.epoch;
+
+    daemon->signal(SIGKILL);
+    const std::int64_t killed = relia_now_ns();
+    int state = RELIA_OK;
+    while (state == RELIA_OK && relia_now_ns() - killed < 2'000'000'000) {
+        state = relia_read_latest(&client, &frame);
+        std::this_thread::sleep_for(500us);
+    }
+    const double noticed_ms = static_cast<double>(relia_now_ns() - killed) / 1e6;
+    std::printf("noticed kill -9 after %.1f ms\n", noticed_ms);
+    EXPECT_EQ(state, RELIA_DEAD);
+    EXPECT_LT(noticed_ms, 100.0) << "the issue's requirement: notice a dead daemon within 100 ms";
+    daemon.reset();  // reaped
+
+    // The dead daemon's segment is still there; the new one replaces it.
+    ChildProcess restarted({RELIAD_PATH, "--config", config}, {}, log_path());
+    ASSERT_TRUE(wait_for_frame(client, frame, 10s)) << log_text();
+    EXPECT_NE(client.epoch, first_epoch);
+    EXPECT_EQ(client.attaches, 2u);
+    EXPECT_EQ(client.header->publisher_pid, restarted.pid());
+    relia_close(&client);
+}
+
+// A datagram socket standing in for systemd's notify socket.
+class NotifySocket {
+public:
+    explicit NotifySocket(const std::filesystem::path& path) : path_(path)
+    {
+        fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+        sockaddr_un address{};
+        address.sun_family = AF_UNIX;
+        std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
+        bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
+        const timeval timeout{0, 100'000};
+        setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    }
+    ~NotifySocket() { close(fd_); }
+
+    // Messages until one contains `wanted`; all of them, in order.
+    std::vector<std::string> until(const std::string& wanted, std::chrono::seconds timeout)
+    {
+        std::vector<std::string> messages;
+        const auto give_up = std::chrono::steady_clock::now() + timeout;
+        char buffer[4096];
+        while (std::chrono::steady_clock::now() < give_up) {
+            const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
+            if (n <= 0) continue;
+            messages.emplace_back(buffer, static_cast<std::size_t>(n));
+            if (messages.back().find(wanted) != std::string::npos) return messages;
+        }
+        ADD_FAILURE() << "no notify message with " << wanted;
+        return messages;
+    }
+
+private:
+    std::filesystem::path path_;
+    int fd_ = -1;
+};
+
+TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
+{
+    NotifySocket notify(dir_ / "notify.sock");
+    const std::string config = write_config(60, 64);
+    ChildProcess daemon({RELIAD_PATH, "--config", config},
+                        {"NOTIFY_SOCKET=" + (dir_ / "notify.sock").string(), "WATCHDOG_USEC=200000"}, log_path());
+    const std::vector<std::string> startup = notify.until("READY=1", 10s);
+    ASSERT_FALSE(startup.empty()) << log_text();
+    EXPECT_NE(startup.back().find("MAINPID=" + std::to_string(daemon.pid())), std::string::npos) << startup.back();
+    EXPECT_NE(startup.back().find("STATUS=60 Hz to /dev/shm/" + name_), std::string::npos) << startup.back();
+    EXPECT_FALSE(notify.until("WATCHDOG=1", 2s).empty());
+
+    relia_client client;
+    relia_open(&client, name_.c_str());
+    relia_frame frame;
+    ASSERT_TRUE(wait_for_frame(client, frame, 5s));
+    const std::uint64_t epoch = client.epoch;
+
+    // A broken file: the old configuration keeps running.
+    write_file(config_path(), "frame_rate = 60\n[output]\nname = \"" + name_ + "\"\nbogus = 1\n");
+    daemon.signal(SIGHUP);
+    std::vector<std::string> reload = notify.until("READY=1", 5s);
+    ASSERT_GE(reload.size(), 2u);
+    EXPECT_NE(reload[reload.size() - 2].find("RELOADING=1"), std::string::npos);
+    std::this_thread::sleep_for(300ms);
+    EXPECT_NE(log_text().find("<3>reload failed, keeping the running configuration: " + config_path() +
+                              ":4: unknown key 'output.bogus'"),
+              std::string::npos)
+        << log_text();
+    const std::uint64_t before = frame.frame_number;
+    ASSERT_TRUE(wait_for_frame(client, frame, 1s));
+    EXPECT_GT(frame.frame_number, before) << "still publishing";
+
+    // A good new configuration: applied without dropping the output.
+    write_config(60, 64, "prolonged:40");
+    daemon.signal(SIGHUP);
+    reload = notify.until("READY=1", 5s);
+    ASSERT_FALSE(reload.empty());
+    std::this_thread::sleep_for(200ms);
+    ASSERT_TRUE(wait_for_frame(client, frame, 1s));
+    EXPECT_EQ(client.epoch, epoch);
+    EXPECT_EQ(client.attaches, 1u) << "readers never noticed the reload";
+    EXPECT_NE(log_text().find("<6>reloaded the configuration"), std::string::npos) << log_text();
+
+    daemon.signal(SIGTERM);
+    EXPECT_FALSE(notify.until("STOPPING=1", 5s).empty());
+    EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
+    EXPECT_FALSE(std::filesystem::exists("/dev/shm/" + name_)) << "a clean stop removes the output";
+    relia_close(&client);
+}
+
+TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
+{
+    write_file(config_path(), "[output]\nname = \"x\"\nmode = \"0777\"\n");
+    ChildProcess check({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    EXPECT_EQ(check.wait(10s), std::optional<int>(1));
+    EXPECT_NE(log_text().find("<3>configuration: " + config_path() + ":3: 'output.mode' must not be world-writable"),
+              std::string::npos)
+        << log_text();
+
+    ChildProcess example({RELIAD_PATH, "--check", "--config", RELIA_EXAMPLE_CONFIG}, {}, log_path());
+    EXPECT_EQ(example.wait(10s), std::optional<int>(0)) << log_text();
+    EXPECT_NE(log_text().find("configuration is valid"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace relia::daemon

@@ -1,0 +1,193 @@
+#include "relia/daemon/latest_value.hpp"
+#include "relia/daemon/publisher.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <thread>
+#include <unistd.h>
+
+namespace relia::daemon {
+namespace {
+
+std::string unique_name()
+{
+    static int counter = 0;
+    return "relia-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+}
+
+OutputConfig output_named(const std::string& name, std::uint32_t slots = 8)
+{
+    OutputConfig output;
+    output.name = name;
+    output.slots = slots;
+    return output;
+}
+
+relia_frame frame_at(std::int64_t sample_time_ns)
+{
+    relia_frame frame{};
+    frame.sample_time_ns = sample_time_ns;
+    frame.positions[15][1] = 1.5f;
+    return frame;
+}
+
+TEST(Publisher, SegmentHasExactlyTheConfiguredMode)
+{
+    const mode_t old_umask = umask(0077);  // would strip the group bits from shm_open's mode
+    model::Result<Publisher> publisher = Publisher::create(output_named(unique_name()), 60.0, 0b111);
+    umask(old_umask);
+    ASSERT_TRUE(publisher.ok()) << publisher.error().message;
+    struct stat st{};
+    ASSERT_EQ(stat(("/dev/shm" + publisher->path()).c_str(), &st), 0);
+    EXPECT_EQ(st.st_mode & 07777, 0640u);
+}
+
+TEST(Publisher, UnknownGroupIsAnErrorThatSaysWhatToDo)
+{
+    OutputConfig output = output_named(unique_name());
+    output.group = "no-such-group-relia";
+    model::Result<Publisher> publisher = Publisher::create(output, 60.0, 1);
+    ASSERT_FALSE(publisher.ok());
+    EXPECT_NE(publisher.error().message.find("output.group 'no-such-group-relia': no such group"), std::string::npos);
+    EXPECT_NE(access(("/dev/shm/" + output.name).c_str(), F_OK), 0) << "a failed start leaves nothing behind";
+}
+
+TEST(Publisher, ClientReadsWhatWasPublished)
+{
+    const std::string name = unique_name();
+    relia_client client;
+    EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_NOT_FOUND);
+    model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 0b111);
+    ASSERT_TRUE(publisher.ok()) << publisher.error().message;
+    publisher->heartbeat(relia_now_ns());
+    relia_frame out;
+    EXPECT_EQ(relia_read_latest(&client, &out), RELIA_NO_FRAME);  // attaches now; nothing published yet
+    EXPECT_EQ(client.epoch, publisher->epoch());
+    EXPECT_EQ(client.header->configured_mask, 0b111u);
+    EXPECT_EQ(client.header->frame_rate, 60.0f);
+    EXPECT_EQ(client.header->publisher_pid, getpid());
+
+    for (int i = 1; i <= 20; ++i) {
+        relia_frame frame = frame_at(i * 1000);
+        publisher->publish(frame);
+    }
+    publisher->heartbeat(relia_now_ns());
+    ASSERT_EQ(relia_read_latest(&client, &out), RELIA_OK);
+    EXPECT_EQ(out.frame_number, 20u);
+    EXPECT_EQ(out.sample_time_ns, 20000);
+    EXPECT_EQ(out.checksum, relia_frame_checksum(&out));
+    EXPECT_EQ(out.positions[15][1], 1.5f);
+
+    // 8 slots: the newest 7 are safe to read by time, older ones are gone.
+    ASSERT_EQ(relia_read_at_or_before(&client, 15500, &out), RELIA_OK);
+    EXPECT_EQ(out.frame_number, 15u);
+    ASSERT_EQ(relia_read_at_or_before(&client, 14000, &out), RELIA_OK);
+    EXPECT_EQ(out.frame_number, 14u);
+    EXPECT_EQ(relia_read_at_or_before(&client, 13999, &out), RELIA_NO_FRAME);
+    relia_close(&client);
+}
+
+TEST(Publisher, ClientSeesTheDaemonGoneAndAHungOne)
+{
+    const std::string name = unique_name();
+    relia_client client;
+    relia_frame out;
+    {
+        model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
+        ASSERT_TRUE(publisher.ok());
+        relia_frame frame = frame_at(1);
+        publisher->publish(frame);
+        publisher->heartbeat(relia_now_ns());
+        ASSERT_EQ(relia_open(&client, name.c_str()), RELIA_OK);
+        ASSERT_EQ(relia_read_latest(&client, &out), RELIA_OK);
+        // No heartbeat for longer than six periods (100 ms at 60 Hz): hung.
+        publisher->heartbeat(relia_now_ns() - 200'000'000);
+        EXPECT_EQ(relia_read_latest(&client, &out), RELIA_DEAD);
+        publisher->heartbeat(relia_now_ns());
+        EXPECT_EQ(relia_read_latest(&client, &out), RELIA_OK) << "re-attaches once it beats again";
+    }
+    EXPECT_EQ(relia_read_latest(&client, &out), RELIA_DEAD);
+    EXPECT_EQ(relia_read_latest(&client, &out), RELIA_NOT_FOUND);
+    relia_close(&client);
+}
+
+TEST(Publisher, ASecondPublisherOnALiveSegmentIsRefused)
+{
+    const std::string name = unique_name();
+    model::Result<Publisher> first = Publisher::create(output_named(name), 60.0, 1);
+    ASSERT_TRUE(first.ok());
+    model::Result<Publisher> second = Publisher::create(output_named(name), 60.0, 1);
+    ASSERT_FALSE(second.ok());
+    EXPECT_NE(second.error().message.find("is published by a running reliad"), std::string::npos)
+        << second.error().message;
+    EXPECT_NE(second.error().message.find("set output.name"), std::string::npos);
+}
+
+TEST(Publisher, AStaleSegmentIsReplaced)
+{
+    const std::string name = unique_name();
+    // What a crashed daemon leaves: a segment nobody holds a lock on.
+    const int fd = shm_open(("/" + name).c_str(), O_RDWR | O_CREAT | O_EXCL, 0600);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(ftruncate(fd, 100), 0);
+    close(fd);
+    relia_client client;
+    EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_NOT_FOUND) << "too small to be a segment";
+    model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
+    ASSERT_TRUE(publisher.ok()) << publisher.error().message;
+    publisher->heartbeat(relia_now_ns());
+    relia_frame out;
+    EXPECT_EQ(relia_read_latest(&client, &out), RELIA_NO_FRAME);
+    relia_close(&client);
+}
+
+TEST(LatestValue, ReaderGetsOnlyNewValuesAndTheNewest)
+{
+    LatestValue<int> slot;
+    int out = -1;
+    EXPECT_FALSE(slot.take(out));
+    slot.publish(1);
+    slot.publish(2);
+    ASSERT_TRUE(slot.take(out));
+    EXPECT_EQ(out, 2);
+    EXPECT_FALSE(slot.take(out));
+    EXPECT_EQ(out, 2);
+    slot.publish(3);
+    ASSERT_TRUE(slot.take(out));
+    EXPECT_EQ(out, 3);
+}
+
+TEST(LatestValue, NeverTornAcrossThreads)
+{
+    struct Pair {
+        std::uint64_t a = 0, b = 0;  // always equal when whole
+    };
+    LatestValue<Pair> slot;
+    std::atomic<bool> done{false};
+    std::thread writer([&] {
+        for (std::uint64_t i = 1; i <= 2'000'000; ++i) slot.publish({i, i});
+        done = true;
+    });
+    std::uint64_t last = 0, taken = 0;
+    Pair pair;
+    for (;;) {
+        const bool finished = done.load();
+        if (!slot.take(pair)) {
+            if (finished) break;  // the writer is done and its last value was taken
+            continue;
+        }
+        ASSERT_EQ(pair.a, pair.b);
+        ASSERT_GT(pair.a, last);
+        last = pair.a;
+        ++taken;
+    }
+    writer.join();
+    EXPECT_EQ(last, 2'000'000u);
+    EXPECT_GT(taken, 0u);
+}
+
+}  // namespace
+}  // namespace relia::daemon

@@ -1,0 +1,210 @@
+// The loop with the shipped model, a real publisher and a reader: what
+// drivers hand over is checked before the model sees it, and nothing
+// non-finite reaches the output.
+#include "relia/daemon/source_thread.hpp"
+#include "relia/daemon/tick_loop.hpp"
+#include "relia/model/weights.hpp"
+#include "relia/replay/recording.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <unistd.h>
+
+namespace relia::daemon {
+namespace {
+
+using model::TrackerRole;
+
+struct LoopFixture {
+    explicit LoopFixture(DaemonConfig config = default_config())
+        : config_(std::move(config)),
+          publisher_(make_publisher(config_)),
+          loop_(*model::Animator::load(model::default_weights_path()), config_, *publisher_, inputs_, stats_)
+    {
+        relia_open(&client_, config_.output.name.c_str());
+    }
+    ~LoopFixture() { relia_close(&client_); }
+
+    static model::Result<Publisher> make_publisher(DaemonConfig& config)
+    {
+        static int counter = 0;
+        config.output.name = "relia-loop-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+        return Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    }
+
+    relia_frame tick(std::int64_t time_ns)
+    {
+        loop_.tick(time_ns);
+        relia_frame frame;
+        EXPECT_EQ(relia_read_latest(&client_, &frame), RELIA_OK);
+        return frame;
+    }
+
+    // The recording's own tracker poses at frame `index`.
+    void feed_recording_frame(std::size_t index, std::int64_t time_ns)
+    {
+        static const replay::Recording recording = *replay::read_recording(replay::default_recording_path());
+        model::GlobalPose global;
+        model::Skeleton().forward(recording.frames[index], global);
+        for (int r = 0; r < 3; ++r) inputs_[r].publish({global.joint(model::kTrackerJoint[r]), time_ns, true});
+    }
+
+    DaemonConfig config_;
+    TrackerInputs inputs_;
+    LoopStats stats_;
+    model::Result<Publisher> publisher_;
+    TickLoop loop_;
+    relia_client client_;
+};
+
+bool all_finite(const relia_frame& frame)
+{
+    const float* values = &frame.trackers[0].position[0];
+    const float* end = &frame.root_translation[0] + 3;
+    for (; values != end; ++values)
+        if (!std::isfinite(*values)) return false;
+    return true;
+}
+
+TEST(TickLoop, PublishesTheBodyOfValidTrackers)
+{
+    LoopFixture f;
+    relia_frame frame{};
+    for (std::size_t i = 0; i < 30; ++i) {
+        f.feed_recording_frame(i, 1000 + static_cast<std::int64_t>(i));
+        frame = f.tick(5000 + static_cast<std::int64_t>(i));
+    }
+    EXPECT_EQ(frame.validity_mask, 0b111u);
+    EXPECT_FLOAT_EQ(frame.confidence, 1.0f);
+    EXPECT_EQ(frame.flags, 0u);
+    EXPECT_EQ(frame.frame_number, 30u);
+    EXPECT_EQ(frame.sample_time_ns, 1029);
+    EXPECT_EQ(frame.tick_time_ns, 5029);
+    EXPECT_GE(frame.publish_time_ns, frame.tick_time_ns);
+    EXPECT_TRUE(all_finite(frame));
+    // The body's head is near the head tracker, its pelvis about a metre up.
+    const Eigen::Vector3f head(frame.positions[15]), tracker(frame.trackers[0].position);
+    EXPECT_LT((head - tracker).norm(), 0.1f);
+    EXPECT_GT(frame.root_translation[1], 0.7f);
+    EXPECT_EQ(f.stats_.ticks.load(), 30u);
+}
+
+TEST(TickLoop, ATrackerWithoutAFreshSampleIsInvalid)
+{
+    LoopFixture f;
+    f.feed_recording_frame(0, 10);
+    EXPECT_EQ(f.tick(20).validity_mask, 0b111u);
+    const relia_frame stale = f.tick(40);  // nothing new since
+    EXPECT_EQ(stale.validity_mask, 0u);
+    EXPECT_EQ(stale.flags, RELIA_FRAME_PREDICTED);
+    EXPECT_EQ(stale.sample_time_ns, 40) << "no sample: the tick's own time";
+    EXPECT_EQ(stale.trackers[0].position[1], 0.0f) << "a lost tracker carries no pose";
+    EXPECT_TRUE(all_finite(stale));
+}
+
+TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)
+{
+    LoopFixture f;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int i = 0; i < 20; ++i) {
+        f.feed_recording_frame(static_cast<std::size_t>(i), i);
+        model::RigidPose poisoned;
+        poisoned.position = Eigen::Vector3f(nan, 1.6f, 0.0f);
+        f.inputs_[0].publish({poisoned, i, true});  // head: NaN
+        model::RigidPose far;
+        far.position = Eigen::Vector3f(100.0f, 1.0f, 0.0f);
+        f.inputs_[1].publish({far, i, true});  // left hand: 100 m away
+        const relia_frame frame = f.tick(100 + i);
+        ASSERT_EQ(frame.validity_mask, 0b100u) << "frame " << i;
+        ASSERT_TRUE(all_finite(frame)) << "frame " << i;
+    }
+    EXPECT_EQ(f.stats_.rejected[0].load(), 20u);
+    EXPECT_EQ(f.stats_.rejected[1].load(), 20u);
+    EXPECT_EQ(f.stats_.rejected[2].load(), 0u);
+
+    // A quaternion that is not a rotation, and one that is merely a little off.
+    model::RigidPose squashed;
+    squashed.position = Eigen::Vector3f(0, 1.6f, 0);
+    squashed.orientation = Eigen::Quaternionf(0.5f, 0, 0, 0);
+    EXPECT_FALSE(plausible(squashed, 10.0f));
+    model::RigidPose nearly;
+    nearly.orientation = Eigen::Quaternionf(1.005f, 0, 0, 0);
+    EXPECT_TRUE(plausible(nearly, 10.0f));
+    EXPECT_FLOAT_EQ(nearly.orientation.norm(), 1.0f);
+}
+
+TEST(TickLoop, OffsetsAndHeightApply)
+{
+    DaemonConfig config = default_config();
+    config.height = 2.0f * model::Skeleton::kMeanShapeHeight;  // a giant: the model sees half-size trackers
+    config.roles[0]->offset.position = Eigen::Vector3f(0, 0, 0.1f);
+    LoopFixture f(config);
+    relia_frame frame{};
+    model::RigidPose head;
+    head.position = Eigen::Vector3f(0, 3.0f, 0);
+    head.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(M_PI / 2), Eigen::Vector3f::UnitY()));
+    for (int i = 0; i < 30; ++i) {
+        f.inputs_[0].publish({head, i, true});
+        frame = f.tick(i);
+    }
+    // +z in the device frame turned 90 degrees about y is +x.
+    EXPECT_NEAR(frame.trackers[0].position[0], 0.1f, 1e-6f);
+    EXPECT_NEAR(frame.trackers[0].position[1], 3.0f, 1e-6f);
+    EXPECT_NEAR(frame.trackers[0].position[2], 0.0f, 1e-6f);
+    // The body is twice the mean shape: its head is near the 3 m tracker.
+    EXPECT_NEAR(frame.positions[15][1], 3.0f, 0.25f);
+}
+
+// A driver that yields NaN heads, far-away hands and good right hands, on
+// its own thread: the full path from a source to the output.
+class PoisonSource final : public drivers::TrackerSource {
+public:
+    drivers::PollResult poll(drivers::TrackerFrame& frame, std::chrono::nanoseconds) override
+    {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        frame.timestamp_ns = drivers::monotonic_now_ns();
+        frame.sequence = next_++;
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        frame[TrackerRole::Head] = {{Eigen::Vector3f(0, nan, 0), Eigen::Quaternionf::Identity()}, drivers::kTrackerValid};
+        frame[TrackerRole::LeftHand] = {{Eigen::Vector3f(0, 1, 0), Eigen::Quaternionf(nan, 0, 0, 0)}, drivers::kTrackerValid};
+        frame[TrackerRole::RightHand] = {{Eigen::Vector3f(-0.3f, 1.0f, 0.2f), Eigen::Quaternionf::Identity()},
+                                         drivers::kTrackerValid};
+        return drivers::PollResult::Frame;
+    }
+    drivers::DeviceStatus status() const override { return {}; }
+    std::string_view name() const override { return "poison"; }
+
+private:
+    std::uint64_t next_ = 0;
+};
+
+TEST(TickLoop, ANaNProducingDriverNeverReachesTheOutput)
+{
+    LoopFixture f;
+    SourceThread source(std::make_unique<PoisonSource>(),
+                        {{TrackerRole::Head, 0}, {TrackerRole::LeftHand, 1}, {TrackerRole::RightHand, 2}}, f.inputs_);
+    source.start();
+    std::atomic<bool> stop{false};
+    std::thread loop([&] { f.loop_.run(drivers::monotonic_now_ns(), stop); });
+    std::uint64_t seen = 0, right_valid = 0;
+    relia_frame frame;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    while (std::chrono::steady_clock::now() < until) {
+        if (relia_read_latest(&f.client_, &frame) != RELIA_OK || frame.frame_number == seen) continue;
+        seen = frame.frame_number;
+        ASSERT_TRUE(all_finite(frame));
+        ASSERT_EQ(frame.validity_mask & 0b011u, 0u);
+        right_valid += (frame.validity_mask >> 2) & 1u;
+    }
+    stop = true;
+    loop.join();
+    EXPECT_GT(seen, 10u);
+    EXPECT_GT(right_valid, 0u);
+    EXPECT_GT(f.stats_.rejected[0].load(), 0u);
+    EXPECT_GT(f.stats_.rejected[1].load(), 0u);
+}
+
+}  // namespace
+}  // namespace relia::daemon
