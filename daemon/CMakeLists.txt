@@ -7,6 +7,7 @@ add_library(relia_daemon
   src/log.cpp
   src/notify.cpp
   src/publisher.cpp
+  src/realtime.cpp
   src/service.cpp
   src/source_thread.cpp
   src/tick_loop.cpp

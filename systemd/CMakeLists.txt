@@ -1,8 +1,9 @@
 # The service, its system user and the udev rules, installed where systemd
 # and udev look (under the prefix: /usr/local/lib/... is searched too).
-set(RELIA_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH "systemd unit directory")
-set(RELIA_SYSUSERS_DIR "${CMAKE_INSTALL_PREFIX}/lib/sysusers.d" CACHE PATH "sysusers.d directory")
-set(RELIA_UDEV_RULES_DIR "${CMAKE_INSTALL_PREFIX}/lib/udev/rules.d" CACHE PATH "udev rules directory")
+# Relative paths are under the install prefix.
+set(RELIA_SYSTEMD_UNIT_DIR "lib/systemd/system" CACHE PATH "systemd unit directory")
+set(RELIA_SYSUSERS_DIR "lib/sysusers.d" CACHE PATH "sysusers.d directory")
+set(RELIA_UDEV_RULES_DIR "lib/udev/rules.d" CACHE PATH "udev rules directory")
 
 set(RELIA_RELIAD_PATH "${CMAKE_INSTALL_FULL_BINDIR}/reliad")
 set(RELIA_DOC_DIR "${CMAKE_INSTALL_FULL_DOCDIR}")

@@ -26,7 +26,7 @@ gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
 
 # step() allocates nothing: a binary of its own, since it replaces malloc.
 add_executable(relia_allocation_tests allocation_test.cpp)
-target_link_libraries(relia_allocation_tests PRIVATE relia_model GTest::gtest_main)
+target_link_libraries(relia_allocation_tests PRIVATE relia_daemon GTest::gtest_main)
 target_include_directories(relia_allocation_tests PRIVATE support)
 gtest_discover_tests(relia_allocation_tests)
 
@@ -37,6 +37,11 @@ if(benchmark_FOUND)
   target_link_libraries(relia_bench PRIVATE relia_model benchmark::benchmark)
   target_include_directories(relia_bench PRIVATE support)
 endif()
+add_executable(relia_latency_bench bench/latency_bench.cpp)
+target_link_libraries(relia_latency_bench PRIVATE relia_client)
+target_include_directories(relia_latency_bench PRIVATE support)
+target_compile_definitions(relia_latency_bench PRIVATE RELIAD_PATH="$<TARGET_FILE:reliad>")
+add_dependencies(relia_latency_bench reliad)
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
@@ -88,8 +93,9 @@ target_include_directories(relia_daemon_tests PRIVATE support)
 target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"
   CHECK_READER_PATH="$<TARGET_FILE:check_reader>"
+  RELIA_PATH="$<TARGET_FILE:relia>"
   RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml")
-add_dependencies(relia_daemon_tests reliad check_reader)
+add_dependencies(relia_daemon_tests reliad relia check_reader)
 gtest_discover_tests(relia_daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # The service file as systemd reads it, pointing at the reliad built here.
@@ -102,3 +108,6 @@ add_test(NAME systemd.verify_unit
 set_tests_properties(systemd.verify_unit PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.reliad_checks_example_config COMMAND reliad --check --config ${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml)
 set_tests_properties(cli.reliad_checks_example_config PROPERTIES PASS_REGULAR_EXPRESSION "configuration is valid")
+add_test(NAME install.layout_and_c_consumer
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_PREFIX})
+set_tests_properties(install.layout_and_c_consumer PROPERTIES PASS_REGULAR_EXPRESSION "a C consumer built against it")

@@ -1,11 +1,14 @@
-// The animator's step() must not allocate: this binary counts every malloc
-// (operator new and Eigen both end there) while a step runs.
+// The animator's step() and the daemon's tick must not allocate: this binary
+// counts every malloc (operator new and Eigen both end there) while they run.
+#include "relia/daemon/tick_loop.hpp"
 #include "relia/model/animator.hpp"
 #include "random_weights.hpp"
 
 #include <atomic>
 #include <cstdlib>
 #include <gtest/gtest.h>
+#include <limits>
+#include <unistd.h>
 
 extern "C" void* __libc_malloc(std::size_t size);
 
@@ -46,4 +49,33 @@ TEST(Animator, StepAllocatesNothing)
         std::free(p);
         EXPECT_EQ(allocations.load(), 1);
     }
+}
+
+// The daemon's tick: inputs taken, checked, animated and published.
+TEST(TickLoop, TickAllocatesNothing)
+{
+    relia::daemon::DaemonConfig config = relia::daemon::default_config();
+    config.output.name = "relia-alloc-test-" + std::to_string(getpid());
+    relia::model::Result<relia::daemon::Publisher> publisher =
+        relia::daemon::Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    ASSERT_TRUE(publisher.ok()) << publisher.error().message;
+    relia::daemon::TrackerInputs inputs;
+    relia::daemon::LoopStats stats;
+    relia::daemon::TickLoop loop(Animator(relia::testing::random_weights(*find_config("default"), 3)), config,
+                                 *publisher, inputs, stats);
+    for (int f = 0; f < 200; ++f) {
+        for (int r = 0; r < 3; ++r) {
+            RigidPose pose;
+            pose.position = Eigen::Vector3f(0.1f * r + 0.001f * f, 1.2f + 0.2f * (r == 0), 0.0f);
+            if (f % 7 == 0) pose.position.x() = std::numeric_limits<float>::quiet_NaN();  // rejected
+            if (f % 50 < 40) inputs[r].publish({pose, f, true});
+        }
+        allocations = 0;
+        counting = true;
+        loop.tick(f);
+        counting = false;
+        ASSERT_EQ(allocations.load(), 0) << "tick " << f;
+    }
+    EXPECT_EQ(publisher->frames_published(), 200u);
+    EXPECT_GT(stats.rejected[0].load(), 0u);
 }

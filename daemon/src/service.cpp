@@ -1,12 +1,11 @@
 #include "relia/daemon/service.hpp"
 
 #include "relia/daemon/log.hpp"
+#include "relia/daemon/realtime.hpp"
 #include "relia/model/weights.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <pthread.h>
-#include <sched.h>
-#include <cstring>
 
 namespace relia::daemon {
 
@@ -38,20 +37,6 @@ std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& source
         std::this_thread::sleep_for(1ms);
     }
     return drivers::monotonic_now_ns();
-}
-
-void make_realtime(const RealtimeConfig& realtime)
-{
-    if (!realtime.enabled) return;
-    sched_param param{};
-    param.sched_priority = realtime.priority;
-    if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param))
-        log_warning("realtime: cannot run the loop with SCHED_FIFO priority " + std::to_string(realtime.priority) +
-                    " (" + std::strerror(error) +
-                    "); running with normal scheduling. Allow it with LimitRTPRIO= (the service file does) or set "
-                    "[realtime] enabled = false");
-    else
-        log_info("realtime: loop thread runs SCHED_FIFO priority " + std::to_string(realtime.priority));
 }
 
 }  // namespace
@@ -104,9 +89,10 @@ model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonC
 
 void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime)
 {
-    for (auto& source : pipeline.sources) source->start();
+    // Drivers one step below the loop: a sample late by a quarter period misses its tick.
+    for (auto& source : pipeline.sources) source->start(realtime, std::max(1, realtime.priority - 1));
     pipeline.thread = std::thread([&pipeline, realtime] {
-        make_realtime(realtime);
+        make_thread_realtime(realtime, realtime.priority, "loop");
         pipeline.loop->run(first_tick(pipeline.sources, pipeline.loop->period_ns()), pipeline.stop);
     });
 }

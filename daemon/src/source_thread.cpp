@@ -1,6 +1,7 @@
 #include "relia/daemon/source_thread.hpp"
 
 #include "relia/daemon/log.hpp"
+#include "relia/daemon/realtime.hpp"
 #include "relia/replay/replay_source.hpp"
 
 namespace relia::daemon {
@@ -21,9 +22,12 @@ SourceThread::~SourceThread()
     }
 }
 
-void SourceThread::start()
+void SourceThread::start(const RealtimeConfig& realtime, int priority)
 {
-    thread_ = std::jthread([this](std::stop_token stop) { run(stop); });
+    thread_ = std::jthread([this, realtime, priority](std::stop_token stop) {
+        make_thread_realtime(realtime, priority, std::string(source_->name()) + " driver");
+        run(stop);
+    });
 }
 
 drivers::DeviceStatus SourceThread::status() const

@@ -215,6 +215,19 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     relia_close(&client);
 }
 
+TEST_F(DaemonProcess, WatchShowsTheLiveStream)
+{
+    ChildProcess daemon({RELIAD_PATH, "--config", write_config(60, 64)}, {}, log_path());
+    const std::string output = (dir_ / "watch.txt").string();
+    ChildProcess watch({RELIA_PATH, "watch", "--name", name_, "--frames", "30"}, {}, output);
+    EXPECT_EQ(watch.wait(20s), std::optional<int>(0));
+    std::ifstream in(output);
+    const std::string text(std::istreambuf_iterator<char>(in), {});
+    EXPECT_NE(text.find("reliad pid " + std::to_string(daemon.pid())), std::string::npos) << text;
+    EXPECT_NE(text.find("trackers:  head ok  left_hand ok  right_hand ok  pelvis -"), std::string::npos) << text;
+    EXPECT_NE(text.find("left_wrist"), std::string::npos) << text;
+}
+
 TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
 {
     write_file(config_path(), "[output]\nname = \"x\"\nmode = \"0777\"\n");

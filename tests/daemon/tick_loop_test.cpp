@@ -157,6 +157,23 @@ TEST(TickLoop, OffsetsAndHeightApply)
     EXPECT_NEAR(frame.positions[15][1], 3.0f, 0.25f);
 }
 
+TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
+{
+    LoopFixture f;
+    std::atomic<bool> stop{false};
+    // The first deadline is ten periods in the past: that tick overran.
+    const std::int64_t start = drivers::monotonic_now_ns() - 10 * f.loop_.period_ns();
+    std::thread loop([&] { f.loop_.run(start, stop); });
+    while (f.stats_.ticks.load() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    stop = true;
+    loop.join();
+    EXPECT_GE(f.stats_.overruns.load(), 1u);
+    EXPECT_EQ(f.client_.header->overruns, f.stats_.overruns.load()) << "visible to readers";
+    relia_frame last;
+    ASSERT_EQ(relia_read_latest(&f.client_, &last), RELIA_OK);
+    EXPECT_GT(last.tick_time_ns, start + 9 * f.loop_.period_ns()) << "re-based on now, no catching up";
+}
+
 // A driver that yields NaN heads, far-away hands and good right hands, on
 // its own thread: the full path from a source to the output.
 class PoisonSource final : public drivers::TrackerSource {

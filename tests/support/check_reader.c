@@ -36,7 +36,8 @@ int main(int argc, char** argv)
     while (relia_now_ns() < end && !bad) {
         int state = relia_read_latest(&client, &frame);
         if (state != RELIA_OK) {
-            usleep(1000); /* not up yet, or restarting */
+            const struct timespec pause = {0, 1000000}; /* not up yet, or restarting */
+            nanosleep(&pause, NULL);
             continue;
         }
         ++reads;

@@ -20,6 +20,12 @@
 #ifndef RELIA_CLIENT_H
 #define RELIA_CLIENT_H
 
+/* POSIX (shm_open, clock_gettime, fcntl locks) in strict ISO C modes too;
+ * include this header first, or define _POSIX_C_SOURCE yourself. */
+#if !defined(_POSIX_C_SOURCE) && !defined(_GNU_SOURCE) && !defined(_DEFAULT_SOURCE)
+#define _POSIX_C_SOURCE 200809L
+#endif
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdint.h>

@@ -27,7 +27,8 @@ public:
     SourceThread(const SourceThread&) = delete;
     SourceThread& operator=(const SourceThread&) = delete;
 
-    void start();
+    // Starts polling on a thread of its own, SCHED_FIFO `priority` when realtime is enabled.
+    void start(const RealtimeConfig& realtime = {.enabled = false}, int priority = 1);
     drivers::DeviceStatus status() const;
     std::string_view name() const { return source_->name(); }
     // CLOCK_MONOTONIC stamp of the first sample; 0 before it.
