@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -28,7 +29,11 @@ protected:
         std::filesystem::remove_all(dir_);
         std::filesystem::create_directories(dir_);
     }
-    void TearDown() override { std::filesystem::remove_all(dir_); }
+    void TearDown() override
+    {
+        std::filesystem::remove_all(dir_);
+        shm_unlink(("/" + name_).c_str());  // what a killed daemon leaves behind
+    }
 
     std::string write_config(double rate, int slots, const std::string& loss = "none", const std::string& extra = "")
     {
