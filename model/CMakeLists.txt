@@ -1,6 +1,7 @@
 add_library(relia_model
   src/animator.cpp
   src/features.cpp
+  src/frame_model.cpp
   src/file_io.cpp
   src/metrics.cpp
   src/network_config.cpp

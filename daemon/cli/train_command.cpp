@@ -44,7 +44,9 @@ void add_train_commands(CLI::App& app)
     auto config = std::make_shared<std::string>("default");
     auto data = std::make_shared<fs::path>();
     CLI::App* cmd = app.add_subcommand("train", "train the animator network on recordings (libtorch, CPU)");
-    cmd->add_option("--config", *config, "network config: paper, default or tiny")->capture_default_str();
+    cmd->add_option("--config", *config,
+                    "network config: paper, default or tiny; or window, the windowed AvatarPoser-style baseline")
+        ->capture_default_str();
     cmd->add_option("--data", *data, "folder of training recordings (e.g. DIR/train of `relia dataset build`)")
         ->required()->check(CLI::ExistingDirectory);
     cmd->add_option("-o,--output", o->run_dir, "run folder: checkpoints, log.tsv; an existing run resumes")->required();
@@ -56,17 +58,22 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
     cmd->callback([o, config, data] {
-        const model::NetworkConfig* c = model::find_config(*config);
-        if (!c) fail("unknown config \"" + *config + "\" (paper, default or tiny)");
-        o->config = *c;
+        std::size_t weights = 0;
+        if (*config == "window") {
+            o->windowed = train::WindowedConfig{};
+            for (const model::TensorSpec& spec : train::windowed_layout(*o->windowed)) weights += spec.size();
+        } else {
+            const model::NetworkConfig* c = model::find_config(*config);
+            if (!c) fail("unknown config \"" + *config + "\" (paper, default, tiny or window)");
+            o->config = *c;
+            for (const model::TensorSpec& spec : model::weight_layout(*c)) weights += spec.size();
+        }
         o->log = [](const std::string& line) {
             std::printf("%s\n", line.c_str());
             std::fflush(stdout);
         };
         const auto clips = load_clips(*data);
-        std::size_t weights = 0;
-        for (const model::TensorSpec& spec : model::weight_layout(*c)) weights += spec.size();
-        std::printf("training config %s (%zu weights) on %zu recordings from %s\n", c->name.c_str(), weights,
+        std::printf("training config %s (%zu weights) on %zu recordings from %s\n", config->c_str(), weights,
                     clips.size(), data->c_str());
         auto result = train::train(clips, *o);
         if (!result) fail(result.error().message);
@@ -76,10 +83,19 @@ void add_train_commands(CLI::App& app)
 
     auto run = std::make_shared<fs::path>();
     auto out = std::make_shared<fs::path>();
-    CLI::App* exp = app.add_subcommand("export", "write a training run's latest checkpoint as a weights file (.rlw)");
+    CLI::App* exp = app.add_subcommand(
+        "export", "write a training run's latest checkpoint as a weights file (.rlw; the windowed baseline: a torch archive)");
     exp->add_option("run", *run, "run folder")->required()->check(CLI::ExistingDirectory);
     exp->add_option("-o,--output", *out, "weights file")->required();
     exp->callback([run, out] {
+        if (train::is_windowed_run(*run)) {
+            auto network = train::load_windowed_run(*run);
+            if (!network) fail(network.error().message);
+            if (auto written = network->save(*out); !written) fail(written.error().message);
+            std::printf("%s -> %s (windowed baseline, %zu tensors)\n", run->c_str(), out->c_str(),
+                        network->parameters().size());
+            return;
+        }
         auto weights = train::load_run(*run);
         if (!weights) fail(weights.error().message);
         if (auto written = model::write_weights(*weights, *out); !written) fail(written.error().message);

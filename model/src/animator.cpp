@@ -109,13 +109,7 @@ void Animator::reset()
     tracker_hidden_.setZero(config_.trackers, config_.width);
     prediction_hidden_.setZero(config_.width);
     history_ = 0;
-    pose_ = BodyPose{};
-    const GlobalPose rest = skeleton_.forward(LocalPose::rest(Eigen::Vector3f(0, skeleton_.rest_pelvis_height(), 0)));
-    for (int j = 0; j < kJointCount; ++j) {
-        pose_.local_rotations[j] = pose_.global_rotations[j] = Eigen::Quaternionf::Identity();
-        pose_.positions[j] = rest.positions[j];
-    }
-    pose_.root_translation = rest.positions[0];
+    pose_ = BodyPose::rest();
 }
 
 void Animator::sparse_apply(const Sparse& sparse, const float* input, float* output) const
@@ -268,25 +262,10 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
         pose_ = held;
         return;
     }
-    const Eigen::Matrix3f to_world = frame.rotation();
     earlier_rotations_ = previous_rotations_;
     earlier_positions_ = previous_positions_;
-    LocalPose local;
-    for (int j = 0; j < kJointCount; ++j) {
-        const Vec6<float> sixd = decoded_.row(j).head<6>().transpose();
-        Eigen::Matrix3f rotation = matrix_from_sixd(sixd);
-        if (j == 0) rotation = to_world * rotation;
-        previous_rotations_[j] = rotation;
-        previous_positions_[j] = to_world * decoded_.row(j).tail<3>().transpose() + frame.origin;
-        local.rotations[j] = Eigen::Quaternionf(rotation).normalized();
-    }
+    decode_body(decoded_, frame, skeleton_, previous_rotations_, previous_positions_, global_, pose_);
     history_ = std::min(history_ + 1, 2);
-    local.root_position = previous_positions_[0];
-    skeleton_.forward(local, global_);
-    pose_.local_rotations = local.rotations;
-    pose_.positions = global_.positions;
-    pose_.global_rotations = global_.rotations;
-    pose_.root_translation = local.root_position;
     pose_.valid_trackers = valid_trackers;
     pose_.predicted = valid_trackers == 0;
 }

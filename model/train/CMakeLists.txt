@@ -2,6 +2,7 @@
 add_library(relia_train
   src/torch_network.cpp
   src/trainer.cpp
+  src/windowed_network.cpp
 )
 target_include_directories(relia_train PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(relia_train PUBLIC relia_model ${TORCH_LIBRARIES})

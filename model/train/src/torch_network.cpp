@@ -14,6 +14,8 @@ torch::Tensor from_values(const std::vector<float>& values, const std::vector<st
 // The initial value of a tensor of the layout: PyTorch's usual uniform
 // +-1/sqrt(fan-in) for weights, zero biases, unit norms, and a decoder biased
 // towards the identity rotation so training starts from a plausible body.
+}  // namespace
+
 torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_width)
 {
     std::vector<std::int64_t> dims(spec.shape.begin(), spec.shape.end());
@@ -24,7 +26,7 @@ torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_wid
         return torch::empty(dims).uniform_(-bound, bound);
     }
     if (n.find("norm") != std::string::npos && ends_with(".weight")) return torch::ones(dims);
-    if (n == "transformer.joint_embedding") return torch::randn(dims) * 0.02;
+    if (ends_with("embedding")) return torch::randn(dims) * 0.02;
     if (n == "decoder.out.bias") {
         torch::Tensor b = torch::zeros(dims);
         b.select(1, 0).fill_(1.0);
@@ -35,6 +37,8 @@ torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_wid
     const double bound = 1.0 / std::sqrt(static_cast<double>(spec.shape.back()));
     return torch::empty(dims).uniform_(-bound, bound);
 }
+
+namespace {
 
 torch::Tensor gru_cell(const torch::Tensor& x, const torch::Tensor& h, const torch::Tensor& w_ih,
                        const torch::Tensor& w_hh, const torch::Tensor& b_ih, const torch::Tensor& b_hh)
@@ -63,6 +67,32 @@ torch::Tensor matrix_from_sixd(const torch::Tensor& sixd)
 torch::Tensor sixd_from_matrix(const torch::Tensor& m)
 {
     return torch::cat({m.select(-1, 0), m.select(-1, 1)}, -1);
+}
+
+torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, const std::string& prefix,
+                                  std::uint32_t layers, std::uint32_t heads)
+{
+    const std::int64_t batch = z.size(0), tokens = z.size(1), w = z.size(2);
+    const std::int64_t head_width = w / heads;
+    const double scale = 1.0 / std::sqrt(static_cast<double>(head_width));
+    const auto linear = [&](const torch::Tensor& x, const std::string& name) {
+        return torch::matmul(x, p(name + ".weight").t()) + p(name + ".bias");
+    };
+    const auto norm = [&](const torch::Tensor& x, const std::string& name) {
+        return torch::layer_norm(x, {w}, p(name + ".weight"), p(name + ".bias"), 1e-5);
+    };
+    for (std::uint32_t l = 0; l < layers; ++l) {
+        const std::string layer = prefix + ".layer" + std::to_string(l);
+        const torch::Tensor qkv = linear(norm(z, layer + ".norm1"), layer + ".attention.in");
+        const auto split = [&](int part) {
+            return qkv.narrow(2, part * w, w).view({batch, tokens, static_cast<std::int64_t>(heads), head_width}).transpose(1, 2);
+        };
+        const torch::Tensor weights = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) * scale, -1);
+        const torch::Tensor attended = torch::matmul(weights, split(2)).transpose(1, 2).reshape({batch, tokens, w});
+        z = z + linear(attended, layer + ".attention.out");
+        z = z + linear(torch::relu(linear(norm(z, layer + ".norm2"), layer + ".ffn.in")), layer + ".ffn.out");
+    }
+    return norm(z, prefix + ".norm");
 }
 
 TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
@@ -108,9 +138,7 @@ model::Weights TorchNetwork::to_weights() const
 SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
 {
     const std::int64_t batch = input.features.size(0), length = input.features.size(1);
-    const std::int64_t t = config_.trackers, d = config_.width, w = config_.token_width(), heads = config_.heads;
-    const std::int64_t head_width = w / heads, joints = model::kJointCount;
-    const double scale = 1.0 / std::sqrt(static_cast<double>(head_width));
+    const std::int64_t t = config_.trackers, d = config_.width, joints = model::kJointCount;
     const auto options = input.features.options();
 
     const auto linear = [&](const torch::Tensor& x, const std::string& prefix) {
@@ -126,9 +154,6 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
     const auto gru = [&](const torch::Tensor& x, const torch::Tensor& h, const std::string& prefix) {
         return gru_cell(x, h, p(prefix + ".weight_ih"), p(prefix + ".weight_hh"), p(prefix + ".bias_ih"),
                         p(prefix + ".bias_hh"));
-    };
-    const auto norm = [&](const torch::Tensor& x, const std::string& prefix) {
-        return torch::layer_norm(x, {w}, p(prefix + ".weight"), p(prefix + ".bias"), 1e-5);
     };
     const torch::Tensor identity6 =
         torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, joints, 6});
@@ -171,19 +196,10 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
             linear(prediction_hidden, "prediction.expand").view({batch, joints, d});
 
         // Joint-relation Transformer over the 22 joint tokens.
-        torch::Tensor z = torch::cat({regression_tokens, prediction_tokens}, 2) + p("transformer.joint_embedding");
-        for (std::uint32_t l = 0; l < config_.layers; ++l) {
-            const std::string prefix = "transformer.layer" + std::to_string(l);
-            const torch::Tensor qkv = linear(norm(z, prefix + ".norm1"), prefix + ".attention.in");
-            const auto split = [&](int part) {
-                return qkv.narrow(2, part * w, w).view({batch, joints, heads, head_width}).transpose(1, 2);
-            };
-            const torch::Tensor weights = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) * scale, -1);
-            const torch::Tensor attended = torch::matmul(weights, split(2)).transpose(1, 2).reshape({batch, joints, w});
-            z = z + linear(attended, prefix + ".attention.out");
-            z = z + linear(torch::relu(linear(norm(z, prefix + ".norm2"), prefix + ".ffn.in")), prefix + ".ffn.out");
-        }
-        z = norm(z, "transformer.norm");
+        const torch::Tensor z = transformer_encoder(torch::cat({regression_tokens, prediction_tokens}, 2) +
+                                                        p("transformer.joint_embedding"),
+                                                    [&](const std::string& n) -> const torch::Tensor& { return p(n); },
+                                                    "transformer", config_.layers, config_.heads);
 
         // SFC decoder: every joint's own two-layer MLP, all at once.
         const torch::Tensor hidden =

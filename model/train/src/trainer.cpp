@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 namespace relia::train {
 namespace fs = std::filesystem;
@@ -26,14 +27,17 @@ struct PreparedClip {
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 struct Batch {
-    SequenceInput input;
+    SequenceInput features;  // every frame, for the network
+    SequenceInput input;     // the predicted frames' canonical frames (features unused)
     torch::Tensor truth_sixd;      // [B, L, 22, 6] local 6D, root in the canonical frame
     torch::Tensor truth_canonical; // [B, L, 22, 3]
     torch::Tensor truth_world;     // [B, L, 22, 3]
 };
 
+// Sequences of `length` frames; the truth (and the canonical frames) are of
+// the last length - context, the ones the network predicts.
 Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int trackers, double p, std::mt19937_64& rng)
+                 int context, int trackers, double p, std::mt19937_64& rng)
 {
     const int features = model::feature_count(trackers);
     std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
@@ -72,9 +76,13 @@ Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<doubl
     const auto tensor = [](std::vector<float>& v, std::vector<std::int64_t> shape) {
         return torch::from_blob(v.data(), shape, torch::kFloat32).clone();
     };
-    return {{tensor(f, {batch, length, features}), tensor(rot, {batch, length, 3, 3}), tensor(origin, {batch, length, 3})},
-            tensor(sixd, {batch, length, 22, 6}), tensor(canonical, {batch, length, 22, 3}),
-            tensor(world, {batch, length, 22, 3})};
+    const int predicted = length - context;
+    const auto last = [&](torch::Tensor t) { return t.narrow(1, context, predicted).contiguous(); };
+    const torch::Tensor rotation = tensor(rot, {batch, length, 3, 3}), frame_origin = tensor(origin, {batch, length, 3});
+    return {{tensor(f, {batch, length, features}), rotation, frame_origin},
+            {torch::Tensor(), last(rotation), last(frame_origin)},
+            last(tensor(sixd, {batch, length, 22, 6})), last(tensor(canonical, {batch, length, 22, 3})),
+            last(tensor(world, {batch, length, 22, 3}))};
 }
 
 // Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3].
@@ -91,9 +99,73 @@ torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Te
     return torch::stack(position, 2);
 }
 
-LossTerms compute_losses(const TorchNetwork& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
+std::string config_line(const model::NetworkConfig& c)
 {
-    const SequenceOutput out = net.forward(batch.input);
+    return c.name + " " + std::to_string(c.trackers) + " " + std::to_string(c.width) + " " + std::to_string(c.layers) +
+           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+}
+
+std::string config_line(const WindowedConfig& c)
+{
+    return "window " + std::to_string(c.trackers) + " " + std::to_string(c.window) + " " + std::to_string(c.width) +
+           " " + std::to_string(c.layers) + " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+}
+
+// What the trainer trains: either network, seen the same way.
+class Trainable {
+public:
+    virtual ~Trainable() = default;
+    virtual SequenceOutput forward(const SequenceInput& input) const = 0;
+    virtual std::vector<torch::Tensor>& parameters() = 0;
+    // Frames of features before the first predicted one.
+    virtual int context() const = 0;
+    virtual int trackers() const = 0;
+    virtual std::string config_line() const = 0;
+    // A snapshot that steps frames, for validation.
+    virtual std::unique_ptr<model::FrameModel> frame_model() const = 0;
+};
+
+class ReliaTrainable final : public Trainable {
+public:
+    explicit ReliaTrainable(const model::NetworkConfig& config) : net_(config) {}
+    SequenceOutput forward(const SequenceInput& input) const override { return net_.forward(input); }
+    std::vector<torch::Tensor>& parameters() override { return net_.parameters(); }
+    int context() const override { return 0; }
+    int trackers() const override { return static_cast<int>(net_.config().trackers); }
+    std::string config_line() const override { return train::config_line(net_.config()); }
+    std::unique_ptr<model::FrameModel> frame_model() const override
+    {
+        return std::make_unique<model::Animator>(net_.to_weights());
+    }
+
+private:
+    TorchNetwork net_;
+};
+
+class WindowedTrainable final : public Trainable {
+public:
+    explicit WindowedTrainable(const WindowedConfig& config) : net_(config) {}
+    SequenceOutput forward(const SequenceInput& input) const override { return net_.forward(input); }
+    std::vector<torch::Tensor>& parameters() override { return net_.parameters(); }
+    int context() const override { return static_cast<int>(net_.config().window) - 1; }
+    int trackers() const override { return static_cast<int>(net_.config().trackers); }
+    std::string config_line() const override { return train::config_line(net_.config()); }
+    std::unique_ptr<model::FrameModel> frame_model() const override
+    {
+        WindowedNetwork copy(net_.config());
+        torch::NoGradGuard no_grad;
+        for (std::size_t i = 0; i < copy.parameters().size(); ++i)
+            copy.parameters()[i].copy_(net_.parameters()[i]);
+        return std::make_unique<WindowedAnimator>(std::move(copy));
+    }
+
+private:
+    WindowedNetwork net_;
+};
+
+LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
+{
+    const SequenceOutput out = net.forward(batch.features);
     const torch::Tensor sixd = sixd_from_matrix(out.rotations);
     const torch::Tensor orientation = torch::l1_loss(sixd.select(2, 0), batch.truth_sixd.select(2, 0));
     const torch::Tensor rotation = torch::l1_loss(sixd, batch.truth_sixd);
@@ -114,19 +186,43 @@ LossTerms compute_losses(const TorchNetwork& net, const Batch& batch, const torc
             decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
 }
 
-std::string config_line(const model::NetworkConfig& c)
-{
-    return c.name + " " + std::to_string(c.trackers) + " " + std::to_string(c.width) + " " + std::to_string(c.layers) +
-           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+std::string read_config_text(const fs::path& run_dir) {
+    std::ifstream in(run_dir / "config.txt");
+    std::string line;
+    std::getline(in, line);
+    return line;
 }
 
 model::Result<model::NetworkConfig> read_config(const fs::path& run_dir)
 {
-    std::ifstream in(run_dir / "config.txt");
+    std::istringstream in(read_config_text(run_dir));
     model::NetworkConfig c;
-    if (!(in >> c.name >> c.trackers >> c.width >> c.layers >> c.heads >> c.ffn_width))
-        return model::Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a training run folder?"};
+    if (!(in >> c.name >> c.trackers >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name == "window")
+        return model::Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a ReliaAvatar training run folder?"};
     return c;
+}
+
+model::Result<WindowedConfig> read_windowed_config(const fs::path& run_dir)
+{
+    std::istringstream in(read_config_text(run_dir));
+    WindowedConfig c;
+    if (!(in >> c.name >> c.trackers >> c.window >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name != "window")
+        return model::Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a windowed baseline run folder?"};
+    return c;
+}
+
+// Restores a checkpoint's tensors into `parameters`.
+model::Status load_parameters(const fs::path& file, std::vector<torch::Tensor>& parameters)
+{
+    if (!fs::exists(file)) return model::Error{file.string() + ": no checkpoint yet"};
+    std::vector<torch::Tensor> loaded;
+    torch::load(loaded, file.string());
+    if (loaded.size() != parameters.size())
+        return model::Error{file.string() + ": holds " + std::to_string(loaded.size()) + " tensors, the config has " +
+                            std::to_string(parameters.size())};
+    torch::NoGradGuard no_grad;
+    for (std::size_t i = 0; i < loaded.size(); ++i) parameters[i].copy_(loaded[i]);
+    return model::Ok{};
 }
 
 }  // namespace
@@ -146,9 +242,8 @@ std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& 
     return lost;
 }
 
-double streaming_mpjpe_cm(const model::Weights& weights, const std::vector<const Clip*>& clips)
+double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const Clip*>& clips)
 {
-    model::Animator animator(weights);
     const model::Skeleton skeleton;
     model::ErrorTotals totals(60.0);
     model::GlobalPose truth;
@@ -158,7 +253,7 @@ double streaming_mpjpe_cm(const model::Weights& weights, const std::vector<const
         for (const model::LocalPose& frame : clip->frames) {
             skeleton.forward(frame, truth);
             model::TrackerInput in;
-            for (std::uint32_t r = 0; r < weights.config.trackers; ++r) {
+            for (int r = 0; r < 3; ++r) {
                 in.poses[r] = truth.joint(model::kTrackerJoint[r]);
                 in.valid_mask |= static_cast<std::uint8_t>(1u << r);
             }
@@ -173,18 +268,21 @@ model::Result<model::Weights> load_run(const fs::path& run_dir)
 {
     auto config = read_config(run_dir);
     if (!config) return config.error();
-    const fs::path params = run_dir / "parameters.pt";
-    if (!fs::exists(params)) return model::Error{params.string() + ": no checkpoint yet"};
     TorchNetwork net(*config);
-    std::vector<torch::Tensor> loaded;
-    torch::load(loaded, params.string());
-    if (loaded.size() != net.parameters().size())
-        return model::Error{params.string() + ": holds " + std::to_string(loaded.size()) + " tensors, config \"" +
-                            config->name + "\" has " + std::to_string(net.parameters().size())};
-    torch::NoGradGuard no_grad;
-    for (std::size_t i = 0; i < loaded.size(); ++i) net.parameters()[i].copy_(loaded[i]);
+    if (model::Status s = load_parameters(run_dir / "parameters.pt", net.parameters()); !s) return s.error();
     return net.to_weights();
 }
+
+model::Result<WindowedNetwork> load_windowed_run(const fs::path& run_dir)
+{
+    auto config = read_windowed_config(run_dir);
+    if (!config) return config.error();
+    WindowedNetwork net(*config);
+    if (model::Status s = load_parameters(run_dir / "parameters.pt", net.parameters()); !s) return s.error();
+    return net;
+}
+
+bool is_windowed_run(const fs::path& run_dir) { return read_windowed_config(run_dir).ok(); }
 
 model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
 {
@@ -207,34 +305,35 @@ model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOpti
             if (static_cast<int>(validation.size()) < o.validation_clips) validation.push_back(&clips[i]);
             continue;
         }
-        if (static_cast<int>(clips[i].frames.size()) < o.length) continue;
         PreparedClip p{&clips[i], {}};
         for (const model::LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
         training.push_back(std::move(p));
     }
-    if (training.empty()) return model::Error{"no training clip has the " + std::to_string(o.length) + " frames a sequence needs"};
+    std::unique_ptr<Trainable> net;
+    if (o.windowed)
+        net = std::make_unique<WindowedTrainable>(*o.windowed);
+    else
+        net = std::make_unique<ReliaTrainable>(o.config);
+    const int frames = net->context() + o.length;  // per sequence
+    std::erase_if(training, [&](const PreparedClip& c) { return static_cast<int>(c.global.size()) < frames; });
+    if (training.empty()) return model::Error{"no training clip has the " + std::to_string(frames) + " frames a sequence needs"};
     std::vector<double> cumulative;
     double sum = 0;
-    for (const PreparedClip& c : training) cumulative.push_back(sum += c.global.size() - o.length + 1);
+    for (const PreparedClip& c : training) cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
 
-    TorchNetwork net(o.config);
-    torch::optim::Adam optimizer(net.parameters(), torch::optim::AdamOptions(o.learning_rate));
+    torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
     int start = 0;
     const fs::path params = o.run_dir / "parameters.pt", optimizer_state = o.run_dir / "optimizer.pt",
                    state = o.run_dir / "iteration.txt";
     if (fs::exists(params) && fs::exists(state)) {
-        auto config = read_config(o.run_dir);
-        if (!config || !(*config == o.config))
+        if (read_config_text(o.run_dir) != net->config_line())
             return model::Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
-        std::vector<torch::Tensor> loaded;
-        torch::load(loaded, params.string());
-        torch::NoGradGuard no_grad;
-        for (std::size_t i = 0; i < loaded.size(); ++i) net.parameters()[i].copy_(loaded[i]);
+        if (model::Status s = load_parameters(params, net->parameters()); !s) return s.error();
         torch::load(optimizer, optimizer_state.string());
         std::ifstream(state) >> start;
         log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
     } else {
-        std::ofstream(o.run_dir / "config.txt") << config_line(o.config) << "\n";
+        std::ofstream(o.run_dir / "config.txt") << net->config_line() << "\n";
     }
 
     torch::Tensor offsets = torch::zeros({model::kJointCount, 3});
@@ -251,7 +350,7 @@ model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOpti
     const auto begin = std::chrono::steady_clock::now();
     const auto save = [&](int iteration) {
         std::vector<torch::Tensor> detached;
-        for (auto& p : net.parameters()) detached.push_back(p.detach());
+        for (auto& p : net->parameters()) detached.push_back(p.detach());
         torch::save(detached, (params.string() + ".tmp"));
         torch::save(optimizer, (optimizer_state.string() + ".tmp"));
         fs::rename(params.string() + ".tmp", params);
@@ -263,11 +362,11 @@ model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOpti
         for (auto& group : optimizer.param_groups())
             static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
-        const Batch batch = make_batch(training, cumulative, o.batch, o.length, static_cast<int>(o.config.trackers),
+        const Batch batch = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
                                        o.instantaneous_p, rng);
         torch::Tensor total;
         optimizer.zero_grad();
-        const LossTerms terms = compute_losses(net, batch, offsets, total);
+        const LossTerms terms = compute_losses(*net, batch, offsets, total);
         total.backward();
         optimizer.step();
         window.orientation += terms.orientation;
@@ -280,7 +379,7 @@ model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOpti
 
         const int done = it + 1;
         const bool validate = !validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
-        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(net.to_weights(), validation);
+        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(*net->frame_model(), validation);
         if (done % o.log_every == 0 || validate || done == o.iterations) {
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             const double rate = (done - start) / seconds;

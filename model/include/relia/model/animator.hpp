@@ -4,6 +4,7 @@
 #pragma once
 
 #include "relia/model/features.hpp"
+#include "relia/model/frame_model.hpp"
 #include "relia/model/network_config.hpp"
 #include "relia/model/result.hpp"
 #include "relia/model/skeleton.hpp"
@@ -16,31 +17,22 @@
 
 namespace relia::model {
 
-struct BodyPose {
-    std::array<Eigen::Quaternionf, kJointCount> local_rotations;   // joint 0: global root orientation
-    std::array<Eigen::Vector3f, kJointCount> positions;            // world, by forward kinematics
-    std::array<Eigen::Quaternionf, kJointCount> global_rotations;  // world
-    Eigen::Vector3f root_translation = Eigen::Vector3f::Zero();    // world position of the pelvis
-    int valid_trackers = 0;  // how many trackers fed the regression path this frame
-    bool predicted = false;  // no tracker was valid: the prediction path alone drove this frame
-};
-
-class Animator {
+class Animator final : public FrameModel {
 public:
     static Result<Animator> load(const std::filesystem::path& weights_file);
     explicit Animator(const Weights& weights);
 
     // One tracker frame in, one body pose out; the recurrent state carries over.
-    const BodyPose& step(const TrackerInput& input);
+    const BodyPose& step(const TrackerInput& input) override;
     // Forget the motion so far (a new session).
-    void reset();
+    void reset() override;
 
     const NetworkConfig& config() const { return config_; }
     const BodyPose& pose() const { return pose_; }
 
     // The raw network output of the last step, in its canonical frame: 22 x
     // (6D rotation, position). For the parity test against the trainer.
-    const Eigen::Matrix<float, kJointCount, kDecodedPerJoint, Eigen::RowMajor>& decoded() const { return decoded_; }
+    const Decoded& decoded() const { return decoded_; }
 
 private:
     using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -100,7 +92,7 @@ private:
     Vector input_features_, tracker_tokens_, gru_input_, gates_ih_, gates_hh_, feedback_, prediction_token_;
     Vector regression_joint_tokens_, prediction_joint_tokens_, hidden_scratch_;
     Matrix tokens_, normed_, qkv_, attention_, ffn_hidden_, scores_;
-    Eigen::Matrix<float, kJointCount, kDecodedPerJoint, Eigen::RowMajor> decoded_;
+    Decoded decoded_;
     BodyPose pose_;
     GlobalPose global_;
 };

@@ -10,6 +10,8 @@
 
 #include <torch/torch.h>
 
+#include <functional>
+#include <string>
 #include <vector>
 
 namespace relia::train {
@@ -50,6 +52,20 @@ private:
     std::vector<torch::Tensor> parameters_;
     std::vector<model::SparseBlock> regression_blocks_, prediction_blocks_;
 };
+
+// A network's tensors by name.
+using ParameterLookup = std::function<const torch::Tensor&(const std::string&)>;
+
+// Pre-norm Transformer encoder layers over tokens z [B, N, W], with the
+// tensors PREFIX.layerL.{norm1, attention.in, attention.out, norm2, ffn.in,
+// ffn.out} and a final PREFIX.norm: ReLU FFN, no dropout.
+torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, const std::string& prefix,
+                                  std::uint32_t layers, std::uint32_t heads);
+
+// The starting value of a tensor, by its name: PyTorch's uniform
+// +-1/sqrt(fan-in) for weights, zero biases, unit norms, small embeddings, a
+// decoder biased towards the identity rotation.
+torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_width);
 
 // Rotation matrices from 6D (first two columns), Gram-Schmidt: [..., 6] -> [..., 3, 3].
 torch::Tensor matrix_from_sixd(const torch::Tensor& sixd);

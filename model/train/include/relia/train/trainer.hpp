@@ -8,9 +8,11 @@
 #include "relia/model/skeleton.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/train/torch_network.hpp"
+#include "relia/train/windowed_network.hpp"
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -24,10 +26,11 @@ struct Clip {
 
 struct TrainOptions {
     model::NetworkConfig config;
+    std::optional<WindowedConfig> windowed;  // set: train the windowed baseline instead
     std::filesystem::path run_dir;
     int iterations = 3000;
     int batch = 32;
-    int length = 32;            // L
+    int length = 32;            // L: frames predicted per sequence (the baseline sees window - 1 more before them)
     double learning_rate = 5e-4;
     int halve_every = 0;        // 0: iterations / 6, the paper's 15k of 90k scaled to the run
     double instantaneous_p = 0.1;
@@ -55,12 +58,16 @@ struct TrainResult {
 // Trains (or resumes from run_dir/checkpoint) until options.iterations.
 model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& options);
 
-// The weights of the latest checkpoint in a run folder.
+// The weights of the latest checkpoint in a run folder of ReliaAvatar.
 model::Result<model::Weights> load_run(const std::filesystem::path& run_dir);
+// The network of the latest checkpoint in a run folder of the windowed baseline.
+model::Result<WindowedNetwork> load_windowed_run(const std::filesystem::path& run_dir);
+// Whether a run folder holds the windowed baseline.
+bool is_windowed_run(const std::filesystem::path& run_dir);
 
-// Streams `clips` through the Eigen animator (standard scenario) and returns
-// MPJPE in cm over all frames.
-double streaming_mpjpe_cm(const model::Weights& weights, const std::vector<const Clip*>& clips);
+// Streams `clips` through a model frame by frame (standard scenario) and
+// returns MPJPE in cm over all frames.
+double streaming_mpjpe_cm(model::FrameModel& model, const std::vector<const Clip*>& clips);
 
 // Simulation treatment of one training sequence (paper 3.4): standard,
 // instantaneous (each tracker lost with p per frame) or prolonged (the second

@@ -1,0 +1,74 @@
+// Anything that turns one tracker frame into one body pose: the animator,
+// the baselines and the trivial references all run through the same
+// evaluation as this.
+#pragma once
+
+#include "relia/model/features.hpp"
+#include "relia/model/skeleton.hpp"
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace relia::model {
+
+struct BodyPose {
+    std::array<Eigen::Quaternionf, kJointCount> local_rotations;   // joint 0: global root orientation
+    std::array<Eigen::Vector3f, kJointCount> positions;            // world, by forward kinematics
+    std::array<Eigen::Quaternionf, kJointCount> global_rotations;  // world
+    Eigen::Vector3f root_translation = Eigen::Vector3f::Zero();    // world position of the pelvis
+    int valid_trackers = 0;  // how many trackers fed the regression path this frame
+    bool predicted = false;  // no tracker was valid: the prediction path alone drove this frame
+
+    // The mean-shape rest pose standing at the origin.
+    static BodyPose rest();
+};
+
+class FrameModel {
+public:
+    virtual ~FrameModel() = default;
+    // One tracker frame in, one body pose out; state carries over.
+    virtual const BodyPose& step(const TrackerInput& input) = 0;
+    // Forget the motion so far (a new session or recording).
+    virtual void reset() = 0;
+};
+
+// The decoder's output (22 x (6D rotation, position), in the canonical frame
+// `frame`; joint 0's rotation relative to the frame) as a body: the world
+// rotation matrices (joint 0 global, others local) and decoded world
+// positions, and the pose by forward kinematics from the decoded pelvis.
+using Decoded = Eigen::Matrix<float, kJointCount, 9, Eigen::RowMajor>;
+void decode_body(const Decoded& decoded, const CanonicalFrame& frame, const Skeleton& skeleton,
+                 std::array<Eigen::Matrix3f, kJointCount>& rotations,
+                 std::array<Eigen::Vector3f, kJointCount>& decoded_positions, GlobalPose& scratch, BodyPose& pose);
+
+// "Hold the last pose": `inner` while every one of the `trackers` is valid;
+// the last such pose, frozen, whenever any is lost (what a daemon without a
+// robust model would do).
+class HoldLastPose final : public FrameModel {
+public:
+    HoldLastPose(std::unique_ptr<FrameModel> inner, int trackers);
+    const BodyPose& step(const TrackerInput& input) override;
+    void reset() override;
+
+private:
+    std::unique_ptr<FrameModel> inner_;
+    std::uint8_t all_valid_;
+    BodyPose pose_;
+};
+
+// "Rest pose following the head": the mean-shape rest pose hung from the
+// head tracker and turned to its heading; it stays where the head was last seen.
+class RestPoseFollowingHead final : public FrameModel {
+public:
+    RestPoseFollowingHead() : rest_(BodyPose::rest()) { reset(); }
+    const BodyPose& step(const TrackerInput& input) override;
+    void reset() override;
+
+private:
+    BodyPose rest_, pose_;
+};
+
+}  // namespace relia::model
