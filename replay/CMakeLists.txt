@@ -2,6 +2,8 @@ add_library(relia_replay
   src/amass.cpp
   src/bvh.cpp
   src/dataset.cpp
+  src/evaluation.cpp
+  src/report.cpp
   src/loss.cpp
   src/npz.cpp
   src/recording.cpp

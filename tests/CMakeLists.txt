@@ -11,6 +11,7 @@ add_executable(relia_tests
   animator_test.cpp
   bvh_test.cpp
   dataset_test.cpp
+  evaluation_test.cpp
   loss_test.cpp
   recording_test.cpp
   replay_source_test.cpp

@@ -1,8 +1,10 @@
+#include "relia/model/animator.hpp"
 #include "relia/replay/recording.hpp"
 #include "relia/train/trainer.hpp"
 
 #include <filesystem>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 using namespace relia;
 namespace fs = std::filesystem;
@@ -70,7 +72,8 @@ TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
     auto weights = train::load_run(dir);
     ASSERT_TRUE(weights) << weights.error().message;
     EXPECT_EQ(weights->config.name, "tiny");
-    EXPECT_GT(train::streaming_mpjpe_cm(*weights, {&clips[0]}), 0.0);
+    model::Animator animator(*weights);
+    EXPECT_GT(train::streaming_mpjpe_cm(animator, {&clips[0]}), 0.0);
 
     // Another config in the same folder is refused, not mixed.
     auto mixed = tiny_options(dir, 80);
@@ -100,4 +103,44 @@ TEST(Trainer, SimulatedLossTreatments)
     EXPECT_NEAR(standard / 3000.0, 1.0 / 3.0 + std::pow(0.9, 128) / 3.0, 0.03);
     EXPECT_NEAR(prolonged / 3000.0, 1.0 / 3.0, 0.03);
     EXPECT_NEAR(lost / double(slots), 0.1, 0.01);
+}
+
+TEST(WindowedBaseline, TrainsAndItsBatchedRunMatchesStepping)
+{
+    const fs::path dir = fs::temp_directory_path() / ("relia-window-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    train::TrainOptions o = tiny_options(dir, 30);
+    o.windowed = train::WindowedConfig{"window", 3, 8, 16, 1, 2, 32};
+    const auto clips = sample_clips();
+    auto result = train::train(clips, o);
+    ASSERT_TRUE(result) << result.error().message;
+    EXPECT_LT(result->last.total, result->first.total);
+    ASSERT_TRUE(train::is_windowed_run(dir));
+    auto network = train::load_windowed_run(dir);
+    ASSERT_TRUE(network) << network.error().message;
+    ASSERT_TRUE(network->save(dir / "baseline.pt").ok());
+    auto loaded = train::WindowedNetwork::load(dir / "baseline.pt");
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    EXPECT_EQ(loaded->config(), *o.windowed);
+
+    // The same poses stepping frame by frame and batched, losses included.
+    model::Skeleton skeleton;
+    std::vector<model::TrackerInput> inputs;
+    for (std::size_t f = 0; f < 120; ++f) {
+        const model::GlobalPose g = skeleton.forward(clips[0].frames[f]);
+        model::TrackerInput in;
+        for (int r = 0; r < 3; ++r) in.poses[r] = g.joint(model::kTrackerJoint[r]);
+        in.valid_mask = f % 40 < 25 ? 0b111 : (f % 3 ? 0b001 : 0);
+        inputs.push_back(in);
+    }
+    train::WindowedAnimator stepper(*loaded), batcher(*loaded);
+    std::vector<model::BodyPose> batched;
+    batcher.run(inputs, batched);
+    ASSERT_EQ(batched.size(), inputs.size());
+    for (std::size_t f = 0; f < inputs.size(); ++f) {
+        const model::BodyPose& stepped = stepper.step(inputs[f]);
+        for (int j = 0; j < model::kJointCount; ++j)
+            ASSERT_LT((stepped.positions[j] - batched[f].positions[j]).norm(), 1e-4f) << "frame " << f << " joint " << j;
+    }
+    fs::remove_all(dir);
 }

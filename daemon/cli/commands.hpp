@@ -9,5 +9,6 @@ void add_convert_commands(CLI::App& app);  // convert amass|bvh, dataset build
 void add_replay_command(CLI::App& app);    // replay
 void add_train_commands(CLI::App& app);    // train, export (built with libtorch)
 void add_watch_command(CLI::App& app);     // watch
+void add_eval_command(CLI::App& app);      // eval
 
 }  // namespace relia::cli

@@ -2,11 +2,12 @@
 
 int main(int argc, char** argv)
 {
-    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, watch)"};
+    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch)"};
     app.require_subcommand(1);
     relia::cli::add_convert_commands(app);
     relia::cli::add_replay_command(app);
     relia::cli::add_watch_command(app);
+    relia::cli::add_eval_command(app);
 #ifdef RELIA_HAVE_TORCH
     relia::cli::add_train_commands(app);
 #endif

@@ -19,6 +19,13 @@ BodyPose BodyPose::rest()
     return pose;
 }
 
+void FrameModel::run(std::span<const TrackerInput> inputs, std::vector<BodyPose>& poses)
+{
+    reset();
+    poses.clear();
+    for (const TrackerInput& input : inputs) poses.push_back(step(input));
+}
+
 void decode_body(const Decoded& decoded, const CanonicalFrame& frame, const Skeleton& skeleton,
                  std::array<Eigen::Matrix3f, kJointCount>& rotations,
                  std::array<Eigen::Vector3f, kJointCount>& decoded_positions, GlobalPose& scratch, BodyPose& pose)

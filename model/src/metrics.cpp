@@ -2,6 +2,7 @@
 
 #include "relia/model/rotations.hpp"
 
+#include <algorithm>
 #include <numbers>
 
 namespace relia::model {
@@ -30,19 +31,72 @@ double mpjve_cm_s(const JointPositions& predicted, const JointPositions& predict
     return 100.0 * frame_rate * sum / kJointCount;
 }
 
+double position_error_cm(const JointPositions& predicted, const JointPositions& truth, std::span<const int> joints)
+{
+    double sum = 0.0;
+    for (int j : joints) sum += (predicted[j] - truth[j]).cast<double>().norm();
+    return 100.0 * sum / static_cast<double>(joints.size());
+}
+
+Jerk jerk(const std::array<const JointPositions*, 4>& f, double frame_rate)
+{
+    Jerk out;
+    const double scale = frame_rate * frame_rate * frame_rate;
+    for (int j = 0; j < kJointCount; ++j) {
+        const Eigen::Vector3d third = (*f[3])[j].cast<double>() - 3.0 * (*f[2])[j].cast<double>() +
+                                      3.0 * (*f[1])[j].cast<double>() - (*f[0])[j].cast<double>();
+        const double magnitude = third.norm() * scale;
+        out.mean += magnitude / kJointCount;
+        out.peak = std::max(out.peak, magnitude);
+    }
+    return out;
+}
+
 void ErrorTotals::add(const JointPositions& predicted, const JointRotations& predicted_local,
                       const JointPositions& truth, const JointRotations& truth_local)
 {
     position_sum_ += model::mpjpe_cm(predicted, truth);
     rotation_sum_ += model::mpjre_deg(predicted_local, truth_local);
+    hand_sum_ += position_error_cm(predicted, truth, kHandJoints);
+    upper_sum_ += position_error_cm(predicted, truth, kUpperBodyJoints);
+    lower_sum_ += position_error_cm(predicted, truth, kLowerBodyJoints);
     ++frames_;
-    if (has_previous_) {
-        velocity_sum_ += model::mpjve_cm_s(predicted, previous_predicted_, truth, previous_truth_, frame_rate_);
+    if (history_ >= 1) {
+        velocity_sum_ += model::mpjve_cm_s(predicted, previous_predicted_[0], truth, previous_truth_[0], frame_rate_);
         ++velocity_frames_;
     }
-    previous_predicted_ = predicted;
-    previous_truth_ = truth;
-    has_previous_ = true;
+    last_peak_jerk_ = last_truth_peak_jerk_ = 0.0;
+    if (history_ >= 3) {
+        const Jerk mine = jerk({&previous_predicted_[2], &previous_predicted_[1], &previous_predicted_[0], &predicted}, frame_rate_);
+        const Jerk theirs = jerk({&previous_truth_[2], &previous_truth_[1], &previous_truth_[0], &truth}, frame_rate_);
+        jerk_sum_ += mine.mean;
+        truth_jerk_sum_ += theirs.mean;
+        last_peak_jerk_ = mine.peak;
+        last_truth_peak_jerk_ = theirs.peak;
+        ++jerk_frames_;
+    }
+    previous_predicted_[2] = previous_predicted_[1];
+    previous_predicted_[1] = previous_predicted_[0];
+    previous_predicted_[0] = predicted;
+    previous_truth_[2] = previous_truth_[1];
+    previous_truth_[1] = previous_truth_[0];
+    previous_truth_[0] = truth;
+    history_ = std::min(history_ + 1, 3);
+}
+
+void ErrorTotals::merge(const ErrorTotals& o)
+{
+    position_sum_ += o.position_sum_;
+    rotation_sum_ += o.rotation_sum_;
+    velocity_sum_ += o.velocity_sum_;
+    jerk_sum_ += o.jerk_sum_;
+    truth_jerk_sum_ += o.truth_jerk_sum_;
+    hand_sum_ += o.hand_sum_;
+    upper_sum_ += o.upper_sum_;
+    lower_sum_ += o.lower_sum_;
+    frames_ += o.frames_;
+    velocity_frames_ += o.velocity_frames_;
+    jerk_frames_ += o.jerk_frames_;
 }
 
 }  // namespace relia::model

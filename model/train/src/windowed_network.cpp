@@ -150,11 +150,42 @@ const model::BodyPose& WindowedAnimator::step(const model::TrackerInput& input)
     std::memmove(data, data + count, static_cast<std::size_t>((window - 1) * count) * sizeof(float));
     std::memcpy(data + (window - 1) * count, frame_features_.data(), static_cast<std::size_t>(count) * sizeof(float));
     const torch::Tensor out = network_.forward_windows(window_).contiguous();
-    decoded_ = Eigen::Map<const model::Decoded>(out.data_ptr<float>());
+    decode(out.data_ptr<float>(), frame, usable);
+    return pose_;
+}
+
+void WindowedAnimator::decode(const float* decoded, const model::CanonicalFrame& frame, std::uint8_t usable)
+{
+    decoded_ = Eigen::Map<const model::Decoded>(decoded);
     model::decode_body(decoded_, frame, skeleton_, rotations_, decoded_positions_, global_, pose_);
     pose_.valid_trackers = std::popcount(static_cast<unsigned>(usable));
     pose_.predicted = usable == 0;
-    return pose_;
+}
+
+void WindowedAnimator::run(std::span<const model::TrackerInput> inputs, std::vector<model::BodyPose>& poses)
+{
+    torch::NoGradGuard no_grad;
+    reset();
+    poses.clear();
+    const std::int64_t window = window_.size(1), count = window_.size(2);
+    const auto frames = static_cast<std::int64_t>(inputs.size());
+    // Features of every frame, after window - 1 frames of zeros (the stream's start).
+    torch::Tensor features = torch::zeros({window - 1 + frames, count});
+    std::vector<model::CanonicalFrame> canonical(inputs.size());
+    std::vector<std::uint8_t> usable(inputs.size());
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+        usable[i] = features_.push(inputs[i], features[window - 1 + static_cast<std::int64_t>(i)].data_ptr<float>(), canonical[i]);
+    const torch::Tensor windows = features.unfold(0, window, 1).permute({0, 2, 1});  // [frames, window, F]
+    constexpr std::int64_t kBatch = 256;
+    for (std::int64_t start = 0; start < frames; start += kBatch) {
+        const std::int64_t n = std::min(kBatch, frames - start);
+        const torch::Tensor out = network_.forward_windows(windows.narrow(0, start, n).contiguous()).contiguous();
+        for (std::int64_t i = 0; i < n; ++i) {
+            const auto frame = static_cast<std::size_t>(start + i);
+            decode(out[i].data_ptr<float>(), canonical[frame], usable[frame]);
+            poses.push_back(pose_);
+        }
+    }
 }
 
 }  // namespace relia::train

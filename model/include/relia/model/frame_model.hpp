@@ -10,6 +10,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <span>
+#include <vector>
 #include <string>
 
 namespace relia::model {
@@ -33,6 +35,9 @@ public:
     virtual const BodyPose& step(const TrackerInput& input) = 0;
     // Forget the motion so far (a new session or recording).
     virtual void reset() = 0;
+    // A whole stream at once, from a reset: the same poses as step() on each
+    // frame in turn (which is what this does unless a model can batch).
+    virtual void run(std::span<const TrackerInput> inputs, std::vector<BodyPose>& poses);
 };
 
 // The decoder's output (22 x (6D rotation, position), in the canonical frame

@@ -67,8 +67,13 @@ public:
     explicit WindowedAnimator(WindowedNetwork network);
     const model::BodyPose& step(const model::TrackerInput& input) override;
     void reset() override;
+    // Every window of the stream through the network in batches: the poses
+    // step() gives, many times faster.
+    void run(std::span<const model::TrackerInput> inputs, std::vector<model::BodyPose>& poses) override;
 
 private:
+    void decode(const float* decoded, const model::CanonicalFrame& frame, std::uint8_t usable);
+
     WindowedNetwork network_;
     model::FeatureBuilder features_;
     model::Skeleton skeleton_;
