@@ -16,7 +16,7 @@ target_link_libraries(relia_model PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB)
 target_compile_definitions(relia_model PRIVATE
   RELIA_INSTALLED_WEIGHTS="${CMAKE_INSTALL_FULL_DATADIR}/relia/models/default.rlw"
   RELIA_SOURCE_WEIGHTS="${CMAKE_CURRENT_SOURCE_DIR}/weights/default.rlw")
-install(FILES weights/default.rlw DESTINATION ${CMAKE_INSTALL_DATADIR}/relia/models OPTIONAL)
+install(FILES weights/default.rlw weights/window-baseline.pt DESTINATION ${CMAKE_INSTALL_DATADIR}/relia/models OPTIONAL)
 
 if(Torch_FOUND)
   add_subdirectory(train)

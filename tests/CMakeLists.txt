@@ -112,3 +112,14 @@ set_tests_properties(cli.reliad_checks_example_config PROPERTIES PASS_REGULAR_EX
 add_test(NAME install.layout_and_c_consumer
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-test ${CMAKE_INSTALL_PREFIX})
 set_tests_properties(install.layout_and_c_consumer PROPERTIES PASS_REGULAR_EXPRESSION "a C consumer built against it")
+
+# relia eval end to end on a 59-frame recording, with its report.
+set(eval_data ${CMAKE_CURRENT_BINARY_DIR}/eval-data)
+file(MAKE_DIRECTORY ${eval_data})
+add_test(NAME cli.eval_prepare
+  COMMAND relia convert bvh ${fixture_bvh} -o ${eval_data}/bandai-skeleton.rrec)
+set_tests_properties(cli.eval_prepare PROPERTIES FIXTURES_REQUIRED bandai_bvh FIXTURES_SETUP eval_data)
+add_test(NAME cli.eval_report
+  COMMAND relia eval default --data ${eval_data} --report ${CMAKE_CURRENT_BINARY_DIR}/eval-report)
+set_tests_properties(cli.eval_report PROPERTIES FIXTURES_REQUIRED eval_data
+  PASS_REGULAR_EXPRESSION "prolonged M=60.*evaluated in [0-9]+ s.*report: .*eval-report/report.md")

@@ -57,6 +57,10 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--halve-every", o->halve_every, "halve the learning rate every N iterations (0: iterations/6)");
     cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
+    cmd->add_option("--loss-p", o->instantaneous_p, "instantaneous-loss probability of the loss simulation")
+        ->capture_default_str();
+    cmd->add_option("--loss-p-max", o->instantaneous_p_max,
+                    "draw each sequence's probability uniformly from [--loss-p, this] (0: always --loss-p)");
     cmd->callback([o, config, data] {
         std::size_t weights = 0;
         if (*config == "window") {

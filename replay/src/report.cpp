@@ -186,10 +186,10 @@ std::string format_table(const EvaluationTable& t)
         out += line;
         for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
             const ScenarioResult& r = t.results[m][s];
-            std::snprintf(line, sizeof line, "%-22s %8.2f %8.2f %9.2f %7.2f %7.2f %7.2f %7.2f %9.0f\n",
+            std::snprintf(line, sizeof line, "%-22s %8.2f %8.2f %9.2f %7.2f %7.2f %7.2f %7.2f %9s\n",
                           t.scenarios[s].name.c_str(), r.totals.mpjre_deg(), r.totals.mpjpe_cm(), r.totals.mpjve_cm_s(),
                           r.totals.jitter(), r.totals.hand_cm(), r.totals.upper_body_cm(), r.totals.lower_body_cm(),
-                          r.recovery_peak_jerk());
+                          r.recoveries ? fixed(r.recovery_peak_jerk(), 0).c_str() : "-");
             out += line;
         }
     }
@@ -236,8 +236,10 @@ model::Status write_report(const EvaluationTable& t, const SkeletonStrip& strip,
             md += "| " + t.models[m] + " | " + t.scenarios[s].name + " | " + fixed(r.totals.mpjre_deg()) + " | " +
                   fixed(r.totals.mpjpe_cm()) + " | " + fixed(r.totals.mpjve_cm_s()) + " | " + fixed(r.totals.jitter()) +
                   " | " + fixed(r.totals.hand_cm()) + " | " + fixed(r.totals.upper_body_cm()) + " | " +
-                  fixed(r.totals.lower_body_cm()) + " | " + fixed(r.recovery_peak_jerk(), 0) + " (truth " +
-                  fixed(r.truth_recovery_peak_jerk(), 0) + ") |\n";
+                  fixed(r.totals.lower_body_cm()) + " | " +
+                  (r.recoveries ? fixed(r.recovery_peak_jerk(), 0) + " (truth " + fixed(r.truth_recovery_peak_jerk(), 0) + ")"
+                                : std::string("-")) +
+                  " |\n";
         }
 
     // Error after loss (paper Table 10), from the longest prolonged scenario.

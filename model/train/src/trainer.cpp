@@ -37,7 +37,7 @@ struct Batch {
 // Sequences of `length` frames; the truth (and the canonical frames) are of
 // the last length - context, the ones the network predicts.
 Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int context, int trackers, double p, std::mt19937_64& rng)
+                 int context, int trackers, double p, double p_max, std::mt19937_64& rng)
 {
     const int features = model::feature_count(trackers);
     std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
@@ -48,7 +48,8 @@ Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<doubl
         const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
         const PreparedClip& clip = clips[std::min(c, clips.size() - 1)];
         const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.global.size() - length + 1));
-        const std::vector<std::uint8_t> lost = simulated_loss(length, p, rng);
+        const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
+        const std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
         model::FeatureBuilder builder(trackers);
         for (int t = 0; t < length; ++t) {
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
@@ -363,7 +364,7 @@ model::Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOpti
             static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
         const Batch batch = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
-                                       o.instantaneous_p, rng);
+                                       o.instantaneous_p, o.instantaneous_p_max, rng);
         torch::Tensor total;
         optimizer.zero_grad();
         const LossTerms terms = compute_losses(*net, batch, offsets, total);

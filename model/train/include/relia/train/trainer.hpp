@@ -33,7 +33,8 @@ struct TrainOptions {
     int length = 32;            // L: frames predicted per sequence (the baseline sees window - 1 more before them)
     double learning_rate = 5e-4;
     int halve_every = 0;        // 0: iterations / 6, the paper's 15k of 90k scaled to the run
-    double instantaneous_p = 0.1;
+    double instantaneous_p = 0.1;      // the paper's
+    double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
     int validate_every = 250;   // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
