@@ -44,7 +44,7 @@ train::TrainOptions tiny_options(const fs::path& dir, int iterations)
 
 TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
 {
-    const fs::path dir = fs::path(::testing::TempDir()) / "relia-train-test";
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-train-test-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     const auto clips = sample_clips();
     ASSERT_GE(clips.size(), 8u);

@@ -35,10 +35,7 @@ struct EvalOptions {
 
 std::vector<replay::TestRecording> load_test_set(const fs::path& dir, int every)
 {
-    std::vector<fs::path> files;
-    for (const auto& e : fs::recursive_directory_iterator(dir))
-        if (e.is_regular_file() && e.path().extension() == ".rrec") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
+    const std::vector<fs::path> files = replay::recording_files(dir);
     if (files.empty()) fail(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
     std::vector<replay::Recording> recordings;
     std::vector<std::string> names;

@@ -125,9 +125,7 @@ int run_replay(const ReplayCommandOptions& o)
     }
     std::vector<fs::path> files;
     if (fs::is_directory(o.input)) {
-        for (const auto& e : fs::recursive_directory_iterator(o.input))
-            if (e.is_regular_file() && e.path().extension() == ".rrec") files.push_back(e.path());
-        std::sort(files.begin(), files.end());
+        files = replay::recording_files(o.input);
         if (files.empty()) {
             std::cerr << "relia: " << o.input << ": no .rrec recordings in this folder\n";
             return 1;

@@ -21,10 +21,7 @@ namespace {
 
 std::vector<train::Clip> load_clips(const fs::path& dir)
 {
-    std::vector<fs::path> files;
-    for (const auto& e : fs::recursive_directory_iterator(dir))
-        if (e.is_regular_file() && e.path().extension() == ".rrec") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
+    const std::vector<fs::path> files = replay::recording_files(dir);
     if (files.empty()) fail(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
     std::vector<train::Clip> clips;
     for (const fs::path& f : files) {

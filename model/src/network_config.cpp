@@ -69,6 +69,29 @@ std::vector<SparseBlock> prediction_blocks(const NetworkConfig& config)
     return quarter_blocks(config, kFeedbackGroups, 1);
 }
 
+void append_encoder_layout(std::vector<TensorSpec>& specs, const std::string& prefix, std::uint32_t layers,
+                           std::uint32_t width, std::uint32_t ffn_width)
+{
+    const auto add = [&](const std::string& name, std::vector<std::uint32_t> shape) { specs.push_back({name, shape}); };
+    for (std::uint32_t l = 0; l < layers; ++l) {
+        const std::string p = prefix + ".layer" + std::to_string(l);
+        add(p + ".norm1.weight", {width});
+        add(p + ".norm1.bias", {width});
+        add(p + ".attention.in.weight", {3 * width, width});  // q, k, v stacked
+        add(p + ".attention.in.bias", {3 * width});
+        add(p + ".attention.out.weight", {width, width});
+        add(p + ".attention.out.bias", {width});
+        add(p + ".norm2.weight", {width});
+        add(p + ".norm2.bias", {width});
+        add(p + ".ffn.in.weight", {ffn_width, width});
+        add(p + ".ffn.in.bias", {ffn_width});
+        add(p + ".ffn.out.weight", {width, ffn_width});
+        add(p + ".ffn.out.bias", {width});
+    }
+    add(prefix + ".norm.weight", {width});
+    add(prefix + ".norm.bias", {width});
+}
+
 std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
 {
     const std::uint32_t d = c.width, w = c.token_width(), t = c.trackers;
@@ -98,19 +121,7 @@ std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
     gru("prediction.gru", d, d);
     linear("prediction.expand", d, 22 * d);
     add("transformer.joint_embedding", {22, w});
-    for (std::uint32_t l = 0; l < c.layers; ++l) {
-        const std::string p = "transformer.layer" + std::to_string(l);
-        add(p + ".norm1.weight", {w});
-        add(p + ".norm1.bias", {w});
-        linear(p + ".attention.in", w, 3 * w);  // q, k, v stacked
-        linear(p + ".attention.out", w, w);
-        add(p + ".norm2.weight", {w});
-        add(p + ".norm2.bias", {w});
-        linear(p + ".ffn.in", w, c.ffn_width);
-        linear(p + ".ffn.out", c.ffn_width, w);
-    }
-    add("transformer.norm.weight", {w});
-    add("transformer.norm.bias", {w});
+    append_encoder_layout(specs, "transformer", c.layers, w, c.ffn_width);
     add("decoder.hidden.weight", {22, d, w});  // per joint [out, in]
     add("decoder.hidden.bias", {22, d});
     add("decoder.out.weight", {22, kDecodedPerJoint, d});

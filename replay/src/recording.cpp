@@ -207,6 +207,15 @@ Recording resample(const Recording& recording, double frame_rate)
     return out;
 }
 
+std::vector<std::filesystem::path> recording_files(const std::filesystem::path& dir)
+{
+    std::vector<std::filesystem::path> files;
+    for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+        if (entry.is_regular_file() && entry.path().extension() == ".rrec") files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
 std::filesystem::path default_recording_path()
 {
     const std::filesystem::path installed = RELIA_INSTALLED_RECORDING;

@@ -18,19 +18,7 @@ std::vector<model::TensorSpec> windowed_layout(const WindowedConfig& c)
     const std::uint32_t w = c.width;
     linear("embed", static_cast<std::uint32_t>(model::feature_count(static_cast<int>(c.trackers))), w);
     add("encoder.position_embedding", {c.window, w});
-    for (std::uint32_t l = 0; l < c.layers; ++l) {
-        const std::string p = "encoder.layer" + std::to_string(l);
-        add(p + ".norm1.weight", {w});
-        add(p + ".norm1.bias", {w});
-        linear(p + ".attention.in", w, 3 * w);
-        linear(p + ".attention.out", w, w);
-        add(p + ".norm2.weight", {w});
-        add(p + ".norm2.bias", {w});
-        linear(p + ".ffn.in", w, c.ffn_width);
-        linear(p + ".ffn.out", c.ffn_width, w);
-    }
-    add("encoder.norm.weight", {w});
-    add("encoder.norm.bias", {w});
+    model::append_encoder_layout(specs, "encoder", c.layers, w, c.ffn_width);
     linear("decoder.hidden", w, w);
     add("decoder.out.weight", {model::kJointCount, model::kDecodedPerJoint, w});
     add("decoder.out.bias", {model::kJointCount, model::kDecodedPerJoint});

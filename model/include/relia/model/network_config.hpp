@@ -64,6 +64,12 @@ struct TensorSpec {
 // weights are [out, in] as in PyTorch.
 std::vector<TensorSpec> weight_layout(const NetworkConfig& config);
 
+// Appends the tensors of pre-norm Transformer encoder layers and their final
+// norm: PREFIX.layerL.{norm1, attention.in, attention.out, norm2, ffn.in,
+// ffn.out}, PREFIX.norm (the baseline's encoder shares this layout).
+void append_encoder_layout(std::vector<TensorSpec>& specs, const std::string& prefix, std::uint32_t layers,
+                           std::uint32_t width, std::uint32_t ffn_width);
+
 // Block structure of the two sparse FC encoders: block i maps input columns
 // [in_offset, in_offset + in_size) to output rows [out_offset, out_offset + out_size).
 struct SparseBlock {

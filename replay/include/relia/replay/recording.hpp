@@ -58,6 +58,9 @@ Result<Recording> read_recording(const std::filesystem::path& path);
 // failed write never leaves a truncated recording behind.
 Status write_recording(const Recording& recording, const std::filesystem::path& path);
 
+// Every .rrec file under `dir` (recursively), sorted by path.
+std::vector<std::filesystem::path> recording_files(const std::filesystem::path& dir);
+
 // The bundled sample recording: installed, or else in this source tree.
 std::filesystem::path default_recording_path();
 
