@@ -366,15 +366,4 @@ Result<DaemonConfig> load_config(const std::filesystem::path& file)
 
 std::filesystem::path default_config_path() { return RELIA_DEFAULT_CONFIG; }
 
-std::string_view log_level_name(LogLevel level)
-{
-    switch (level) {
-    case LogLevel::Error: return "error";
-    case LogLevel::Warning: return "warning";
-    case LogLevel::Info: return "info";
-    case LogLevel::Debug: return "debug";
-    }
-    return "info";
-}
-
 }  // namespace relia::daemon

@@ -44,4 +44,9 @@ Status write_file_atomically(const std::filesystem::path& path, std::span<const 
     return Ok{};
 }
 
+std::filesystem::path installed_or_source(const std::filesystem::path& installed, const std::filesystem::path& source)
+{
+    return std::filesystem::exists(installed) ? installed : source;
+}
+
 }  // namespace relia::model

@@ -159,9 +159,7 @@ Status write_weights(const Weights& weights, const std::filesystem::path& path)
 
 std::filesystem::path default_weights_path()
 {
-    const std::filesystem::path installed = RELIA_INSTALLED_WEIGHTS;
-    if (std::filesystem::exists(installed)) return installed;
-    return RELIA_SOURCE_WEIGHTS;
+    return installed_or_source(RELIA_INSTALLED_WEIGHTS, RELIA_SOURCE_WEIGHTS);
 }
 
 }  // namespace relia::model

@@ -218,9 +218,7 @@ std::vector<std::filesystem::path> recording_files(const std::filesystem::path& 
 
 std::filesystem::path default_recording_path()
 {
-    const std::filesystem::path installed = RELIA_INSTALLED_RECORDING;
-    if (std::filesystem::exists(installed)) return installed;
-    return RELIA_SOURCE_RECORDING;
+    return model::installed_or_source(RELIA_INSTALLED_RECORDING, RELIA_SOURCE_RECORDING);
 }
 
 }  // namespace relia::replay

@@ -75,6 +75,4 @@ model::Result<DaemonConfig> load_config(const std::filesystem::path& file);
 // Where reliad looks without --config.
 std::filesystem::path default_config_path();
 
-std::string_view log_level_name(LogLevel level);
-
 }  // namespace relia::daemon

@@ -18,7 +18,6 @@ public:
     Notifier& operator=(Notifier&&) = delete;
     ~Notifier();
 
-    bool active() const { return fd_ >= 0; }
     // e.g. "READY=1\nSTATUS=...". Never blocks; false when it was not sent.
     bool send(std::string_view message) const;
     // $WATCHDOG_USEC when the watchdog is meant for this process.
