@@ -1,7 +1,36 @@
-add_library(relia_drivers
-  src/tracker_source.cpp
+# relia_drivers: the tracker-source interface, the device driver state
+# machine and its transport seam, and the hardware drivers:
+#   hid/  hidapi (hidraw): hydra/ (Razer Hydra), wintracker/ (WintrackerIII)
+#   usb/  libusb: latus/ (Polhemus Liberty Latus)
+#   can/  SocketCAN: tracker/ (the Relia CAN tracker protocol)
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+
+# The protocols: pure byte parsing, no I/O (the fuzz targets link only this).
+add_library(relia_protocols STATIC
+  core/axes.cpp
+  core/sensor_cycle.cpp
+  hid/hydra/hydra.cpp
+  hid/wintracker/wintracker.cpp
+  usb/latus/latus.cpp
+  can/tracker/can_tracker.cpp
 )
-target_include_directories(relia_drivers PUBLIC
+target_include_directories(relia_protocols PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(relia_drivers PUBLIC relia_model)
+target_link_libraries(relia_protocols PUBLIC relia_model)
+set_target_properties(relia_protocols PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(relia_drivers
+  core/tracker_source.cpp
+  core/link.cpp
+  core/placement.cpp
+  core/device_driver.cpp
+  core/device_recording.cpp
+  core/permissions.cpp
+  hid/hidapi_link.cpp
+  usb/libusb_link.cpp
+  can/can_link.cpp
+  devices.cpp
+)
+target_link_libraries(relia_drivers PUBLIC relia_protocols relia_model PRIVATE PkgConfig::HIDAPI PkgConfig::LIBUSB)

@@ -1,0 +1,38 @@
+#include "relia/drivers/placement.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace relia::drivers {
+
+int Placement::highest_sensor() const { return *std::max_element(sensor_of_role.begin(), sensor_of_role.end()); }
+
+void place(const Placement& placement, const SensorFrame& device, std::uint64_t sequence, TrackerFrame& out)
+{
+    out.timestamp_ns = device.timestamp_ns;
+    out.sequence = sequence;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        TrackerSample& sample = out.trackers[r];
+        sample = {};
+        const int sensor = placement.sensor_of_role[r];
+        if (sensor < 0 || sensor >= kMaxSensors) continue;
+        const SensorReading& reading = device.sensors[sensor];
+        const bool plausible = reading.present && reading.valid && reading.pose.position.allFinite() &&
+                               reading.pose.orientation.coeffs().allFinite() &&
+                               reading.pose.position.norm() <= placement.max_range &&
+                               std::abs(reading.pose.orientation.squaredNorm() - 1.0f) < 1e-3f;
+        if (!plausible) continue;
+        sample.pose.position = placement.base.orientation * reading.pose.position + placement.base.position;
+        sample.pose.orientation = (placement.base.orientation * reading.pose.orientation).normalized();
+        sample.flags = kTrackerValid;
+    }
+}
+
+void mark_all_invalid(TrackerFrame& frame, std::int64_t timestamp_ns, std::uint64_t sequence)
+{
+    frame.timestamp_ns = timestamp_ns;
+    frame.sequence = sequence;
+    frame.trackers.fill({});
+}
+
+}  // namespace relia::drivers

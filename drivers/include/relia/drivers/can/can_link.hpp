@@ -1,0 +1,30 @@
+// CAN frames over a socket: a SocketCAN raw socket bound to an interface in
+// use, or any socket that keeps 16-byte struct can_frame boundaries (tests use
+// socketpair(AF_UNIX, SOCK_SEQPACKET)).
+#pragma once
+
+#include "relia/drivers/link.hpp"
+#include "relia/drivers/unique_fd.hpp"
+
+#include <string>
+
+namespace relia::drivers::can {
+
+class CanSocketLink final : public Link {
+public:
+    CanSocketLink(UniqueFd socket, std::string name);
+
+    ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
+    model::Status write(std::span<const std::uint8_t> bytes) override;
+    std::string describe() const override { return name_; }
+
+private:
+    UniqueFd socket_;
+    std::string name_;
+};
+
+// A raw SocketCAN socket on `interface` ("can0"). No such interface (yet):
+// Lost, since USB CAN adapters come and go; no SocketCAN in the kernel: Error.
+Connection connect_socketcan(const std::string& interface);
+
+}  // namespace relia::drivers::can

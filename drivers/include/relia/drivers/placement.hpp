@@ -1,0 +1,33 @@
+// Where a device's sensors go: which sensor feeds which tracker role, and
+// where the device's origin is in the room. Turning a device frame into a
+// tracker frame is a pure function, so every driver does it the same way.
+#pragma once
+
+#include "relia/drivers/protocol.hpp"
+#include "relia/drivers/tracker_source.hpp"
+
+#include <array>
+
+namespace relia::drivers {
+
+struct Placement {
+    // The device's origin and axes in the room: world = base * device.
+    model::RigidPose base;
+    // The device sensor that feeds each tracker role; -1 for none.
+    std::array<int, kTrackerRoleCount> sensor_of_role{-1, -1, -1, -1};
+    // Metres from the device's origin; farther is an impossible reading.
+    float max_range = 10.0f;
+
+    int highest_sensor() const;
+};
+
+// The tracker frame for a device frame. A role is valid only when its sensor
+// was present and valid in `device`, finite, within max_range, and its
+// quaternion is a unit one.
+void place(const Placement& placement, const SensorFrame& device, std::uint64_t sequence, TrackerFrame& out);
+
+// A frame in which every tracker is invalid: what a source reports when its
+// device went silent or away, so trackers go lost instead of freezing.
+void mark_all_invalid(TrackerFrame& frame, std::int64_t timestamp_ns, std::uint64_t sequence);
+
+}  // namespace relia::drivers
