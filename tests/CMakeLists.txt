@@ -25,6 +25,15 @@ target_compile_definitions(relia_tests PRIVATE
   RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
 gtest_discover_tests(relia_tests DISCOVERY_TIMEOUT 60)
 
+# The hardware drivers without hardware: parsers, the state machine, CAN
+# through a socketpair, device recordings.
+add_executable(relia_driver_tests
+  drivers/device_driver_test.cpp
+  drivers/protocols_test.cpp
+)
+target_link_libraries(relia_driver_tests PRIVATE relia_drivers GTest::gtest_main)
+gtest_discover_tests(relia_driver_tests DISCOVERY_TIMEOUT 60)
+
 # step() allocates nothing: a binary of its own, since it replaces malloc.
 add_executable(relia_allocation_tests allocation_test.cpp)
 target_link_libraries(relia_allocation_tests PRIVATE relia_daemon GTest::gtest_main)

@@ -211,13 +211,56 @@ Status read_realtime(TableReader& reader, RealtimeConfig& realtime)
     return reader.finish();
 }
 
+// Degrees about x, then y, then z.
+Status rotation(TableReader& reader, const std::string& key, Eigen::Quaternionf& out)
+{
+    Eigen::Vector3f degrees = Eigen::Vector3f::Zero();
+    if (Status s = reader.vector3(key, degrees, 360.0); !s) return s;
+    const Eigen::Vector3f radians = degrees * static_cast<float>(std::numbers::pi / 180.0);
+    out = Eigen::AngleAxisf(radians.x(), Eigen::Vector3f::UnitX()) *
+          Eigen::AngleAxisf(radians.y(), Eigen::Vector3f::UnitY()) *
+          Eigen::AngleAxisf(radians.z(), Eigen::Vector3f::UnitZ());
+    return model::Ok{};
+}
+
+Status read_device(TableReader& reader, drivers::DeviceOptions& device)
+{
+    const bool can = device.kind == drivers::DeviceKind::Can;
+    if (Status s = reader.string(can ? "interface" : "device", device.where); !s) return s;
+    if (can) {
+        if (device.where.empty()) device.where = "can0";
+        if (Status s = reader.number("base_id", device.can_base_id, 0, 0x7ff - 2 * 16 + 1); !s) return s;
+    }
+    if (Status s = reader.vector3("base_position", device.placement.base.position, 100.0); !s) return s;
+    if (Status s = rotation(reader, "base_rotation", device.placement.base.orientation); !s) return s;
+    std::string recording;
+    if (Status s = reader.string("recording", recording); !s) return s;
+    device.recording = recording;
+    if (!recording.empty() && !std::filesystem::exists(device.recording))
+        return reader.error_at(reader.table().get("recording")->source(), "recording",
+                               "names a file that does not exist (got \"" + recording + "\")");
+    return reader.finish();
+}
+
+std::string driver_list()
+{
+    std::string out = "replay";
+    for (drivers::DeviceKind kind : drivers::kDeviceKinds) out += ", " + std::string(drivers::device_kind_name(kind));
+    return out;
+}
+
 Status read_source(TableReader& reader, SourceConfig& source)
 {
-    int driver = -1;
-    if (Status s = reader.choice("driver", {"replay"}, driver); !s) return s;
-    if (driver < 0)
-        return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: replay)"};
-    source.driver = "replay";
+    if (Status s = reader.string("driver", source.driver); !s) return s;
+    if (source.driver.empty())
+        return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: " + driver_list() + ")"};
+    if (const std::optional<drivers::DeviceKind> kind = drivers::device_kind_named(source.driver)) {
+        source.device.emplace().kind = *kind;
+        return read_device(reader, *source.device);
+    }
+    if (source.driver != "replay")
+        return reader.error_at(reader.table().get("driver")->source(), "driver",
+                               "must be one of " + driver_list() + " (got \"" + source.driver + "\")");
     std::string file;
     if (Status s = reader.string("file", file); !s) return s;
     source.file = file.empty() ? replay::default_recording_path() : std::filesystem::path(file);
@@ -244,20 +287,28 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
         if (!node) return Error{reader.file() + ": [" + reader.path() + "] needs 'source': it " + what};
         return reader.error_at(node->source(), "source", what + ", got \"" + source + "\"");
     }
-    std::string sensor(model::kTrackerRoleNames[role]);  // a replay's trackers are named by role
-    if (Status s = reader.string("sensor", sensor); !s) return s;
-    const Result<int> sensor_role = role_named(sensor);
-    if (!sensor_role)
-        return reader.error_at(reader.table().get("sensor")->source(), "sensor",
-                               "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
-    binding.sensor = static_cast<model::TrackerRole>(*sensor_role);
+    if (const std::optional<drivers::DeviceOptions>& device = sources[binding.source].device) {
+        const drivers::SensorRange range = drivers::sensor_range(device->kind);
+        const toml::node* node = reader.find("sensor");
+        const std::string what = "must be a sensor number of the " +
+                                 std::string(drivers::device_description(device->kind)) + ", " +
+                                 std::to_string(range.first) + " to " + std::to_string(range.last);
+        if (!node) return Error{reader.file() + ": [" + reader.path() + "] needs 'sensor': it " + what};
+        const std::optional<std::int64_t> number = node->value<std::int64_t>();
+        if (!node->is_integer() || *number < range.first || *number > range.last)
+            return reader.error_at(node->source(), "sensor", what);
+        binding.device_sensor = static_cast<int>(*number);
+    } else {
+        std::string sensor(model::kTrackerRoleNames[role]);  // a replay's trackers are named by role
+        if (Status s = reader.string("sensor", sensor); !s) return s;
+        const Result<int> sensor_role = role_named(sensor);
+        if (!sensor_role)
+            return reader.error_at(reader.table().get("sensor")->source(), "sensor",
+                                   "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
+        binding.sensor = static_cast<model::TrackerRole>(*sensor_role);
+    }
     if (Status s = reader.vector3("offset_position", binding.offset.position, 1.0); !s) return s;
-    Eigen::Vector3f degrees = Eigen::Vector3f::Zero();
-    if (Status s = reader.vector3("offset_rotation", degrees, 360.0); !s) return s;
-    const Eigen::Vector3f radians = degrees * static_cast<float>(std::numbers::pi / 180.0);
-    binding.offset.orientation = Eigen::AngleAxisf(radians.x(), Eigen::Vector3f::UnitX()) *
-                                 Eigen::AngleAxisf(radians.y(), Eigen::Vector3f::UnitY()) *
-                                 Eigen::AngleAxisf(radians.z(), Eigen::Vector3f::UnitZ());
+    if (Status s = rotation(reader, "offset_rotation", binding.offset.orientation); !s) return s;
     return reader.finish();
 }
 
@@ -337,7 +388,7 @@ DaemonConfig default_config()
     source.driver = "replay";
     source.file = replay::default_recording_path();
     for (model::TrackerRole role : {model::TrackerRole::Head, model::TrackerRole::LeftHand, model::TrackerRole::RightHand})
-        config.roles[static_cast<int>(role)] = RoleBinding{0, role, {}};
+        config.roles[static_cast<int>(role)] = RoleBinding{0, role, -1, {}};
     return config;
 }
 

@@ -70,16 +70,21 @@ model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonC
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
         std::vector<Route> routes;
         bool pelvis = false;
+        std::array<int, model::kTrackerRoleCount> device_sensor_of_role{-1, -1, -1, -1};
+        const bool device = config.sources[s].device.has_value();
         for (int r = 0; r < model::kTrackerRoleCount; ++r) {
-            if (!config.roles[r] || config.roles[r]->source != static_cast<int>(s)) continue;
-            routes.push_back({config.roles[r]->sensor, r});
-            pelvis = pelvis || config.roles[r]->sensor == model::TrackerRole::Pelvis;
+            const std::optional<RoleBinding>& binding = config.roles[r];
+            if (!binding || binding->source != static_cast<int>(s)) continue;
+            // A device source puts role r's sensor into slot r of its frames.
+            routes.push_back({device ? static_cast<model::TrackerRole>(r) : binding->sensor, r});
+            device_sensor_of_role[r] = binding->device_sensor;
+            pelvis = pelvis || binding->sensor == model::TrackerRole::Pelvis;
         }
         if (routes.empty()) {
             log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
             continue;
         }
-        model::Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], pelvis);
+        model::Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], device_sensor_of_role, pelvis);
         if (!source) return source.error();
         pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_));
     }
@@ -141,6 +146,7 @@ std::string Service::status_line() const
         for (const auto& source : pipeline_->sources) {
             const drivers::DeviceStatus status = source->status();
             line += "; " + std::string(source->name()) + " " + std::string(drivers::device_state_name(status.state));
+            if (status.state != drivers::DeviceState::Connected && !status.message.empty()) line += " (" + status.message + ")";
         }
     return line;
 }

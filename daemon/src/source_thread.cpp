@@ -39,11 +39,13 @@ drivers::DeviceStatus SourceThread::status() const
 void SourceThread::run(std::stop_token stop)
 {
     drivers::TrackerFrame frame;
-    drivers::DeviceState last_state = status_.state;
+    drivers::DeviceStatus last = status_;
+    std::uint8_t last_mask = 0;
     int polls_since_status = 0;
     while (!stop.stop_requested()) {
         // A short timeout keeps stop (and reload) prompt.
         const drivers::PollResult result = source_->poll(frame, 20ms);
+        bool mask_changed = false;
         if (result == drivers::PollResult::Frame) {
             for (const Route& route : routes_) {
                 const drivers::TrackerSample& sample = frame[route.sensor];
@@ -51,16 +53,19 @@ void SourceThread::run(std::stop_token stop)
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
                 first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);
+            mask_changed = frame.validity_mask() != last_mask;
+            last_mask = frame.validity_mask();
         }
-        // Status strings are built by the source: ask about once a second while streaming.
-        if (result == drivers::PollResult::Frame && ++polls_since_status < 60) continue;
+        // Status strings are built by the source: ask when trackers come or go,
+        // and about once a second while streaming.
+        if (result == drivers::PollResult::Frame && !mask_changed && ++polls_since_status < 60) continue;
         polls_since_status = 0;
         drivers::DeviceStatus now = source_->status();
-        if (now.state != last_state) {
+        if (now.state != last.state || now.message != last.message) {
             log(now.state == drivers::DeviceState::Connected ? LogLevel::Info : LogLevel::Warning,
                 std::string(source_->name()) + ": " + std::string(drivers::device_state_name(now.state)) + ": " +
                     now.message);
-            last_state = now.state;
+            last = now;
         }
         {
             std::lock_guard lock(status_mutex_);
@@ -71,8 +76,17 @@ void SourceThread::run(std::stop_token stop)
     }
 }
 
-model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(const SourceConfig& config, bool with_pelvis)
+model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(
+    const SourceConfig& config, const std::array<int, model::kTrackerRoleCount>& device_sensor_of_role,
+    bool with_pelvis)
 {
+    if (config.device) {
+        drivers::DeviceOptions options = *config.device;
+        options.placement.sensor_of_role = device_sensor_of_role;
+        model::Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(config.name, options);
+        if (!driver) return model::Error{"[sources." + config.name + "] " + driver.error().message};
+        return std::unique_ptr<drivers::TrackerSource>(std::move(*driver));
+    }
     model::Result<replay::Recording> recording = replay::read_recording(config.file);
     if (!recording) return model::Error{"[sources." + config.name + "] " + recording.error().message};
     const model::Result<replay::LossSpec> loss = replay::parse_loss_spec(config.loss);

@@ -2,6 +2,7 @@
 // every key). Unknown keys and bad values are errors naming the key and line.
 #pragma once
 
+#include "relia/drivers/devices.hpp"
 #include "relia/model/result.hpp"
 #include "relia/model/skeleton.hpp"
 
@@ -30,22 +31,26 @@ struct RealtimeConfig {
     bool lock_memory = true;  // mlockall
 };
 
-// A tracker source instance, e.g. [sources.replay].
+// A tracker source instance, e.g. [sources.replay] or [sources.hydra].
 struct SourceConfig {
     std::string name;    // the table name, referred to by roles
-    std::string driver;  // "replay" (hardware drivers come with issue 6)
+    std::string driver;  // "replay", or a device: "hydra", "wintracker", "latus", "can"
     // driver = "replay":
     std::filesystem::path file;
     bool loop = true;
     std::string loss = "none";  // replay::parse_loss_spec syntax
     std::uint64_t seed = 1;
+    // A device (hardware drivers). device.placement.sensor_of_role is filled
+    // from the [roles] that name this source.
+    std::optional<drivers::DeviceOptions> device;
 };
 
 // Which source and sensor feed a tracker role, and the device-to-joint offset
 // (a controller's origin is not the wrist): joint = device * offset.
 struct RoleBinding {
     int source = -1;  // index into DaemonConfig::sources
-    model::TrackerRole sensor = model::TrackerRole::Head;
+    model::TrackerRole sensor = model::TrackerRole::Head;  // a replay's tracker
+    int device_sensor = -1;                                // a device's sensor number
     model::RigidPose offset;
 };
 

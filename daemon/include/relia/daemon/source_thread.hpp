@@ -6,6 +6,7 @@
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/tracker_source.hpp"
 
+#include <array>
 #include <atomic>
 #include <memory>
 #include <mutex>
@@ -46,8 +47,12 @@ private:
     std::jthread thread_;
 };
 
-// The source a [sources.NAME] table describes; `with_pelvis` when some role
-// reads its pelvis sensor.
-model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(const SourceConfig& config, bool with_pelvis);
+// The source a [sources.NAME] table describes. A replay's frames hold the
+// recording's trackers by role (`with_pelvis` when some role reads its
+// pelvis); a device's frames hold, for each role r, sensor
+// `device_sensor_of_role[r]` (-1 for none).
+model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(
+    const SourceConfig& config, const std::array<int, model::kTrackerRoleCount>& device_sensor_of_role,
+    bool with_pelvis);
 
 }  // namespace relia::daemon
