@@ -34,6 +34,24 @@ add_executable(relia_driver_tests
 target_link_libraries(relia_driver_tests PRIVATE relia_drivers GTest::gtest_main)
 gtest_discover_tests(relia_driver_tests DISCOVERY_TIMEOUT 60)
 
+# The real hidapi and libusb code paths under umockdev (emulated sysfs, udev
+# and device nodes). Run through umockdev-wrapper; skipped (77) without it.
+pkg_check_modules(UMOCKDEV QUIET IMPORTED_TARGET umockdev-1.0)
+find_program(UMOCKDEV_WRAPPER umockdev-wrapper)
+if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER)
+  foreach(suite hid usb)
+    add_executable(relia_umockdev_${suite}_tests drivers/umockdev_${suite}_test.cpp)
+    target_link_libraries(relia_umockdev_${suite}_tests PRIVATE relia_drivers PkgConfig::UMOCKDEV GTest::gtest)
+    target_compile_definitions(relia_umockdev_${suite}_tests PRIVATE RELIA_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+    add_test(NAME umockdev.${suite} COMMAND ${UMOCKDEV_WRAPPER} $<TARGET_FILE:relia_umockdev_${suite}_tests>)
+    set_tests_properties(umockdev.${suite} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  endforeach()
+  add_test(NAME umockdev.skips_when_not_wrapped COMMAND relia_umockdev_hid_tests)
+  set_tests_properties(umockdev.skips_when_not_wrapped PROPERTIES PASS_REGULAR_EXPRESSION "not under umockdev-wrapper: skipped")
+else()
+  message(WARNING "umockdev (libumockdev-dev, umockdev) not found: the hidapi/libusb integration tests are not built")
+endif()
+
 # step() allocates nothing: a binary of its own, since it replaces malloc.
 add_executable(relia_allocation_tests allocation_test.cpp)
 target_link_libraries(relia_allocation_tests PRIVATE relia_daemon GTest::gtest_main)
