@@ -128,7 +128,9 @@ Connection connect(const UsbTarget& target)
                                          (opened == LIBUSB_ERROR_ACCESS ? describe_open_failure(node)
                                                                         : std::string(libusb_strerror(opened)))}};
     std::unique_ptr<libusb_device_handle, HandleClose> handle(raw);
-    libusb_set_auto_detach_kernel_driver(handle.get(), 1);
+    // The Latus has no kernel driver, but a generic one may have bound to it.
+    if (libusb_kernel_driver_active(handle.get(), target.interface_number) == 1)
+        libusb_detach_kernel_driver(handle.get(), target.interface_number);
     if (const int r = libusb_claim_interface(handle.get(), target.interface_number); r != 0)
         return {nullptr, {DeviceState::Error, what + " at " + node + ": cannot claim interface " +
                                                   std::to_string(target.interface_number) + ": " + libusb_strerror(r) +
