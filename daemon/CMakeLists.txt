@@ -37,6 +37,7 @@ install(FILES reliad.example.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/relia)
 add_executable(relia
   cli/main.cpp
   cli/convert_command.cpp
+  cli/devices_command.cpp
   cli/eval_command.cpp
   cli/replay_command.cpp
   cli/watch_command.cpp

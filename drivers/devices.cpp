@@ -81,6 +81,17 @@ SensorRange sensor_range(DeviceKind kind)
     return {0, 0};
 }
 
+std::array<int, kTrackerRoleCount> default_sensors(DeviceKind kind)
+{
+    switch (kind) {
+    case DeviceKind::Hydra: return {-1, 0, 1, -1};
+    case DeviceKind::Wintracker: return {0, 1, 2, -1};
+    case DeviceKind::Latus: return {1, 2, 3, -1};
+    case DeviceKind::Can: return {0, 1, 2, 3};
+    }
+    return {-1, -1, -1, -1};
+}
+
 std::unique_ptr<Protocol> make_protocol(const DeviceOptions& options)
 {
     const int highest = std::max(0, options.placement.highest_sensor());

@@ -48,9 +48,31 @@ if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER)
   endforeach()
   add_test(NAME umockdev.skips_when_not_wrapped COMMAND relia_umockdev_hid_tests)
   set_tests_properties(umockdev.skips_when_not_wrapped PROPERTIES PASS_REGULAR_EXPRESSION "not under umockdev-wrapper: skipped")
+  # The relia tool against the same emulated devices.
+  set(fixtures ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+  find_program(UMOCKDEV_RUN umockdev-run REQUIRED)
+  add_test(NAME cli.devices_lists_a_hydra
+    COMMAND ${UMOCKDEV_RUN} -d ${fixtures}/hydra.umockdev -i /dev/hidraw0=${fixtures}/hydra-hidraw.ioctl -- $<TARGET_FILE:relia> devices)
+  set_tests_properties(cli.devices_lists_a_hydra PROPERTIES PASS_REGULAR_EXPRESSION "hydra +/dev/hidraw0 +Razer Hydra +ready")
+  add_test(NAME cli.record_device_latus
+    COMMAND ${UMOCKDEV_RUN} -d ${fixtures}/latus.umockdev -i /dev/bus/usb/001/004=${fixtures}/latus-stream.ioctl
+            -- $<TARGET_FILE:relia> record-device latus --seconds 0.3 -o ${CMAKE_CURRENT_BINARY_DIR}/latus.rdev)
+  set_tests_properties(cli.record_device_latus PROPERTIES FIXTURES_SETUP latus_rdev
+    PASS_REGULAR_EXPRESSION "recorded [1-9][0-9]* messages from the latus")
+  add_test(NAME cli.play_device_latus COMMAND relia play-device ${CMAKE_CURRENT_BINARY_DIR}/latus.rdev --fast)
+  set_tests_properties(cli.play_device_latus PROPERTIES FIXTURES_REQUIRED latus_rdev
+    PASS_REGULAR_EXPRESSION "[1-9][0-9]* frames; valid: head \\(sensor 1\\) 9[0-9]\\.[0-9]% left_hand \\(sensor 2\\) 8[0-9]\\.[0-9]%")
 else()
   message(WARNING "umockdev (libumockdev-dev, umockdev) not found: the hidapi/libusb integration tests are not built")
 endif()
+
+# A user's bug report (a recorded Hydra session) replayed through the driver.
+add_test(NAME cli.play_device_hydra_bug_report
+  COMMAND relia play-device ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hydra-session.rdev --fast)
+set_tests_properties(cli.play_device_hydra_bug_report PROPERTIES
+  PASS_REGULAR_EXPRESSION "120 frames; valid: left_hand \\(sensor 0\\) 99\\.2% right_hand \\(sensor 1\\) 95\\.0%")
+add_test(NAME cli.devices_without_any COMMAND relia devices)
+set_tests_properties(cli.devices_without_any PROPERTIES PASS_REGULAR_EXPRESSION "Supported devices:.*hydra.*latus")
 
 # step() allocates nothing: a binary of its own, since it replaces malloc.
 add_executable(relia_allocation_tests allocation_test.cpp)

@@ -10,5 +10,6 @@ void add_replay_command(CLI::App& app);    // replay
 void add_train_commands(CLI::App& app);    // train, export (built with libtorch)
 void add_watch_command(CLI::App& app);     // watch
 void add_eval_command(CLI::App& app);      // eval
+void add_device_commands(CLI::App& app);   // devices, record-device, play-device
 
 }  // namespace relia::cli

@@ -2,12 +2,13 @@
 
 int main(int argc, char** argv)
 {
-    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch)"};
+    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch, devices)"};
     app.require_subcommand(1);
     relia::cli::add_convert_commands(app);
     relia::cli::add_replay_command(app);
     relia::cli::add_watch_command(app);
     relia::cli::add_eval_command(app);
+    relia::cli::add_device_commands(app);
 #ifdef RELIA_HAVE_TORCH
     relia::cli::add_train_commands(app);
 #endif

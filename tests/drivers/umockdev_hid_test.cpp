@@ -18,6 +18,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <thread>
 
@@ -26,35 +28,32 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// The sysfs tree of a Razer Hydra: a USB device with two HID interfaces,
-// each with its hidraw node (interface 0 data, interface 1 commands). The
-// n-th time it is plugged in, it is USB device 1-n with nodes hidraw(2n-2)
-// and hidraw(2n-1), as the kernel would number them.
-std::string hydra_node(int bus_device, int interface) { return "hidraw" + std::to_string(2 * (bus_device - 1) + interface); }
+// The sysfs tree of a Razer Hydra (tests/fixtures/hydra.umockdev): a USB
+// device with two HID interfaces, each with its hidraw node (interface 0
+// data, interface 1 commands). The n-th time it is plugged in, it is USB
+// device 1-n with nodes hidraw(2n-2) and hidraw(2n-1), as the kernel would
+// number them.
+std::string hydra_node(int plug, int interface) { return "hidraw" + std::to_string(2 * (plug - 1) + interface); }
 
-std::string hydra_sysfs(int bus_device)
+std::string replace_all(std::string text, const std::string& from, const std::string& to)
 {
-    const std::string usb = "/devices/pci0000:00/0000:00:14.0/usb1/1-" + std::to_string(bus_device);
-    std::string text = "P: " + usb + "\nN: bus/usb/001/00" + std::to_string(bus_device + 1) +
-                       "\nE: SUBSYSTEM=usb\nE: DEVTYPE=usb_device\nE: DEVNAME=/dev/bus/usb/001/00" +
-                       std::to_string(bus_device + 1) +
-                       "\nA: idVendor=1532\nA: idProduct=0300\nA: manufacturer=Razer USA, Ltd\nA: product=Razer "
-                       "Hydra\nA: serial=\nA: busnum=1\nA: devnum=" +
-                       std::to_string(bus_device + 1) + "\n\n";
-    for (int i = 0; i < 2; ++i) {
-        const std::string intf = usb + "/1-" + std::to_string(bus_device) + ":1." + std::to_string(i);
-        const std::string hid = intf + "/0003:1532:0300.000" + std::to_string(i + 1);
-        const std::string node = hydra_node(bus_device, i);
-        text += "P: " + intf + "\nE: SUBSYSTEM=usb\nE: DEVTYPE=usb_interface\nA: bInterfaceNumber=0" +
-                std::to_string(i) + "\n\n";
-        text += "P: " + hid +
-                "\nE: SUBSYSTEM=hid\nE: HID_ID=0003:00001532:00000300\nE: HID_NAME=Razer Razer Hydra\nE: "
-                "HID_UNIQ=\nE: HID_PHYS=usb-0000:00:14.0-1/input" +
-                std::to_string(i) + "\n\n";
-        text += "P: " + hid + "/hidraw/" + node + "\nN: " + node + "\nE: SUBSYSTEM=hidraw\nE: DEVNAME=/dev/" + node +
-                "\nL: device=../../../0003:1532:0300.000" + std::to_string(i + 1) + "\n\n";
-    }
+    for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+        text.replace(at, from.size(), to);
     return text;
+}
+
+std::string hydra_sysfs(int plug)
+{
+    std::ifstream file(RELIA_FIXTURES "/hydra.umockdev");
+    std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    if (plug == 1) return text;
+    const std::string n = std::to_string(plug);
+    text = replace_all(text, "/1-1", "/1-" + n);
+    text = replace_all(text, "1-1:", "1-" + n + ":");
+    text = replace_all(text, "001/002", "001/00" + std::to_string(plug + 1));
+    text = replace_all(text, "0300.000", "0300.00" + n);
+    text = replace_all(text, "hidraw1", hydra_node(plug, 1));
+    return replace_all(text, "hidraw0", hydra_node(plug, 0));
 }
 
 // What the emulated Hydra was told through feature reports.

@@ -29,6 +29,11 @@ struct SensorRange {
 };
 SensorRange sensor_range(DeviceKind kind);
 
+// The usual sensor for each role (-1: none): Hydra controllers 0 and 1 in
+// the left and right hand; WintrackerIII sensors 0-2 and Latus stations 1-3
+// on head, left and right hand; CAN trackers 0-3 on head, hands and pelvis.
+std::array<int, kTrackerRoleCount> default_sensors(DeviceKind kind);
+
 struct DeviceOptions {
     DeviceKind kind = DeviceKind::Hydra;
     // Which one: a hidraw node (hydra, wintracker), a USB port such as "1-4"
