@@ -17,6 +17,15 @@ if(RELIA_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# Fuzzing builds (clang only): every library instrumented for libFuzzer with
+# address and undefined-behaviour sanitizers; tests/fuzz then builds the
+# libFuzzer programs. See README, "Fuzzing".
+option(RELIA_FUZZ "Build the fuzz targets as libFuzzer programs (needs clang)" OFF)
+if(RELIA_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # libzip's CMake config in Debian 12 needs the zipcmp tools; pkg-config does not.

@@ -6,10 +6,14 @@
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
-# The protocols: pure byte parsing, no I/O (the fuzz targets link only this).
+# The protocols and the device recording format: byte parsing without device
+# libraries (the fuzz targets link only this).
 add_library(relia_protocols STATIC
   core/axes.cpp
+  core/device_recording.cpp
+  core/link.cpp
   core/sensor_cycle.cpp
+  core/tracker_source.cpp
   hid/hydra/hydra.cpp
   hid/wintracker/wintracker.cpp
   usb/latus/latus.cpp
@@ -22,11 +26,8 @@ target_link_libraries(relia_protocols PUBLIC relia_model)
 set_target_properties(relia_protocols PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(relia_drivers
-  core/tracker_source.cpp
-  core/link.cpp
   core/placement.cpp
   core/device_driver.cpp
-  core/device_recording.cpp
   core/permissions.cpp
   hid/hidapi_link.cpp
   usb/libusb_link.cpp

@@ -66,6 +66,8 @@ else()
   message(WARNING "umockdev (libumockdev-dev, umockdev) not found: the hidapi/libusb integration tests are not built")
 endif()
 
+add_subdirectory(fuzz)
+
 # A user's bug report (a recorded Hydra session) replayed through the driver.
 add_test(NAME cli.play_device_hydra_bug_report
   COMMAND relia play-device ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hydra-session.rdev --fast)
@@ -144,7 +146,8 @@ target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"
   CHECK_READER_PATH="$<TARGET_FILE:check_reader>"
   RELIA_PATH="$<TARGET_FILE:relia>"
-  RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml")
+  RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml"
+  RELIA_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 add_dependencies(relia_daemon_tests reliad relia check_reader)
 gtest_discover_tests(relia_daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 

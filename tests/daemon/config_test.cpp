@@ -131,8 +131,72 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
     EXPECT_NE(error_of("[sources.replay]\ndriver = \"replay\"\nloss = \"sometimes\"\n[roles.head]\nsource = \"replay\"\n")
                   .find("test.toml:3: 'sources.replay.loss' "),
               std::string::npos);
-    EXPECT_EQ(error_of("[sources.hydra]\ndriver = \"hydra\"\n[roles.head]\nsource = \"hydra\"\n"),
-              "test.toml:2: 'sources.hydra.driver' must be one of replay (got \"hydra\")");
+    EXPECT_EQ(error_of("[sources.kinect]\ndriver = \"kinect\"\n[roles.head]\nsource = \"kinect\"\n"),
+              "test.toml:2: 'sources.kinect.driver' must be one of replay, hydra, wintracker, latus, can (got "
+              "\"kinect\")");
+}
+
+TEST(Config, HardwareSourcesAndTheirSensors)
+{
+    const model::Result<DaemonConfig> config = parse_config(R"(
+[sources.hydra]
+driver = "hydra"
+device = "/dev/hidraw3"
+base_position = [0.0, 0.8, 0.4]
+base_rotation = [0.0, 180.0, 0.0]
+[sources.bus]
+driver = "can"
+interface = "can1"
+base_id = 0x400
+[roles.left_hand]
+source = "hydra"
+sensor = 0
+[roles.right_hand]
+source = "hydra"
+sensor = 1
+[roles.head]
+source = "bus"
+sensor = 5
+)",
+                                                            "test.toml");
+    ASSERT_TRUE(config.ok()) << config.error().message;
+    ASSERT_EQ(config->sources.size(), 2u);
+    const int hydra_index = config->sources[0].name == "hydra" ? 0 : 1;
+    const drivers::DeviceOptions& hydra = *config->sources[hydra_index].device;
+    EXPECT_EQ(hydra.kind, drivers::DeviceKind::Hydra);
+    EXPECT_EQ(hydra.where, "/dev/hidraw3");
+    EXPECT_FLOAT_EQ(hydra.placement.base.position.y(), 0.8f);
+    EXPECT_NEAR((hydra.placement.base.orientation * Eigen::Vector3f::UnitZ()).z(), -1.0f, 1e-5f);
+    const drivers::DeviceOptions& bus = *config->sources[1 - hydra_index].device;
+    EXPECT_EQ(bus.kind, drivers::DeviceKind::Can);
+    EXPECT_EQ(bus.where, "can1");
+    EXPECT_EQ(bus.can_base_id, 0x400u);
+    EXPECT_EQ(config->roles[1]->device_sensor, 0);
+    EXPECT_EQ(config->roles[2]->device_sensor, 1);
+    EXPECT_EQ(config->roles[0]->device_sensor, 5);
+    EXPECT_EQ(config->roles[0]->source, 1 - hydra_index);
+}
+
+TEST(Config, HardwareSourceErrorsSayWhatFits)
+{
+    const std::string hydra = "[sources.hydra]\ndriver = \"hydra\"\n";
+    EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = 2\n"),
+              "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
+    EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = \"head\"\n"),
+              "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
+    EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\n"),
+              "test.toml: [roles.head] needs 'sensor': it must be a sensor number of the Razer Hydra (USB HID "
+              "1532:0300), 0 to 1");
+    EXPECT_EQ(error_of(hydra + "loop = true\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
+              "test.toml:3: unknown key 'sources.hydra.loop' (known here: driver, device, base_position, "
+              "base_rotation, recording)");
+    EXPECT_EQ(error_of(hydra + "recording = \"/nonexistent.rdev\"\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
+              "test.toml:3: 'sources.hydra.recording' names a file that does not exist (got \"/nonexistent.rdev\")");
+    EXPECT_EQ(error_of("[sources.c]\ndriver = \"can\"\nbase_id = 4000\n[roles.head]\nsource = \"c\"\nsensor = 0\n"),
+              "test.toml:3: 'sources.c.base_id' must be a number from 0 to 2016 (got 4000)");
+    EXPECT_EQ(error_of("[sources.l]\ndriver = \"latus\"\n[roles.head]\nsource = \"l\"\nsensor = 0\n"),
+              "test.toml:5: 'roles.head.sensor' must be a sensor number of the Polhemus Liberty Latus (USB "
+              "0f44:ff20), 1 to 15");
 }
 
 TEST(Config, RolesMustNameASource)

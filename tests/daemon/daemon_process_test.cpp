@@ -233,6 +233,59 @@ TEST_F(DaemonProcess, WatchShowsTheLiveStream)
     EXPECT_NE(text.find("left_wrist"), std::string::npos) << text;
 }
 
+// A hardware driver in the real daemon: the Hydra driver playing a recorded
+// session (tests/fixtures/hydra-session.rdev, 0.5 s) feeds both hands.
+TEST_F(DaemonProcess, AHardwareSourceFeedsTheHandsAndGoesLostAtItsEnd)
+{
+    write_config(60, 64);
+    std::ofstream(config_path(), std::ios::app)
+        << "[sources.hydra]\ndriver = \"hydra\"\nrecording = \"" << RELIA_FIXTURES "/hydra-session.rdev\"\n"
+        << "base_position = [0.0, 0.8, 0.3]\n";
+    // The hands move from the replay to the Hydra: rewrite their roles.
+    std::string text;
+    {
+        std::ifstream in(config_path());
+        text.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    for (const char* role : {"left_hand", "right_hand"}) {
+        const std::string from = std::string("[roles.") + role + "]\nsource = \"replay\"\n";
+        text.replace(text.find(from), from.size(), "");
+    }
+    text += "[roles.left_hand]\nsource = \"hydra\"\nsensor = 0\n[roles.right_hand]\nsource = \"hydra\"\nsensor = 1\n";
+    write_file(config_path(), text);
+
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    relia_client client{};
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(10ms);
+    int with_hands = 0, hands_lost_after = 0, frames = 0;
+    relia_frame frame{};
+    std::uint64_t last = 0;
+    while (std::chrono::steady_clock::now() < until && hands_lost_after < 30) {
+        if (!wait_for_frame(client, frame, 1s) || frame.frame_number == last) continue;
+        last = frame.frame_number;
+        ++frames;
+        const bool hands = (frame.validity_mask & 0b110) == 0b110;
+        if (hands) {
+            ++with_hands;
+            EXPECT_GT(frame.trackers[1].position[1], 0.9f);  // 0.3 m above a base at 0.8 m
+        } else if (with_hands > 0) {
+            ++hands_lost_after;
+        }
+        // The head stays on the replay (once both sources have delivered).
+        if (frames > 10) EXPECT_TRUE(frame.validity_mask & 1u) << "frame " << frames;
+    }
+    relia_close(&client);
+    EXPECT_GT(with_hands, 15);  // 0.5 s at 60 Hz, less start-up
+    EXPECT_EQ(hands_lost_after, 30);
+    EXPECT_FALSE(daemon.wait(10ms).has_value()) << "the daemon keeps running";
+    const std::string log = log_text();
+    EXPECT_NE(log.find("hydra: connected: Razer Hydra at recording hydra-session.rdev: streaming"), std::string::npos)
+        << log;
+    EXPECT_NE(log.find("hydra: finished: the recorded session ended"), std::string::npos) << log;
+}
+
 TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
 {
     write_file(config_path(), "[output]\nname = \"x\"\nmode = \"0777\"\n");
