@@ -274,7 +274,9 @@ TEST_F(DaemonProcess, AHardwareSourceFeedsTheHandsAndGoesLostAtItsEnd)
             ++hands_lost_after;
         }
         // The head stays on the replay (once both sources have delivered).
-        if (frames > 10) EXPECT_TRUE(frame.validity_mask & 1u) << "frame " << frames;
+        if (frames > 10) {
+            EXPECT_TRUE(frame.validity_mask & 1u) << "frame " << frames;
+        }
     }
     relia_close(&client);
     EXPECT_GT(with_hands, 15);  // 0.5 s at 60 Hz, less start-up
