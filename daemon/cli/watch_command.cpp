@@ -32,6 +32,31 @@ const char* attach_problem(int state)
     }
 }
 
+const char* source_state_name(std::uint32_t state)
+{
+    switch (state) {
+    case RELIA_SOURCE_CONNECTED: return "connected";
+    case RELIA_SOURCE_LOST: return "LOST";
+    case RELIA_SOURCE_ERROR: return "ERROR";
+    case RELIA_SOURCE_FINISHED: return "finished";
+    default: return "?";
+    }
+}
+
+// One line per tracker source: its state and what it says.
+std::string describe_sources(relia_client& client)
+{
+    std::string out;
+    relia_source_status status;
+    for (std::uint32_t i = 0; relia_read_source(&client, i, &status) == RELIA_OK; ++i) {
+        char line[400];
+        std::snprintf(line, sizeof line, "source %-10s %-9s %.*s\n", status.name, source_state_name(status.state),
+                      100, status.message);
+        out += line;
+    }
+    return out;
+}
+
 std::string describe(const relia_frame& frame, const relia_header& header, double rate, double latency_ms)
 {
     char line[256];
@@ -101,7 +126,8 @@ int watch(const WatchOptions& options)
         const bool done = options.frames > 0 && frames_seen >= options.frames;
         if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
             if (state == RELIA_OK) {
-                const std::string text = describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms);
+                const std::string text = describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms) +
+                                         describe_sources(client);
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
                 std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));

@@ -2,6 +2,7 @@
 
 #include "relia/drivers/tracker_source.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -173,6 +174,36 @@ void Publisher::add_overrun() { std::atomic_ref(header_->overruns).fetch_add(1, 
 void Publisher::set_configured_mask(std::uint32_t mask)
 {
     std::atomic_ref(header_->configured_mask).store(mask, std::memory_order_relaxed);
+}
+
+}  // namespace relia::daemon
+
+namespace relia::daemon {
+
+static_assert(RELIA_SOURCE_CONNECTED == static_cast<int>(drivers::DeviceState::Connected) &&
+              RELIA_SOURCE_LOST == static_cast<int>(drivers::DeviceState::Lost) &&
+              RELIA_SOURCE_ERROR == static_cast<int>(drivers::DeviceState::Error) &&
+              RELIA_SOURCE_FINISHED == static_cast<int>(drivers::DeviceState::Finished));
+
+void Publisher::set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status)
+{
+    if (index >= RELIA_MAX_SOURCES) return;
+    relia_source_status& target = header_->sources[index];
+    std::atomic_ref sequence(target.sequence);
+    const std::uint32_t s = sequence.load(std::memory_order_relaxed);
+    sequence.store(s + 1, std::memory_order_relaxed);  // odd: being written
+    std::atomic_thread_fence(std::memory_order_release);
+    target.state = static_cast<std::uint32_t>(status.state);
+    std::memset(target.name, 0, sizeof target.name);
+    std::memset(target.message, 0, sizeof target.message);
+    std::memcpy(target.name, name.data(), std::min(name.size(), sizeof target.name - 1));
+    std::memcpy(target.message, status.message.data(), std::min(status.message.size(), sizeof target.message - 1));
+    sequence.store(s + 2, std::memory_order_release);
+}
+
+void Publisher::set_source_count(std::uint32_t count)
+{
+    std::atomic_ref(header_->source_count).store(std::min<std::uint32_t>(count, RELIA_MAX_SOURCES), std::memory_order_release);
 }
 
 }  // namespace relia::daemon

@@ -86,7 +86,9 @@ model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonC
         }
         model::Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], device_sensor_of_role, pelvis);
         if (!source) return source.error();
-        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_));
+        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_,
+                                                                   config.sources[s].name, &publisher_,
+                                                                   static_cast<std::uint32_t>(pipeline->sources.size())));
     }
     pipeline->loop = std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_);
     return pipeline;
@@ -94,6 +96,7 @@ model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonC
 
 void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime)
 {
+    publisher_.set_source_count(static_cast<std::uint32_t>(pipeline.sources.size()));
     // Drivers one step below the loop: a sample late by a quarter period misses its tick.
     for (auto& source : pipeline.sources) source->start(realtime, std::max(1, realtime.priority - 1));
     pipeline.thread = std::thread([&pipeline, realtime] {
@@ -145,7 +148,7 @@ std::string Service::status_line() const
     if (pipeline_)
         for (const auto& source : pipeline_->sources) {
             const drivers::DeviceStatus status = source->status();
-            line += "; " + std::string(source->name()) + " " + std::string(drivers::device_state_name(status.state));
+            line += "; " + source->name() + " " + std::string(drivers::device_state_name(status.state));
             if (status.state != drivers::DeviceState::Connected && !status.message.empty()) line += " (" + status.message + ")";
         }
     return line;

@@ -9,9 +9,20 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes,
-                           TrackerInputs& inputs)
-    : source_(std::move(source)), routes_(std::move(routes)), inputs_(inputs), status_(source_->status())
+                           TrackerInputs& inputs, std::string name, Publisher* status_out, std::uint32_t index)
+    : source_(std::move(source)),
+      routes_(std::move(routes)),
+      inputs_(inputs),
+      name_(name.empty() ? std::string(source_->name()) : std::move(name)),
+      status_out_(status_out),
+      index_(index),
+      status_(source_->status())
 {
+}
+
+void SourceThread::report(const drivers::DeviceStatus& status)
+{
+    if (status_out_) status_out_->set_source_status(index_, name_, status);
 }
 
 SourceThread::~SourceThread()
@@ -40,6 +51,7 @@ void SourceThread::run(std::stop_token stop)
 {
     drivers::TrackerFrame frame;
     drivers::DeviceStatus last = status_;
+    report(last);
     std::uint8_t last_mask = 0;
     int polls_since_status = 0;
     while (!stop.stop_requested()) {
@@ -65,6 +77,7 @@ void SourceThread::run(std::stop_token stop)
             log(now.state == drivers::DeviceState::Connected ? LogLevel::Info : LogLevel::Warning,
                 std::string(source_->name()) + ": " + std::string(drivers::device_state_name(now.state)) + ": " +
                     now.message);
+            report(now);
             last = now;
         }
         {

@@ -17,6 +17,7 @@ namespace {
 
 constexpr std::string_view kHeader = "# relia device recording ";
 constexpr std::string_view kDeviceLine = "# device ";
+constexpr std::int64_t kMaxSeconds = 9'000'000'000;
 
 int hex_digit(char c)
 {
@@ -68,6 +69,8 @@ bool parse_time(std::string_view text, std::int64_t& time_us)
     const auto b = std::from_chars(text.data() + dot + 1, text.data() + text.size(), micros);
     if (a.ec != std::errc() || a.ptr != text.data() + dot || b.ec != std::errc() || b.ptr != text.data() + text.size())
         return false;
+    // Far beyond any real clock, and keeps time differences in nanoseconds within 64 bits.
+    if (seconds < 0 || seconds > kMaxSeconds) return false;
     time_us = seconds * 1'000'000 + micros;
     return true;
 }

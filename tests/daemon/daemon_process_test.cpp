@@ -231,6 +231,7 @@ TEST_F(DaemonProcess, WatchShowsTheLiveStream)
     EXPECT_NE(text.find("reliad pid " + std::to_string(daemon.pid())), std::string::npos) << text;
     EXPECT_NE(text.find("trackers:  head ok  left_hand ok  right_hand ok  pelvis -"), std::string::npos) << text;
     EXPECT_NE(text.find("left_wrist"), std::string::npos) << text;
+    EXPECT_NE(text.find("source replay     connected replay: "), std::string::npos) << text;
 }
 
 // A hardware driver in the real daemon: the Hydra driver playing a recorded
@@ -278,6 +279,13 @@ TEST_F(DaemonProcess, AHardwareSourceFeedsTheHandsAndGoesLostAtItsEnd)
             EXPECT_TRUE(frame.validity_mask & 1u) << "frame " << frames;
         }
     }
+    relia_source_status hydra{};
+    ASSERT_EQ(relia_read_source(&client, 0, &hydra), RELIA_OK);  // sources in table order: hydra, replay
+    EXPECT_STREQ(hydra.name, "hydra");
+    EXPECT_EQ(hydra.state, RELIA_SOURCE_FINISHED);
+    EXPECT_STREQ(hydra.message, "the recorded session ended");
+    relia_source_status none{};
+    EXPECT_EQ(relia_read_source(&client, 2, &none), RELIA_NO_FRAME);
     relia_close(&client);
     EXPECT_GT(with_hands, 15);  // 0.5 s at 60 Hz, less start-up
     EXPECT_EQ(hands_lost_after, 30);

@@ -242,6 +242,9 @@ TEST_F(DeviceRecordingTest, BadFilesSayWhereAndWhy)
               "x.rdev:2: expected hex bytes or a candump frame (IFACE ID#DATA) after the time");
     EXPECT_EQ(parse_device_recording("# device hydra\n1.0 00\n", "x.rdev").error().message,
               "x.rdev:2: expected a time such as (1702450000.123456), got \"1.0\"");
+    // Found by the fuzzer: a time whose microseconds overflow 64 bits.
+    EXPECT_EQ(parse_device_recording("# device hydra\n(176500000000000.008000) 00\n", "x.rdev").error().message,
+              "x.rdev:2: expected a time such as (1702450000.123456), got \"(176500000000000.008000)\"");
     EXPECT_EQ(parse_device_recording("# device hydra\n(2.000000) 00\n(1.000000) 00\n", "x.rdev").error().message,
               "x.rdev:3: time goes backwards");
     EXPECT_EQ(parse_device_recording("(1.000000) 00\n", "x.rdev").error().message,

@@ -41,11 +41,19 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-#define RELIA_ABI_MINOR 0                 /* bumped when fields are appended */
+#define RELIA_ABI_MINOR 1                 /* bumped when fields are appended (1.1: source status) */
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4             /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
 #define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
+
+#define RELIA_MAX_SOURCES 8
+
+/* relia_source_status.state */
+#define RELIA_SOURCE_CONNECTED 0u /* delivering samples */
+#define RELIA_SOURCE_LOST 1u      /* not delivering now: unplugged, starting, out of range; see message */
+#define RELIA_SOURCE_ERROR 2u     /* cannot deliver (e.g. no permission); message says what to do */
+#define RELIA_SOURCE_FINISHED 3u  /* a recording reached its end */
 
 /* relia_frame.flags */
 #define RELIA_FRAME_PREDICTED 1u /* no tracker was valid: the model's prediction path alone */
@@ -85,6 +93,13 @@ typedef struct relia_slot {
     relia_frame frame;
 } __attribute__((aligned(64))) relia_slot;
 
+typedef struct relia_source_status {
+    uint32_t sequence;  /* odd while being written: read with relia_read_source() */
+    uint32_t state;     /* RELIA_SOURCE_* */
+    char name[32];      /* the [sources.NAME] table, NUL-terminated */
+    char message[248];  /* for people: what is going on and what to do, NUL-terminated */
+} relia_source_status;
+
 typedef struct relia_header {
     uint64_t magic;                 /* RELIA_MAGIC, stored last when the segment is ready */
     uint16_t abi_major, abi_minor;
@@ -104,6 +119,10 @@ typedef struct relia_header {
     int64_t heartbeat_ns;           /* CLOCK_MONOTONIC of the last tick, even with every tracker lost */
     uint64_t latest_frame;          /* frame_number of the newest complete frame; 0 before the first */
     uint64_t overruns;              /* ticks that missed their deadline by a period or more */
+    /* ABI 1.1: the state of every tracker source, updated when it changes. */
+    uint32_t source_count;
+    uint32_t reserved_;
+    relia_source_status sources[RELIA_MAX_SOURCES];
 } __attribute__((aligned(64))) relia_header;
 
 typedef struct relia_client {
@@ -272,6 +291,27 @@ static inline int relia_read_at_or_before(relia_client* c, int64_t sample_time_n
         if (n < oldest || n == 0) return RELIA_NO_FRAME;
     }
     return RELIA_NO_FRAME;
+}
+
+/* The state of tracker source `index` (0 .. header->source_count - 1).
+ * RELIA_NO_FRAME when there is no such source or the publisher is ABI 1.0. */
+static inline int relia_read_source(relia_client* c, uint32_t index, relia_source_status* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    if (c->header->abi_minor < 1 || index >= c->header->source_count || index >= RELIA_MAX_SOURCES)
+        return RELIA_NO_FRAME;
+    const relia_source_status* s = &c->header->sources[index];
+    for (;;) {
+        uint32_t before = __atomic_load_n(&s->sequence, __ATOMIC_ACQUIRE);
+        if (before & 1u) continue;
+        memcpy(out, (const void*)s, sizeof *out);
+        __atomic_thread_fence(__ATOMIC_ACQUIRE);
+        if (__atomic_load_n(&s->sequence, __ATOMIC_RELAXED) == before) break;
+    }
+    out->name[sizeof out->name - 1] = '\0';
+    out->message[sizeof out->message - 1] = '\0';
+    return RELIA_OK;
 }
 
 #ifdef __cplusplus

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "relia/daemon/config.hpp"
+#include "relia/drivers/tracker_source.hpp"
 #include "relia/model/result.hpp"
 #include "relia/relia_client.h"
 
@@ -32,6 +33,10 @@ public:
     void heartbeat(std::int64_t now_ns);
     void add_overrun();
     void set_configured_mask(std::uint32_t mask);
+    // Source `index` (below RELIA_MAX_SOURCES) is in `status`; one writer per
+    // index. Names and messages are cut to fit. Sources from `count` on are dropped.
+    void set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status);
+    void set_source_count(std::uint32_t count);
 
     const std::string& path() const { return path_; }
     std::uint64_t epoch() const { return header_->epoch; }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "relia/daemon/config.hpp"
+#include "relia/daemon/publisher.hpp"
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/tracker_source.hpp"
 
@@ -23,7 +24,10 @@ struct Route {
 
 class SourceThread {
 public:
-    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes, TrackerInputs& inputs);
+    // `status_out`, when given, gets every change of the source's status as
+    // source number `index` of the shared output (relia watch shows them).
+    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes, TrackerInputs& inputs,
+                 std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0);
     ~SourceThread();  // stops and joins
     SourceThread(const SourceThread&) = delete;
     SourceThread& operator=(const SourceThread&) = delete;
@@ -31,16 +35,21 @@ public:
     // Starts polling on a thread of its own, SCHED_FIFO `priority` when realtime is enabled.
     void start(const RealtimeConfig& realtime = {.enabled = false}, int priority = 1);
     drivers::DeviceStatus status() const;
-    std::string_view name() const { return source_->name(); }
+    const std::string& name() const { return name_; }
     // CLOCK_MONOTONIC stamp of the first sample; 0 before it.
     std::int64_t first_sample_ns() const { return first_sample_ns_.load(std::memory_order_acquire); }
 
 private:
     void run(std::stop_token stop);
 
+    void report(const drivers::DeviceStatus& status);
+
     std::unique_ptr<drivers::TrackerSource> source_;
     std::vector<Route> routes_;
     TrackerInputs& inputs_;
+    std::string name_;
+    Publisher* status_out_;
+    std::uint32_t index_;
     std::atomic<std::int64_t> first_sample_ns_{0};
     mutable std::mutex status_mutex_;
     drivers::DeviceStatus status_;
