@@ -1,6 +1,9 @@
-// The animator's step() and the daemon's tick must not allocate: this binary
+// The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
 // counts every malloc (operator new and Eigen both end there) while they run.
 #include "relia/daemon/tick_loop.hpp"
+#include "relia/drivers/can/can_link.hpp"
+#include "relia/drivers/can/can_tracker.hpp"
+#include "relia/drivers/device_driver.hpp"
 #include "relia/model/animator.hpp"
 #include "random_weights.hpp"
 
@@ -8,6 +11,7 @@
 #include <cstdlib>
 #include <gtest/gtest.h>
 #include <limits>
+#include <sys/socket.h>
 #include <unistd.h>
 
 extern "C" void* __libc_malloc(std::size_t size);
@@ -78,4 +82,39 @@ TEST(TickLoop, TickAllocatesNothing)
     }
     EXPECT_EQ(publisher->frames_published(), 200u);
     EXPECT_GT(stats.rejected[0].load(), 0u);
+}
+
+// A hardware driver while streaming: read, parse, place. CAN frames over a
+// socketpair through the real socket link and the CAN tracker protocol.
+TEST(DeviceDriver, StreamingAllocatesNothing)
+{
+    namespace drv = relia::drivers;
+    int fds[2];
+    ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+    drv::UniqueFd bus(fds[0]);
+    auto end = std::make_shared<drv::UniqueFd>(fds[1]);
+    drv::Placement placement;
+    placement.sensor_of_role = {0, 1, 2, -1};
+    drv::DeviceDriver driver(
+        "can", std::make_unique<drv::can_tracker::CanTrackerProtocol>(0x300, 2),
+        [end] { return drv::Connection{std::make_unique<drv::can::CanSocketLink>(std::move(*end), "pair"), {}}; },
+        placement);
+    drv::TrackerFrame frame;
+    for (int sample = 0; sample < 100; ++sample) {
+        for (int tracker = 0; tracker < 3; ++tracker) {
+            drv::can_tracker::Sample s;
+            s.tracker = tracker;
+            s.sequence = static_cast<std::uint8_t>(sample);
+            s.pose.position = Eigen::Vector3f(0.1f * tracker, 1.5f, 0.001f * sample);
+            for (const can_frame& f : drv::can_tracker::encode(s)) ASSERT_EQ(send(bus.get(), &f, sizeof f, 0), 16);
+        }
+        // The first poll connects (allocating); the streaming ones must not.
+        allocations = 0;
+        counting = sample > 0;
+        const drv::PollResult result = driver.poll(frame, std::chrono::milliseconds(500));
+        counting = false;
+        ASSERT_EQ(result, drv::PollResult::Frame) << driver.status().message;
+        ASSERT_EQ(frame.validity_mask(), 0b111) << "sample " << sample;
+        ASSERT_EQ(allocations.load(), 0) << "sample " << sample;
+    }
 }

@@ -52,7 +52,7 @@ bool parse_candump_frame(std::string_view text, std::vector<std::uint8_t>& out)
     can_frame frame{};
     frame.can_id = hash > 3 ? (id | CAN_EFF_FLAG) : id;
     frame.len = static_cast<std::uint8_t>(data.size());
-    std::memcpy(frame.data, data.data(), data.size());
+    if (!data.empty()) std::memcpy(frame.data, data.data(), data.size());
     out.assign(reinterpret_cast<const std::uint8_t*>(&frame), reinterpret_cast<const std::uint8_t*>(&frame) + sizeof frame);
     return true;
 }
