@@ -37,6 +37,12 @@ std::vector<std::uint8_t> hydra_at(std::uint8_t sequence)
     return test::hydra_report(sequence, {100, 0, -200}, {-100, 0, -200});  // above the base
 }
 
+DeviceDriver hydra_driver(const std::shared_ptr<test::FakeDevice>& device, const DriverTimings& timings = {})
+{
+    return DeviceDriver("hydra", std::make_unique<hydra::HydraProtocol>(), test::fake_connector(device),
+                        hands_on_sensors_0_and_1(), timings);
+}
+
 // Polls until a frame comes or `limit` passes.
 PollResult poll_for(DeviceDriver& driver, TrackerFrame& frame, std::chrono::milliseconds limit = 2000ms)
 {
@@ -51,8 +57,7 @@ TEST(DeviceDriver, ConnectsStartsStreamsAndRestoresTheDeviceOnExit)
 {
     auto device = std::make_shared<test::FakeDevice>();
     {
-        DeviceDriver driver("hydra", std::make_unique<hydra::HydraProtocol>(), test::fake_connector(device),
-                            hands_on_sensors_0_and_1());
+        DeviceDriver driver = hydra_driver(device);
         EXPECT_EQ(driver.status().state, DeviceState::Lost);
         TrackerFrame frame;
         EXPECT_EQ(driver.poll(frame, 5ms), PollResult::Timeout);
@@ -75,8 +80,7 @@ TEST(DeviceDriver, UnplugMarksTrackersLostAndReconnectResumes)
     auto device = std::make_shared<test::FakeDevice>();
     DriverTimings timings;
     timings.retry_interval = 20ms;
-    DeviceDriver driver("hydra", std::make_unique<hydra::HydraProtocol>(), test::fake_connector(device),
-                        hands_on_sensors_0_and_1(), timings);
+    DeviceDriver driver = hydra_driver(device, timings);
     TrackerFrame frame;
     device->push(hydra_at(1));
     ASSERT_EQ(poll_for(driver, frame), PollResult::Frame);
@@ -108,8 +112,7 @@ TEST(DeviceDriver, SilenceMarksTrackersInvalidThenRestartsTheDevice)
     DriverTimings timings;
     timings.stale_after = 30ms;
     timings.silent_after = 120ms;
-    DeviceDriver driver("hydra", std::make_unique<hydra::HydraProtocol>(), test::fake_connector(device),
-                        hands_on_sensors_0_and_1(), timings);
+    DeviceDriver driver = hydra_driver(device, timings);
     TrackerFrame frame;
     device->push(hydra_at(1));
     ASSERT_EQ(poll_for(driver, frame), PollResult::Frame);
@@ -190,8 +193,7 @@ TEST_F(DeviceRecordingTest, RecordedSessionReplaysThroughTheDriver)
     {
         model::Result<DeviceRecordingWriter> writer = DeviceRecordingWriter::create(path, "hydra");
         ASSERT_TRUE(writer) << writer.error().message;
-        DeviceDriver driver("hydra", std::make_unique<hydra::HydraProtocol>(), test::fake_connector(device),
-                            hands_on_sensors_0_and_1());
+        DeviceDriver driver = hydra_driver(device);
         driver.set_tap([&](std::span<const std::uint8_t> m, std::int64_t t) { writer->add(m, t); });
         TrackerFrame frame;
         for (int i = 0; i < 6; ++i) ASSERT_EQ(poll_for(driver, frame), PollResult::Frame);

@@ -34,6 +34,15 @@ void expect_same_rotation(const Eigen::Quaternionf& a, const Eigen::Quaternionf&
     EXPECT_GT(std::abs(a.dot(b)), 1.0f - tolerance) << a.coeffs().transpose() << " vs " << b.coeffs().transpose();
 }
 
+// What a protocol writes to the device when it starts it.
+std::vector<std::vector<std::uint8_t>> written_by_start(Protocol& protocol)
+{
+    auto device = std::make_shared<test::FakeDevice>();
+    test::FakeLink link(device);
+    EXPECT_TRUE(protocol.start(link));
+    return device->written;
+}
+
 // --- Razer Hydra -----------------------------------------------------------
 
 TEST(Hydra, ParsesBothControllersIntoProjectAxes)
@@ -198,13 +207,11 @@ TEST(Wintracker, OneFramePerRoundOfSensors)
 
 TEST(Wintracker, StartEnablesTheSensorsAndTheUpperHemisphere)
 {
-    auto device = std::make_shared<test::FakeDevice>();
-    test::FakeLink link(device);
     wintracker::WintrackerProtocol protocol(1);
-    ASSERT_TRUE(protocol.start(link));
-    ASSERT_EQ(device->written.size(), 2u);
-    EXPECT_EQ(device->written[0], (std::vector<std::uint8_t>{0, 'S', 'A', '1', '1', '0', '\n'}));
-    EXPECT_EQ(device->written[1], (std::vector<std::uint8_t>{0, 'S', 'H', 'U', '\n'}));
+    const auto written = written_by_start(protocol);
+    ASSERT_EQ(written.size(), 2u);
+    EXPECT_EQ(written[0], (std::vector<std::uint8_t>{0, 'S', 'A', '1', '1', '0', '\n'}));
+    EXPECT_EQ(written[1], (std::vector<std::uint8_t>{0, 'S', 'H', 'U', '\n'}));
 }
 
 // --- Polhemus Liberty Latus ------------------------------------------------
@@ -301,13 +308,12 @@ TEST(Latus, WeakSignalAndFrameGapsMarkTheStationInvalid)
 
 TEST(Latus, StartSelectsBinaryOutputAndTheFields)
 {
-    auto device = std::make_shared<test::FakeDevice>();
-    test::FakeLink link(device);
     latus::LatusProtocol protocol(3);
-    ASSERT_TRUE(protocol.start(link));
-    ASSERT_EQ(device->written.size(), 3u);
-    EXPECT_EQ(std::string(device->written[0].begin(), device->written[0].end()), "F1\r");
-    EXPECT_EQ(std::string(device->written[1].begin(), device->written[1].end()), "O*,2,7,8,9,0\r");
+    const auto written = written_by_start(protocol);
+    ASSERT_EQ(written.size(), 3u);
+    EXPECT_EQ(std::string(written[0].begin(), written[0].end()), "F1\r");
+    EXPECT_EQ(std::string(written[1].begin(), written[1].end()), "O*,2,7,8,9,0\r");
+    EXPECT_EQ(std::string(written[2].begin(), written[2].end()), "C\r");
 }
 
 // --- CAN tracker protocol --------------------------------------------------
