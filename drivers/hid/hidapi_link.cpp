@@ -42,8 +42,11 @@ std::vector<HidDevice> enumerate(std::uint16_t vendor_id, std::uint16_t product_
 
 void HidClose::operator()(hid_device* device) const { hid_close(device); }
 
-HidapiLink::HidapiLink(HidHandle data, HidHandle command, std::string data_path)
-    : data_(std::move(data)), command_(std::move(command)), data_path_(std::move(data_path))
+HidapiLink::HidapiLink(HidHandle data, HidHandle command, std::string data_path, std::string command_path)
+    : data_(std::move(data)),
+      command_(std::move(command)),
+      data_path_(std::move(data_path)),
+      command_path_(std::move(command_path))
 {
 }
 
@@ -58,12 +61,21 @@ model::Result<std::unique_ptr<HidapiLink>> HidapiLink::open(const std::string& d
         command.reset(hid_open_path(command_path.c_str()));
         if (!command) return model::Error{command_path + ": " + describe_open_failure(command_path)};
     }
-    return std::make_unique<HidapiLink>(std::move(data), std::move(command), data_path);
+    return std::make_unique<HidapiLink>(std::move(data), std::move(command), data_path, command_path);
 }
 
 ReadResult HidapiLink::read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout)
 {
-    const int n = hid_read_timeout(data_.get(), buffer.data(), buffer.size(), static_cast<int>(timeout.count()));
+    int n = hid_read_timeout(data_.get(), buffer.data(), buffer.size(), static_cast<int>(timeout.count()));
+    if (n == 0 && command_) {
+        // Some platforms number the interfaces the other way round: data
+        // arriving on the command interface means the two are swapped.
+        n = hid_read_timeout(command_.get(), buffer.data(), buffer.size(), 0);
+        if (n > 0) {
+            std::swap(data_, command_);
+            std::swap(data_path_, command_path_);
+        }
+    }
     if (n < 0) return {ReadStatus::Disconnected, 0};  // hidraw reports an unplug as a failed read
     if (n == 0) return {ReadStatus::Timeout, 0};
     return {ReadStatus::Data, static_cast<std::size_t>(n)};

@@ -132,11 +132,11 @@ protected:
         ::close(data_fd_);  // the driver's reads fail, as on an unplug
         data_fd_ = -1;
     }
-    void send_report(std::uint8_t sequence)
+    void send_report(std::uint8_t sequence, int fd = -1)
     {
         const std::vector<std::uint8_t> report =
             test::hydra_report(sequence, {100, 0, -250, 1, 0, 0, 0}, {-100, 0, -250, 1, 0, 0, 0});
-        ASSERT_EQ(::write(data_fd_, report.data(), report.size()), static_cast<ssize_t>(report.size()));
+        ASSERT_EQ(::write(fd < 0 ? data_fd_ : fd, report.data(), report.size()), static_cast<ssize_t>(report.size()));
     }
     std::vector<std::vector<std::uint8_t>> features_on(const std::string& node)
     {
@@ -222,6 +222,31 @@ TEST_F(HydraUnderUmockdev, ModeSwitchStreamUnplugAndReconnect)
     const auto commands = features_on(node(1));
     ASSERT_EQ(commands.size(), 2u);
     EXPECT_EQ(commands[1][89], 0x05);
+}
+
+TEST_F(HydraUnderUmockdev, InterfacesNumberedTheOtherWayRoundAreSwapped)
+{
+    DeviceOptions options;
+    options.kind = DeviceKind::Hydra;
+    options.placement.sensor_of_role = {-1, 0, 1, -1};
+    model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("hydra", options);
+    ASSERT_TRUE(driver);
+    TrackerFrame frame;
+    EXPECT_EQ((*driver)->poll(frame, 20ms), PollResult::Timeout);
+    const int command_fd = testbed_.device_fd(node(1));
+    ASSERT_GE(command_fd, 0);
+    bool streaming = false;
+    for (std::uint8_t s = 1; s < 50 && !streaming; ++s) {
+        send_report(s, command_fd);  // input reports on interface 1
+        streaming = test::poll_frame(**driver, frame, 100ms) && frame.validity_mask() == 0b110;
+    }
+    EXPECT_TRUE(streaming) << (*driver)->status().message;
+    EXPECT_NE((*driver)->status().message.find(node(1)), std::string::npos) << (*driver)->status().message;
+    driver->reset();
+    // Gamepad mode went to interface 0, the command interface after the swap.
+    const auto commands = features_on(node(0));
+    ASSERT_EQ(commands.size(), 1u);
+    EXPECT_EQ(commands[0][89], 0x05);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // HID devices through hidapi (hidraw backend): enumeration, and the Link for
 // an open device. A device with separate data and command interfaces (the
-// Hydra) reads from one and sends output and feature reports to the other.
+// Hydra) reads from one and sends output and feature reports to the other;
+// if input reports turn up on the command interface, the two are swapped.
 #pragma once
 
 #include "relia/drivers/link.hpp"
@@ -32,7 +33,7 @@ class HidapiLink final : public Link {
 public:
     static model::Result<std::unique_ptr<HidapiLink>> open(const std::string& data_path, const std::string& command_path);
     // `command` null: the data interface takes commands too.
-    HidapiLink(HidHandle data, HidHandle command, std::string data_path);
+    HidapiLink(HidHandle data, HidHandle command, std::string data_path, std::string command_path);
 
     ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
     model::Status write(std::span<const std::uint8_t> bytes) override;
@@ -46,6 +47,7 @@ private:
     HidHandle data_;
     HidHandle command_;
     std::string data_path_;
+    std::string command_path_;
 };
 
 // What a connector looks for. Interfaces -1: any (a single-interface device).
