@@ -249,6 +249,49 @@ TEST_F(HydraUnderUmockdev, InterfacesNumberedTheOtherWayRoundAreSwapped)
     EXPECT_EQ(commands[0][89], 0x05);
 }
 
+// The single-interface path: WintrackerIII commands as output reports,
+// records per sensor into frames.
+TEST(WintrackerUnderUmockdev, CommandsGoOutAndRecordsComeIn)
+{
+    test::Testbed testbed;
+    std::ifstream file(RELIA_FIXTURES "/wintracker.umockdev");
+    ASSERT_TRUE(testbed.add(std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>())));
+    UMockdevIoctlBase* handler = umockdev_ioctl_base_new();
+    FeatureLog unused;
+    g_signal_connect(handler, "handle-ioctl", G_CALLBACK(answer_hidraw_ioctl), &unused);
+    testbed.attach("/dev/hidraw5", handler);
+    const int fd = testbed.device_fd("/dev/hidraw5");
+    ASSERT_GE(fd, 0);
+
+    DeviceOptions options;
+    options.kind = DeviceKind::Wintracker;
+    options.placement.sensor_of_role = {0, 1, 2, -1};
+    {
+        model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("wintracker", options);
+        ASSERT_TRUE(driver);
+        TrackerFrame frame;
+        EXPECT_EQ((*driver)->poll(frame, 20ms), PollResult::Timeout);
+        // Both commands arrived as output reports: report number 0, then the ASCII.
+        std::string written(12, '\0');
+        ASSERT_EQ(::read(fd, written.data(), written.size()), 12);
+        EXPECT_EQ(written, std::string("\0SA111\n\0SHU\n", 12));
+        int frames = 0;
+        for (int round = 0; round < 10; ++round) {
+            for (int sensor = 0; sensor < 3; ++sensor) {
+                const auto report = test::wintracker_report(sensor, 1000 * sensor, 0, -5000);
+                ASSERT_EQ(::write(fd, report.data(), report.size()), static_cast<ssize_t>(report.size()));
+            }
+            if (test::poll_frame(**driver, frame) && frame.validity_mask() == 0b111) ++frames;
+        }
+        EXPECT_EQ(frames, 10);
+        // Sensor 1: (0.1, 0, -0.5) m in Polhemus axes -> (0, 0.5, 0.1).
+        EXPECT_NEAR(frame[TrackerRole::LeftHand].pose.position.y(), 0.5f, 1e-4f);
+        EXPECT_NEAR(frame[TrackerRole::LeftHand].pose.position.z(), 0.1f, 1e-4f);
+    }
+    testbed.detach("/dev/hidraw5");
+    g_object_unref(handler);
+}
+
 }  // namespace
 }  // namespace relia::drivers
 
