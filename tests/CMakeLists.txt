@@ -65,7 +65,7 @@ if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER)
     PASS_REGULAR_EXPRESSION "recorded [1-9][0-9]* messages from the latus")
   add_test(NAME cli.play_device_latus COMMAND relia play-device ${CMAKE_CURRENT_BINARY_DIR}/latus.rdev --fast)
   set_tests_properties(cli.play_device_latus PROPERTIES FIXTURES_REQUIRED latus_rdev
-    PASS_REGULAR_EXPRESSION "[1-9][0-9]* frames; valid: head \\(sensor 1\\) 9[0-9]\\.[0-9]% left_hand \\(sensor 2\\) 8[0-9]\\.[0-9]%")
+    PASS_REGULAR_EXPRESSION "[1-9][0-9]* frames. valid: head \\(sensor 1\\) 9[0-9]\\.[0-9]% left_hand \\(sensor 2\\) 8[0-9]\\.[0-9]%")
 else()
   message(WARNING "umockdev (libumockdev-dev, umockdev) not found: the hidapi/libusb integration tests are not built")
 endif()
@@ -73,10 +73,11 @@ endif()
 add_subdirectory(fuzz)
 
 # A user's bug report (a recorded Hydra session) replayed through the driver.
+# (No ';' in these expressions: CTest would split them into alternatives.)
 add_test(NAME cli.play_device_hydra_bug_report
   COMMAND relia play-device ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/hydra-session.rdev --fast)
 set_tests_properties(cli.play_device_hydra_bug_report PROPERTIES
-  PASS_REGULAR_EXPRESSION "120 frames; valid: left_hand \\(sensor 0\\) 99\\.2% right_hand \\(sensor 1\\) 95\\.0%")
+  PASS_REGULAR_EXPRESSION "120 frames. valid: left_hand \\(sensor 0\\) 99\\.2% right_hand \\(sensor 1\\) 95\\.0%.*# Razer Hydra: 0 malformed reports, 1 sequence gaps")
 add_test(NAME cli.devices_without_any COMMAND relia devices)
 set_tests_properties(cli.devices_without_any PROPERTIES PASS_REGULAR_EXPRESSION "Supported devices:.*hydra.*latus")
 
@@ -114,7 +115,7 @@ set(sample ${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec)
 add_test(NAME cli.replay_sample_summary
   COMMAND relia replay ${sample} --fast --summary --loss instantaneous:0.5 --seed 7)
 set_tests_properties(cli.replay_sample_summary PROPERTIES
-  PASS_REGULAR_EXPRESSION "frames replayed; lost: head (4[5-9]|5[0-5])\\.[0-9]% left_hand (4[5-9]|5[0-5])\\.[0-9]%")
+  PASS_REGULAR_EXPRESSION "frames replayed. lost: head (4[5-9]|5[0-5])\\.[0-9]% left_hand (4[5-9]|5[0-5])\\.[0-9]%")
 add_test(NAME cli.replay_rejects_bad_loss COMMAND relia replay ${sample} --loss sometimes)
 set_tests_properties(cli.replay_rejects_bad_loss PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.replay_rejects_missing_file COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/no-such.rrec)

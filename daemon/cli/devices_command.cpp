@@ -129,6 +129,8 @@ int record_device(const DeviceCommandOptions& o)
     (*driver)->set_tap([&](std::span<const std::uint8_t> message, std::int64_t t) { writer->add(message, t); });
     std::array<std::uint64_t, 4> valid{};
     const std::uint64_t frames = run_source(**driver, o.seconds, valid, false);
+    const std::string diagnostics = std::string((*driver)->protocol().device_name()) + ": " +
+                                    (*driver)->protocol().diagnostics();
     driver->reset();  // the device is back in its own mode before the file is closed
     if (model::Status s = writer->close(); !s) {
         std::cerr << "relia: " << s.error().message << "\n";
@@ -136,6 +138,7 @@ int record_device(const DeviceCommandOptions& o)
     }
     std::printf("# recorded %zu messages from the %s to %s\n", writer->count(), o.kind.c_str(), o.file.c_str());
     print_valid(frames, valid, *options);
+    std::printf("# %s\n", diagnostics.c_str());
     std::printf("# play it back: relia play-device %s; or in reliad: [sources.%s] driver = \"%s\", recording = \"%s\"\n",
                 o.file.c_str(), o.kind.c_str(), o.kind.c_str(), o.file.c_str());
     return writer->count() > 0 ? 0 : 1;
@@ -166,6 +169,8 @@ int play_device(const DeviceCommandOptions& o)
     std::array<std::uint64_t, 4> valid{};
     const std::uint64_t frames = run_source(**driver, 1e9, valid, true);
     print_valid(frames, valid, *options);
+    std::printf("# %s: %s\n", std::string((*driver)->protocol().device_name()).c_str(),
+                (*driver)->protocol().diagnostics().c_str());
     return 0;
 }
 

@@ -99,6 +99,7 @@ void CanTrackerProtocol::feed(std::span<const std::uint8_t> message, std::int64_
     const std::uint8_t sequence = p.position.sequence;
     const bool gap = p.last_sequence >= 0 && sequence != static_cast<std::uint8_t>(p.last_sequence + 1);
     p.last_sequence = sequence;
+    if (gap) ++gaps_;
     p.has_position = p.has_orientation = false;
     const float vector_norm = p.orientation.xyz.squaredNorm();
     const bool unit = vector_norm <= 1.0f + 1e-3f;

@@ -89,6 +89,11 @@ void HydraProtocol::feed(std::span<const std::uint8_t> message, std::int64_t tim
     pending_ = true;
 }
 
+std::string HydraProtocol::diagnostics() const
+{
+    return std::to_string(malformed_) + " malformed reports, " + std::to_string(gaps_) + " sequence gaps";
+}
+
 bool HydraProtocol::next(SensorFrame& frame)
 {
     if (!pending_) return false;

@@ -48,6 +48,7 @@ public:
     std::string_view name() const override { return name_; }
 
     Phase phase() const { return phase_; }
+    const Protocol& protocol() const { return *protocol_; }
     void set_tap(MessageTap tap) { tap_ = std::move(tap); }
 
 private:

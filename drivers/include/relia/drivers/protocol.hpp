@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 
 namespace relia::drivers {
@@ -52,6 +53,8 @@ public:
     virtual void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) = 0;
     // The next complete frame, if the messages fed so far finish one.
     virtual bool next(SensorFrame& frame) = 0;
+    // What went wrong in the bytes so far, for people: "3 malformed reports, 1 sequence gap".
+    virtual std::string diagnostics() const = 0;
     // How long a started device may stay silent before start() is sent again.
     virtual std::chrono::milliseconds restart_interval() const { return std::chrono::seconds(5); }
 };

@@ -62,6 +62,10 @@ public:
     void reset() override;
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;
     bool next(SensorFrame& frame) override { return cycle_.next(frame); }
+    std::string diagnostics() const override
+    {
+        return std::to_string(malformed_) + " frames not of the protocol, " + std::to_string(gaps_) + " sequence gaps";
+    }
 
     std::uint64_t malformed_frames() const { return malformed_; }
 
@@ -76,6 +80,7 @@ private:
     SensorCycle cycle_;
     std::array<Pending, kMaxTrackers> pending_{};
     std::uint64_t malformed_ = 0;
+    std::uint64_t gaps_ = 0;
 };
 
 }  // namespace relia::drivers::can_tracker

@@ -59,6 +59,7 @@ public:
     void reset() override;
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;
     bool next(SensorFrame& frame) override;
+    std::string diagnostics() const override;
 
     std::uint64_t malformed_reports() const { return malformed_; }
     std::uint64_t sequence_gaps() const { return gaps_; }

@@ -40,6 +40,7 @@ public:
     void reset() override { cycle_.reset(); }
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;
     bool next(SensorFrame& frame) override { return cycle_.next(frame); }
+    std::string diagnostics() const override { return std::to_string(malformed_) + " malformed reports"; }
 
     std::uint64_t malformed_reports() const { return malformed_; }
 

@@ -63,6 +63,11 @@ public:
     void reset() override;
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;
     bool next(SensorFrame& frame) override;
+    std::string diagnostics() const override
+    {
+        return std::to_string(stream_.skipped_bytes()) + " bytes skipped to resynchronise, " + std::to_string(gaps_) +
+               " frame-count gaps";
+    }
 
     const RecordStream& stream() const { return stream_; }
     std::uint64_t frame_gaps() const { return gaps_; }
