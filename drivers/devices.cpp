@@ -6,7 +6,6 @@
 #include "relia/drivers/hid/hidapi_link.hpp"
 #include "relia/drivers/hid/hydra.hpp"
 #include "relia/drivers/hid/wintracker.hpp"
-#include "relia/drivers/permissions.hpp"
 #include "relia/drivers/usb/latus.hpp"
 #include "relia/drivers/usb/libusb_link.hpp"
 
@@ -151,7 +150,7 @@ std::vector<PresentDevice> find_present_devices()
             PresentDevice device{kind, d.path, d.product, false, ""};
             model::Result<std::unique_ptr<hid::HidapiLink>> link = hid::HidapiLink::open(d.path, d.path);
             device.usable = link.ok();
-            if (!link) device.problem = describe_open_failure(d.path);
+            if (!link) device.problem = link.error().message;  // the node, and why it cannot be opened
             present.push_back(std::move(device));
         }
     }

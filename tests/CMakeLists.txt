@@ -57,7 +57,7 @@ if(UMOCKDEV_FOUND AND UMOCKDEV_WRAPPER)
   add_test(NAME cli.devices_explains_permissions
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/drivers/devices_permission_test.sh ${UMOCKDEV_RUN} ${fixtures} $<TARGET_FILE:relia>)
   set_tests_properties(cli.devices_explains_permissions PROPERTIES SKIP_RETURN_CODE 77
-    PASS_REGULAR_EXPRESSION "hydra +/dev/hidraw0 +Razer Hydra +NOT USABLE[^\n]*\n +permission denied\\. Install Relia's udev rules")
+    PASS_REGULAR_EXPRESSION "hydra +/dev/hidraw0 +Razer Hydra +NOT USABLE[^\n]*\n +/dev/hidraw0: permission denied\\. Install Relia's udev rules")
   add_test(NAME cli.record_device_latus
     COMMAND ${UMOCKDEV_RUN} -d ${fixtures}/latus.umockdev -i /dev/bus/usb/001/004=${fixtures}/latus-stream.ioctl
             -- $<TARGET_FILE:relia> record-device latus --seconds 0.3 -o ${CMAKE_CURRENT_BINARY_DIR}/latus.rdev)

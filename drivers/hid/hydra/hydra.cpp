@@ -83,7 +83,7 @@ void HydraProtocol::reset()
 
 void HydraProtocol::feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns)
 {
-    size_ = std::min(message.size(), report_.size() + 1);  // one more than fits marks "too long"
+    size_ = message.size();
     std::copy_n(message.begin(), std::min(message.size(), report_.size()), report_.begin());
     timestamp_ns_ = timestamp_ns;
     pending_ = true;
@@ -99,12 +99,11 @@ bool HydraProtocol::next(SensorFrame& frame)
     if (!pending_) return false;
     pending_ = false;
     frame.clear(timestamp_ns_);
-    const model::Result<Report> report =
-        size_ <= report_.size() ? parse_report(std::span(report_.data(), size_)) : model::Error{"too long"};
-    if (!report) {
+    if (size_ != kReportSize) {
         ++malformed_;
         return true;  // a tick without trustworthy data: both controllers invalid
     }
+    const model::Result<Report> report = parse_report(report_);  // the size is right: it parses
     const bool gap = last_sequence_ && report->sequence != static_cast<std::uint8_t>(*last_sequence_ + 1);
     if (gap) ++gaps_;
     last_sequence_ = report->sequence;
