@@ -34,14 +34,22 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-# The trainer (model/train) is optional: built when libtorch is installed.
+# The trainer (train/) is optional: built when libtorch is installed.
 find_package(Torch QUIET)
 
-# Data flows one way: model <- drivers <- replay <- daemon.
+# Dependencies point one way (README, "Layout"):
+# core <- model, drivers <- replay <- data, eval, train <- daemon, tools/relia.
+add_subdirectory(core)
 add_subdirectory(model)
 add_subdirectory(drivers)
 add_subdirectory(replay)
+add_subdirectory(data)
+add_subdirectory(eval)
+if(Torch_FOUND)
+  add_subdirectory(train)
+endif()
 add_subdirectory(daemon)
+add_subdirectory(tools/relia)
 add_subdirectory(systemd)
 
 include(CTest)

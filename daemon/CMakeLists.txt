@@ -1,5 +1,6 @@
 # relia_daemon: configuration, the fixed-rate loop, the shared-memory
-# publisher, the notify protocol. reliad: the daemon. relia: the CLI tool.
+# publisher, the notify protocol. reliad: the daemon. It links only what it
+# runs: the drivers, the replay driver and the animator (tests/daemon checks).
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_library(relia_daemon
@@ -15,7 +16,7 @@ add_library(relia_daemon
 target_include_directories(relia_daemon PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(relia_daemon PUBLIC relia_replay PRIVATE PkgConfig::TOMLPLUSPLUS Threads::Threads)
+target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS Threads::Threads)
 set(RELIA_CONFIG_FILE "/etc/relia/reliad.toml" CACHE FILEPATH "where reliad reads its configuration by default")
 target_compile_definitions(relia_daemon PRIVATE RELIA_DEFAULT_CONFIG="${RELIA_CONFIG_FILE}")
 
@@ -32,20 +33,3 @@ add_executable(reliad reliad/main.cpp)
 target_link_libraries(reliad PRIVATE relia_daemon CLI11::CLI11)
 install(TARGETS reliad RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES reliad.example.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/relia)
-
-# relia: the command-line tool (convert, dataset, replay, watch).
-add_executable(relia
-  cli/main.cpp
-  cli/convert_command.cpp
-  cli/devices_command.cpp
-  cli/eval_command.cpp
-  cli/replay_command.cpp
-  cli/watch_command.cpp
-)
-target_link_libraries(relia PRIVATE relia_replay relia_client CLI11::CLI11)
-if(TARGET relia_train)
-  target_sources(relia PRIVATE cli/train_command.cpp)
-  target_link_libraries(relia PRIVATE relia_train)
-  target_compile_options(relia PRIVATE -Wno-pedantic)
-endif()
-install(TARGETS relia RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

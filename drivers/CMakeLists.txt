@@ -22,7 +22,7 @@ add_library(relia_protocols STATIC
 target_include_directories(relia_protocols PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(relia_protocols PUBLIC relia_model)
+target_link_libraries(relia_protocols PUBLIC relia_core)
 set_target_properties(relia_protocols PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(relia_drivers
@@ -34,4 +34,4 @@ add_library(relia_drivers
   can/can_link.cpp
   devices.cpp
 )
-target_link_libraries(relia_drivers PUBLIC relia_protocols relia_model PRIVATE PkgConfig::HIDAPI PkgConfig::LIBUSB)
+target_link_libraries(relia_drivers PUBLIC relia_protocols relia_core PRIVATE PkgConfig::HIDAPI PkgConfig::LIBUSB)

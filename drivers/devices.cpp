@@ -117,16 +117,16 @@ Connector device_connector(const DeviceOptions& options)
     return nullptr;
 }
 
-model::Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const DeviceOptions& options)
+Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const DeviceOptions& options)
 {
     Connector connector;
     if (options.recording.empty()) {
         connector = device_connector(options);
     } else {
-        model::Result<DeviceRecording> recording = read_device_recording(options.recording);
+        Result<DeviceRecording> recording = read_device_recording(options.recording);
         if (!recording) return recording.error();
         if (recording->device != device_kind_name(options.kind))
-            return model::Error{options.recording.string() + ": records a \"" + recording->device +
+            return Error{options.recording.string() + ": records a \"" + recording->device +
                                 "\" device, not a \"" + std::string(device_kind_name(options.kind)) + "\""};
         auto link = std::make_shared<std::unique_ptr<Link>>(std::make_unique<RecordedLink>(
             std::move(*recording), "recording " + options.recording.filename().string(),
@@ -148,7 +148,7 @@ std::vector<PresentDevice> find_present_devices()
         for (const hid::HidDevice& d : hid::enumerate(target.vendor_id, target.product_id)) {
             if (target.data_interface >= 0 && d.interface_number != target.data_interface) continue;
             PresentDevice device{kind, d.path, d.product, false, ""};
-            model::Result<std::unique_ptr<hid::HidapiLink>> link = hid::HidapiLink::open(d.path, d.path);
+            Result<std::unique_ptr<hid::HidapiLink>> link = hid::HidapiLink::open(d.path, d.path);
             device.usable = link.ok();
             if (!link) device.problem = link.error().message;  // the node, and why it cannot be opened
             present.push_back(std::move(device));

@@ -4,22 +4,25 @@ include(GoogleTest)
 # Test-only helpers: synthetic BVH files with a known SMPL pose behind them.
 add_library(relia_test_support STATIC support/synthetic_bvh.cpp)
 target_include_directories(relia_test_support PUBLIC support)
-target_link_libraries(relia_test_support PUBLIC relia_replay)
+target_link_libraries(relia_test_support PUBLIC relia_data)
 
+# One folder per source folder.
 add_executable(relia_tests
-  amass_test.cpp
-  animator_test.cpp
-  bvh_test.cpp
-  dataset_test.cpp
-  evaluation_test.cpp
-  loss_test.cpp
-  recording_test.cpp
-  replay_source_test.cpp
-  retarget_test.cpp
-  rotations_test.cpp
-  skeleton_test.cpp
+  core/rotations_test.cpp
+  core/skeleton_test.cpp
+  core/tracker_frame_test.cpp
+  model/animator_test.cpp
+  replay/loss_test.cpp
+  replay/recording_test.cpp
+  replay/replay_source_test.cpp
+  data/amass_test.cpp
+  data/bvh_test.cpp
+  data/dataset_test.cpp
+  data/retarget_test.cpp
+  eval/evaluation_test.cpp
 )
-target_link_libraries(relia_tests PRIVATE relia_test_support relia_replay PkgConfig::LIBZIP GTest::gtest_main)
+target_link_libraries(relia_tests PRIVATE relia_test_support relia_data relia_eval relia_model PkgConfig::LIBZIP GTest::gtest_main)
+target_include_directories(relia_tests PRIVATE support)
 target_compile_definitions(relia_tests PRIVATE
   RELIA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
@@ -82,7 +85,7 @@ add_test(NAME cli.devices_without_any COMMAND relia devices)
 set_tests_properties(cli.devices_without_any PROPERTIES PASS_REGULAR_EXPRESSION "Supported devices:.*hydra.*latus")
 
 # step() allocates nothing: a binary of its own, since it replaces malloc.
-add_executable(relia_allocation_tests allocation_test.cpp)
+add_executable(relia_allocation_tests daemon/allocation_test.cpp)
 target_link_libraries(relia_allocation_tests PRIVATE relia_daemon GTest::gtest_main)
 target_include_directories(relia_allocation_tests PRIVATE support)
 gtest_discover_tests(relia_allocation_tests)
@@ -102,8 +105,9 @@ add_dependencies(relia_latency_bench reliad)
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
-  add_executable(relia_torch_tests parity_test.cpp trainer_test.cpp)
+  add_executable(relia_torch_tests train/parity_test.cpp train/trainer_test.cpp)
   target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
+  target_include_directories(relia_torch_tests PRIVATE support)
   target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)
   target_compile_definitions(relia_torch_tests PRIVATE
     RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")

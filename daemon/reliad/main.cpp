@@ -24,7 +24,7 @@ struct Options {
     bool check = false;
 };
 
-relia::model::Result<DaemonConfig> read_configuration(const Options& options)
+relia::Result<DaemonConfig> read_configuration(const Options& options)
 {
     if (!options.config_file.empty()) return load_config(options.config_file);
     const std::filesystem::path file = default_config_path();
@@ -52,7 +52,7 @@ int run(const Options& options)
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
     const Notifier notifier = Notifier::from_environment();
-    relia::model::Result<DaemonConfig> config = read_configuration(options);
+    relia::Result<DaemonConfig> config = read_configuration(options);
     if (!config) {
         log_error("configuration: " + config.error().message);
         notifier.send("STATUS=bad configuration: " + config.error().message);
@@ -66,7 +66,7 @@ int run(const Options& options)
     log_info("configuration: " + config->origin);
     lock_memory(*config);
 
-    relia::model::Result<std::unique_ptr<Service>> service = Service::start(*config);
+    relia::Result<std::unique_ptr<Service>> service = Service::start(*config);
     if (!service) {
         log_error(service.error().message);
         notifier.send("STATUS=failed to start: " + service.error().message);
@@ -94,8 +94,8 @@ int run(const Options& options)
         }
         if (signal == SIGHUP) {
             notifier.send("RELOADING=1");
-            relia::model::Result<DaemonConfig> next = read_configuration(options);
-            relia::model::Status reloaded = next ? (*service)->reload(*next) : relia::model::Status(next.error());
+            relia::Result<DaemonConfig> next = read_configuration(options);
+            relia::Status reloaded = next ? (*service)->reload(*next) : relia::Status(next.error());
             if (reloaded)
                 log_info("reloaded the configuration: " + next->origin);
             else

@@ -1,7 +1,7 @@
 #include "relia/daemon/config.hpp"
 
-#include "relia/model/file_io.hpp"
-#include "relia/model/rotations.hpp"
+#include "relia/core/file_io.hpp"
+#include "relia/core/rotations.hpp"
 #include "relia/replay/loss.hpp"
 #include "relia/replay/recording.hpp"
 
@@ -15,9 +15,6 @@
 namespace relia::daemon {
 namespace {
 
-using model::Error;
-using model::Result;
-using model::Status;
 
 // Reads one table: every lookup records the key as known, so that finish()
 // can reject the keys nobody asked for.
@@ -44,7 +41,7 @@ public:
     Status number(const std::string& key, T& out, double low, double high, const char* unit = "")
     {
         const toml::node* node = find(key);
-        if (!node) return model::Ok{};
+        if (!node) return Ok{};
         const std::optional<double> value = node->is_number() ? node->value<double>() : std::nullopt;
         if (!value || !std::isfinite(*value) || *value < low || *value > high)
             return error_at(node->source(), key,
@@ -55,25 +52,25 @@ public:
                 return error_at(node->source(), key, "must be a whole number (got " + describe(*node) + ")");
         }
         out = static_cast<T>(*value);
-        return model::Ok{};
+        return Ok{};
     }
 
     Status boolean(const std::string& key, bool& out)
     {
         const toml::node* node = find(key);
-        if (!node) return model::Ok{};
+        if (!node) return Ok{};
         if (!node->is_boolean()) return error_at(node->source(), key, "must be true or false (got " + describe(*node) + ")");
         out = *node->value<bool>();
-        return model::Ok{};
+        return Ok{};
     }
 
     Status string(const std::string& key, std::string& out)
     {
         const toml::node* node = find(key);
-        if (!node) return model::Ok{};
+        if (!node) return Ok{};
         if (!node->is_string()) return error_at(node->source(), key, "must be a string (got " + describe(*node) + ")");
         out = *node->value<std::string>();
-        return model::Ok{};
+        return Ok{};
     }
 
     // One of `choices`; its index.
@@ -81,13 +78,13 @@ public:
     {
         std::string text;
         if (Status s = string(key, text); !s) return s;
-        if (!table_.get(key)) return model::Ok{};
+        if (!table_.get(key)) return Ok{};
         int index = 0;
         std::string listed;
         for (std::string_view c : choices) {
             if (c == text) {
                 out = index;
-                return model::Ok{};
+                return Ok{};
             }
             listed += (index++ ? ", " : "") + std::string(c);
         }
@@ -98,7 +95,7 @@ public:
     Status vector3(const std::string& key, Eigen::Vector3f& out, double limit)
     {
         const toml::node* node = find(key);
-        if (!node) return model::Ok{};
+        if (!node) return Ok{};
         const toml::array* array = node->as_array();
         bool good = array && array->size() == 3;
         for (std::size_t i = 0; good && i < 3; ++i) {
@@ -109,7 +106,7 @@ public:
         if (!good)
             return error_at(node->source(), key,
                             "must be three numbers within +-" + format(limit) + " (got " + describe(*node) + ")");
-        return model::Ok{};
+        return Ok{};
     }
 
     const toml::table* subtable(const std::string& key, Status& status)
@@ -134,7 +131,7 @@ public:
                              qualified(name) + "'" + (listed.empty() ? "" : " (known here: " + listed + ")")};
             }
         }
-        return model::Ok{};
+        return Ok{};
     }
 
     const std::string& file() const { return file_; }
@@ -163,15 +160,15 @@ private:
 
 Result<int> role_named(std::string_view name)
 {
-    for (int r = 0; r < model::kTrackerRoleCount; ++r)
-        if (model::kTrackerRoleNames[r] == name) return r;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        if (kTrackerRoleNames[r] == name) return r;
     return Error{};
 }
 
 std::string role_list()
 {
     std::string out;
-    for (std::string_view n : model::kTrackerRoleNames) out += (out.empty() ? "" : ", ") + std::string(n);
+    for (std::string_view n : kTrackerRoleNames) out += (out.empty() ? "" : ", ") + std::string(n);
     return out;
 }
 
@@ -220,7 +217,7 @@ Status rotation(TableReader& reader, const std::string& key, Eigen::Quaternionf&
     out = Eigen::AngleAxisf(radians.x(), Eigen::Vector3f::UnitX()) *
           Eigen::AngleAxisf(radians.y(), Eigen::Vector3f::UnitY()) *
           Eigen::AngleAxisf(radians.z(), Eigen::Vector3f::UnitZ());
-    return model::Ok{};
+    return Ok{};
 }
 
 Status read_device(TableReader& reader, drivers::DeviceOptions& device)
@@ -299,13 +296,13 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
             return reader.error_at(node->source(), "sensor", what);
         binding.device_sensor = static_cast<int>(*number);
     } else {
-        std::string sensor(model::kTrackerRoleNames[role]);  // a replay's trackers are named by role
+        std::string sensor(kTrackerRoleNames[role]);  // a replay's trackers are named by role
         if (Status s = reader.string("sensor", sensor); !s) return s;
         const Result<int> sensor_role = role_named(sensor);
         if (!sensor_role)
             return reader.error_at(reader.table().get("sensor")->source(), "sensor",
                                    "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
-        binding.sensor = static_cast<model::TrackerRole>(*sensor_role);
+        binding.sensor = static_cast<TrackerRole>(*sensor_role);
     }
     if (Status s = reader.vector3("offset_position", binding.offset.position, 1.0); !s) return s;
     if (Status s = rotation(reader, "offset_rotation", binding.offset.orientation); !s) return s;
@@ -324,7 +321,7 @@ Status read_top(TableReader& top, DaemonConfig& config)
     config.model = model_file;
     if (Status s = top.number("max_tracker_distance", config.max_tracker_distance, 0.5, 1000.0, " m"); !s) return s;
 
-    Status status = model::Ok{};
+    Status status = Ok{};
     if (const toml::table* t = top.subtable("output", status)) {
         TableReader reader(*t, top.file(), "output");
         if (Status s = read_output(reader, config.output); !s) return s;
@@ -350,8 +347,8 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (!status) return status;
     if (const toml::table* t = top.subtable("roles", status)) {
         TableReader roles(*t, top.file(), "roles");
-        for (int r = 0; r < model::kTrackerRoleCount; ++r) {
-            const std::string name(model::kTrackerRoleNames[r]);
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            const std::string name(kTrackerRoleNames[r]);
             const toml::table* table = roles.subtable(name, status);
             if (!status) return status;
             if (!table) continue;
@@ -366,7 +363,7 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (Status s = top.finish(); !s) return s;
     if (config.configured_mask() == 0)
         return Error{top.file() + ": no tracker role is fed: add a [roles.head] table (and others) naming a source"};
-    return model::Ok{};
+    return Ok{};
 }
 
 }  // namespace
@@ -374,9 +371,20 @@ Status read_top(TableReader& top, DaemonConfig& config)
 std::uint32_t DaemonConfig::configured_mask() const
 {
     std::uint32_t mask = 0;
-    for (int r = 0; r < model::kTrackerRoleCount; ++r)
+    for (int r = 0; r < kTrackerRoleCount; ++r)
         if (roles[r]) mask |= 1u << r;
     return mask;
+}
+
+model::InputCalibration DaemonConfig::input_calibration() const
+{
+    model::InputCalibration calibration;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        if (roles[r]) calibration.offsets[r] = roles[r]->offset;
+    calibration.configured_mask = static_cast<std::uint8_t>(configured_mask());
+    calibration.max_distance = max_tracker_distance;
+    calibration.height = height;
+    return calibration;
 }
 
 DaemonConfig default_config()
@@ -387,7 +395,7 @@ DaemonConfig default_config()
     source.name = "replay";
     source.driver = "replay";
     source.file = replay::default_recording_path();
-    for (model::TrackerRole role : {model::TrackerRole::Head, model::TrackerRole::LeftHand, model::TrackerRole::RightHand})
+    for (TrackerRole role : {TrackerRole::Head, TrackerRole::LeftHand, TrackerRole::RightHand})
         config.roles[static_cast<int>(role)] = RoleBinding{0, role, -1, {}};
     return config;
 }
@@ -410,7 +418,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& file
 
 Result<DaemonConfig> load_config(const std::filesystem::path& file)
 {
-    Result<std::vector<std::byte>> bytes = model::read_file(file);
+    Result<std::vector<std::byte>> bytes = read_file(file);
     if (!bytes) return bytes.error();
     return parse_config(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), file.string());
 }

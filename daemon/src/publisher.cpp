@@ -17,8 +17,6 @@
 namespace relia::daemon {
 namespace {
 
-using model::Error;
-using model::Result;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -115,7 +113,7 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     h.configured_mask = configured_mask;
     if (getrandom(&h.epoch, sizeof h.epoch, 0) != sizeof h.epoch)
         return Error{"cannot draw a random epoch: " + errno_text()};
-    h.heartbeat_ns = drivers::monotonic_now_ns();
+    h.heartbeat_ns = monotonic_now_ns();
     std::atomic_ref(h.magic).store(RELIA_MAGIC, std::memory_order_release);  // ready
     return publisher;
 }

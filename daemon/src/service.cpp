@@ -25,28 +25,28 @@ namespace {
 // the tick; now, when no sample comes within half a second.
 std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& sources, std::int64_t period_ns)
 {
-    const std::int64_t give_up = drivers::monotonic_now_ns() + 500'000'000;
-    while (drivers::monotonic_now_ns() < give_up) {
+    const std::int64_t give_up = monotonic_now_ns() + 500'000'000;
+    while (monotonic_now_ns() < give_up) {
         for (const auto& source : sources) {
             if (const std::int64_t first = source->first_sample_ns()) {
                 std::int64_t tick = first + period_ns / 4;
-                while (tick < drivers::monotonic_now_ns()) tick += period_ns;
+                while (tick < monotonic_now_ns()) tick += period_ns;
                 return tick;
             }
         }
         std::this_thread::sleep_for(1ms);
     }
-    return drivers::monotonic_now_ns();
+    return monotonic_now_ns();
 }
 
 }  // namespace
 
-model::Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
+Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
 {
-    model::Result<Publisher> publisher = Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    Result<Publisher> publisher = Publisher::create(config.output, config.frame_rate, config.configured_mask());
     if (!publisher) return publisher.error();
     auto service = std::make_unique<Service>(config, std::move(*publisher));
-    model::Result<std::unique_ptr<Pipeline>> pipeline = service->prepare(config);
+    Result<std::unique_ptr<Pipeline>> pipeline = service->prepare(config);
     if (!pipeline) return pipeline.error();
     service->pipeline_ = std::move(*pipeline);
     service->launch(*service->pipeline_, config.realtime);
@@ -57,10 +57,10 @@ Service::Service(const DaemonConfig& config, Publisher publisher) : config_(conf
 
 Service::~Service() { halt(); }
 
-model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& config)
+Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& config)
 {
     const std::filesystem::path model_file = config.model.empty() ? model::default_weights_path() : config.model;
-    model::Result<model::Animator> animator = model::Animator::load(model_file);
+    Result<model::Animator> animator = model::Animator::load(model_file);
     if (!animator) return animator.error();
     if (std::abs(config.frame_rate - 60.0) > 1e-6)
         log_warning("frame_rate = " + std::to_string(config.frame_rate) +
@@ -70,21 +70,21 @@ model::Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonC
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
         std::vector<Route> routes;
         bool pelvis = false;
-        std::array<int, model::kTrackerRoleCount> device_sensor_of_role{-1, -1, -1, -1};
+        std::array<int, kTrackerRoleCount> device_sensor_of_role{-1, -1, -1, -1};
         const bool device = config.sources[s].device.has_value();
-        for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
             const std::optional<RoleBinding>& binding = config.roles[r];
             if (!binding || binding->source != static_cast<int>(s)) continue;
             // A device source puts role r's sensor into slot r of its frames.
-            routes.push_back({device ? static_cast<model::TrackerRole>(r) : binding->sensor, r});
+            routes.push_back({device ? static_cast<TrackerRole>(r) : binding->sensor, r});
             device_sensor_of_role[r] = binding->device_sensor;
-            pelvis = pelvis || binding->sensor == model::TrackerRole::Pelvis;
+            pelvis = pelvis || binding->sensor == TrackerRole::Pelvis;
         }
         if (routes.empty()) {
             log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
             continue;
         }
-        model::Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], device_sensor_of_role, pelvis);
+        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], device_sensor_of_role, pelvis);
         if (!source) return source.error();
         pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_,
                                                                    config.sources[s].name, &publisher_,
@@ -113,7 +113,7 @@ void Service::halt()
     pipeline_.reset();  // joins the source threads
 }
 
-model::Status Service::reload(const DaemonConfig& config)
+Status Service::reload(const DaemonConfig& config)
 {
     if (config.output.name != config_.output.name || config.output.mode != config_.output.mode ||
         config.output.group != config_.output.group || config.output.slots != config_.output.slots ||
@@ -123,7 +123,7 @@ model::Status Service::reload(const DaemonConfig& config)
     DaemonConfig applied = config;
     applied.output = config_.output;
     applied.frame_rate = config_.frame_rate;
-    model::Result<std::unique_ptr<Pipeline>> next = prepare(applied);
+    Result<std::unique_ptr<Pipeline>> next = prepare(applied);
     if (!next) return next.error();
     halt();
     pipeline_ = std::move(*next);
@@ -131,7 +131,7 @@ model::Status Service::reload(const DaemonConfig& config)
     config_ = applied;
     set_log_level(config_.log_level);
     launch(*pipeline_, config_.realtime);
-    return model::Ok{};
+    return Ok{};
 }
 
 std::string Service::status_line() const
@@ -140,9 +140,9 @@ std::string Service::status_line() const
                        publisher_.path() + ":";
     const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
     const std::uint32_t configured = config_.configured_mask();
-    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
         if (!(configured & (1u << r))) continue;
-        line += " " + std::string(model::kTrackerRoleNames[r]) + ((mask & (1u << r)) ? " ok" : " lost");
+        line += " " + std::string(kTrackerRoleNames[r]) + ((mask & (1u << r)) ? " ok" : " lost");
     }
     line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
     if (pipeline_)

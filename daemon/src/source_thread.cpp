@@ -49,7 +49,7 @@ drivers::DeviceStatus SourceThread::status() const
 
 void SourceThread::run(std::stop_token stop)
 {
-    drivers::TrackerFrame frame;
+    TrackerFrame frame;
     drivers::DeviceStatus last = status_;
     report(last);
     std::uint8_t last_mask = 0;
@@ -60,7 +60,7 @@ void SourceThread::run(std::stop_token stop)
         bool mask_changed = false;
         if (result == drivers::PollResult::Frame) {
             for (const Route& route : routes_) {
-                const drivers::TrackerSample& sample = frame[route.sensor];
+                const TrackerSample& sample = frame[route.sensor];
                 inputs_[route.role].publish({sample.pose, frame.timestamp_ns, sample.valid()});
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
@@ -89,20 +89,20 @@ void SourceThread::run(std::stop_token stop)
     }
 }
 
-model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(
-    const SourceConfig& config, const std::array<int, model::kTrackerRoleCount>& device_sensor_of_role,
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(
+    const SourceConfig& config, const std::array<int, kTrackerRoleCount>& device_sensor_of_role,
     bool with_pelvis)
 {
     if (config.device) {
         drivers::DeviceOptions options = *config.device;
         options.placement.sensor_of_role = device_sensor_of_role;
-        model::Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(config.name, options);
-        if (!driver) return model::Error{"[sources." + config.name + "] " + driver.error().message};
+        Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(config.name, options);
+        if (!driver) return Error{"[sources." + config.name + "] " + driver.error().message};
         return std::unique_ptr<drivers::TrackerSource>(std::move(*driver));
     }
-    model::Result<replay::Recording> recording = replay::read_recording(config.file);
-    if (!recording) return model::Error{"[sources." + config.name + "] " + recording.error().message};
-    const model::Result<replay::LossSpec> loss = replay::parse_loss_spec(config.loss);
+    Result<replay::Recording> recording = replay::read_recording(config.file);
+    if (!recording) return Error{"[sources." + config.name + "] " + recording.error().message};
+    const Result<replay::LossSpec> loss = replay::parse_loss_spec(config.loss);
     if (!loss) return loss.error();
     replay::ReplayOptions options;
     options.pacing = replay::Pacing::RealTime;

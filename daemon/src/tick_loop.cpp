@@ -2,6 +2,7 @@
 
 #include "relia/drivers/tracker_source.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <cmath>
@@ -34,63 +35,60 @@ void store(const Eigen::Vector3f& v, float (&out)[3])
 bool finite_body(const model::BodyPose& body)
 {
     bool finite = body.root_translation.allFinite();
-    for (int j = 0; j < model::kJointCount; ++j)
+    for (int j = 0; j < kJointCount; ++j)
         finite = finite && body.positions[j].allFinite() && body.local_rotations[j].coeffs().allFinite();
     return finite;
 }
 
 }  // namespace
 
-bool plausible(model::RigidPose& pose, float max_distance)
-{
-    if (!pose.position.allFinite() || !pose.orientation.coeffs().allFinite()) return false;
-    if (pose.position.norm() > max_distance) return false;
-    const float norm = pose.orientation.norm();
-    if (std::abs(norm - 1.0f) > 1e-2f) return false;
-    pose.orientation.coeffs() /= norm;
-    return true;
-}
-
 TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
                    LoopStats& stats)
     : animator_(std::move(animator)),
       publisher_(publisher),
       inputs_(inputs),
+      stage_(config.input_calibration()),
       configured_mask_(config.configured_mask()),
-      max_distance_(config.max_tracker_distance),
-      scale_(config.height / model::Skeleton::kMeanShapeHeight),
+      scale_(stage_.calibration().scale()),
       period_(1e9 / config.frame_rate),
       period_ns_(static_cast<std::int64_t>(std::llround(period_))),
       stats_(stats)
 {
-    for (int r = 0; r < model::kTrackerRoleCount; ++r)
-        if (config.roles[r]) offsets_[r] = config.roles[r]->offset;
-    for (int r = 0; r < model::kTrackerRoleCount; ++r) store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
+    for (int r = 0; r < kTrackerRoleCount; ++r) store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
 }
 
-bool TickLoop::take_input(int role, std::int64_t& oldest_sample_ns)
+void TickLoop::take_samples()
 {
-    TrackerReading reading;
-    // No fresh sample this tick: invalid for the model, whatever came before.
-    if (!inputs_[role].take(reading) || !reading.valid || !(configured_mask_ & (1u << role))) return false;
-    const model::RigidPose& offset = offsets_[role];
-    model::RigidPose joint;
-    joint.position = reading.pose.position + reading.pose.orientation * offset.position;
-    joint.orientation = reading.pose.orientation * offset.orientation;
-    if (!plausible(joint, max_distance_)) {
-        stats_.rejected[role].fetch_add(1, std::memory_order_relaxed);
-        return false;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        TrackerReading reading;
+        // No fresh sample this tick: invalid for the model, whatever came before.
+        if (!inputs_[r].take(reading) || !reading.valid) {
+            samples_[r] = {};
+            continue;
+        }
+        samples_[r] = {reading.pose, kTrackerValid};
+        sample_times_ns_[r] = reading.timestamp_ns;
     }
-    store(joint.position, frame_.trackers[role].position);
-    store(joint.orientation, frame_.trackers[role].orientation);
-    input_.poses[role] = {joint.position / scale_, joint.orientation};  // into the model's body size
-    if (reading.timestamp_ns < oldest_sample_ns) oldest_sample_ns = reading.timestamp_ns;
-    return true;
+}
+
+void TickLoop::fill_trackers(std::int64_t& oldest_sample_ns)
+{
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (placed_.rejected_mask & (1u << r)) stats_.rejected[r].fetch_add(1, std::memory_order_relaxed);
+        if (input_.valid(r)) {
+            oldest_sample_ns = std::min(oldest_sample_ns, sample_times_ns_[r]);
+            store(placed_.joints[r].position, frame_.trackers[r].position);
+            store(placed_.joints[r].orientation, frame_.trackers[r].orientation);
+        } else {
+            frame_.trackers[r] = relia_pose{};
+            store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
+        }
+    }
 }
 
 void TickLoop::fill_body(const model::BodyPose& body)
 {
-    for (int j = 0; j < model::kJointCount; ++j) {
+    for (int j = 0; j < kJointCount; ++j) {
         store(body.local_rotations[j], frame_.local_rotations[j]);
         store(Eigen::Vector3f(body.positions[j] * scale_), frame_.positions[j]);
     }
@@ -100,15 +98,9 @@ void TickLoop::fill_body(const model::BodyPose& body)
 void TickLoop::tick(std::int64_t tick_time_ns)
 {
     std::int64_t oldest_sample_ns = INT64_MAX;
-    input_.valid_mask = 0;
-    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
-        if (take_input(r, oldest_sample_ns)) {
-            input_.valid_mask |= static_cast<std::uint8_t>(1u << r);
-        } else {
-            frame_.trackers[r] = relia_pose{};
-            store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
-        }
-    }
+    take_samples();
+    stage_.apply(samples_, input_, placed_);
+    fill_trackers(oldest_sample_ns);
 
     const model::BodyPose& body = animator_.step(input_);
     frame_.flags = body.predicted ? RELIA_FRAME_PREDICTED : 0u;
@@ -119,7 +111,7 @@ void TickLoop::tick(std::int64_t tick_time_ns)
         // The animator already guards against this; the output never carries NaN either way.
         stats_.held_frames.fetch_add(1, std::memory_order_relaxed);
         if (!have_body_) {  // nothing to hold yet: identity rotations at the origin
-            for (int j = 0; j < model::kJointCount; ++j) {
+            for (int j = 0; j < kJointCount; ++j) {
                 store(Eigen::Quaternionf::Identity(), frame_.local_rotations[j]);
                 store(Eigen::Vector3f::Zero(), frame_.positions[j]);
             }
@@ -133,7 +125,7 @@ void TickLoop::tick(std::int64_t tick_time_ns)
                                          : 0.0f;
     frame_.tick_time_ns = tick_time_ns;
     frame_.sample_time_ns = oldest_sample_ns == INT64_MAX ? tick_time_ns : oldest_sample_ns;
-    frame_.publish_time_ns = drivers::monotonic_now_ns();
+    frame_.publish_time_ns = monotonic_now_ns();
     publisher_.publish(frame_);
     publisher_.heartbeat(frame_.publish_time_ns);
     stats_.last_mask.store(input_.valid_mask, std::memory_order_relaxed);
@@ -147,7 +139,7 @@ void TickLoop::run(std::int64_t first_tick_ns, const std::atomic<bool>& stop)
     while (!stop.load(std::memory_order_relaxed)) {
         std::int64_t deadline = base + std::llround(static_cast<double>(index) * period_);
         sleep_until(deadline);
-        const std::int64_t now = drivers::monotonic_now_ns();
+        const std::int64_t now = monotonic_now_ns();
         if (now - deadline >= period_ns_) {
             stats_.overruns.fetch_add(1, std::memory_order_relaxed);
             publisher_.add_overrun();

@@ -27,11 +27,11 @@ ReadResult CanSocketLink::read(std::span<std::uint8_t> buffer, std::chrono::mill
     return {ReadStatus::Disconnected, 0};
 }
 
-model::Status CanSocketLink::write(std::span<const std::uint8_t> bytes)
+Status CanSocketLink::write(std::span<const std::uint8_t> bytes)
 {
     if (::send(socket_.get(), bytes.data(), bytes.size(), MSG_DONTWAIT) != static_cast<ssize_t>(bytes.size()))
-        return model::Error{name_ + ": sending a CAN frame failed: " + std::strerror(errno)};
-    return model::Ok{};
+        return Error{name_ + ": sending a CAN frame failed: " + std::strerror(errno)};
+    return Ok{};
 }
 
 Connection connect_socketcan(const std::string& interface)

@@ -2,14 +2,14 @@
 
 namespace relia::drivers {
 
-model::RigidPose from_polhemus_axes(const Eigen::Vector3f& position, const Eigen::Quaternionf& orientation)
+RigidPose from_polhemus_axes(const Eigen::Vector3f& position, const Eigen::Quaternionf& orientation)
 {
     Eigen::Matrix3f axes;
     axes << 0, -1, 0,  //
         0, 0, -1,      //
         1, 0, 0;
     const Eigen::Quaternionf change(axes);
-    model::RigidPose pose;
+    RigidPose pose;
     pose.position = axes * position;
     pose.orientation = (change * orientation.normalized() * change.conjugate()).normalized();
     return pose;

@@ -48,7 +48,7 @@ void DeviceDriver::connect(std::int64_t now)
 
 void DeviceDriver::send_start(std::int64_t now)
 {
-    const model::Status started = protocol_->start(*link_);
+    const Status started = protocol_->start(*link_);
     if (!started) {
         disconnect(std::string(protocol_->device_name()) + " at " + link_->describe() +
                    " did not accept the start commands: " + started.error().message);

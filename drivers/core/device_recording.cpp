@@ -1,6 +1,6 @@
 #include "relia/drivers/device_recording.hpp"
 
-#include "relia/model/file_io.hpp"
+#include "relia/core/file_io.hpp"
 
 #include <linux/can.h>
 
@@ -98,7 +98,7 @@ std::int64_t realtime_minus_monotonic_ns()
 
 }  // namespace
 
-model::Result<DeviceRecording> parse_device_recording(std::string_view text, const std::string& name)
+Result<DeviceRecording> parse_device_recording(std::string_view text, const std::string& name)
 {
     DeviceRecording recording;
     int line_number = 0;
@@ -108,7 +108,7 @@ model::Result<DeviceRecording> parse_device_recording(std::string_view text, con
         text = end == std::string_view::npos ? std::string_view() : text.substr(end + 1);
         ++line_number;
         const auto fail = [&](const std::string& what) {
-            return model::Error{name + ":" + std::to_string(line_number) + ": " + what};
+            return Error{name + ":" + std::to_string(line_number) + ": " + what};
         };
         if (line.starts_with(kHeader)) {
             int version = 0;
@@ -139,13 +139,13 @@ model::Result<DeviceRecording> parse_device_recording(std::string_view text, con
             return fail("time goes backwards");
         recording.messages.push_back(std::move(message));
     }
-    if (recording.device.empty()) return model::Error{name + ": no '# device NAME' line: which device sent this?"};
+    if (recording.device.empty()) return Error{name + ": no '# device NAME' line: which device sent this?"};
     return recording;
 }
 
-model::Result<DeviceRecording> read_device_recording(const std::filesystem::path& file)
+Result<DeviceRecording> read_device_recording(const std::filesystem::path& file)
 {
-    model::Result<std::vector<std::byte>> bytes = model::read_file(file);
+    Result<std::vector<std::byte>> bytes = read_file(file);
     if (!bytes) return bytes.error();
     return parse_device_recording(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()),
                                   file.string());
@@ -159,12 +159,12 @@ DeviceRecordingWriter::DeviceRecordingWriter(std::ofstream out, std::filesystem:
 {
 }
 
-model::Result<DeviceRecordingWriter> DeviceRecordingWriter::create(const std::filesystem::path& file,
+Result<DeviceRecordingWriter> DeviceRecordingWriter::create(const std::filesystem::path& file,
                                                                    const std::string& device,
                                                                    const std::string& can_interface)
 {
     std::ofstream out(file, std::ios::trunc);
-    if (!out) return model::Error{file.string() + ": cannot create: " + std::strerror(errno)};
+    if (!out) return Error{file.string() + ": cannot create: " + std::strerror(errno)};
     out << kHeader << kDeviceRecordingVersion << '\n' << kDeviceLine << device << '\n';
     return DeviceRecordingWriter(std::move(out), file, can_interface);
 }
@@ -194,11 +194,11 @@ void DeviceRecordingWriter::add(std::span<const std::uint8_t> message, std::int6
     ++count_;
 }
 
-model::Status DeviceRecordingWriter::close()
+Status DeviceRecordingWriter::close()
 {
     out_.close();
-    if (!out_) return model::Error{file_.string() + ": write failed: " + std::strerror(errno)};
-    return model::Ok{};
+    if (!out_) return Error{file_.string() + ": write failed: " + std::strerror(errno)};
+    return Ok{};
 }
 
 RecordedLink::RecordedLink(DeviceRecording recording, std::string name, Pacing pacing)

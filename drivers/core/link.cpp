@@ -2,14 +2,14 @@
 
 namespace relia::drivers {
 
-model::Status Link::set_feature(std::span<const std::uint8_t>)
+Status Link::set_feature(std::span<const std::uint8_t>)
 {
-    return model::Error{describe() + ": has no HID feature reports"};
+    return Error{describe() + ": has no HID feature reports"};
 }
 
-model::Result<std::size_t> Link::get_feature(std::span<std::uint8_t>)
+Result<std::size_t> Link::get_feature(std::span<std::uint8_t>)
 {
-    return model::Error{describe() + ": has no HID feature reports"};
+    return Error{describe() + ": has no HID feature reports"};
 }
 
 }  // namespace relia::drivers

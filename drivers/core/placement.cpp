@@ -1,7 +1,6 @@
 #include "relia/drivers/placement.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 namespace relia::drivers {
 
@@ -17,13 +16,10 @@ void place(const Placement& placement, const SensorFrame& device, std::uint64_t 
         const int sensor = placement.sensor_of_role[r];
         if (sensor < 0 || sensor >= kMaxSensors) continue;
         const SensorReading& reading = device.sensors[sensor];
-        const bool plausible = reading.present && reading.valid && reading.pose.position.allFinite() &&
-                               reading.pose.orientation.coeffs().allFinite() &&
-                               reading.pose.position.norm() <= placement.max_range &&
-                               std::abs(reading.pose.orientation.squaredNorm() - 1.0f) < 1e-3f;
-        if (!plausible) continue;
-        sample.pose.position = placement.base.orientation * reading.pose.position + placement.base.position;
-        sample.pose.orientation = (placement.base.orientation * reading.pose.orientation).normalized();
+        RigidPose pose = reading.pose;
+        if (!reading.present || !reading.valid || !make_plausible(pose, placement.max_range)) continue;
+        sample.pose.position = placement.base.orientation * pose.position + placement.base.position;
+        sample.pose.orientation = (placement.base.orientation * pose.orientation).normalized();
         sample.flags = kTrackerValid;
     }
 }

@@ -50,16 +50,16 @@ HidapiLink::HidapiLink(HidHandle data, HidHandle command, std::string data_path,
 {
 }
 
-model::Result<std::unique_ptr<HidapiLink>> HidapiLink::open(const std::string& data_path,
+Result<std::unique_ptr<HidapiLink>> HidapiLink::open(const std::string& data_path,
                                                             const std::string& command_path)
 {
     init_once();
     HidHandle data(hid_open_path(data_path.c_str()));
-    if (!data) return model::Error{data_path + ": " + describe_open_failure(data_path)};
+    if (!data) return Error{data_path + ": " + describe_open_failure(data_path)};
     HidHandle command;
     if (command_path != data_path) {
         command.reset(hid_open_path(command_path.c_str()));
-        if (!command) return model::Error{command_path + ": " + describe_open_failure(command_path)};
+        if (!command) return Error{command_path + ": " + describe_open_failure(command_path)};
     }
     return std::make_unique<HidapiLink>(std::move(data), std::move(command), data_path, command_path);
 }
@@ -81,24 +81,24 @@ ReadResult HidapiLink::read(std::span<std::uint8_t> buffer, std::chrono::millise
     return {ReadStatus::Data, static_cast<std::size_t>(n)};
 }
 
-model::Status HidapiLink::write(std::span<const std::uint8_t> bytes)
+Status HidapiLink::write(std::span<const std::uint8_t> bytes)
 {
     if (hid_write(commands(), bytes.data(), bytes.size()) < 0)
-        return model::Error{data_path_ + ": output report failed: " + last_error(commands())};
-    return model::Ok{};
+        return Error{data_path_ + ": output report failed: " + last_error(commands())};
+    return Ok{};
 }
 
-model::Status HidapiLink::set_feature(std::span<const std::uint8_t> report)
+Status HidapiLink::set_feature(std::span<const std::uint8_t> report)
 {
     if (hid_send_feature_report(commands(), report.data(), report.size()) < 0)
-        return model::Error{data_path_ + ": set feature report failed: " + last_error(commands())};
-    return model::Ok{};
+        return Error{data_path_ + ": set feature report failed: " + last_error(commands())};
+    return Ok{};
 }
 
-model::Result<std::size_t> HidapiLink::get_feature(std::span<std::uint8_t> report)
+Result<std::size_t> HidapiLink::get_feature(std::span<std::uint8_t> report)
 {
     const int n = hid_get_feature_report(commands(), report.data(), report.size());
-    if (n < 0) return model::Error{data_path_ + ": get feature report failed: " + last_error(commands())};
+    if (n < 0) return Error{data_path_ + ": get feature report failed: " + last_error(commands())};
     return static_cast<std::size_t>(n);
 }
 
@@ -119,7 +119,7 @@ Connection connect(const HidTarget& target)
         return {nullptr,
                 {DeviceState::Lost, what + (target.path.empty() ? "" : " at " + target.path) +
                                         " is not connected; plug it in (it is picked up when it appears)"}};
-    model::Result<std::unique_ptr<HidapiLink>> link = HidapiLink::open(data->path, command ? command->path : data->path);
+    Result<std::unique_ptr<HidapiLink>> link = HidapiLink::open(data->path, command ? command->path : data->path);
     if (!link) return {nullptr, {DeviceState::Error, "found " + what + " but cannot open " + link.error().message}};
     return {std::move(*link), {DeviceState::Lost, what + " opened"}};
 }

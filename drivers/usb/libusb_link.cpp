@@ -90,14 +90,14 @@ ReadResult LibusbLink::read(std::span<std::uint8_t> buffer, std::chrono::millise
     return {ReadStatus::Failed, 0};
 }
 
-model::Status LibusbLink::write(std::span<const std::uint8_t> bytes)
+Status LibusbLink::write(std::span<const std::uint8_t> bytes)
 {
     int transferred = 0;
     const int r = libusb_bulk_transfer(handle_.get(), target_.endpoint_out, const_cast<std::uint8_t*>(bytes.data()),
                                        static_cast<int>(bytes.size()), &transferred, 1000);
     if (r != 0 || transferred != static_cast<int>(bytes.size()))
-        return model::Error{describe() + ": bulk OUT transfer failed: " + libusb_strerror(r)};
-    return model::Ok{};
+        return Error{describe() + ": bulk OUT transfer failed: " + libusb_strerror(r)};
+    return Ok{};
 }
 
 Connection connect(const UsbTarget& target)

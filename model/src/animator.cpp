@@ -1,6 +1,6 @@
 #include "relia/model/animator.hpp"
 
-#include "relia/model/rotations.hpp"
+#include "relia/core/rotations.hpp"
 
 #include <bit>
 #include <cmath>

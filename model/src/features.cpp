@@ -1,6 +1,7 @@
 #include "relia/model/features.hpp"
 
-#include "relia/model/rotations.hpp"
+#include "relia/core/rotations.hpp"
+#include "relia/core/tracker_frame.hpp"
 
 #include <cmath>
 
@@ -36,8 +37,7 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
     std::uint8_t usable = 0;
     for (int r = 0; r < trackers_; ++r) {
         const RigidPose& pose = input.poses[r];
-        if (input.valid(r) && pose.position.allFinite() && pose.orientation.coeffs().allFinite() &&
-            pose.orientation.norm() > 0.5f)
+        if (input.valid(r) && pose.position.allFinite() && is_unit_quaternion(pose.orientation))
             usable |= static_cast<std::uint8_t>(1u << r);
     }
     if (usable & (1u << kHead)) frame_ = CanonicalFrame::from_head(input.poses[kHead]);

@@ -1,7 +1,7 @@
 #include "relia/model/weights.hpp"
 
-#include "relia/model/bytes.hpp"
-#include "relia/model/file_io.hpp"
+#include "relia/core/bytes.hpp"
+#include "relia/core/file_io.hpp"
 
 #include <cmath>
 #include <cstring>

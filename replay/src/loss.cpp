@@ -6,9 +6,9 @@
 namespace relia::replay {
 namespace {
 
-constexpr std::uint8_t kAllTrackers = (1u << model::kTrackerRoleCount) - 1;
-constexpr int kHandRoles[2] = {static_cast<int>(model::TrackerRole::LeftHand),
-                               static_cast<int>(model::TrackerRole::RightHand)};
+constexpr std::uint8_t kAllTrackers = (1u << kTrackerRoleCount) - 1;
+constexpr int kHandRoles[2] = {static_cast<int>(TrackerRole::LeftHand),
+                               static_cast<int>(TrackerRole::RightHand)};
 
 template <class T>
 bool parse_number(std::string_view s, T& value)
@@ -19,13 +19,13 @@ bool parse_number(std::string_view s, T& value)
 
 }  // namespace
 
-model::Result<LossSpec> parse_loss_spec(std::string_view text)
+Result<LossSpec> parse_loss_spec(std::string_view text)
 {
     const auto colon = text.find(':');
     const std::string_view kind = text.substr(0, colon);
     const std::string_view arg = colon == std::string_view::npos ? std::string_view() : text.substr(colon + 1);
     const auto bad = [&](std::string_view why) {
-        return model::Error{"--loss \"" + std::string(text) + "\": " + std::string(why) +
+        return Error{"--loss \"" + std::string(text) + "\": " + std::string(why) +
                             " (expected none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps)"};
     };
     LossSpec spec;
@@ -109,7 +109,7 @@ std::uint8_t LossInjector::next_lost_mask()
     switch (spec_.kind) {
     case LossSpec::Kind::None: break;
     case LossSpec::Kind::Instantaneous:
-        for (int r = 0; r < model::kTrackerRoleCount; ++r)
+        for (int r = 0; r < kTrackerRoleCount; ++r)
             if (uniform() < spec_.probability) lost |= static_cast<std::uint8_t>(1u << r);
         break;
     case LossSpec::Kind::Prolonged:

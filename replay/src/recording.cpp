@@ -1,22 +1,17 @@
 #include "relia/replay/recording.hpp"
 
-#include "relia/model/bytes.hpp"
-#include "relia/model/file_io.hpp"
+#include "relia/core/bytes.hpp"
+#include "relia/core/file_io.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
 namespace relia::replay {
-using model::append;
-using model::append_bytes;
-using model::ByteReader;
-using model::read_file;
-using model::write_file_atomically;
 namespace {
 
 constexpr std::uint32_t kFixedHeaderSize = 44;  // header without the two strings
-constexpr std::uint32_t kFrameSize = model::kJointCount * 16 + 12;
+constexpr std::uint32_t kFrameSize = kJointCount * 16 + 12;
 constexpr float kUnitTolerance = 1e-3f;
 
 void append_string(std::vector<std::byte>& out, const std::string& s)
@@ -38,11 +33,11 @@ std::vector<std::byte> serialize_recording(const Recording& recording)
     append(out, header_size);
     append(out, recording.frame_rate);
     append(out, static_cast<std::uint32_t>(recording.frames.size()));
-    append(out, static_cast<std::uint32_t>(model::kJointCount));
+    append(out, static_cast<std::uint32_t>(kJointCount));
     append(out, kFrameSize);
     append_string(out, recording.provenance);
     append_string(out, recording.licence);
-    for (const model::LocalPose& pose : recording.frames) {
+    for (const LocalPose& pose : recording.frames) {
         for (const Eigen::Quaternionf& q : pose.rotations) {
             const Eigen::Quaternionf n = q.normalized();
             append(out, n.w());
@@ -78,9 +73,9 @@ Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_
         return error;
     if (!std::isfinite(rec.frame_rate) || rec.frame_rate <= 0.0 || rec.frame_rate > 10000.0)
         return in.error_at(16, "frame rate " + std::to_string(rec.frame_rate) + " Hz is not a plausible rate");
-    if (joint_count != model::kJointCount)
+    if (joint_count != kJointCount)
         return in.error_at(28, "joint count " + std::to_string(joint_count) + ", expected " +
-                                   std::to_string(model::kJointCount) + " (SMPL-22)");
+                                   std::to_string(kJointCount) + " (SMPL-22)");
     if (frame_size != kFrameSize)
         return in.error_at(32, "frame size " + std::to_string(frame_size) + " does not add up: " +
                                    std::to_string(joint_count) + " joints need " + std::to_string(kFrameSize));
@@ -105,17 +100,17 @@ Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_
     in.seek(header_size);
     rec.frames.resize(frame_count);
     for (std::uint32_t f = 0; f < frame_count; ++f) {
-        model::LocalPose& pose = rec.frames[f];
-        for (int j = 0; j < model::kJointCount; ++j) {
+        LocalPose& pose = rec.frames[f];
+        for (int j = 0; j < kJointCount; ++j) {
             const std::size_t at = in.offset();
             float wxyz[4];
             if (!in.read(wxyz, "rotation", error)) return error;
             const Eigen::Quaternionf q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
             if (!q.coeffs().allFinite())
-                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(model::kJointNames[j]) +
+                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(kJointNames[j]) +
                                            ": rotation is NaN or Inf");
             if (std::abs(q.norm() - 1.0f) > kUnitTolerance)
-                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(model::kJointNames[j]) +
+                return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(kJointNames[j]) +
                                            ": rotation is not a unit quaternion (norm " + std::to_string(q.norm()) + ")");
             pose.rotations[j] = q.normalized();
         }
@@ -143,16 +138,16 @@ Status write_recording(const Recording& recording, const std::filesystem::path& 
 
 namespace {
 
-model::LocalPose interpolate(const model::LocalPose& a, const model::LocalPose& b, float t)
+LocalPose interpolate(const LocalPose& a, const LocalPose& b, float t)
 {
-    model::LocalPose out;
-    for (int j = 0; j < model::kJointCount; ++j) out.rotations[j] = a.rotations[j].slerp(t, b.rotations[j]);
+    LocalPose out;
+    for (int j = 0; j < kJointCount; ++j) out.rotations[j] = a.rotations[j].slerp(t, b.rotations[j]);
     out.root_position = (1.0f - t) * a.root_position + t * b.root_position;
     return out;
 }
 
 // Source frame `s` (fractional) by linear interpolation, clamped to the ends.
-model::LocalPose sample_at(const std::vector<model::LocalPose>& frames, double s)
+LocalPose sample_at(const std::vector<LocalPose>& frames, double s)
 {
     const double last = static_cast<double>(frames.size() - 1);
     s = std::clamp(s, 0.0, last);
@@ -164,11 +159,11 @@ model::LocalPose sample_at(const std::vector<model::LocalPose>& frames, double s
 // Triangle-filtered pose around source frame `s` with half-width `radius`
 // frames. Quaternions are averaged after aligning their signs with the
 // centre sample, which is accurate for the small spread within one window.
-model::LocalPose filtered_at(const std::vector<model::LocalPose>& frames, double s, double radius)
+LocalPose filtered_at(const std::vector<LocalPose>& frames, double s, double radius)
 {
-    const model::LocalPose centre = sample_at(frames, s);
-    model::LocalPose out;
-    Eigen::Vector4f sums[model::kJointCount];
+    const LocalPose centre = sample_at(frames, s);
+    LocalPose out;
+    Eigen::Vector4f sums[kJointCount];
     for (auto& v : sums) v.setZero();
     Eigen::Vector3f position_sum = Eigen::Vector3f::Zero();
     double weight_sum = 0.0;
@@ -176,8 +171,8 @@ model::LocalPose filtered_at(const std::vector<model::LocalPose>& frames, double
     for (long k = static_cast<long>(std::ceil(s - radius)); k <= static_cast<long>(std::floor(s + radius)); ++k) {
         const double w = 1.0 - std::abs(k - s) / radius;
         if (w <= 0.0) continue;
-        const model::LocalPose& f = frames[std::clamp(k, 0L, last)];
-        for (int j = 0; j < model::kJointCount; ++j) {
+        const LocalPose& f = frames[std::clamp(k, 0L, last)];
+        for (int j = 0; j < kJointCount; ++j) {
             Eigen::Vector4f q = f.rotations[j].coeffs();
             if (q.dot(centre.rotations[j].coeffs()) < 0.0f) q = -q;
             sums[j] += static_cast<float>(w) * q;
@@ -185,7 +180,7 @@ model::LocalPose filtered_at(const std::vector<model::LocalPose>& frames, double
         position_sum += static_cast<float>(w) * f.root_position;
         weight_sum += w;
     }
-    for (int j = 0; j < model::kJointCount; ++j) out.rotations[j].coeffs() = sums[j].normalized();
+    for (int j = 0; j < kJointCount; ++j) out.rotations[j].coeffs() = sums[j].normalized();
     out.root_position = position_sum / static_cast<float>(weight_sum);
     return out;
 }
@@ -218,7 +213,7 @@ std::vector<std::filesystem::path> recording_files(const std::filesystem::path& 
 
 std::filesystem::path default_recording_path()
 {
-    return model::installed_or_source(RELIA_INSTALLED_RECORDING, RELIA_SOURCE_RECORDING);
+    return installed_or_source(RELIA_INSTALLED_RECORDING, RELIA_SOURCE_RECORDING);
 }
 
 }  // namespace relia::replay

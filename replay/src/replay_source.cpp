@@ -11,13 +11,13 @@ ReplaySource::ReplaySource(Recording recording, const ReplayOptions& options)
       loss_(options.loss, options.seed),
       period_ns_(static_cast<std::int64_t>(std::llround(1e9 / recording_.frame_rate)))
 {
-    const model::Skeleton skeleton;
+    const Skeleton skeleton;
     tracker_poses_.reserve(recording_.frames.size());
-    model::GlobalPose global;
-    for (const model::LocalPose& pose : recording_.frames) {
+    GlobalPose global;
+    for (const LocalPose& pose : recording_.frames) {
         skeleton.forward(pose, global);
         auto& poses = tracker_poses_.emplace_back();
-        for (int r = 0; r < model::kTrackerRoleCount; ++r) poses[r] = global.joint(model::kTrackerJoint[r]);
+        for (int r = 0; r < kTrackerRoleCount; ++r) poses[r] = global.joint(kTrackerJoint[r]);
     }
     finished_ = recording_.frames.empty();
 }
@@ -30,10 +30,10 @@ void ReplaySource::rewind()
     finished_ = recording_.frames.empty();
 }
 
-drivers::PollResult ReplaySource::poll(drivers::TrackerFrame& frame, std::chrono::nanoseconds timeout)
+drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
 {
     if (finished_) return drivers::PollResult::Finished;
-    const std::int64_t now = drivers::monotonic_now_ns();
+    const std::int64_t now = monotonic_now_ns();
     if (next_ == 0) start_ns_ = now;
     const std::int64_t due = start_ns_ + static_cast<std::int64_t>(next_) * period_ns_;
     if (options_.pacing == Pacing::RealTime && due > now) {
@@ -51,14 +51,14 @@ drivers::PollResult ReplaySource::poll(drivers::TrackerFrame& frame, std::chrono
     const std::uint8_t lost = loss_.next_lost_mask();
     frame.timestamp_ns = due;
     frame.sequence = next_;
-    for (int r = 0; r < model::kTrackerRoleCount; ++r) {
-        const bool present = r != static_cast<int>(model::TrackerRole::Pelvis) || options_.with_pelvis;
-        drivers::TrackerSample& sample = frame.trackers[r];
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const bool present = r != static_cast<int>(TrackerRole::Pelvis) || options_.with_pelvis;
+        TrackerSample& sample = frame.trackers[r];
         if (present && !(lost & (1u << r))) {
             sample.pose = tracker_poses_[index][r];
-            sample.flags = drivers::kTrackerValid;
+            sample.flags = kTrackerValid;
         } else {
-            sample = drivers::TrackerSample{};  // a lost tracker carries no pose
+            sample = TrackerSample{};  // a lost tracker carries no pose
         }
     }
     ++next_;

@@ -5,6 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
+using namespace relia;
 using namespace relia::model;
 
 static void AnimatorStep(benchmark::State& state, const char* name)

@@ -5,11 +5,10 @@
 namespace relia::daemon {
 namespace {
 
-using model::TrackerRole;
 
 std::string error_of(const std::string& text)
 {
-    const model::Result<DaemonConfig> config = parse_config(text, "test.toml");
+    const Result<DaemonConfig> config = parse_config(text, "test.toml");
     EXPECT_FALSE(config.ok()) << "accepted:\n" << text;
     return config.ok() ? std::string() : config.error().message;
 }
@@ -23,7 +22,7 @@ source = "replay"
 
 TEST(Config, ExampleFileIsTheBuiltInDefault)
 {
-    const model::Result<DaemonConfig> file = load_config(RELIA_EXAMPLE_CONFIG);
+    const Result<DaemonConfig> file = load_config(RELIA_EXAMPLE_CONFIG);
     ASSERT_TRUE(file.ok()) << file.error().message;
     const DaemonConfig defaults = default_config();
     EXPECT_EQ(file->frame_rate, defaults.frame_rate);
@@ -40,7 +39,7 @@ TEST(Config, ExampleFileIsTheBuiltInDefault)
 
 TEST(Config, ReadsEveryKey)
 {
-    const model::Result<DaemonConfig> config = parse_config(R"(
+    const Result<DaemonConfig> config = parse_config(R"(
 log_level = "debug"
 frame_rate = 90
 height = 1.80
@@ -138,7 +137,7 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
 
 TEST(Config, HardwareSourcesAndTheirSensors)
 {
-    const model::Result<DaemonConfig> config = parse_config(R"(
+    const Result<DaemonConfig> config = parse_config(R"(
 [sources.hydra]
 driver = "hydra"
 device = "/dev/hidraw3"
@@ -220,7 +219,7 @@ TEST(Config, SyntaxErrorsNameTheLine)
 
 TEST(Config, MissingFileSaysSo)
 {
-    const model::Result<DaemonConfig> config = load_config("/nonexistent/reliad.toml");
+    const Result<DaemonConfig> config = load_config("/nonexistent/reliad.toml");
     ASSERT_FALSE(config.ok());
     EXPECT_NE(config.error().message.find("/nonexistent/reliad.toml"), std::string::npos);
 }

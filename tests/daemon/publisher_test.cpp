@@ -37,7 +37,7 @@ relia_frame frame_at(std::int64_t sample_time_ns)
 TEST(Publisher, SegmentHasExactlyTheConfiguredMode)
 {
     const mode_t old_umask = umask(0077);  // would strip the group bits from shm_open's mode
-    model::Result<Publisher> publisher = Publisher::create(output_named(unique_name()), 60.0, 0b111);
+    Result<Publisher> publisher = Publisher::create(output_named(unique_name()), 60.0, 0b111);
     umask(old_umask);
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
     struct stat st{};
@@ -49,7 +49,7 @@ TEST(Publisher, UnknownGroupIsAnErrorThatSaysWhatToDo)
 {
     OutputConfig output = output_named(unique_name());
     output.group = "no-such-group-relia";
-    model::Result<Publisher> publisher = Publisher::create(output, 60.0, 1);
+    Result<Publisher> publisher = Publisher::create(output, 60.0, 1);
     ASSERT_FALSE(publisher.ok());
     EXPECT_NE(publisher.error().message.find("output.group 'no-such-group-relia': no such group"), std::string::npos);
     EXPECT_NE(access(("/dev/shm/" + output.name).c_str(), F_OK), 0) << "a failed start leaves nothing behind";
@@ -60,7 +60,7 @@ TEST(Publisher, ClientReadsWhatWasPublished)
     const std::string name = unique_name();
     relia_client client;
     EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_NOT_FOUND);
-    model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 0b111);
+    Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 0b111);
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
     publisher->heartbeat(relia_now_ns());
     relia_frame out;
@@ -96,7 +96,7 @@ TEST(Publisher, ClientSeesTheDaemonGoneAndAHungOne)
     relia_client client;
     relia_frame out;
     {
-        model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
+        Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
         ASSERT_TRUE(publisher.ok());
         relia_frame frame = frame_at(1);
         publisher->publish(frame);
@@ -117,9 +117,9 @@ TEST(Publisher, ClientSeesTheDaemonGoneAndAHungOne)
 TEST(Publisher, ASecondPublisherOnALiveSegmentIsRefused)
 {
     const std::string name = unique_name();
-    model::Result<Publisher> first = Publisher::create(output_named(name), 60.0, 1);
+    Result<Publisher> first = Publisher::create(output_named(name), 60.0, 1);
     ASSERT_TRUE(first.ok());
-    model::Result<Publisher> second = Publisher::create(output_named(name), 60.0, 1);
+    Result<Publisher> second = Publisher::create(output_named(name), 60.0, 1);
     ASSERT_FALSE(second.ok());
     EXPECT_NE(second.error().message.find("is published by a running reliad"), std::string::npos)
         << second.error().message;
@@ -136,7 +136,7 @@ TEST(Publisher, AStaleSegmentIsReplaced)
     close(fd);
     relia_client client;
     EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_NOT_FOUND) << "too small to be a segment";
-    model::Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
+    Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
     publisher->heartbeat(relia_now_ns());
     relia_frame out;

@@ -15,7 +15,6 @@
 namespace relia::daemon {
 namespace {
 
-using model::TrackerRole;
 
 struct LoopFixture {
     explicit LoopFixture(DaemonConfig config = default_config())
@@ -27,7 +26,7 @@ struct LoopFixture {
     }
     ~LoopFixture() { relia_close(&client_); }
 
-    static model::Result<Publisher> make_publisher(DaemonConfig& config)
+    static Result<Publisher> make_publisher(DaemonConfig& config)
     {
         static int counter = 0;
         config.output.name = "relia-loop-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
@@ -46,15 +45,15 @@ struct LoopFixture {
     void feed_recording_frame(std::size_t index, std::int64_t time_ns)
     {
         static const replay::Recording recording = *replay::read_recording(replay::default_recording_path());
-        model::GlobalPose global;
-        model::Skeleton().forward(recording.frames[index], global);
-        for (int r = 0; r < 3; ++r) inputs_[r].publish({global.joint(model::kTrackerJoint[r]), time_ns, true});
+        GlobalPose global;
+        Skeleton().forward(recording.frames[index], global);
+        for (int r = 0; r < 3; ++r) inputs_[r].publish({global.joint(kTrackerJoint[r]), time_ns, true});
     }
 
     DaemonConfig config_;
     TrackerInputs inputs_;
     LoopStats stats_;
-    model::Result<Publisher> publisher_;
+    Result<Publisher> publisher_;
     TickLoop loop_;
     relia_client client_;
 };
@@ -110,10 +109,10 @@ TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)
     const float nan = std::numeric_limits<float>::quiet_NaN();
     for (int i = 0; i < 20; ++i) {
         f.feed_recording_frame(static_cast<std::size_t>(i), i);
-        model::RigidPose poisoned;
+        RigidPose poisoned;
         poisoned.position = Eigen::Vector3f(nan, 1.6f, 0.0f);
         f.inputs_[0].publish({poisoned, i, true});  // head: NaN
-        model::RigidPose far;
+        RigidPose far;
         far.position = Eigen::Vector3f(100.0f, 1.0f, 0.0f);
         f.inputs_[1].publish({far, i, true});  // left hand: 100 m away
         const relia_frame frame = f.tick(100 + i);
@@ -123,26 +122,16 @@ TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)
     EXPECT_EQ(f.stats_.rejected[0].load(), 20u);
     EXPECT_EQ(f.stats_.rejected[1].load(), 20u);
     EXPECT_EQ(f.stats_.rejected[2].load(), 0u);
-
-    // A quaternion that is not a rotation, and one that is merely a little off.
-    model::RigidPose squashed;
-    squashed.position = Eigen::Vector3f(0, 1.6f, 0);
-    squashed.orientation = Eigen::Quaternionf(0.5f, 0, 0, 0);
-    EXPECT_FALSE(plausible(squashed, 10.0f));
-    model::RigidPose nearly;
-    nearly.orientation = Eigen::Quaternionf(1.005f, 0, 0, 0);
-    EXPECT_TRUE(plausible(nearly, 10.0f));
-    EXPECT_FLOAT_EQ(nearly.orientation.norm(), 1.0f);
 }
 
 TEST(TickLoop, OffsetsAndHeightApply)
 {
     DaemonConfig config = default_config();
-    config.height = 2.0f * model::Skeleton::kMeanShapeHeight;  // a giant: the model sees half-size trackers
+    config.height = 2.0f * Skeleton::kMeanShapeHeight;  // a giant: the model sees half-size trackers
     config.roles[0]->offset.position = Eigen::Vector3f(0, 0, 0.1f);
     LoopFixture f(config);
     relia_frame frame{};
-    model::RigidPose head;
+    RigidPose head;
     head.position = Eigen::Vector3f(0, 3.0f, 0);
     head.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(M_PI / 2), Eigen::Vector3f::UnitY()));
     for (int i = 0; i < 30; ++i) {
@@ -162,7 +151,7 @@ TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
     LoopFixture f;
     std::atomic<bool> stop{false};
     // The first deadline is ten periods in the past: that tick overran.
-    const std::int64_t start = drivers::monotonic_now_ns() - 10 * f.loop_.period_ns();
+    const std::int64_t start = monotonic_now_ns() - 10 * f.loop_.period_ns();
     std::thread loop([&] { f.loop_.run(start, stop); });
     while (f.stats_.ticks.load() < 4) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     stop = true;
@@ -178,16 +167,16 @@ TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
 // its own thread: the full path from a source to the output.
 class PoisonSource final : public drivers::TrackerSource {
 public:
-    drivers::PollResult poll(drivers::TrackerFrame& frame, std::chrono::nanoseconds) override
+    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds) override
     {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
-        frame.timestamp_ns = drivers::monotonic_now_ns();
+        frame.timestamp_ns = monotonic_now_ns();
         frame.sequence = next_++;
         const float nan = std::numeric_limits<float>::quiet_NaN();
-        frame[TrackerRole::Head] = {{Eigen::Vector3f(0, nan, 0), Eigen::Quaternionf::Identity()}, drivers::kTrackerValid};
-        frame[TrackerRole::LeftHand] = {{Eigen::Vector3f(0, 1, 0), Eigen::Quaternionf(nan, 0, 0, 0)}, drivers::kTrackerValid};
+        frame[TrackerRole::Head] = {{Eigen::Vector3f(0, nan, 0), Eigen::Quaternionf::Identity()}, kTrackerValid};
+        frame[TrackerRole::LeftHand] = {{Eigen::Vector3f(0, 1, 0), Eigen::Quaternionf(nan, 0, 0, 0)}, kTrackerValid};
         frame[TrackerRole::RightHand] = {{Eigen::Vector3f(-0.3f, 1.0f, 0.2f), Eigen::Quaternionf::Identity()},
-                                         drivers::kTrackerValid};
+                                         kTrackerValid};
         return drivers::PollResult::Frame;
     }
     drivers::DeviceStatus status() const override { return {}; }
@@ -204,7 +193,7 @@ TEST(TickLoop, ANaNProducingDriverNeverReachesTheOutput)
                         {{TrackerRole::Head, 0}, {TrackerRole::LeftHand, 1}, {TrackerRole::RightHand, 2}}, f.inputs_);
     source.start();
     std::atomic<bool> stop{false};
-    std::thread loop([&] { f.loop_.run(drivers::monotonic_now_ns(), stop); });
+    std::thread loop([&] { f.loop_.run(monotonic_now_ns(), stop); });
     std::uint64_t seen = 0, right_valid = 0;
     relia_frame frame;
     const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);

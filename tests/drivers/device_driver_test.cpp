@@ -191,7 +191,7 @@ TEST_F(DeviceRecordingTest, RecordedSessionReplaysThroughTheDriver)
     for (int s = 1; s <= 5; ++s) device->push(hydra_at(static_cast<std::uint8_t>(s)));
     device->push(test::hydra_report(7, {0, 0, 0, 0, 0, 0, 0}, {}));  // a gap and a bad quaternion
     {
-        model::Result<DeviceRecordingWriter> writer = DeviceRecordingWriter::create(path, "hydra");
+        Result<DeviceRecordingWriter> writer = DeviceRecordingWriter::create(path, "hydra");
         ASSERT_TRUE(writer) << writer.error().message;
         DeviceDriver driver = hydra_driver(device);
         driver.set_tap([&](std::span<const std::uint8_t> m, std::int64_t t) { writer->add(m, t); });
@@ -206,7 +206,7 @@ TEST_F(DeviceRecordingTest, RecordedSessionReplaysThroughTheDriver)
     options.placement = hands_on_sensors_0_and_1();
     options.recording = path;
     options.recording_paced = false;
-    model::Result<std::unique_ptr<DeviceDriver>> replayed = make_device_driver("hydra", options);
+    Result<std::unique_ptr<DeviceDriver>> replayed = make_device_driver("hydra", options);
     ASSERT_TRUE(replayed) << replayed.error().message;
     TrackerFrame frame;
     std::vector<std::uint8_t> masks;
@@ -221,7 +221,7 @@ TEST_F(DeviceRecordingTest, RecordedSessionReplaysThroughTheDriver)
 
 TEST_F(DeviceRecordingTest, CandumpLogsAreCanRecordings)
 {
-    const model::Result<DeviceRecording> recording = parse_device_recording(
+    const Result<DeviceRecording> recording = parse_device_recording(
         "(1702450000.000100) can0 300#0a000b000c000100\n(1702450000.000200) can0 1FFFFFFF#\n", "log");
     ASSERT_TRUE(recording) << recording.error().message;
     EXPECT_EQ(recording->device, "can");

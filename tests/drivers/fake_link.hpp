@@ -40,19 +40,19 @@ public:
         std::copy_n(message.begin(), size, buffer.begin());
         return {drivers::ReadStatus::Data, size};
     }
-    model::Status write(std::span<const std::uint8_t> bytes) override
+    Status write(std::span<const std::uint8_t> bytes) override
     {
         std::lock_guard lock(device_->mutex);
         device_->written.emplace_back(bytes.begin(), bytes.end());
-        return model::Ok{};
+        return Ok{};
     }
-    model::Status set_feature(std::span<const std::uint8_t> report) override
+    Status set_feature(std::span<const std::uint8_t> report) override
     {
         std::lock_guard lock(device_->mutex);
         device_->features_set.emplace_back(report.begin(), report.end());
-        return model::Ok{};
+        return Ok{};
     }
-    model::Result<std::size_t> get_feature(std::span<std::uint8_t> report) override { return report.size(); }
+    Result<std::size_t> get_feature(std::span<std::uint8_t> report) override { return report.size(); }
     std::string describe() const override { return "fake"; }
 
 private:

@@ -49,7 +49,7 @@ TEST(Hydra, ParsesBothControllersIntoProjectAxes)
 {
     RawController left{100, 200, 300, kHalf, kHalf, 0, 0, 0x05, 255};
     RawController right{-50, 0, 20, kHalf, 0, kHalf, 0, 0, 0};
-    const model::Result<hydra::Report> report = hydra::parse_report(hydra_report(42, left, right));
+    const Result<hydra::Report> report = hydra::parse_report(hydra_report(42, left, right));
     ASSERT_TRUE(report) << report.error().message;
     EXPECT_EQ(report->sequence, 42);
     // (p0, p1, p2) -> (p0, -p2, p1), millimetres -> metres.
@@ -154,7 +154,7 @@ TEST(Hydra, ModeReportsAreTheDocumentedBytes)
 
 TEST(Wintracker, ParsesASensorRecord)
 {
-    const model::Result<wintracker::Record> record =
+    const Result<wintracker::Record> record =
         wintracker::parse_report(wintracker_report(1, 1000, 2000, -3000, kHalf, 0, 0, kHalf));
     ASSERT_TRUE(record) << record.error().message;
     EXPECT_EQ(record->sensor, 1);
@@ -177,7 +177,7 @@ TEST(Wintracker, RejectsCorruptReports)
     bytes = wintracker_report(0, 0, 0, 0);
     bytes.resize(23);
     EXPECT_EQ(wintracker::parse_report(bytes).error().message, "WintrackerIII report of 23 bytes, expected 24");
-    const model::Result<wintracker::Record> zero = wintracker::parse_report(wintracker_report(0, 0, 0, 0, 0, 0, 0, 0));
+    const Result<wintracker::Record> zero = wintracker::parse_report(wintracker_report(0, 0, 0, 0, 0, 0, 0, 0));
     ASSERT_TRUE(zero);
     EXPECT_FALSE(zero->plausible);
 }
@@ -238,7 +238,7 @@ std::vector<std::uint8_t> join(std::initializer_list<std::span<const std::uint8_
 TEST(Latus, ParsesARecord)
 {
     const auto bytes = latus_record(2, 77);
-    const model::Result<latus::Record> record = latus::parse_record(bytes);
+    const Result<latus::Record> record = latus::parse_record(bytes);
     ASSERT_TRUE(record) << record.error().message;
     EXPECT_EQ(record->station, 2);
     EXPECT_EQ(record->frame_count, 77u);
@@ -262,7 +262,7 @@ TEST(Latus, RejectsCorruptRecords)
     bytes = latus_record(1, 1);
     const float nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(bytes.data() + 8, &nan, 4);
-    const model::Result<latus::Record> with_nan = latus::parse_record(bytes);
+    const Result<latus::Record> with_nan = latus::parse_record(bytes);
     ASSERT_TRUE(with_nan);
     EXPECT_FALSE(with_nan->plausible);
 }

@@ -176,7 +176,7 @@ TEST_F(HydraUnderUmockdev, ModeSwitchStreamUnplugAndReconnect)
     options.placement.sensor_of_role = {-1, 0, 1, -1};
     options.timings.retry_interval = 50ms;
     {
-        model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("hydra", options);
+        Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("hydra", options);
         ASSERT_TRUE(driver);
         TrackerFrame frame;
         EXPECT_EQ((*driver)->poll(frame, 20ms), PollResult::Timeout);
@@ -229,7 +229,7 @@ TEST_F(HydraUnderUmockdev, InterfacesNumberedTheOtherWayRoundAreSwapped)
     DeviceOptions options;
     options.kind = DeviceKind::Hydra;
     options.placement.sensor_of_role = {-1, 0, 1, -1};
-    model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("hydra", options);
+    Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("hydra", options);
     ASSERT_TRUE(driver);
     TrackerFrame frame;
     EXPECT_EQ((*driver)->poll(frame, 20ms), PollResult::Timeout);
@@ -267,7 +267,7 @@ TEST(WintrackerUnderUmockdev, CommandsGoOutAndRecordsComeIn)
     options.kind = DeviceKind::Wintracker;
     options.placement.sensor_of_role = {0, 1, 2, -1};
     {
-        model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("wintracker", options);
+        Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("wintracker", options);
         ASSERT_TRUE(driver);
         TrackerFrame frame;
         EXPECT_EQ((*driver)->poll(frame, 20ms), PollResult::Timeout);

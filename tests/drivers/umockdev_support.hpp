@@ -72,7 +72,7 @@ private:
     std::vector<std::string> added_;  // sysfs paths, in the order added
 };
 
-inline bool poll_frame(drivers::TrackerSource& source, drivers::TrackerFrame& frame,
+inline bool poll_frame(drivers::TrackerSource& source, TrackerFrame& frame,
                        std::chrono::milliseconds limit = std::chrono::milliseconds(2000))
 {
     const auto give_up = std::chrono::steady_clock::now() + limit;

@@ -63,7 +63,7 @@ TEST_F(LatusUnderUmockdev, RecordedBulkStreamBecomesFrames)
     options.kind = DeviceKind::Latus;
     options.where = "1-3";
     options.placement.sensor_of_role = {1, 2, 3, -1};
-    model::Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("latus", options);
+    Result<std::unique_ptr<DeviceDriver>> driver = make_device_driver("latus", options);
     ASSERT_TRUE(driver);
     TrackerFrame frame;
     std::vector<std::uint8_t> masks;

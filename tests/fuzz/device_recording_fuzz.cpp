@@ -9,7 +9,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 {
     using namespace relia;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
-    const model::Result<drivers::DeviceRecording> recording = drivers::parse_device_recording(text, "fuzz");
+    const Result<drivers::DeviceRecording> recording = drivers::parse_device_recording(text, "fuzz");
     if (!recording) {
         fuzz::check(recording.error().message.starts_with("fuzz"));
         return 0;

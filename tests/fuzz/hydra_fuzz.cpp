@@ -6,7 +6,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
     using namespace relia;
-    const model::Result<drivers::hydra::Report> report = drivers::hydra::parse_report({data, size});
+    const Result<drivers::hydra::Report> report = drivers::hydra::parse_report({data, size});
     fuzz::check(report.ok() == (size == drivers::hydra::kReportSize));
     drivers::hydra::HydraProtocol protocol;
     fuzz::feed_in_pieces(protocol, data, size, drivers::hydra::kReportSize);

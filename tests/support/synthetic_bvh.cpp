@@ -1,6 +1,6 @@
 #include "synthetic_bvh.hpp"
 
-#include "relia/replay/retarget.hpp"
+#include "relia/data/retarget.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -23,8 +23,8 @@ std::string axis_name(const Eigen::Vector3d& v)
 SyntheticRig SyntheticRig::bandai()
 {
     SyntheticRig rig;
-    const auto map = replay::parse_joint_map(replay::bandai_joint_map_text(), "bandai");
-    for (int j = 0; j < model::kJointCount; ++j) {
+    const auto map = data::parse_joint_map(data::bandai_joint_map_text(), "bandai");
+    for (int j = 0; j < kJointCount; ++j) {
         rig.axes[j] = Eigen::Matrix3d::Identity();
         rig.rotation_order[j] = "ZXY";
         if (map->joints[j]) {
@@ -49,8 +49,8 @@ SyntheticRig SyntheticRig::random(std::mt19937& rng)
         }
     const char* orders[] = {"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
     SyntheticRig rig;
-    for (int j = 0; j < model::kJointCount; ++j) {
-        rig.names[j] = "src_" + std::string(model::kJointNames[j]);
+    for (int j = 0; j < kJointCount; ++j) {
+        rig.names[j] = "src_" + std::string(kJointNames[j]);
         rig.axes[j] = cube[rng() % cube.size()];
         rig.rotation_order[j] = orders[rng() % 6];
     }
@@ -62,21 +62,21 @@ std::string SyntheticRig::joint_map() const
 {
     std::ostringstream out;
     out << "# synthetic rig\nunits " << (units_per_metre == 1.0 ? "m" : "cm") << "\n";
-    for (int j = 0; j < model::kJointCount; ++j) {
+    for (int j = 0; j < kJointCount; ++j) {
         if (names[j].empty()) continue;
-        out << model::kJointNames[j] << " " << names[j];
+        out << kJointNames[j] << " " << names[j];
         for (int k = 0; k < 3; ++k) out << " " << axis_name(axes[j].col(k));
         out << "\n";
     }
     return out.str();
 }
 
-std::string SyntheticRig::bvh(const std::vector<model::LocalPose>& poses, double frame_time) const
+std::string SyntheticRig::bvh(const std::vector<LocalPose>& poses, double frame_time) const
 {
-    const model::Skeleton smpl;
+    const Skeleton smpl;
     const auto source_parent = [&](int j) {
-        int p = model::kParents[j];
-        while (p >= 0 && names[p].empty()) p = model::kParents[p];
+        int p = kParents[j];
+        while (p >= 0 && names[p].empty()) p = kParents[p];
         return p;
     };
     // Hierarchy: SMPL order restricted to the rig's joints, written depth first.
@@ -97,7 +97,7 @@ std::string SyntheticRig::bvh(const std::vector<model::LocalPose>& poses, double
         out << "\n";
         order.push_back(j);
         bool leaf = true;
-        for (int c = 0; c < model::kJointCount; ++c)
+        for (int c = 0; c < kJointCount; ++c)
             if (!names[c].empty() && source_parent(c) == j) {
                 self(self, c, depth + 1);
                 leaf = false;
@@ -110,8 +110,8 @@ std::string SyntheticRig::bvh(const std::vector<model::LocalPose>& poses, double
     if (ground_root) out << "}\n";
 
     out << "MOTION\nFrames: " << poses.size() << "\nFrame Time: " << frame_time << "\n";
-    model::GlobalPose global;
-    for (const model::LocalPose& pose : poses) {
+    GlobalPose global;
+    for (const LocalPose& pose : poses) {
         smpl.forward(pose, global);
         if (ground_root) out << "0 0 0 0 0 0 ";
         for (int j : order) {
@@ -134,13 +134,13 @@ std::string SyntheticRig::bvh(const std::vector<model::LocalPose>& poses, double
     return out.str();
 }
 
-std::vector<model::LocalPose> random_poses(const SyntheticRig& rig, int count, double max_angle, std::mt19937& rng)
+std::vector<LocalPose> random_poses(const SyntheticRig& rig, int count, double max_angle, std::mt19937& rng)
 {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    std::vector<model::LocalPose> poses;
+    std::vector<LocalPose> poses;
     for (int f = 0; f < count; ++f) {
-        model::LocalPose pose = model::LocalPose::rest(Eigen::Vector3f(0.3f * u(rng), 0.95f + 0.05f * u(rng), 0.3f * u(rng)));
-        for (int j = 0; j < model::kJointCount; ++j) {
+        LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.3f * u(rng), 0.95f + 0.05f * u(rng), 0.3f * u(rng)));
+        for (int j = 0; j < kJointCount; ++j) {
             if (rig.names[j].empty()) continue;
             const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
             pose.rotations[j] = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(max_angle * u(rng)), axis.cast<float>()));

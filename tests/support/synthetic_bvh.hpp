@@ -4,7 +4,7 @@
 // recover the SMPL pose.
 #pragma once
 
-#include "relia/model/skeleton.hpp"
+#include "relia/core/skeleton.hpp"
 
 #include <Eigen/Geometry>
 #include <array>
@@ -17,11 +17,11 @@ namespace relia::testing {
 struct SyntheticRig {
     // Source joint name per SMPL joint; empty = the source skeleton lacks it
     // (its pose must then keep the identity local rotation).
-    std::array<std::string, model::kJointCount> names;
+    std::array<std::string, kJointCount> names;
     // Columns: the source axes along the SMPL joint's +x, +y, +z.
-    std::array<Eigen::Matrix3d, model::kJointCount> axes;
+    std::array<Eigen::Matrix3d, kJointCount> axes;
     // Rotation channel order per joint, e.g. "ZXY".
-    std::array<std::string, model::kJointCount> rotation_order;
+    std::array<std::string, kJointCount> rotation_order;
     double units_per_metre = 100.0;
     bool ground_root = false;  // a "joint_Root" node at the origin above the pelvis, as Bandai has
 
@@ -31,11 +31,11 @@ struct SyntheticRig {
     static SyntheticRig random(std::mt19937& rng);
 
     std::string joint_map() const;  // the joint map text that describes this rig
-    std::string bvh(const std::vector<model::LocalPose>& poses, double frame_time) const;
+    std::string bvh(const std::vector<LocalPose>& poses, double frame_time) const;
 };
 
 // Random poses: every joint the rig has turned by up to `max_angle` radians,
 // the rest kept at identity, the pelvis wandering about (0, 0.95, 0).
-std::vector<model::LocalPose> random_poses(const SyntheticRig& rig, int count, double max_angle, std::mt19937& rng);
+std::vector<LocalPose> random_poses(const SyntheticRig& rig, int count, double max_angle, std::mt19937& rng);
 
 }  // namespace relia::testing

@@ -42,16 +42,16 @@ std::array<can_frame, 2> encode(const Sample& sample, std::uint32_t base_id)
     return {position, orientation};
 }
 
-model::Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id)
+Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id)
 {
     const std::uint32_t id = frame.can_id & CAN_EFF_MASK;
     if (frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG))
-        return model::Error{"CAN frame " + std::to_string(id) + ": extended, remote or error frame"};
+        return Error{"CAN frame " + std::to_string(id) + ": extended, remote or error frame"};
     if (id < base_id || id >= base_id + 2 * kMaxTrackers)
-        return model::Error{"CAN frame id " + std::to_string(id) + " is not a tracker's (base " +
+        return Error{"CAN frame id " + std::to_string(id) + " is not a tracker's (base " +
                             std::to_string(base_id) + ")"};
     if (frame.len != 8)
-        return model::Error{"CAN frame id " + std::to_string(id) + ": " + std::to_string(frame.len) +
+        return Error{"CAN frame id " + std::to_string(id) + ": " + std::to_string(frame.len) +
                             " data bytes, expected 8"};
     Part part;
     part.tracker = static_cast<int>((id - base_id) / 2);
@@ -82,7 +82,7 @@ void CanTrackerProtocol::feed(std::span<const std::uint8_t> message, std::int64_
         return;
     }
     std::memcpy(&frame, message.data(), sizeof frame);
-    const model::Result<Part> part = parse_frame(frame, base_id_);
+    const Result<Part> part = parse_frame(frame, base_id_);
     if (!part) {
         ++malformed_;
         return;
@@ -105,7 +105,7 @@ void CanTrackerProtocol::feed(std::span<const std::uint8_t> message, std::int64_
     const bool unit = vector_norm <= 1.0f + 1e-3f;
     SensorReading reading;
     reading.present = true;
-    reading.valid = unit && !gap && p.position.status == static_cast<std::uint8_t>(Status::Tracking);
+    reading.valid = unit && !gap && p.position.status == static_cast<std::uint8_t>(SampleStatus::Tracking);
     reading.pose.position = p.position.xyz;
     const Eigen::Vector3f v = p.orientation.xyz;
     reading.pose.orientation =

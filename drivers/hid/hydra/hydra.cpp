@@ -18,7 +18,7 @@ Controller parse_controller(const std::uint8_t* block)
     c.pose.position = Eigen::Vector3f(raw.x(), -raw.z(), raw.y()) * 0.001f;
     const Eigen::Quaternionf q(read_i16(block + 6) / 32768.0f, read_i16(block + 8) / 32768.0f,
                                -read_i16(block + 10) / 32768.0f, -read_i16(block + 12) / 32768.0f);
-    c.plausible = plausible_unit(q);
+    c.plausible = is_unit_quaternion(q);
     c.pose.orientation = c.plausible ? q.normalized() : Eigen::Quaternionf::Identity();
     c.buttons = block[14];
     c.stick_x = read_i16(block + 15) / 32768.0f;
@@ -29,10 +29,10 @@ Controller parse_controller(const std::uint8_t* block)
 
 }  // namespace
 
-model::Result<Report> parse_report(std::span<const std::uint8_t> bytes)
+Result<Report> parse_report(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() != kReportSize)
-        return model::Error{"Razer Hydra input report of " + std::to_string(bytes.size()) + " bytes, expected " +
+        return Error{"Razer Hydra input report of " + std::to_string(bytes.size()) + " bytes, expected " +
                             std::to_string(kReportSize)};
     Report report;
     report.sequence = bytes[kSequenceOffset];
@@ -62,14 +62,14 @@ Eigen::Vector3f Hemisphere::resolve(const Eigen::Vector3f& position)
     return resolved;
 }
 
-model::Status HydraProtocol::start(Link& link)
+Status HydraProtocol::start(Link& link)
 {
     const std::array<std::uint8_t, kFeatureSize> motion = mode_report(true);
-    if (model::Status s = link.set_feature(motion); !s) return s;
+    if (Status s = link.set_feature(motion); !s) return s;
     // As other drivers do: read the feature back. Its content is not documented.
     std::array<std::uint8_t, kFeatureSize> answer{};
     (void)link.get_feature(answer);
-    return model::Ok{};
+    return Ok{};
 }
 
 void HydraProtocol::stop(Link& link) { (void)link.set_feature(mode_report(false)); }
@@ -103,7 +103,7 @@ bool HydraProtocol::next(SensorFrame& frame)
         ++malformed_;
         return true;  // a tick without trustworthy data: both controllers invalid
     }
-    const model::Result<Report> report = parse_report(report_);  // the size is right: it parses
+    const Result<Report> report = parse_report(report_);  // the size is right: it parses
     const bool gap = last_sequence_ && report->sequence != static_cast<std::uint8_t>(*last_sequence_ + 1);
     if (gap) ++gaps_;
     last_sequence_ = report->sequence;

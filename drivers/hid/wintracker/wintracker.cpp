@@ -4,13 +4,13 @@
 
 namespace relia::drivers::wintracker {
 
-model::Result<Record> parse_report(std::span<const std::uint8_t> bytes)
+Result<Record> parse_report(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() != kReportSize)
-        return model::Error{"WintrackerIII report of " + std::to_string(bytes.size()) + " bytes, expected " +
+        return Error{"WintrackerIII report of " + std::to_string(bytes.size()) + " bytes, expected " +
                             std::to_string(kReportSize)};
     if (bytes[1] < '0' || bytes[1] >= '0' + kSensorCount)
-        return model::Error{"WintrackerIII report: byte 1 (sensor) is " + std::to_string(bytes[1]) +
+        return Error{"WintrackerIII report: byte 1 (sensor) is " + std::to_string(bytes[1]) +
                             ", expected '0' to '2'"};
     Record record;
     record.type = bytes[0];
@@ -20,7 +20,7 @@ model::Result<Record> parse_report(std::span<const std::uint8_t> bytes)
     record.angles_deg = Eigen::Vector3f(read_i16(p + 6), read_i16(p + 8), read_i16(p + 10)) * 0.1f;
     const Eigen::Quaternionf q(read_i16(p + 12) / 10000.0f, read_i16(p + 14) / 10000.0f, read_i16(p + 16) / 10000.0f,
                                read_i16(p + 18) / 10000.0f);
-    record.plausible = plausible_unit(q);
+    record.plausible = is_unit_quaternion(q);
     record.pose = from_polhemus_axes(position * 1e-4f, record.plausible ? q : Eigen::Quaternionf::Identity());
     return record;
 }
@@ -38,17 +38,17 @@ WintrackerProtocol::WintrackerProtocol(int highest_sensor)
 {
 }
 
-model::Status WintrackerProtocol::start(Link& link)
+Status WintrackerProtocol::start(Link& link)
 {
     std::array<bool, kSensorCount> enabled{};
     for (int s = 0; s <= highest_; ++s) enabled[s] = true;
-    if (model::Status s = link.write(enable_command(enabled)); !s) return s;
+    if (Status s = link.write(enable_command(enabled)); !s) return s;
     return link.write(hemisphere_command());
 }
 
 void WintrackerProtocol::feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns)
 {
-    const model::Result<Record> record = parse_report(message);
+    const Result<Record> record = parse_report(message);
     if (!record) {
         ++malformed_;
         return;

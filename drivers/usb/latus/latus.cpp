@@ -20,32 +20,32 @@ float read_f32(const std::uint8_t* bytes)
 
 bool known_status(std::uint8_t status) { return status == ' ' || (status >= 'A' && status <= 'Z'); }
 
-model::Status send(Link& link, std::string_view command)
+Status send(Link& link, std::string_view command)
 {
     return link.write(std::span(reinterpret_cast<const std::uint8_t*>(command.data()), command.size()));
 }
 
 }  // namespace
 
-model::Result<Record> parse_record(std::span<const std::uint8_t> bytes)
+Result<Record> parse_record(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() < kRecordSize)
-        return model::Error{"Latus record of " + std::to_string(bytes.size()) + " bytes, expected " +
+        return Error{"Latus record of " + std::to_string(bytes.size()) + " bytes, expected " +
                             std::to_string(kRecordSize)};
-    if (bytes[0] != 'L' || bytes[1] != 'U') return model::Error{"Latus record: does not start with \"LU\""};
+    if (bytes[0] != 'L' || bytes[1] != 'U') return Error{"Latus record: does not start with \"LU\""};
     if (bytes[2] < 1 || bytes[2] > kMaxStation)
-        return model::Error{"Latus record: byte 2 (station) is " + std::to_string(bytes[2]) + ", expected 1 to " +
+        return Error{"Latus record: byte 2 (station) is " + std::to_string(bytes[2]) + ", expected 1 to " +
                             std::to_string(kMaxStation)};
     if (!known_status(bytes[4]))
-        return model::Error{"Latus record: byte 4 (status) is " + std::to_string(bytes[4]) + ", expected ' ' or 'A'-'Z'"};
-    if (bytes[44] != ' ') return model::Error{"Latus record: byte 44 is " + std::to_string(bytes[44]) + ", expected ' '"};
+        return Error{"Latus record: byte 4 (status) is " + std::to_string(bytes[4]) + ", expected ' ' or 'A'-'Z'"};
+    if (bytes[44] != ' ') return Error{"Latus record: byte 44 is " + std::to_string(bytes[44]) + ", expected ' '"};
     Record record;
     record.station = bytes[2];
     record.status = static_cast<char>(bytes[4]);
     const std::uint8_t* p = bytes.data() + 8;
     const Eigen::Vector3f position(read_f32(p), read_f32(p + 4), read_f32(p + 8));
     const Eigen::Quaternionf q(read_f32(p + 12), read_f32(p + 16), read_f32(p + 20), read_f32(p + 24));
-    record.plausible = position.allFinite() && plausible_unit(q);
+    record.plausible = position.allFinite() && is_unit_quaternion(q);
     record.pose = from_polhemus_axes(position * kMetresPerInch, record.plausible ? q : Eigen::Quaternionf::Identity());
     record.timestamp_ms = read_u32(bytes.data() + 36);
     record.frame_count = read_u32(bytes.data() + 40);
@@ -101,7 +101,7 @@ bool RecordStream::next(Record& record)
         skipped_ += start;
         drop(start);
         if (size_ < kRecordSize) return false;
-        const model::Result<Record> parsed = parse_record(std::span(buffer_.data(), kRecordSize));
+        const Result<Record> parsed = parse_record(std::span(buffer_.data(), kRecordSize));
         if (parsed) {
             record = *parsed;
             drop(kRecordSize);
@@ -114,12 +114,12 @@ bool RecordStream::next(Record& record)
 
 LatusProtocol::LatusProtocol(int highest_station) : cycle_(std::min(highest_station, kMaxStation)) { reset(); }
 
-model::Status LatusProtocol::start(Link& link)
+Status LatusProtocol::start(Link& link)
 {
     // Binary output; position, quaternion, timestamp, frame count; continuous.
     for (std::string_view command : {"F1\r", "O*,2,7,8,9,0\r", "C\r"})
-        if (model::Status s = send(link, command); !s) return s;
-    return model::Ok{};
+        if (Status s = send(link, command); !s) return s;
+    return Ok{};
 }
 
 void LatusProtocol::stop(Link& link) { (void)send(link, "P\r"); }

@@ -3,8 +3,9 @@
 #pragma once
 
 #include "relia/drivers/devices.hpp"
-#include "relia/model/result.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
+#include "relia/model/tracker_input.hpp"
 
 #include <array>
 #include <cstdint>
@@ -49,33 +50,35 @@ struct SourceConfig {
 // (a controller's origin is not the wrist): joint = device * offset.
 struct RoleBinding {
     int source = -1;  // index into DaemonConfig::sources
-    model::TrackerRole sensor = model::TrackerRole::Head;  // a replay's tracker
+    TrackerRole sensor = TrackerRole::Head;  // a replay's tracker
     int device_sensor = -1;                                // a device's sensor number
-    model::RigidPose offset;
+    RigidPose offset;
 };
 
 struct DaemonConfig {
     std::string origin;  // the file it came from, for messages; "built-in defaults" otherwise
     LogLevel log_level = LogLevel::Info;
     double frame_rate = 60.0;
-    float height = model::Skeleton::kMeanShapeHeight;  // metres
+    float height = Skeleton::kMeanShapeHeight;  // metres
     std::filesystem::path model;                       // empty: the shipped default
     float max_tracker_distance = 10.0f;  // metres from the origin; farther is a bad sample
     OutputConfig output;
     RealtimeConfig realtime;
     std::vector<SourceConfig> sources;
-    std::array<std::optional<RoleBinding>, model::kTrackerRoleCount> roles;
+    std::array<std::optional<RoleBinding>, kTrackerRoleCount> roles;
 
     // Bit r set when role r is fed by some source.
     std::uint32_t configured_mask() const;
+    // The model's input stage for these roles, offsets, height and range.
+    model::InputCalibration input_calibration() const;
 };
 
 // The configuration used when the default file does not exist: the bundled
 // recording replayed in a loop, feeding head and both hands.
 DaemonConfig default_config();
 
-model::Result<DaemonConfig> parse_config(std::string_view text, const std::string& file_name);
-model::Result<DaemonConfig> load_config(const std::filesystem::path& file);
+Result<DaemonConfig> parse_config(std::string_view text, const std::string& file_name);
+Result<DaemonConfig> load_config(const std::filesystem::path& file);
 
 // Where reliad looks without --config.
 std::filesystem::path default_config_path();

@@ -4,7 +4,7 @@
 
 #include "relia/daemon/config.hpp"
 #include "relia/drivers/tracker_source.hpp"
-#include "relia/model/result.hpp"
+#include "relia/core/result.hpp"
 #include "relia/relia_client.h"
 
 #include <cstdint>
@@ -18,7 +18,7 @@ public:
     // holding a lock on it for as long as the publisher lives (readers see a
     // dead daemon by the lock). A segment left by a crashed daemon is
     // replaced; one that a live daemon holds is an error.
-    static model::Result<Publisher> create(const OutputConfig& output, double frame_rate,
+    static Result<Publisher> create(const OutputConfig& output, double frame_rate,
                                            std::uint32_t configured_mask);
 
     Publisher(Publisher&& other) noexcept;

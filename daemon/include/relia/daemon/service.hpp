@@ -20,7 +20,7 @@ class Service {
 public:
     // Loads the model, opens the sources, creates the output and starts
     // ticking. Errors name the file or key at fault.
-    static model::Result<std::unique_ptr<Service>> start(const DaemonConfig& config);
+    static Result<std::unique_ptr<Service>> start(const DaemonConfig& config);
     Service(const DaemonConfig& config, Publisher publisher);  // idle until start() launches it
     ~Service();  // stops the loop and the sources, removes the output
     Service(const Service&) = delete;
@@ -29,7 +29,7 @@ public:
     // Builds everything the new configuration needs first, and only then
     // swaps it in: on error the old configuration keeps running. The output
     // (its name, epoch and frame numbers) stays; output changes need a restart.
-    model::Status reload(const DaemonConfig& config);
+    Status reload(const DaemonConfig& config);
 
     const LoopStats& stats() const { return stats_; }
     const Publisher& publisher() const { return publisher_; }
@@ -40,7 +40,7 @@ public:
 private:
     struct Pipeline;
 
-    model::Result<std::unique_ptr<Pipeline>> prepare(const DaemonConfig& config);
+    Result<std::unique_ptr<Pipeline>> prepare(const DaemonConfig& config);
     void launch(Pipeline& pipeline, const RealtimeConfig& realtime);
     void halt();
 

@@ -18,7 +18,7 @@ namespace relia::daemon {
 
 // Sensor `sensor` of the source feeds tracker role `role`.
 struct Route {
-    model::TrackerRole sensor;
+    TrackerRole sensor;
     int role;
 };
 
@@ -60,8 +60,8 @@ private:
 // recording's trackers by role (`with_pelvis` when some role reads its
 // pelvis); a device's frames hold, for each role r, sensor
 // `device_sensor_of_role[r]` (-1 for none).
-model::Result<std::unique_ptr<drivers::TrackerSource>> make_source(
-    const SourceConfig& config, const std::array<int, model::kTrackerRoleCount>& device_sensor_of_role,
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(
+    const SourceConfig& config, const std::array<int, kTrackerRoleCount>& device_sensor_of_role,
     bool with_pelvis);
 
 }  // namespace relia::daemon

@@ -7,6 +7,7 @@
 #include "relia/daemon/latest_value.hpp"
 #include "relia/daemon/publisher.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/tracker_input.hpp"
 
 #include <array>
 #include <atomic>
@@ -16,25 +17,21 @@ namespace relia::daemon {
 
 // What a driver thread hands to the loop for one tracker role.
 struct TrackerReading {
-    model::RigidPose pose;     // device pose, world frame
+    RigidPose pose;     // device pose, world frame
     std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when measured
     bool valid = false;        // the driver's own verdict
 };
 
-using TrackerInputs = std::array<LatestValue<TrackerReading>, model::kTrackerRoleCount>;
+using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>;
 
 // Counters the loop updates and the supervisor reads.
 struct LoopStats {
     std::atomic<std::uint64_t> ticks{0};
     std::atomic<std::uint64_t> overruns{0};
     std::atomic<std::uint64_t> held_frames{0};  // the model's output was not finite
-    std::array<std::atomic<std::uint64_t>, model::kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
+    std::array<std::atomic<std::uint64_t>, kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
     std::atomic<std::uint32_t> last_mask{0};
 };
-
-// A tracker sample the model may use: finite, within `max_distance` of the
-// origin, with a unit quaternion (normalised here when nearly unit).
-bool plausible(model::RigidPose& pose, float max_distance);
 
 class TickLoop {
 public:
@@ -50,22 +47,29 @@ public:
     void run(std::int64_t first_tick_ns, const std::atomic<bool>& stop);
 
     std::int64_t period_ns() const { return period_ns_; }
+    // The animator's input of the last tick (what the model saw).
+    const model::TrackerInput& last_input() const { return input_; }
 
 private:
-    bool take_input(int role, std::int64_t& oldest_sample_ns);
+    // The newest sample of every role; a role with nothing new is invalid.
+    void take_samples();
+    // The published tracker poses; `oldest_sample_ns` of the roles the model used.
+    void fill_trackers(std::int64_t& oldest_sample_ns);
     void fill_body(const model::BodyPose& body);
 
     model::Animator animator_;
     Publisher& publisher_;
     TrackerInputs& inputs_;
-    std::array<model::RigidPose, model::kTrackerRoleCount> offsets_{};
+    model::InputStage stage_;
     std::uint32_t configured_mask_;
-    float max_distance_;
     float scale_;  // user height / the model's mean-shape height
     double period_;
     std::int64_t period_ns_;
 
+    std::array<TrackerSample, kTrackerRoleCount> samples_{};
+    std::array<std::int64_t, kTrackerRoleCount> sample_times_ns_{};
     model::TrackerInput input_;
+    model::PlacedTrackers placed_;
     relia_frame frame_{};
     bool have_body_ = false;  // frame_ holds a good body to fall back on
     LoopStats& stats_;

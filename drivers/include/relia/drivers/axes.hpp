@@ -2,16 +2,15 @@
 // +y up, +z the direction the body faces, metres).
 #pragma once
 
-#include "relia/model/skeleton.hpp"
+#include "relia/core/skeleton.hpp"
 
-#include <cmath>
 #include <cstdint>
 
 namespace relia::drivers {
 
 // Magnetic trackers of the Polhemus family (Liberty Latus, WintrackerIII):
 // x forward, y right, z down. Project: x = -y, y = -z, z = x.
-model::RigidPose from_polhemus_axes(const Eigen::Vector3f& position, const Eigen::Quaternionf& orientation);
+RigidPose from_polhemus_axes(const Eigen::Vector3f& position, const Eigen::Quaternionf& orientation);
 
 // Little-endian fields of a device message.
 inline std::int16_t read_i16(const std::uint8_t* bytes)
@@ -22,14 +21,6 @@ inline std::uint32_t read_u32(const std::uint8_t* bytes)
 {
     return static_cast<std::uint32_t>(bytes[0]) | (static_cast<std::uint32_t>(bytes[1]) << 8) |
            (static_cast<std::uint32_t>(bytes[2]) << 16) | (static_cast<std::uint32_t>(bytes[3]) << 24);
-}
-
-// True when a quaternion read from a device is close enough to unit length to
-// be a measurement rather than garbage (fixed-point rounding stays well inside).
-inline bool plausible_unit(const Eigen::Quaternionf& q)
-{
-    const float n = q.squaredNorm();
-    return std::isfinite(n) && n > 0.81f && n < 1.21f;
 }
 
 }  // namespace relia::drivers

@@ -11,7 +11,7 @@
 #pragma once
 
 #include "relia/drivers/link.hpp"
-#include "relia/model/result.hpp"
+#include "relia/core/result.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -35,17 +35,17 @@ struct DeviceRecording {
     std::vector<RecordedMessage> messages;
 };
 
-model::Result<DeviceRecording> parse_device_recording(std::string_view text, const std::string& name);
-model::Result<DeviceRecording> read_device_recording(const std::filesystem::path& file);
+Result<DeviceRecording> parse_device_recording(std::string_view text, const std::string& name);
+Result<DeviceRecording> read_device_recording(const std::filesystem::path& file);
 
 class DeviceRecordingWriter {
 public:
     // `can_interface` non-empty: messages are CAN frames, written as candump lines.
-    static model::Result<DeviceRecordingWriter> create(const std::filesystem::path& file, const std::string& device,
+    static Result<DeviceRecordingWriter> create(const std::filesystem::path& file, const std::string& device,
                                                        const std::string& can_interface = "");
     // `timestamp_ns` is CLOCK_MONOTONIC, as drivers stamp messages.
     void add(std::span<const std::uint8_t> message, std::int64_t timestamp_ns);
-    model::Status close();
+    Status close();
     std::size_t count() const { return count_; }
 
 private:
@@ -68,9 +68,9 @@ public:
     RecordedLink(DeviceRecording recording, std::string name, Pacing pacing);
 
     ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
-    model::Status write(std::span<const std::uint8_t>) override { return model::Ok{}; }
-    model::Status set_feature(std::span<const std::uint8_t>) override { return model::Ok{}; }
-    model::Result<std::size_t> get_feature(std::span<std::uint8_t> report) override { return report.size(); }
+    Status write(std::span<const std::uint8_t>) override { return Ok{}; }
+    Status set_feature(std::span<const std::uint8_t>) override { return Ok{}; }
+    Result<std::size_t> get_feature(std::span<std::uint8_t> report) override { return report.size(); }
     std::string describe() const override { return name_; }
 
 private:

@@ -48,7 +48,7 @@ struct DeviceOptions {
 };
 
 std::unique_ptr<Protocol> make_protocol(const DeviceOptions& options);
-model::Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const DeviceOptions& options);
+Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const DeviceOptions& options);
 // How DeviceDriver reaches the real device (not a recording).
 Connector device_connector(const DeviceOptions& options);
 

@@ -5,7 +5,7 @@
 #pragma once
 
 #include "relia/drivers/tracker_source.hpp"
-#include "relia/model/result.hpp"
+#include "relia/core/result.hpp"
 
 #include <chrono>
 #include <cstddef>
@@ -37,10 +37,10 @@ public:
     // One message: an input report, the bytes of one bulk transfer, one CAN frame.
     virtual ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) = 0;
     // An output report (byte 0 the report number), a bulk OUT transfer, a CAN frame.
-    virtual model::Status write(std::span<const std::uint8_t> bytes) = 0;
+    virtual Status write(std::span<const std::uint8_t> bytes) = 0;
     // HID feature reports, byte 0 the report number. Other links have none.
-    virtual model::Status set_feature(std::span<const std::uint8_t> report);
-    virtual model::Result<std::size_t> get_feature(std::span<std::uint8_t> report);
+    virtual Status set_feature(std::span<const std::uint8_t> report);
+    virtual Result<std::size_t> get_feature(std::span<std::uint8_t> report);
     // Where it is connected, for people: "/dev/hidraw3", "usb 1-4", "can0".
     virtual std::string describe() const = 0;
 };

@@ -12,7 +12,7 @@ namespace relia::drivers {
 
 struct Placement {
     // The device's origin and axes in the room: world = base * device.
-    model::RigidPose base;
+    RigidPose base;
     // The device sensor that feeds each tracker role; -1 for none.
     std::array<int, kTrackerRoleCount> sensor_of_role{-1, -1, -1, -1};
     // Metres from the device's origin; farther is an impossible reading.

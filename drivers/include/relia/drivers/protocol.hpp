@@ -6,7 +6,7 @@
 #pragma once
 
 #include "relia/drivers/link.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/skeleton.hpp"
 
 #include <array>
 #include <chrono>
@@ -20,7 +20,7 @@ namespace relia::drivers {
 inline constexpr int kMaxSensors = 16;
 
 struct SensorReading {
-    model::RigidPose pose;  // in the device's frame, metres
+    RigidPose pose;  // in the device's frame, metres
     bool present = false;   // the device reported this sensor in this frame
     bool valid = false;     // and the report is trustworthy (no gap, no weak signal...)
 };
@@ -44,7 +44,7 @@ public:
     // The buffer size for one Link::read.
     virtual std::size_t read_size() const = 0;
     // Puts a freshly opened device into streaming mode.
-    virtual model::Status start(Link& link) = 0;
+    virtual Status start(Link& link) = 0;
     // Leaves the device as it was found (e.g. the Hydra back in gamepad mode).
     virtual void stop(Link&) {}
     // A new connection: forget sequence counters and partial frames.

@@ -1,48 +1,16 @@
 // The interface every tracker source implements: hardware drivers and the
-// replay driver alike. A source yields frames of up to four tracker poses, each
-// with validity flags, stamped with CLOCK_MONOTONIC time.
+// replay driver alike. A source yields tracker frames (core/tracker_frame.hpp).
 #pragma once
 
-#include "relia/model/features.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/clock.hpp"
+#include "relia/core/tracker_frame.hpp"
 
-#include <array>
 #include <chrono>
 #include <cstdint>
 #include <string>
 #include <string_view>
 
 namespace relia::drivers {
-
-using model::TrackerRole;
-using model::kTrackerRoleCount;
-
-// Bits of TrackerSample::flags. Valid means a measured value this tick; a
-// sample without it must not be used by anyone downstream, whatever its pose.
-// The remaining bits are reserved for later flags (predicted, weak signal...).
-enum TrackerFlag : std::uint32_t {
-    kTrackerValid = 1u << 0,
-};
-
-struct TrackerSample {
-    model::RigidPose pose;
-    std::uint32_t flags = 0;
-
-    bool valid() const { return (flags & kTrackerValid) != 0; }
-};
-
-struct TrackerFrame {
-    std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when the poses were measured
-    std::uint64_t sequence = 0;     // frame counter of the source
-    std::array<TrackerSample, kTrackerRoleCount> trackers{};
-
-    TrackerSample& operator[](TrackerRole role) { return trackers[static_cast<int>(role)]; }
-    const TrackerSample& operator[](TrackerRole role) const { return trackers[static_cast<int>(role)]; }
-    // Bit r set when the tracker of role r is valid.
-    std::uint8_t validity_mask() const;
-    // The animator's input: the poses and the validity mask.
-    model::TrackerInput model_input() const;
-};
 
 enum class DeviceState : std::uint8_t {
     Connected,  // delivering samples
@@ -75,8 +43,5 @@ public:
     virtual DeviceStatus status() const = 0;
     virtual std::string_view name() const = 0;
 };
-
-// CLOCK_MONOTONIC now, in nanoseconds.
-std::int64_t monotonic_now_ns();
 
 }  // namespace relia::drivers

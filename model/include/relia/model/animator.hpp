@@ -6,8 +6,8 @@
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
 #include "relia/model/network_config.hpp"
-#include "relia/model/result.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
 #include "relia/model/weights.hpp"
 
 #include <Eigen/Core>

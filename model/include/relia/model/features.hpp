@@ -13,22 +13,14 @@
 // the paper zeroes lost trackers, and its validity input is 0.
 #pragma once
 
+#include "relia/core/skeleton.hpp"
 #include "relia/model/network_config.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/model/tracker_input.hpp"
 
 #include <array>
 #include <cstdint>
 
 namespace relia::model {
-
-// What the animator consumes each tick: up to four tracker poses (world
-// frame) with bit r of valid_mask set when the tracker of role r measured.
-struct TrackerInput {
-    std::array<RigidPose, kTrackerRoleCount> poses{};
-    std::uint8_t valid_mask = 0;
-
-    bool valid(int role) const { return (valid_mask >> role) & 1u; }
-};
 
 // A rotation about +y by `yaw` and a translation on the floor.
 struct CanonicalFrame {
@@ -49,8 +41,8 @@ public:
 
     // Writes feature_count(trackers) values to `features` and the canonical
     // frame they are expressed in to `frame`; returns the trackers actually
-    // used: a pose marked valid but holding NaN/Inf or a zero quaternion
-    // counts as lost. Allocates nothing.
+    // used: a pose marked valid but holding NaN/Inf or a quaternion the
+    // plausibility rule refuses counts as lost. Allocates nothing.
     std::uint8_t push(const TrackerInput& input, float* features, CanonicalFrame& frame);
     void reset();
 

@@ -1,15 +1,14 @@
 // Anything that turns one tracker frame into one body pose: the animator,
-// the baselines and the trivial references all run through the same
+// the baselines and the reference models (eval/) all run through the same
 // evaluation as this.
 #pragma once
 
 #include "relia/model/features.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/skeleton.hpp"
 
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <span>
 #include <vector>
 #include <string>
@@ -48,32 +47,5 @@ using Decoded = Eigen::Matrix<float, kJointCount, 9, Eigen::RowMajor>;
 void decode_body(const Decoded& decoded, const CanonicalFrame& frame, const Skeleton& skeleton,
                  std::array<Eigen::Matrix3f, kJointCount>& rotations,
                  std::array<Eigen::Vector3f, kJointCount>& decoded_positions, GlobalPose& scratch, BodyPose& pose);
-
-// "Hold the last pose": `inner` while every one of the `trackers` is valid;
-// the last such pose, frozen, whenever any is lost (what a daemon without a
-// robust model would do).
-class HoldLastPose final : public FrameModel {
-public:
-    HoldLastPose(std::unique_ptr<FrameModel> inner, int trackers);
-    const BodyPose& step(const TrackerInput& input) override;
-    void reset() override;
-
-private:
-    std::unique_ptr<FrameModel> inner_;
-    std::uint8_t all_valid_;
-    BodyPose pose_;
-};
-
-// "Rest pose following the head": the mean-shape rest pose hung from the
-// head tracker and turned to its heading; it stays where the head was last seen.
-class RestPoseFollowingHead final : public FrameModel {
-public:
-    RestPoseFollowingHead() : rest_(BodyPose::rest()) { reset(); }
-    const BodyPose& step(const TrackerInput& input) override;
-    void reset() override;
-
-private:
-    BodyPose rest_, pose_;
-};
 
 }  // namespace relia::model

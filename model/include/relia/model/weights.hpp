@@ -16,7 +16,7 @@
 #pragma once
 
 #include "relia/model/network_config.hpp"
-#include "relia/model/result.hpp"
+#include "relia/core/result.hpp"
 
 #include <cstddef>
 #include <filesystem>

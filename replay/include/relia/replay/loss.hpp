@@ -4,8 +4,8 @@
 // all draw the same masks from the same seed.
 #pragma once
 
-#include "relia/model/result.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
 
 #include <cstdint>
 #include <random>
@@ -39,7 +39,7 @@ struct HandGapPolicy {
 };
 
 // "none", "instantaneous:P" (alias "inst:P"), "prolonged:M" (or "prolonged:M/PERIOD"), "hand-gaps".
-model::Result<LossSpec> parse_loss_spec(std::string_view text);
+Result<LossSpec> parse_loss_spec(std::string_view text);
 std::string describe(const LossSpec& spec);
 
 class LossInjector {

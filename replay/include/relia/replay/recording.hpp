@@ -19,8 +19,8 @@
 // (room for later minor additions) and rejects a newer format version.
 #pragma once
 
-#include "relia/model/result.hpp"
-#include "relia/model/skeleton.hpp"
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -32,9 +32,6 @@
 
 namespace relia::replay {
 
-using model::Error;
-using model::Result;
-using model::Status;
 
 inline constexpr std::uint32_t kRecordingVersion = 1;
 inline constexpr char kRecordingMagic[8] = {'R', 'E', 'L', 'I', 'A', 'R', 'E', 'C'};
@@ -44,7 +41,7 @@ struct Recording {
     double frame_rate = kModelFrameRate;
     std::string provenance;
     std::string licence;
-    std::vector<model::LocalPose> frames;
+    std::vector<LocalPose> frames;
 
     double duration_s() const { return frames.empty() ? 0.0 : (frames.size() - 1) / frame_rate; }
 };

@@ -28,7 +28,7 @@ public:
     // change that). Tracker poses are computed here, once, so poll() only copies.
     ReplaySource(Recording recording, const ReplayOptions& options);
 
-    drivers::PollResult poll(drivers::TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
+    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
     drivers::DeviceStatus status() const override;
     std::string_view name() const override { return "replay"; }
 
@@ -41,7 +41,7 @@ private:
     Recording recording_;
     ReplayOptions options_;
     LossInjector loss_;
-    std::vector<std::array<model::RigidPose, model::kTrackerRoleCount>> tracker_poses_;
+    std::vector<std::array<RigidPose, kTrackerRoleCount>> tracker_poses_;
     std::int64_t period_ns_;
     std::int64_t start_ns_ = 0;
     std::uint64_t next_ = 0;

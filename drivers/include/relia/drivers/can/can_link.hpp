@@ -4,7 +4,7 @@
 #pragma once
 
 #include "relia/drivers/link.hpp"
-#include "relia/drivers/unique_fd.hpp"
+#include "relia/core/unique_fd.hpp"
 
 #include <string>
 
@@ -15,7 +15,7 @@ public:
     CanSocketLink(UniqueFd socket, std::string name);
 
     ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
-    model::Status write(std::span<const std::uint8_t> bytes) override;
+    Status write(std::span<const std::uint8_t> bytes) override;
     std::string describe() const override { return name_; }
 
 private:

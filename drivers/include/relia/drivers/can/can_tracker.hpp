@@ -26,11 +26,11 @@ inline constexpr std::uint32_t kDefaultBaseId = 0x300;
 inline constexpr int kMaxTrackers = 16;
 inline constexpr float kMetresPerUnit = 0.0005f;
 
-enum class Status : std::uint8_t { Tracking = 0, WeakSignal = 1, NotTracking = 2 };
+enum class SampleStatus : std::uint8_t { Tracking = 0, WeakSignal = 1, NotTracking = 2 };
 
 struct Sample {
     int tracker = 0;
-    model::RigidPose pose;
+    RigidPose pose;
     std::uint8_t sequence = 0;
     std::uint8_t status = 0;
 };
@@ -48,7 +48,7 @@ struct Part {
     std::uint8_t status = 0;
 };
 
-model::Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id = kDefaultBaseId);
+Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id = kDefaultBaseId);
 
 class CanTrackerProtocol final : public Protocol {
 public:
@@ -56,7 +56,7 @@ public:
 
     std::string_view device_name() const override { return "CAN trackers"; }
     std::size_t read_size() const override { return sizeof(can_frame); }
-    model::Status start(Link&) override { return model::Ok{}; }  // trackers stream on their own
+    Status start(Link&) override { return Ok{}; }  // trackers stream on their own
     // Trackers send without being asked: silence does not call for a restart.
     std::chrono::milliseconds restart_interval() const override { return std::chrono::hours(1); }
     void reset() override;

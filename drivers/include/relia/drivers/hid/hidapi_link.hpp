@@ -31,14 +31,14 @@ using HidHandle = std::unique_ptr<hid_device_, HidClose>;
 
 class HidapiLink final : public Link {
 public:
-    static model::Result<std::unique_ptr<HidapiLink>> open(const std::string& data_path, const std::string& command_path);
+    static Result<std::unique_ptr<HidapiLink>> open(const std::string& data_path, const std::string& command_path);
     // `command` null: the data interface takes commands too.
     HidapiLink(HidHandle data, HidHandle command, std::string data_path, std::string command_path);
 
     ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
-    model::Status write(std::span<const std::uint8_t> bytes) override;
-    model::Status set_feature(std::span<const std::uint8_t> report) override;
-    model::Result<std::size_t> get_feature(std::span<std::uint8_t> report) override;
+    Status write(std::span<const std::uint8_t> bytes) override;
+    Status set_feature(std::span<const std::uint8_t> report) override;
+    Result<std::size_t> get_feature(std::span<std::uint8_t> report) override;
     std::string describe() const override { return data_path_; }
 
 private:

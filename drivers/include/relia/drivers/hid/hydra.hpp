@@ -18,7 +18,7 @@ inline constexpr std::size_t kFeatureSize = 91;  // byte 0 is the report number 
 inline constexpr int kControllerCount = 2;
 
 struct Controller {
-    model::RigidPose pose;       // project axes, metres, relative to the base; hemisphere unresolved
+    RigidPose pose;       // project axes, metres, relative to the base; hemisphere unresolved
     bool plausible = false;      // the quaternion is a unit one
     std::uint8_t buttons = 0;    // 0x01 bumper, 0x02 "3", 0x04 "1", 0x08 "2", 0x10 "4", 0x20 start, 0x40 stick
     float stick_x = 0, stick_y = 0;  // -1..1
@@ -31,7 +31,7 @@ struct Report {
 };
 
 // One input report; an error says what is wrong with it.
-model::Result<Report> parse_report(std::span<const std::uint8_t> bytes);
+Result<Report> parse_report(std::span<const std::uint8_t> bytes);
 
 // The feature report that switches the Hydra to motion mode (true) or back to
 // its boot-time gamepad mode (false).
@@ -54,7 +54,7 @@ class HydraProtocol final : public Protocol {
 public:
     std::string_view device_name() const override { return "Razer Hydra"; }
     std::size_t read_size() const override { return kReportSize; }
-    model::Status start(Link& link) override;
+    Status start(Link& link) override;
     void stop(Link& link) override;
     void reset() override;
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;

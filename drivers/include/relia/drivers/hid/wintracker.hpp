@@ -19,12 +19,12 @@ inline constexpr int kSensorCount = 3;
 struct Record {
     std::uint8_t type = 0;
     int sensor = 0;                 // 0-2
-    model::RigidPose pose;          // project axes, metres, relative to the source
+    RigidPose pose;          // project axes, metres, relative to the source
     Eigen::Vector3f angles_deg = Eigen::Vector3f::Zero();   // azimuth, elevation, roll as sent (tenths of a degree / 10)
     bool plausible = false;         // the quaternion is a unit one
 };
 
-model::Result<Record> parse_report(std::span<const std::uint8_t> bytes);
+Result<Record> parse_report(std::span<const std::uint8_t> bytes);
 
 // Output reports (report number 0 first): enable the sensors, upper hemisphere.
 std::array<std::uint8_t, 7> enable_command(const std::array<bool, kSensorCount>& enabled);
@@ -36,7 +36,7 @@ public:
 
     std::string_view device_name() const override { return "WintrackerIII"; }
     std::size_t read_size() const override { return kReportSize; }
-    model::Status start(Link& link) override;
+    Status start(Link& link) override;
     void reset() override { cycle_.reset(); }
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;
     bool next(SensorFrame& frame) override { return cycle_.next(frame); }

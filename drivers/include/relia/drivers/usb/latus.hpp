@@ -21,14 +21,14 @@ inline constexpr int kMaxStation = kMaxSensors - 1;  // stations are numbered fr
 struct Record {
     int station = 0;
     char status = ' ';              // ' ' tracking; 'A'-'F' weak signal and similar
-    model::RigidPose pose;          // project axes, metres, relative to the source
+    RigidPose pose;          // project axes, metres, relative to the source
     std::uint32_t timestamp_ms = 0;
     std::uint32_t frame_count = 0;
     bool plausible = false;         // the quaternion is a unit one
 };
 
 // One 45-byte record starting at "LU".
-model::Result<Record> parse_record(std::span<const std::uint8_t> bytes);
+Result<Record> parse_record(std::span<const std::uint8_t> bytes);
 
 // A record as the device sends it: for tests and for simulators.
 std::array<std::uint8_t, kRecordSize> encode_record(const Record& record, const Eigen::Vector3f& position_inches,
@@ -58,7 +58,7 @@ public:
 
     std::string_view device_name() const override { return "Polhemus Liberty Latus"; }
     std::size_t read_size() const override { return 512; }
-    model::Status start(Link& link) override;
+    Status start(Link& link) override;
     void stop(Link& link) override;
     void reset() override;
     void feed(std::span<const std::uint8_t> message, std::int64_t timestamp_ns) override;

@@ -45,7 +45,7 @@ public:
     ~LibusbLink() override;
 
     ReadResult read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout) override;
-    model::Status write(std::span<const std::uint8_t> bytes) override;
+    Status write(std::span<const std::uint8_t> bytes) override;
     std::string describe() const override { return "usb " + port_; }
 
 private:

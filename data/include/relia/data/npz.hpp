@@ -1,0 +1,30 @@
+// NumPy .npy arrays and .npz archives (a zip of .npy members, stored or
+// deflated), read with libzip. Little-endian float32/float64 (and integer)
+// arrays in C order; values are widened to double.
+#pragma once
+
+#include "relia/core/result.hpp"
+
+#include <cstddef>
+#include <filesystem>
+#include <map>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace relia::data {
+
+struct NpyArray {
+    std::vector<std::size_t> shape;  // empty for a 0-d array (a scalar)
+    std::vector<double> values;      // C order
+};
+
+// `name` (e.g. "file.npz:poses.npy") appears in error messages.
+Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view name);
+
+// Every .npy member of the archive, keyed by its name without ".npy".
+// Members whose dtype is not numeric (strings, objects) are skipped.
+Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& path);
+
+}  // namespace relia::data

@@ -1,0 +1,85 @@
+// The benchmark of the ReliaAvatar paper (section 4.3) on our recordings:
+// every model streams frame by frame through the replay driver with loss
+// injection, exactly as the daemon feeds it, and is scored on the same metrics.
+#pragma once
+
+#include "relia/eval/metrics.hpp"
+#include "relia/model/frame_model.hpp"
+#include "relia/model/tracker_input.hpp"
+#include "relia/replay/loss.hpp"
+#include "relia/replay/recording.hpp"
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace relia::eval {
+
+using replay::kModelFrameRate;
+using replay::LossSpec;
+using replay::Recording;
+
+struct Scenario {
+    std::string name;   // e.g. "instantaneous p=0.5"
+    std::string group;  // "standard", "instantaneous", "prolonged", "hand gaps"
+    double parameter = 0;  // p or M; 0 for standard
+    LossSpec loss;
+    std::vector<std::uint64_t> seeds;  // results are averaged over these
+};
+
+// standard; instantaneous p = 0.1, 0.5, 0.9 with 5 seeds each; prolonged
+// M = 20, 40, 60 of every 80; hand gaps.
+std::vector<Scenario> paper_scenarios();
+
+// MPJPE at the k-th frame after every tracker vanished, k = 1..kAfterLossFrames.
+inline constexpr int kAfterLossFrames = 60;
+inline constexpr std::array<int, 7> kAfterLossReported = {1, 3, 7, 10, 20, 30, 40};
+
+struct ScenarioResult {
+    ErrorTotals totals{kModelFrameRate};
+    std::array<double, kAfterLossFrames> after_loss_sum{};
+    std::array<long, kAfterLossFrames> after_loss_count{};
+    // Around each moment a tracker comes back after 10 or more lost frames:
+    // the largest joint jerk in the frames from 2 before to 10 after (m/s^3).
+    double recovery_peak_jerk_sum = 0, truth_recovery_peak_jerk_sum = 0;
+    long recoveries = 0;
+
+    double after_loss_cm(int k) const;  // NaN when no loss lasted k frames
+    double recovery_peak_jerk() const { return recoveries ? recovery_peak_jerk_sum / recoveries : 0.0; }
+    double truth_recovery_peak_jerk() const { return recoveries ? truth_recovery_peak_jerk_sum / recoveries : 0.0; }
+    void merge(const ScenarioResult& other);
+};
+
+using ModelFactory = std::function<std::unique_ptr<model::FrameModel>()>;
+
+struct EvaluatedModel {
+    std::string name;
+    ModelFactory make;
+};
+
+// A recording with its ground truth computed once.
+struct TestRecording {
+    std::string name;
+    Recording recording;                   // at kModelFrameRate
+    std::vector<GlobalPose> truth;  // per frame
+};
+std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names);
+
+// One model over every recording under one scenario and seed, on `threads`
+// threads (each with its own model from the factory).
+ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
+                        std::uint64_t seed, int threads);
+
+// What the replay driver delivers for `recording` under `loss`, through the
+// model's input stage (the same one reliad's loop runs), and the recording
+// frame each input shows.
+std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
+                                               const model::InputStage& stage, std::vector<std::size_t>& shown);
+
+// The poses a model gives for one recording under one loss (for drawings).
+std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRecording& recording,
+                                          const LossSpec& loss, std::uint64_t seed);
+
+}  // namespace relia::eval

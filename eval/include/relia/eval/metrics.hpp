@@ -1,0 +1,75 @@
+// The standard pose-error metrics, one definition for the trainer's
+// validation, the tests and the evaluation.
+//
+// MPJPE: mean per-joint position error, cm. MPJRE: mean per-joint rotation
+// error of the local rotations, degrees, geodesic (the angle of R_pred^-1
+// R_true, not the axis-angle component difference of older code). MPJVE: mean
+// per-joint velocity error, cm/s, by finite differences times the frame rate.
+// Jitter: mean per-joint jerk magnitude (third finite difference times the
+// frame rate cubed), in 100 m/s^3 as AvatarPoser reports it. Hand, upper- and
+// lower-body errors: MPJPE over those joints.
+#pragma once
+
+#include "relia/core/skeleton.hpp"
+
+#include <array>
+#include <span>
+
+namespace relia::eval {
+
+using JointPositions = std::array<Eigen::Vector3f, kJointCount>;
+using JointRotations = std::array<Eigen::Quaternionf, kJointCount>;
+
+double mpjpe_cm(const JointPositions& predicted, const JointPositions& truth);
+double mpjre_deg(const JointRotations& predicted, const JointRotations& truth);
+double mpjve_cm_s(const JointPositions& predicted, const JointPositions& predicted_before,
+                  const JointPositions& truth, const JointPositions& truth_before, double frame_rate);
+
+inline constexpr std::array<int, 2> kHandJoints = {20, 21};
+// The pelvis counts as lower body.
+inline constexpr std::array<int, 9> kLowerBodyJoints = {0, 1, 2, 4, 5, 7, 8, 10, 11};
+inline constexpr std::array<int, 13> kUpperBodyJoints = {3, 6, 9, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21};
+double position_error_cm(const JointPositions& predicted, const JointPositions& truth, std::span<const int> joints);
+
+// Jerk from four consecutive frames, `frames[3]` the newest, in m/s^3: the
+// mean over joints, and the largest.
+struct Jerk {
+    double mean = 0, peak = 0;
+};
+Jerk jerk(const std::array<const JointPositions*, 4>& frames, double frame_rate);
+
+// Running means over a stream of frames; MPJVE counts from the second frame.
+class ErrorTotals {
+public:
+    explicit ErrorTotals(double frame_rate) : frame_rate_(frame_rate) {}
+    void add(const JointPositions& predicted, const JointRotations& predicted_local, const JointPositions& truth,
+             const JointRotations& truth_local);
+    void restart_sequence() { history_ = 0; }  // next frame starts a new recording
+
+    double mpjpe_cm() const { return frames_ ? position_sum_ / frames_ : 0.0; }
+    double mpjre_deg() const { return frames_ ? rotation_sum_ / frames_ : 0.0; }
+    double mpjve_cm_s() const { return velocity_frames_ ? velocity_sum_ / velocity_frames_ : 0.0; }
+    double jitter() const { return jerk_frames_ ? jerk_sum_ / jerk_frames_ / 100.0 : 0.0; }  // 100 m/s^3
+    double truth_jitter() const { return jerk_frames_ ? truth_jerk_sum_ / jerk_frames_ / 100.0 : 0.0; }
+    double hand_cm() const { return frames_ ? hand_sum_ / frames_ : 0.0; }
+    double upper_body_cm() const { return frames_ ? upper_sum_ / frames_ : 0.0; }
+    double lower_body_cm() const { return frames_ ? lower_sum_ / frames_ : 0.0; }
+    long frames() const { return frames_; }
+    // The peak joint jerk of the last frame added (m/s^3; 0 until four frames), and the truth's.
+    double last_peak_jerk() const { return last_peak_jerk_; }
+    double last_truth_peak_jerk() const { return last_truth_peak_jerk_; }
+
+    // Sums of another stream (e.g. another thread's recordings) added in.
+    void merge(const ErrorTotals& other);
+
+private:
+    double frame_rate_;
+    double position_sum_ = 0.0, rotation_sum_ = 0.0, velocity_sum_ = 0.0, jerk_sum_ = 0.0, truth_jerk_sum_ = 0.0;
+    double hand_sum_ = 0.0, upper_sum_ = 0.0, lower_sum_ = 0.0;
+    double last_peak_jerk_ = 0.0, last_truth_peak_jerk_ = 0.0;
+    long frames_ = 0, velocity_frames_ = 0, jerk_frames_ = 0;
+    int history_ = 0;  // frames of this sequence so far, up to 3
+    std::array<JointPositions, 3> previous_predicted_{}, previous_truth_{};  // newest first
+};
+
+}  // namespace relia::eval

@@ -1,0 +1,49 @@
+// The evaluation's results for people: a text table for the terminal, and a
+// report folder (report.md with SVG figures drawn here, no plotting program).
+#pragma once
+
+#include "relia/core/result.hpp"
+#include "relia/eval/evaluation.hpp"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace relia::eval {
+
+struct EvaluationTable {
+    std::vector<Scenario> scenarios;
+    std::vector<std::string> models;
+    std::vector<std::vector<ScenarioResult>> results;  // [model][scenario], seeds merged
+    std::size_t recordings = 0;
+    long frames = 0;  // per scenario and seed
+    double seconds = 0;
+    std::string command;  // what produced it, for the report
+};
+
+// Ground truth and each model's body at chosen frames of one recording under
+// one loss, for the skeleton drawings.
+struct SkeletonStrip {
+    std::string recording, scenario;
+    std::vector<int> frames;             // recording frame indices
+    std::vector<std::string> labels;     // per frame, e.g. "lost +20"
+    std::vector<bool> lost;              // per frame: every tracker lost
+    std::vector<std::string> rows;       // "ground truth", then the models
+    std::vector<std::vector<eval::JointPositions>> poses;  // [row][frame]
+};
+
+// Columns: scenario, then MPJRE, MPJPE, MPJVE and Jitter for each model.
+std::string format_table(const EvaluationTable& table);
+
+// report.md and mpjpe-vs-p.svg, mpjpe-vs-m.svg, error-after-loss.svg, skeletons.svg.
+Status write_report(const EvaluationTable& table, const SkeletonStrip& strip, const std::filesystem::path& dir);
+
+// SVG line plot: one line per series over shared x values (NaN: no point).
+struct Series {
+    std::string name;
+    std::vector<double> y;
+};
+std::string line_plot_svg(const std::string& title, const std::string& x_label, const std::string& y_label,
+                          const std::vector<double>& x, const std::vector<Series>& series);
+
+}  // namespace relia::eval

@@ -1,0 +1,172 @@
+#include "relia/eval/evaluation.hpp"
+
+#include "relia/replay/replay_source.hpp"
+
+#include <cmath>
+#include <limits>
+#include <thread>
+
+namespace relia::eval {
+
+using replay::Pacing;
+using replay::ReplayOptions;
+using replay::ReplaySource;
+
+namespace {
+
+constexpr int kRecoveryAfterLost = 10;  // frames lost before a return counts as a recovery
+constexpr int kRecoveryBefore = 2, kRecoveryAfter = 10;
+
+// One recording through one model, added to `result`.
+void evaluate_recording(model::FrameModel& model, const TestRecording& recording, const LossSpec& loss,
+                        std::uint64_t seed, ScenarioResult& result)
+{
+    std::vector<std::size_t> shown;  // recording frame of each replayed frame
+    const std::vector<model::TrackerInput> inputs = stream_inputs(recording, loss, seed, model::InputStage{}, shown);
+    std::vector<model::BodyPose> poses;
+    model.run(inputs, poses);
+    result.totals.restart_sequence();
+    const std::size_t frames = recording.recording.frames.size();
+    std::vector<double> peak(frames, 0.0), truth_peak(frames, 0.0);
+    std::vector<std::size_t> recoveries;
+    std::array<int, kTrackerRoleCount> lost_for{};
+    int all_lost_for = 0;
+    for (std::size_t n = 0; n < inputs.size(); ++n) {
+        const std::size_t i = shown[n];
+        const model::TrackerInput& input = inputs[n];
+        const model::BodyPose& pose = poses[n];
+        const GlobalPose& truth = recording.truth[i];
+        result.totals.add(pose.positions, pose.local_rotations, truth.positions, recording.recording.frames[i].rotations);
+        peak[i] = result.totals.last_peak_jerk();
+        truth_peak[i] = result.totals.last_truth_peak_jerk();
+
+        const bool all_lost = (input.valid_mask & model::kHeadAndHands) == 0;
+        all_lost_for = all_lost ? all_lost_for + 1 : 0;
+        if (all_lost && all_lost_for <= kAfterLossFrames) {
+            result.after_loss_sum[all_lost_for - 1] += eval::mpjpe_cm(pose.positions, truth.positions);
+            ++result.after_loss_count[all_lost_for - 1];
+        }
+        bool recovered = false;
+        for (int r = 0; r < 3; ++r) {
+            if (input.valid(r)) {
+                recovered = recovered || lost_for[r] >= kRecoveryAfterLost;
+                lost_for[r] = 0;
+            } else {
+                ++lost_for[r];
+            }
+        }
+        if (recovered) recoveries.push_back(i);
+    }
+    for (std::size_t at : recoveries) {
+        const std::size_t from = at >= kRecoveryBefore ? at - kRecoveryBefore : 0;
+        const std::size_t to = std::min(frames, at + kRecoveryAfter + 1);
+        double mine = 0, theirs = 0;
+        for (std::size_t i = from; i < to; ++i) {
+            mine = std::max(mine, peak[i]);
+            theirs = std::max(theirs, truth_peak[i]);
+        }
+        result.recovery_peak_jerk_sum += mine;
+        result.truth_recovery_peak_jerk_sum += theirs;
+        ++result.recoveries;
+    }
+}
+
+}  // namespace
+
+std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
+                                               const model::InputStage& stage, std::vector<std::size_t>& shown)
+{
+    ReplayOptions options;
+    options.pacing = Pacing::AsFastAsPossible;
+    options.loss = loss;
+    options.seed = seed;
+    ReplaySource source(recording.recording, options);
+    std::vector<model::TrackerInput> inputs;
+    TrackerFrame frame;
+    while (source.poll(frame, std::chrono::nanoseconds(0)) == drivers::PollResult::Frame) {
+        inputs.push_back(stage.apply(frame));
+        shown.push_back(source.recording_frame(frame.sequence));
+    }
+    return inputs;
+}
+
+std::vector<Scenario> paper_scenarios()
+{
+    std::vector<Scenario> scenarios;
+    scenarios.push_back({"standard", "standard", 0, {}, {1}});
+    for (double p : {0.1, 0.5, 0.9}) {
+        LossSpec loss{LossSpec::Kind::Instantaneous, p, 0, 80};
+        char name[48];
+        std::snprintf(name, sizeof name, "instantaneous p=%.1f", p);
+        scenarios.push_back({name, "instantaneous", p, loss, {1, 2, 3, 4, 5}});
+    }
+    for (int m : {20, 40, 60}) {
+        LossSpec loss{LossSpec::Kind::Prolonged, 0, m, 80};
+        scenarios.push_back({"prolonged M=" + std::to_string(m), "prolonged", static_cast<double>(m), loss, {1}});
+    }
+    scenarios.push_back({"hand gaps", "hand gaps", 0, {LossSpec::Kind::HandGaps, 0, 0, 80}, {1}});
+    return scenarios;
+}
+
+double ScenarioResult::after_loss_cm(int k) const
+{
+    if (k < 1 || k > kAfterLossFrames || after_loss_count[k - 1] == 0) return std::numeric_limits<double>::quiet_NaN();
+    return after_loss_sum[k - 1] / static_cast<double>(after_loss_count[k - 1]);
+}
+
+void ScenarioResult::merge(const ScenarioResult& other)
+{
+    totals.merge(other.totals);
+    for (int k = 0; k < kAfterLossFrames; ++k) {
+        after_loss_sum[k] += other.after_loss_sum[k];
+        after_loss_count[k] += other.after_loss_count[k];
+    }
+    recovery_peak_jerk_sum += other.recovery_peak_jerk_sum;
+    truth_recovery_peak_jerk_sum += other.truth_recovery_peak_jerk_sum;
+    recoveries += other.recoveries;
+}
+
+std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names)
+{
+    std::vector<TestRecording> out;
+    const Skeleton skeleton;
+    for (std::size_t i = 0; i < recordings.size(); ++i) {
+        TestRecording& t = out.emplace_back();
+        t.name = i < names.size() ? names[i] : std::to_string(i);
+        t.recording = std::abs(recordings[i].frame_rate - kModelFrameRate) > 1e-9 ? resample(recordings[i], kModelFrameRate)
+                                                                                  : std::move(recordings[i]);
+        for (const LocalPose& pose : t.recording.frames) t.truth.push_back(skeleton.forward(pose));
+    }
+    return out;
+}
+
+ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
+                        std::uint64_t seed, int threads)
+{
+    threads = std::max(1, std::min<int>(threads, static_cast<int>(recordings.size())));
+    std::vector<ScenarioResult> partial(static_cast<std::size_t>(threads));
+    std::vector<std::thread> workers;
+    for (int t = 0; t < threads; ++t)
+        workers.emplace_back([&, t] {
+            std::unique_ptr<model::FrameModel> model = make();
+            // Every recording has its own loss stream from the seed, whoever runs it.
+            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size(); i += static_cast<std::size_t>(threads))
+                evaluate_recording(*model, recordings[i], loss, seed * 1000003ull + i, partial[static_cast<std::size_t>(t)]);
+        });
+    for (std::thread& w : workers) w.join();
+    ScenarioResult result;
+    for (const ScenarioResult& p : partial) result.merge(p);
+    return result;
+}
+
+std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRecording& recording,
+                                          const LossSpec& loss, std::uint64_t seed)
+{
+    std::vector<std::size_t> shown;
+    const std::vector<model::TrackerInput> inputs = stream_inputs(recording, loss, seed, model::InputStage{}, shown);
+    std::vector<model::BodyPose> poses;
+    model.run(inputs, poses);
+    return poses;
+}
+
+}  // namespace relia::eval

@@ -1,0 +1,66 @@
+// The one data path from tracker samples to the animator's input, shared by
+// reliad's loop, `relia eval` and `relia replay --animate`, so that an
+// evaluation streams exactly what the daemon would feed:
+//   joint = sample (world, base x sensor already applied by the driver)
+//           x the role's device-to-joint offset,
+//   then the one plausibility rule (core/tracker_frame.hpp), then the
+//   model's body size: positions divided by user height / mean-shape height.
+// A role is valid only when its sample is valid, configured and plausible.
+#pragma once
+
+#include "relia/core/skeleton.hpp"
+#include "relia/core/tracker_frame.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace relia::model {
+
+// Bit r of a tracker mask stands for the tracker of role r.
+inline constexpr std::uint8_t role_bit(TrackerRole role) { return static_cast<std::uint8_t>(1u << static_cast<int>(role)); }
+inline constexpr std::uint8_t kHeadAndHands = role_bit(TrackerRole::Head) | role_bit(TrackerRole::LeftHand) |
+                                              role_bit(TrackerRole::RightHand);
+inline constexpr std::uint8_t kAllRoles = kHeadAndHands | role_bit(TrackerRole::Pelvis);
+
+// What the animator consumes each tick: up to four tracker poses (world
+// frame, model body size) with bit r of valid_mask set when the tracker of
+// role r measured.
+struct TrackerInput {
+    std::array<RigidPose, kTrackerRoleCount> poses{};
+    std::uint8_t valid_mask = 0;
+
+    bool valid(int role) const { return (valid_mask >> role) & 1u; }
+};
+
+struct InputCalibration {
+    // joint = device * offset, per role (a controller's origin is not the wrist).
+    std::array<RigidPose, kTrackerRoleCount> offsets{};
+    std::uint8_t configured_mask = kAllRoles;  // roles some source feeds
+    float max_distance = 10.0f;                // metres from the origin
+    float height = Skeleton::kMeanShapeHeight;  // the user's, metres
+
+    float scale() const { return height / Skeleton::kMeanShapeHeight; }
+};
+
+struct PlacedTrackers {
+    std::array<RigidPose, kTrackerRoleCount> joints{};  // world, user size; valid roles only
+    std::uint8_t rejected_mask = 0;                     // valid samples the plausibility rule refused
+};
+
+class InputStage {
+public:
+    explicit InputStage(const InputCalibration& calibration = {}) : calibration_(calibration) {}
+
+    // Fills `input` (model size) and `placed` (world, user size) from one
+    // sample per role; allocates nothing.
+    void apply(const std::array<TrackerSample, kTrackerRoleCount>& samples, TrackerInput& input,
+               PlacedTrackers& placed) const;
+    TrackerInput apply(const TrackerFrame& frame) const;
+
+    const InputCalibration& calibration() const { return calibration_; }
+
+private:
+    InputCalibration calibration_;
+};
+
+}  // namespace relia::model

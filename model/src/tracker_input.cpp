@@ -1,0 +1,37 @@
+#include "relia/model/tracker_input.hpp"
+
+namespace relia::model {
+
+void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& samples, TrackerInput& input,
+                       PlacedTrackers& placed) const
+{
+    const float scale = calibration_.scale();
+    input.valid_mask = 0;
+    placed.rejected_mask = 0;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const std::uint8_t bit = role_bit(static_cast<TrackerRole>(r));
+        const TrackerSample& sample = samples[r];
+        if (!sample.valid() || !(calibration_.configured_mask & bit)) continue;
+        const RigidPose& offset = calibration_.offsets[r];
+        RigidPose joint;
+        joint.position = sample.pose.position + sample.pose.orientation * offset.position;
+        joint.orientation = sample.pose.orientation * offset.orientation;
+        if (!make_plausible(joint, calibration_.max_distance)) {
+            placed.rejected_mask |= bit;
+            continue;
+        }
+        placed.joints[r] = joint;
+        input.poses[r] = {joint.position / scale, joint.orientation};
+        input.valid_mask |= bit;
+    }
+}
+
+TrackerInput InputStage::apply(const TrackerFrame& frame) const
+{
+    TrackerInput input;
+    PlacedTrackers placed;
+    apply(frame.trackers, input, placed);
+    return input;
+}
+
+}  // namespace relia::model

@@ -1,0 +1,121 @@
+// The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
+// counts every malloc (operator new and Eigen both end there) while they run.
+#include "relia/daemon/tick_loop.hpp"
+#include "relia/drivers/can/can_link.hpp"
+#include "relia/drivers/can/can_tracker.hpp"
+#include "relia/drivers/device_driver.hpp"
+#include "relia/model/animator.hpp"
+#include "random_weights.hpp"
+
+#include <atomic>
+#include <cstdlib>
+#include <gtest/gtest.h>
+#include <limits>
+#include <sys/socket.h>
+#include <unistd.h>
+
+extern "C" void* __libc_malloc(std::size_t size);
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+
+extern "C" void* malloc(std::size_t size)
+{
+    if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+    return __libc_malloc(size);
+}
+
+using namespace relia;
+using namespace relia::model;
+
+TEST(Animator, StepAllocatesNothing)
+{
+    for (const char* name : {"tiny", "default"}) {
+        const NetworkConfig& config = *find_config(name);
+        Animator animator(relia::testing::random_weights(config, 2));
+        TrackerInput in;
+        for (int r = 0; r < 3; ++r) in.poses[r].position = Eigen::Vector3f(0.1f * r, 1.2f + 0.2f * (r == 0), 0.0f);
+        for (int f = 0; f < 200; ++f) {
+            in.valid_mask = f % 50 < 40 ? 0b111 : (f % 3 ? 0b001 : 0);
+            in.poses[1].position.x() += 0.001f;
+            allocations = 0;
+            counting = true;
+            const BodyPose& pose = animator.step(in);
+            counting = false;
+            ASSERT_EQ(allocations.load(), 0) << name << ", frame " << f;
+            ASSERT_TRUE(pose.positions[20].allFinite());
+        }
+        // The counter works: an allocation while counting is seen.
+        counting = true;
+        void* p = std::malloc(64);
+        counting = false;
+        std::free(p);
+        EXPECT_EQ(allocations.load(), 1);
+    }
+}
+
+// The daemon's tick: inputs taken, checked, animated and published.
+TEST(TickLoop, TickAllocatesNothing)
+{
+    relia::daemon::DaemonConfig config = relia::daemon::default_config();
+    config.output.name = "relia-alloc-test-" + std::to_string(getpid());
+    relia::Result<relia::daemon::Publisher> publisher =
+        relia::daemon::Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    ASSERT_TRUE(publisher.ok()) << publisher.error().message;
+    relia::daemon::TrackerInputs inputs;
+    relia::daemon::LoopStats stats;
+    relia::daemon::TickLoop loop(Animator(relia::testing::random_weights(*find_config("default"), 3)), config,
+                                 *publisher, inputs, stats);
+    for (int f = 0; f < 200; ++f) {
+        for (int r = 0; r < 3; ++r) {
+            RigidPose pose;
+            pose.position = Eigen::Vector3f(0.1f * r + 0.001f * f, 1.2f + 0.2f * (r == 0), 0.0f);
+            if (f % 7 == 0) pose.position.x() = std::numeric_limits<float>::quiet_NaN();  // rejected
+            if (f % 50 < 40) inputs[r].publish({pose, f, true});
+        }
+        allocations = 0;
+        counting = true;
+        loop.tick(f);
+        counting = false;
+        ASSERT_EQ(allocations.load(), 0) << "tick " << f;
+    }
+    EXPECT_EQ(publisher->frames_published(), 200u);
+    EXPECT_GT(stats.rejected[0].load(), 0u);
+}
+
+// A hardware driver while streaming: read, parse, place. CAN frames over a
+// socketpair through the real socket link and the CAN tracker protocol.
+TEST(DeviceDriver, StreamingAllocatesNothing)
+{
+    namespace drv = relia::drivers;
+    int fds[2];
+    ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+    UniqueFd bus(fds[0]);
+    auto end = std::make_shared<UniqueFd>(fds[1]);
+    drv::Placement placement;
+    placement.sensor_of_role = {0, 1, 2, -1};
+    drv::DeviceDriver driver(
+        "can", std::make_unique<drv::can_tracker::CanTrackerProtocol>(0x300, 2),
+        [end] { return drv::Connection{std::make_unique<drv::can::CanSocketLink>(std::move(*end), "pair"), {}}; },
+        placement);
+    TrackerFrame frame;
+    for (int sample = 0; sample < 100; ++sample) {
+        for (int tracker = 0; tracker < 3; ++tracker) {
+            drv::can_tracker::Sample s;
+            s.tracker = tracker;
+            s.sequence = static_cast<std::uint8_t>(sample);
+            s.pose.position = Eigen::Vector3f(0.1f * tracker, 1.5f, 0.001f * sample);
+            for (const can_frame& f : drv::can_tracker::encode(s)) ASSERT_EQ(send(bus.get(), &f, sizeof f, 0), 16);
+        }
+        // The first poll connects (allocating); the streaming ones must not.
+        allocations = 0;
+        counting = sample > 0;
+        const drv::PollResult result = driver.poll(frame, std::chrono::milliseconds(500));
+        counting = false;
+        ASSERT_EQ(result, drv::PollResult::Frame) << driver.status().message;
+        ASSERT_EQ(frame.validity_mask(), 0b111) << "sample " << sample;
+        ASSERT_EQ(allocations.load(), 0) << "sample " << sample;
+    }
+}

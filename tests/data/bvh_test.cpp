@@ -1,0 +1,93 @@
+#include "relia/data/bvh.hpp"
+
+#include <gtest/gtest.h>
+#include <numbers>
+
+using namespace relia;
+using namespace relia::data;
+using Eigen::Vector3d;
+
+namespace {
+
+// Root with XYZ positions and YXZ rotations, a child with ZYX rotations and
+// no positions, and an End Site.
+constexpr const char* kTwoBones = R"(HIERARCHY
+ROOT hip
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation
+  JOINT knee
+  {
+    OFFSET 0 -40 0
+    CHANNELS 3 Zrotation Yrotation Xrotation
+    End Site
+    {
+      OFFSET 0 -45 0
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.0333333
+0 90 0   0 0 0   0 0 0
+10 90 5   90 0 0   0 0 -90
+)";
+
+}  // namespace
+
+TEST(Bvh, ParsesHierarchyChannelsAndFrames)
+{
+    auto m = parse_bvh(kTwoBones, "two.bvh");
+    ASSERT_TRUE(m) << m.error().message;
+    ASSERT_EQ(m->joints.size(), 3u);
+    EXPECT_EQ(m->joints[1].name, "knee");
+    EXPECT_EQ(m->joints[1].parent, 0);
+    EXPECT_TRUE(m->joints[2].end_site);
+    EXPECT_EQ(m->joints[2].name, "knee/End Site");
+    EXPECT_EQ(m->channel_count, 9);
+    EXPECT_EQ(m->joints[1].first_channel, 6);
+    EXPECT_EQ(m->frame_count, 2);
+    EXPECT_EQ(m->frame_rate(), 30.0);  // 0.0333333 s snaps to 30 Hz
+    EXPECT_EQ(m->find("knee"), 1);
+    EXPECT_EQ(m->find("ankle"), -1);
+}
+
+TEST(Bvh, ForwardKinematicsAppliesChannelsInTheirListedOrder)
+{
+    auto m = parse_bvh(kTwoBones, "two.bvh");
+    ASSERT_TRUE(m);
+    std::vector<Eigen::Quaterniond> rot;
+    std::vector<Vector3d> pos;
+    m->forward(0, rot, pos);
+    EXPECT_TRUE(pos[1].isApprox(Vector3d(0, 50, 0)));
+    EXPECT_TRUE(pos[2].isApprox(Vector3d(0, 5, 0)));
+    // Frame 1: hip turned 90 about y, knee -90 about x (last of Z Y X).
+    // Hip Ry(90) keeps -y bones pointing down; knee Rx(-90) turns (0,-45,0)
+    // into (0,0,45) in hip space, and Ry(90) maps +z to +x.
+    m->forward(1, rot, pos);
+    EXPECT_TRUE(pos[0].isApprox(Vector3d(10, 90, 5)));
+    EXPECT_TRUE(pos[1].isApprox(Vector3d(10, 50, 5)));
+    EXPECT_TRUE(pos[2].isApprox(Vector3d(10 + 45, 50, 5), 1e-9)) << pos[2].transpose();
+}
+
+TEST(Bvh, ErrorsNameTheFileAndLine)
+{
+    std::string broken = kTwoBones;
+    broken.replace(broken.find("Zrotation Yrotation"), 9, "Wrotation");
+    auto m = parse_bvh(broken, "broken.bvh");
+    ASSERT_FALSE(m);
+    EXPECT_NE(m.error().message.find("broken.bvh:9:"), std::string::npos) << m.error().message;
+    EXPECT_NE(m.error().message.find("Wrotation"), std::string::npos);
+
+    std::string short_motion = kTwoBones;
+    short_motion.resize(short_motion.size() - 8);
+    m = parse_bvh(short_motion, "short.bvh");
+    ASSERT_FALSE(m);
+    EXPECT_NE(m.error().message.find("frame 1"), std::string::npos) << m.error().message;
+
+    EXPECT_FALSE(parse_bvh("HIERARCHY\nROOT a\n{\nOFFSET 0 0\n", "cut.bvh"));
+    EXPECT_FALSE(parse_bvh("MOTION\n", "nohier.bvh"));
+    std::string nan = kTwoBones;
+    nan.replace(nan.rfind("-90"), 3, "nan");
+    EXPECT_FALSE(parse_bvh(nan, "nan.bvh"));
+}

@@ -1,0 +1,212 @@
+// The evaluation: its metrics against hand-computed cases, the scenarios'
+// masks against the paper, an oracle scoring zero, and the report.
+#include "relia/eval/evaluation.hpp"
+#include "relia/eval/metrics.hpp"
+#include "relia/eval/reference_models.hpp"
+#include "relia/eval/report.hpp"
+#include "relia/model/frame_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <unistd.h>
+
+namespace relia::eval {
+namespace {
+
+using replay::LossInjector;
+using replay::LossSpec;
+
+TEST(Metrics, HandComputedCases)
+{
+    JointPositions truth{}, shifted{};
+    for (int j = 0; j < kJointCount; ++j) {
+        truth[j] = Eigen::Vector3f(0.1f * j, 1.0f, 0.0f);
+        shifted[j] = truth[j] + Eigen::Vector3f(0.03f, 0.0f, 0.04f);  // 5 cm off
+    }
+    EXPECT_NEAR(mpjpe_cm(shifted, truth), 5.0, 1e-4);
+    JointRotations identity, turned;
+    identity.fill(Eigen::Quaternionf::Identity());
+    turned = identity;
+    turned[3] = Eigen::Quaternionf(Eigen::AngleAxisf(22.0f * std::numbers::pi_v<float> / 180.0f, Eigen::Vector3f::UnitX()));
+    EXPECT_NEAR(mpjre_deg(turned, identity), 1.0, 1e-4);  // 22 degrees on one of 22 joints
+    // Velocity: truth still, prediction moving 1 mm per frame at 60 Hz = 6 cm/s.
+    JointPositions moved = truth;
+    for (auto& p : moved) p.x() += 0.001f;
+    EXPECT_NEAR(mpjve_cm_s(moved, truth, truth, truth, 60.0), 6.0, 1e-3);
+    ErrorTotals totals(60.0);
+    totals.add(truth, identity, truth, identity);
+    totals.add(moved, turned, truth, identity);
+    EXPECT_NEAR(totals.mpjpe_cm(), 0.05, 1e-4);
+    EXPECT_NEAR(totals.mpjre_deg(), 0.5, 1e-4);
+    EXPECT_NEAR(totals.mpjve_cm_s(), 6.0, 1e-3);
+}
+
+TEST(Metrics, BodyPartErrorsAndJitterByHand)
+{
+    JointPositions truth{}, predicted{};
+    for (int j = 0; j < kJointCount; ++j) truth[j] = predicted[j] = Eigen::Vector3f(0.1f * j, 1.0f, 0.0f);
+    predicted[20].y() += 0.10f;  // left wrist 10 cm off: hands 5 cm, upper body 10/13 cm, lower 0
+    EXPECT_NEAR(eval::position_error_cm(predicted, truth, eval::kHandJoints), 5.0, 1e-4);
+    EXPECT_NEAR(eval::position_error_cm(predicted, truth, eval::kUpperBodyJoints), 10.0 / 13.0, 1e-4);
+    EXPECT_NEAR(eval::position_error_cm(predicted, truth, eval::kLowerBodyJoints), 0.0, 1e-9);
+    EXPECT_EQ(eval::kUpperBodyJoints.size() + eval::kLowerBodyJoints.size(), 22u);
+
+    // x(t) = j t^3 / 6 has jerk j everywhere: frames at 60 Hz, j = 120 m/s^3.
+    eval::ErrorTotals totals(60.0);
+    eval::JointRotations identity;
+    identity.fill(Eigen::Quaternionf::Identity());
+    std::array<JointPositions, 4> frames{};
+    for (int f = 0; f < 4; ++f) {
+        const double t = f / 60.0;
+        for (int j = 0; j < kJointCount; ++j)
+            frames[f][j] = Eigen::Vector3f(static_cast<float>(120.0 * t * t * t / 6.0), 1.0f, 0.0f);
+        totals.add(frames[f], identity, truth, identity);
+    }
+    const eval::Jerk jerk = eval::jerk({&frames[0], &frames[1], &frames[2], &frames[3]}, 60.0);
+    EXPECT_NEAR(jerk.mean, 120.0, 0.5);
+    EXPECT_NEAR(jerk.peak, 120.0, 0.5);
+    EXPECT_NEAR(totals.jitter(), 1.2, 0.005) << "in 100 m/s^3";
+    EXPECT_NEAR(totals.truth_jitter(), 0.0, 1e-9);
+}
+
+TEST(Scenarios, AreThePapersWithTheirMasks)
+{
+    const std::vector<Scenario> scenarios = paper_scenarios();
+    ASSERT_EQ(scenarios.size(), 8u);
+    EXPECT_EQ(scenarios[0].loss.kind, LossSpec::Kind::None);
+    for (int i = 1; i <= 3; ++i) {
+        EXPECT_EQ(scenarios[i].loss.kind, LossSpec::Kind::Instantaneous);
+        EXPECT_EQ(scenarios[i].seeds.size(), 5u);
+    }
+    EXPECT_DOUBLE_EQ(scenarios[2].loss.probability, 0.5);
+    // Prolonged M: all trackers lost in frames 80 - M .. 79 of every 80.
+    for (int i = 4; i <= 6; ++i) {
+        const int m = 20 * (i - 3);
+        LossInjector injector(scenarios[i].loss, 1);
+        for (int f = 0; f < 400; ++f)
+            ASSERT_EQ(injector.next_lost_mask(), f % 80 >= 80 - m ? 0x0F : 0x00) << "M=" << m << " frame " << f;
+    }
+    EXPECT_EQ(scenarios[7].loss.kind, LossSpec::Kind::HandGaps);
+}
+
+// Two short recordings cut from the bundled sample.
+std::vector<TestRecording> tiny_set()
+{
+    Recording sample = *replay::read_recording(replay::default_recording_path());
+    std::vector<Recording> parts(2, sample);
+    parts[0].frames.assign(sample.frames.begin(), sample.frames.begin() + 240);
+    parts[1].frames.assign(sample.frames.begin() + 1000, sample.frames.begin() + 1200);
+    return prepare_recordings(std::move(parts), {"first", "second"});
+}
+
+// Knows the truth: steps through the recordings in order, one per reset().
+class Oracle final : public model::FrameModel {
+public:
+    explicit Oracle(const std::vector<TestRecording>& set) : set_(set) {}
+    const model::BodyPose& step(const model::TrackerInput&) override
+    {
+        const TestRecording& r = set_[recording_];
+        pose_.positions = r.truth[frame_].positions;
+        pose_.local_rotations = r.recording.frames[frame_].rotations;
+        ++frame_;
+        return pose_;
+    }
+    void reset() override
+    {
+        recording_ = (recording_ + 1) % set_.size();
+        frame_ = 0;
+    }
+
+private:
+    const std::vector<TestRecording>& set_;
+    std::size_t recording_ = static_cast<std::size_t>(-1), frame_ = 0;
+    model::BodyPose pose_ = model::BodyPose::rest();
+};
+
+TEST(Evaluation, AnOracleScoresZeroEverywhere)
+{
+    const std::vector<TestRecording> set = tiny_set();
+    for (const Scenario& scenario : paper_scenarios()) {
+        const ScenarioResult r = evaluate([&] { return std::make_unique<Oracle>(set); }, set, scenario.loss, 1, 1);
+        EXPECT_EQ(r.totals.frames(), 440) << scenario.name;
+        EXPECT_NEAR(r.totals.mpjpe_cm(), 0.0, 1e-9) << scenario.name;
+        EXPECT_NEAR(r.totals.mpjre_deg(), 0.0, 1e-2) << scenario.name;  // float quaternions: acos near 1
+        EXPECT_NEAR(r.totals.mpjve_cm_s(), 0.0, 1e-9) << scenario.name;
+        EXPECT_NEAR(r.totals.hand_cm() + r.totals.upper_body_cm() + r.totals.lower_body_cm(), 0.0, 1e-9);
+        EXPECT_DOUBLE_EQ(r.totals.jitter(), r.totals.truth_jitter());
+        EXPECT_DOUBLE_EQ(r.recovery_peak_jerk(), r.truth_recovery_peak_jerk());
+        if (scenario.group == "prolonged") {
+            EXPECT_NEAR(r.after_loss_cm(1), 0.0, 1e-9);
+            EXPECT_NEAR(r.after_loss_cm(static_cast<int>(scenario.parameter)), 0.0, 1e-9);
+            EXPECT_TRUE(std::isnan(r.after_loss_cm(static_cast<int>(scenario.parameter) + 1))) << "no longer loss";
+            EXPECT_GT(r.recoveries, 0);
+        }
+    }
+}
+
+TEST(Evaluation, TheReferencesAreWorseThanTheOracleAndThreadsDoNotChangeResults)
+{
+    const std::vector<TestRecording> set = tiny_set();
+    const LossSpec loss{LossSpec::Kind::Prolonged, 0, 40, 80};
+    const auto rest = [] { return std::make_unique<eval::RestPoseFollowingHead>(); };
+    const ScenarioResult one = evaluate(rest, set, loss, 3, 1), two = evaluate(rest, set, loss, 3, 2);
+    EXPECT_GT(one.totals.mpjpe_cm(), 5.0);
+    EXPECT_DOUBLE_EQ(one.totals.mpjpe_cm(), two.totals.mpjpe_cm());
+    EXPECT_DOUBLE_EQ(one.after_loss_cm(20), two.after_loss_cm(20));
+}
+
+TEST(Report, RendersFromATinyRun)
+{
+    const std::vector<TestRecording> set = tiny_set();
+    EvaluationTable table;
+    table.scenarios = paper_scenarios();
+    table.recordings = set.size();
+    table.frames = 440;
+    table.command = "test";
+    const std::vector<EvaluatedModel> models = {
+        {"oracle", [&] { return std::make_unique<Oracle>(set); }},
+        {"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }}};
+    for (const EvaluatedModel& m : models) {
+        table.models.push_back(m.name);
+        table.results.emplace_back();
+        for (const Scenario& s : table.scenarios) table.results.back().push_back(evaluate(m.make, set, s.loss, 1, 1));
+    }
+    SkeletonStrip strip;
+    strip.recording = "first";
+    strip.scenario = "prolonged M=40";
+    strip.rows = {"ground truth", "rest pose + head"};
+    eval::RestPoseFollowingHead rest;
+    const std::vector<model::BodyPose> poses = stream_poses(rest, set[0], {LossSpec::Kind::Prolonged, 0, 40, 80}, 1);
+    strip.poses.resize(2);
+    for (int f : {30, 50, 90}) {
+        strip.frames.push_back(f);
+        strip.labels.push_back("frame " + std::to_string(f));
+        strip.lost.push_back(f % 80 >= 40);
+        strip.poses[0].push_back(set[0].truth[static_cast<std::size_t>(f)].positions);
+        strip.poses[1].push_back(poses[static_cast<std::size_t>(f)].positions);
+    }
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("relia-report-" + std::to_string(getpid()));
+    ASSERT_TRUE(write_report(table, strip, dir).ok());
+    const auto read = [&](const char* name) {
+        std::ifstream in(dir / name);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    const std::string md = read("report.md");
+    EXPECT_NE(md.find("| prolonged M=60 | **0.00** |"), std::string::npos) << md;
+    EXPECT_NE(md.find("![skeletons](skeletons.svg)"), std::string::npos);
+    for (const char* svg : {"mpjpe-vs-p.svg", "mpjpe-vs-m.svg", "error-after-loss.svg"}) {
+        const std::string text = read(svg);
+        EXPECT_EQ(text.rfind("<svg", 0), 0u) << svg;
+        EXPECT_NE(text.find("<path d=\"M"), std::string::npos) << svg;
+        EXPECT_NE(text.find("rest pose + head"), std::string::npos) << svg;
+    }
+    EXPECT_NE(read("skeletons.svg").find("<line"), std::string::npos);
+    EXPECT_NE(format_table(table).find("prolonged M=40"), std::string::npos);
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace relia::eval

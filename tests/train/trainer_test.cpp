@@ -1,0 +1,146 @@
+#include "relia/model/animator.hpp"
+#include "relia/replay/recording.hpp"
+#include "relia/train/trainer.hpp"
+
+#include <filesystem>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+using namespace relia;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The bundled recording cut into clips of 400 frames.
+std::vector<train::Clip> sample_clips()
+{
+    auto rec = replay::read_recording(RELIA_SAMPLE_RECORDING);
+    EXPECT_TRUE(rec) << rec.error().message;
+    std::vector<train::Clip> clips;
+    for (std::size_t start = 0; start + 400 <= rec->frames.size(); start += 400)
+        clips.push_back({"sample" + std::to_string(start),
+                         std::vector<LocalPose>(rec->frames.begin() + start, rec->frames.begin() + start + 400)});
+    return clips;
+}
+
+train::TrainOptions tiny_options(const fs::path& dir, int iterations)
+{
+    train::TrainOptions o;
+    o.config = *model::find_config("tiny");
+    o.run_dir = dir;
+    o.iterations = iterations;
+    o.batch = 8;
+    o.length = 16;
+    o.learning_rate = 3e-3;
+    o.log_every = 10;
+    o.validate_every = 1000;
+    o.checkpoint_every = 10;
+    o.validation_share = 4;
+    o.validation_clips = 1;
+    return o;
+}
+
+}  // namespace
+
+TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
+{
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-train-test-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const auto clips = sample_clips();
+    ASSERT_GE(clips.size(), 8u);
+    auto first = train::train(clips, tiny_options(dir, 60));
+    ASSERT_TRUE(first) << first.error().message;
+    EXPECT_EQ(first->iterations_done, 60);
+    // The first 10 iterations' mean loss against the last 10's.
+    EXPECT_LT(first->last.total, 0.7 * first->first.total)
+        << "first " << first->first.total << ", last " << first->last.total;
+    EXPECT_GT(first->validation_mpjpe_cm, 0.0);
+    EXPECT_LT(first->validation_mpjpe_cm, 100.0);
+
+    // Resume: the run continues from its checkpoint to the new total.
+    std::vector<std::string> lines;
+    auto options = tiny_options(dir, 70);
+    options.log = [&](const std::string& line) { lines.push_back(line); };
+    auto second = train::train(clips, options);
+    ASSERT_TRUE(second) << second.error().message;
+    EXPECT_EQ(second->iterations_done, 70);
+    ASSERT_FALSE(lines.empty());
+    EXPECT_NE(lines.front().find("resuming"), std::string::npos) << lines.front();
+    EXPECT_NE(lines.back().find("iter 70/70"), std::string::npos) << lines.back();
+
+    // The exported checkpoint is a valid weights file of the run's config.
+    auto weights = train::load_run(dir);
+    ASSERT_TRUE(weights) << weights.error().message;
+    EXPECT_EQ(weights->config.name, "tiny");
+    model::Animator animator(*weights);
+    EXPECT_GT(train::streaming_mpjpe_cm(animator, {&clips[0]}), 0.0);
+
+    // Another config in the same folder is refused, not mixed.
+    auto mixed = tiny_options(dir, 80);
+    mixed.config = *model::find_config("default");
+    EXPECT_FALSE(train::train(clips, mixed));
+}
+
+TEST(Trainer, SimulatedLossTreatments)
+{
+    std::mt19937_64 rng(1);
+    int standard = 0, prolonged = 0, instantaneous = 0, lost = 0, slots = 0;
+    for (int i = 0; i < 3000; ++i) {
+        const auto mask = train::simulated_loss(32, 0.1, rng);
+        const bool second_half = mask[16] == 0x0F && mask[31] == 0x0F && mask[15] == 0 && mask[0] == 0;
+        bool any = false;
+        for (auto m : mask) any |= m != 0;
+        if (!any) ++standard;
+        else if (second_half && std::count(mask.begin() + 16, mask.end(), 0x0F) == 16) ++prolonged;
+        else {
+            ++instantaneous;
+            for (auto m : mask) {
+                lost += std::popcount(static_cast<unsigned>(m));
+                slots += 4;
+            }
+        }
+    }
+    EXPECT_NEAR(standard / 3000.0, 1.0 / 3.0 + std::pow(0.9, 128) / 3.0, 0.03);
+    EXPECT_NEAR(prolonged / 3000.0, 1.0 / 3.0, 0.03);
+    EXPECT_NEAR(lost / double(slots), 0.1, 0.01);
+}
+
+TEST(WindowedBaseline, TrainsAndItsBatchedRunMatchesStepping)
+{
+    const fs::path dir = fs::temp_directory_path() / ("relia-window-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    train::TrainOptions o = tiny_options(dir, 30);
+    o.windowed = train::WindowedConfig{"window", 3, 8, 16, 1, 2, 32};
+    const auto clips = sample_clips();
+    auto result = train::train(clips, o);
+    ASSERT_TRUE(result) << result.error().message;
+    EXPECT_LT(result->last.total, result->first.total);
+    ASSERT_TRUE(train::is_windowed_run(dir));
+    auto network = train::load_windowed_run(dir);
+    ASSERT_TRUE(network) << network.error().message;
+    ASSERT_TRUE(network->save(dir / "baseline.pt").ok());
+    auto loaded = train::WindowedNetwork::load(dir / "baseline.pt");
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    EXPECT_EQ(loaded->config(), *o.windowed);
+
+    // The same poses stepping frame by frame and batched, losses included.
+    Skeleton skeleton;
+    std::vector<model::TrackerInput> inputs;
+    for (std::size_t f = 0; f < 120; ++f) {
+        const GlobalPose g = skeleton.forward(clips[0].frames[f]);
+        model::TrackerInput in;
+        for (int r = 0; r < 3; ++r) in.poses[r] = g.joint(kTrackerJoint[r]);
+        in.valid_mask = f % 40 < 25 ? 0b111 : (f % 3 ? 0b001 : 0);
+        inputs.push_back(in);
+    }
+    train::WindowedAnimator stepper(*loaded), batcher(*loaded);
+    std::vector<model::BodyPose> batched;
+    batcher.run(inputs, batched);
+    ASSERT_EQ(batched.size(), inputs.size());
+    for (std::size_t f = 0; f < inputs.size(); ++f) {
+        const model::BodyPose& stepped = stepper.step(inputs[f]);
+        for (int j = 0; j < kJointCount; ++j)
+            ASSERT_LT((stepped.positions[j] - batched[f].positions[j]).norm(), 1e-4f) << "frame " << f << " joint " << j;
+    }
+    fs::remove_all(dir);
+}

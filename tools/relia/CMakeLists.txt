@@ -1,0 +1,17 @@
+# relia: the command-line tool (convert, dataset, replay, eval, train, watch,
+# devices, record-device, play-device).
+add_executable(relia
+  main.cpp
+  convert_command.cpp
+  devices_command.cpp
+  eval_command.cpp
+  replay_command.cpp
+  watch_command.cpp
+)
+target_link_libraries(relia PRIVATE relia_data relia_eval relia_model relia_replay relia_drivers relia_client CLI11::CLI11)
+if(TARGET relia_train)
+  target_sources(relia PRIVATE train_command.cpp)
+  target_link_libraries(relia PRIVATE relia_train)
+  target_compile_options(relia PRIVATE -Wno-pedantic)
+endif()
+install(TARGETS relia RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,173 @@
+// relia eval: the paper's benchmark on a folder of test recordings, for the
+// given model beside the windowed baseline and two trivial references.
+#include "commands.hpp"
+
+#include "relia/model/animator.hpp"
+#include "relia/model/weights.hpp"
+#include "relia/eval/evaluation.hpp"
+#include "relia/eval/reference_models.hpp"
+#include "relia/eval/report.hpp"
+#ifdef RELIA_HAVE_TORCH
+#include "relia/train/windowed_network.hpp"
+#endif
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace relia::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct EvalOptions {
+    std::string model = "default";
+    fs::path data, report, baseline;
+    int threads = 2;
+    int every = 1;  // every Nth recording (a quick look)
+    std::string command;
+};
+
+[[noreturn]] void fail(const std::string& message)
+{
+    std::cerr << "relia eval: " << message << "\n";
+    std::exit(1);
+}
+
+std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every)
+{
+    const std::vector<fs::path> files = replay::recording_files(dir);
+    if (files.empty()) fail(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
+    std::vector<replay::Recording> recordings;
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(std::max(every, 1))) {
+        auto rec = replay::read_recording(files[i]);
+        if (!rec) fail(rec.error().message);
+        recordings.push_back(std::move(*rec));
+        names.push_back(files[i].stem().string());
+    }
+    return eval::prepare_recordings(std::move(recordings), std::move(names));
+}
+
+// The skeleton drawings: the second loss of a prolonged M = 40 scenario in a
+// walking take (or the first long enough).
+eval::SkeletonStrip make_strip(const std::vector<eval::EvaluatedModel>& models,
+                                 const std::vector<eval::TestRecording>& recordings)
+{
+    eval::SkeletonStrip strip;
+    const eval::TestRecording* chosen = nullptr;
+    for (const auto& r : recordings)
+        if (r.truth.size() >= 180 && (!chosen || (r.name.find("walk") != std::string::npos &&
+                                                  chosen->name.find("walk") == std::string::npos)))
+            chosen = &r;
+    if (!chosen) return strip;
+    const replay::LossSpec loss{replay::LossSpec::Kind::Prolonged, 0, 40, 80};
+    strip.recording = chosen->name;
+    strip.scenario = "prolonged M=40: frames 120-159 lost";
+    const std::pair<int, const char*> columns[] = {{116, "before"}, {120, "lost +1"}, {130, "lost +11"}, {140, "lost +21"},
+                                                   {150, "lost +31"}, {159, "lost +40"}, {164, "back +5"}, {175, "back +16"}};
+    for (const auto& [frame, label] : columns) {
+        strip.frames.push_back(frame);
+        strip.labels.push_back(label);
+        strip.lost.push_back(frame >= 120 && frame < 160);
+    }
+    strip.rows.push_back("ground truth");
+    strip.poses.emplace_back();
+    for (int f : strip.frames) strip.poses.back().push_back(chosen->truth[static_cast<std::size_t>(f)].positions);
+    for (const eval::EvaluatedModel& m : models) {
+        std::unique_ptr<model::FrameModel> instance = m.make();
+        const std::vector<model::BodyPose> poses = eval::stream_poses(*instance, *chosen, loss, 1);
+        strip.rows.push_back(m.name);
+        strip.poses.emplace_back();
+        for (int f : strip.frames) strip.poses.back().push_back(poses[static_cast<std::size_t>(f)].positions);
+    }
+    return strip;
+}
+
+int run_eval(const EvalOptions& o)
+{
+    const fs::path model_file = o.model == "default" ? model::default_weights_path() : fs::path(o.model);
+    auto weights = model::read_weights(model_file);
+    if (!weights) fail(weights.error().message);
+    const auto shared_weights = std::make_shared<model::Weights>(std::move(*weights));
+    const int trackers = static_cast<int>(shared_weights->config.trackers);
+
+    std::vector<eval::EvaluatedModel> models;
+    models.push_back({"Relia (" + model_file.stem().string() + ")",
+                      [shared_weights] { return std::make_unique<model::Animator>(*shared_weights); }});
+#ifdef RELIA_HAVE_TORCH
+    torch::set_num_threads(1);
+    const fs::path baseline_file = o.baseline.empty() ? model::default_weights_path().parent_path() / "window-baseline.pt" : o.baseline;
+    if (fs::exists(baseline_file)) {
+        auto network = train::WindowedNetwork::load(baseline_file);
+        if (!network) fail(network.error().message);
+        auto shared_network = std::make_shared<train::WindowedNetwork>(std::move(*network));
+        models.push_back({"windowed baseline", [shared_network] {
+                              return std::make_unique<train::WindowedAnimator>(*shared_network);
+                          }});
+    } else {
+        std::printf("no windowed baseline at %s: evaluating without it\n", baseline_file.c_str());
+    }
+#else
+    if (!o.baseline.empty()) fail("this relia was built without libtorch: it cannot run the windowed baseline");
+#endif
+    models.push_back({"hold last pose", [shared_weights, trackers] {
+                          return std::make_unique<eval::HoldLastPose>(std::make_unique<model::Animator>(*shared_weights),
+                                                                       trackers);
+                      }});
+    models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
+
+    const auto begin = std::chrono::steady_clock::now();
+    const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every);
+    eval::EvaluationTable table;
+    table.scenarios = eval::paper_scenarios();
+    table.recordings = recordings.size();
+    table.command = o.command;
+    for (const auto& r : recordings) table.frames += static_cast<long>(r.truth.size());
+    std::printf("%zu recordings, %ld frames (%.1f min at 60 Hz); %zu models x %zu scenarios\n", recordings.size(),
+                table.frames, static_cast<double>(table.frames) / 3600.0, models.size(), table.scenarios.size());
+    for (const eval::EvaluatedModel& m : models) {
+        table.models.push_back(m.name);
+        table.results.emplace_back();
+        for (const eval::Scenario& s : table.scenarios) {
+            eval::ScenarioResult merged;
+            for (std::uint64_t seed : s.seeds) merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads));
+            table.results.back().push_back(merged);
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+            std::printf("  %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(), s.name.c_str(),
+                        merged.totals.mpjpe_cm(), merged.totals.mpjre_deg(), elapsed);
+            std::fflush(stdout);
+        }
+    }
+    table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    std::printf("%s\nevaluated in %.0f s\n", eval::format_table(table).c_str(), table.seconds);
+    if (!o.report.empty()) {
+        if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s) fail(s.error().message);
+        std::printf("report: %s\n", (o.report / "report.md").c_str());
+    }
+    return 0;
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app)
+{
+    auto o = std::make_shared<EvalOptions>();
+    CLI::App* cmd = app.add_subcommand("eval", "the paper's benchmark: standard, instantaneous, prolonged and hand-gap "
+                                               "loss, against a windowed baseline and trivial references");
+    cmd->add_option("model", o->model, "weights file (.rlw), or \"default\" for the shipped model")->capture_default_str();
+    cmd->add_option("--data", o->data, "folder of test recordings (DIR/test of `relia dataset build`)")
+        ->required()->check(CLI::ExistingDirectory);
+    cmd->add_option("--report", o->report, "write report.md and SVG figures into this folder");
+    cmd->add_option("--baseline", o->baseline, "windowed baseline (default: the shipped window-baseline.pt)");
+    cmd->add_option("--threads", o->threads, "threads")->capture_default_str();
+    cmd->add_option("--every", o->every, "only every Nth recording, for a quick look")->capture_default_str();
+    cmd->callback([o] {
+        o->command = "relia eval " + o->model + " --data " + o->data.string() +
+                     (o->every > 1 ? " --every " + std::to_string(o->every) : "") +
+                     (o->report.empty() ? "" : " --report " + o->report.string());
+        if (const int code = run_eval(*o)) throw CLI::RuntimeError(code);
+    });
+}
+
+}  // namespace relia::cli

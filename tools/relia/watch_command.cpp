@@ -1,0 +1,160 @@
+// relia watch: the live output of reliad for a person, updated in place.
+#include "commands.hpp"
+
+#include "relia/core/skeleton.hpp"
+#include "relia/relia_client.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+namespace relia::cli {
+namespace {
+
+struct WatchOptions {
+    std::string name = RELIA_DEFAULT_NAME;
+    long frames = 0;      // stop after this many frames; 0 = never
+    double seconds = 0;   // stop after this long; 0 = never
+};
+
+const char* attach_problem(int state)
+{
+    switch (state) {
+    case RELIA_NOT_FOUND: return "waiting for reliad to publish";
+    case RELIA_DEAD: return "reliad died or hung; waiting for it to come back";
+    case RELIA_PERMISSION: return "not allowed to read it: add yourself to the daemon's group (relia) and log in again";
+    case RELIA_INCOMPATIBLE: return "published by an incompatible reliad (another ABI major version)";
+    default: return "no frame yet";
+    }
+}
+
+const char* source_state_name(std::uint32_t state)
+{
+    switch (state) {
+    case RELIA_SOURCE_CONNECTED: return "connected";
+    case RELIA_SOURCE_LOST: return "LOST";
+    case RELIA_SOURCE_ERROR: return "ERROR";
+    case RELIA_SOURCE_FINISHED: return "finished";
+    default: return "?";
+    }
+}
+
+// One line per tracker source: its state and what it says.
+std::string describe_sources(relia_client& client)
+{
+    std::string out;
+    relia_source_status status;
+    for (std::uint32_t i = 0; relia_read_source(&client, i, &status) == RELIA_OK; ++i) {
+        char line[400];
+        std::snprintf(line, sizeof line, "source %-10s %-9s %.*s\n", status.name, source_state_name(status.state),
+                      100, status.message);
+        out += line;
+    }
+    return out;
+}
+
+std::string describe(const relia_frame& frame, const relia_header& header, double rate, double latency_ms)
+{
+    char line[256];
+    std::string out;
+    std::snprintf(line, sizeof line, "reliad pid %d  epoch %016llx  %.0f Hz  overruns %llu\n", header.publisher_pid,
+                  static_cast<unsigned long long>(header.epoch), header.frame_rate,
+                  static_cast<unsigned long long>(header.overruns));
+    out += line;
+    std::snprintf(line, sizeof line, "frame %-9llu rate %5.1f Hz  latency %5.2f ms (sample to read)  %5.2f ms (tick to publish)\n",
+                  static_cast<unsigned long long>(frame.frame_number), rate, latency_ms,
+                  static_cast<double>(frame.publish_time_ns - frame.tick_time_ns) / 1e6);
+    out += line;
+    out += "trackers:";
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const bool configured = header.configured_mask & (1u << r);
+        const bool valid = frame.validity_mask & (1u << r);
+        out += "  " + std::string(kTrackerRoleNames[r]) + (configured ? (valid ? " ok" : " LOST") : " -");
+    }
+    std::snprintf(line, sizeof line, "   confidence %.2f%s%s\n", frame.confidence,
+                  (frame.flags & RELIA_FRAME_PREDICTED) ? "  PREDICTED" : "", (frame.flags & RELIA_FRAME_HELD) ? "  HELD" : "");
+    out += line;
+    out += "joint              x       y       z\n";
+    for (const char* joint : {"head", "left_wrist", "right_wrist", "pelvis", "left_ankle", "right_ankle"}) {
+        const int j = *joint_index(joint);
+        std::snprintf(line, sizeof line, "%-13s %7.3f %7.3f %7.3f\n", joint, frame.positions[j][0], frame.positions[j][1],
+                      frame.positions[j][2]);
+        out += line;
+    }
+    return out;
+}
+
+int watch(const WatchOptions& options)
+{
+    const bool terminal = isatty(STDOUT_FILENO);
+    relia_client client;
+    relia_open(&client, options.name.c_str());
+    const auto start = std::chrono::steady_clock::now();
+    auto next_display = start;
+    std::uint64_t last_frame = 0, last_epoch = 0;
+    long frames_seen = 0;
+    std::vector<std::int64_t> arrivals;  // read times of the frames in the last second
+    double latency_ms = 0;
+    int last_state = -1;
+    relia_frame frame;
+    for (;;) {
+        const auto now = std::chrono::steady_clock::now();
+        if (options.seconds > 0 && now - start >= std::chrono::duration<double>(options.seconds)) break;
+        const int state = relia_read_latest(&client, &frame);
+        if (state == RELIA_INCOMPATIBLE) {
+            std::fprintf(stderr, "relia watch: /dev/shm/%s is %s\n", options.name.c_str(), attach_problem(state));
+            relia_close(&client);
+            return 1;
+        }
+        if (state == RELIA_OK && (frame.frame_number != last_frame || client.epoch != last_epoch)) {
+            if (client.epoch != last_epoch && last_epoch != 0)
+                std::printf("reliad restarted (epoch %016llx); following the new one\n",
+                            static_cast<unsigned long long>(client.epoch));
+            const std::int64_t read_ns = relia_now_ns();
+            latency_ms = static_cast<double>(read_ns - frame.sample_time_ns) / 1e6;
+            arrivals.push_back(read_ns);
+            arrivals.erase(arrivals.begin(), std::find_if(arrivals.begin(), arrivals.end(),
+                                                          [&](std::int64_t t) { return t > read_ns - 1'000'000'000; }));
+            last_frame = frame.frame_number;
+            last_epoch = client.epoch;
+            ++frames_seen;
+        }
+        const bool done = options.frames > 0 && frames_seen >= options.frames;
+        if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
+            if (state == RELIA_OK) {
+                const std::string text = describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms) +
+                                         describe_sources(client);
+                std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
+            } else if (state != last_state) {
+                std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));
+            }
+            std::fflush(stdout);
+            last_state = state;
+            next_display = now + std::chrono::milliseconds(terminal ? 100 : 1000);
+        }
+        if (done) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    relia_close(&client);
+    return 0;
+}
+
+}  // namespace
+
+void add_watch_command(CLI::App& app)
+{
+    auto options = std::make_shared<WatchOptions>();
+    CLI::App* command = app.add_subcommand("watch", "show reliad's live output: rate, latency, trackers, joints");
+    command->add_option("--name", options->name, "output name (/dev/shm/NAME)")->capture_default_str();
+    command->add_option("--frames", options->frames, "stop after this many frames (default: never)");
+    command->add_option("--seconds", options->seconds, "stop after this many seconds (default: never)");
+    command->callback([options] {
+        if (const int code = watch(*options)) throw CLI::RuntimeError(code);
+    });
+}
+
+}  // namespace relia::cli

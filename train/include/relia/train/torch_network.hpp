@@ -1,0 +1,75 @@
+// The ReliaAvatar network in libtorch, over whole sequences, for training.
+// Its weights are the tensors of relia::model::weight_layout(), and its
+// forward pass is the same computation as relia::model::Animator::step(),
+// batched and differentiable (the parity test holds them to 1e-4).
+#pragma once
+
+#include "relia/model/network_config.hpp"
+#include "relia/core/skeleton.hpp"
+#include "relia/model/weights.hpp"
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace relia::train {
+
+// A batch of sequences, as relia::model::FeatureBuilder prepares them.
+struct SequenceInput {
+    torch::Tensor features;  // [B, L, feature_count(T)]
+    torch::Tensor rotation;  // [B, L, 3, 3] canonical frame -> world
+    torch::Tensor origin;    // [B, L, 3]
+};
+
+struct SequenceOutput {
+    torch::Tensor rotations;  // [B, L, 22, 3, 3] local rotations, joint 0 in the canonical frame
+    torch::Tensor positions;  // [B, L, 22, 3] decoded positions, canonical frame
+    torch::Tensor decoded;    // [B, L, 22, 9] raw decoder output
+};
+
+class TorchNetwork {
+public:
+    // Randomly initialised (seeded by torch::manual_seed beforehand).
+    explicit TorchNetwork(const model::NetworkConfig& config);
+    explicit TorchNetwork(const model::Weights& weights);
+
+    // The autoregressive pass over L steps: the output of step t, turned into
+    // the canonical frame of step t + 1, feeds the prediction path; gradients
+    // flow through that feedback and through the GRU states.
+    SequenceOutput forward(const SequenceInput& input) const;
+
+    const model::NetworkConfig& config() const { return config_; }
+    std::vector<torch::Tensor>& parameters() { return parameters_; }
+    model::Weights to_weights() const;
+
+private:
+    const torch::Tensor& p(const std::string& name) const;
+
+    model::NetworkConfig config_;
+    std::vector<std::string> names_;
+    std::vector<torch::Tensor> parameters_;
+    std::vector<model::SparseBlock> regression_blocks_, prediction_blocks_;
+};
+
+// A network's tensors by name.
+using ParameterLookup = std::function<const torch::Tensor&(const std::string&)>;
+
+// Pre-norm Transformer encoder layers over tokens z [B, N, W], with the
+// tensors PREFIX.layerL.{norm1, attention.in, attention.out, norm2, ffn.in,
+// ffn.out} and a final PREFIX.norm: ReLU FFN, no dropout.
+torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, const std::string& prefix,
+                                  std::uint32_t layers, std::uint32_t heads);
+
+// The starting value of a tensor, by its name: PyTorch's uniform
+// +-1/sqrt(fan-in) for weights, zero biases, unit norms, small embeddings, a
+// decoder biased towards the identity rotation.
+torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_width);
+
+// Rotation matrices from 6D (first two columns), Gram-Schmidt: [..., 6] -> [..., 3, 3].
+torch::Tensor matrix_from_sixd(const torch::Tensor& sixd);
+// First two columns: [..., 3, 3] -> [..., 6].
+torch::Tensor sixd_from_matrix(const torch::Tensor& m);
+
+}  // namespace relia::train

@@ -1,0 +1,78 @@
+// Training the ReliaAvatar network (paper sections 3.4, 3.5, 4.1) on motion
+// clips: autoregressive sequences of L frames, simulated data loss, the five
+// L1 losses, Adam with a halving learning rate; checkpoints for resuming.
+#pragma once
+
+#include "relia/model/network_config.hpp"
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
+#include "relia/model/weights.hpp"
+#include "relia/train/torch_network.hpp"
+#include "relia/train/windowed_network.hpp"
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace relia::train {
+
+struct Clip {
+    std::string name;
+    std::vector<LocalPose> frames;  // at the model rate, 60 Hz
+};
+
+struct TrainOptions {
+    model::NetworkConfig config;
+    std::optional<WindowedConfig> windowed;  // set: train the windowed baseline instead
+    std::filesystem::path run_dir;
+    int iterations = 3000;
+    int batch = 32;
+    int length = 32;            // L: frames predicted per sequence (the baseline sees window - 1 more before them)
+    double learning_rate = 5e-4;
+    int halve_every = 0;        // 0: iterations / 6, the paper's 15k of 90k scaled to the run
+    double instantaneous_p = 0.1;      // the paper's
+    double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
+    int validate_every = 250;   // validation MPJPE on held-out clips, through the Eigen animator
+    int checkpoint_every = 50;
+    int log_every = 10;
+    int validation_share = 20;  // every 20th clip is held out
+    int validation_clips = 24;  // of which this many are streamed each validation
+    std::uint64_t seed = 1;
+    std::function<void(const std::string&)> log;
+};
+
+struct LossTerms {
+    double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, total = 0;
+};
+
+struct TrainResult {
+    int iterations_done = 0;
+    LossTerms first;              // mean over the first log interval of this call
+    LossTerms last;               // mean over the last log interval
+    double validation_mpjpe_cm = 0;
+    double seconds = 0;
+};
+
+// Trains (or resumes from run_dir/checkpoint) until options.iterations.
+Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& options);
+
+// The weights of the latest checkpoint in a run folder of ReliaAvatar.
+Result<model::Weights> load_run(const std::filesystem::path& run_dir);
+// The network of the latest checkpoint in a run folder of the windowed baseline.
+Result<WindowedNetwork> load_windowed_run(const std::filesystem::path& run_dir);
+// Whether a run folder holds the windowed baseline.
+bool is_windowed_run(const std::filesystem::path& run_dir);
+
+// Streams `clips` through a model frame by frame (standard scenario) and
+// returns MPJPE in cm over all frames.
+double streaming_mpjpe_cm(model::FrameModel& model, const std::vector<const Clip*>& clips);
+
+// Simulation treatment of one training sequence (paper 3.4): standard,
+// instantaneous (each tracker lost with p per frame) or prolonged (the second
+// half lost), each with probability 1/3. Returns the lost mask per frame.
+std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng);
+
+}  // namespace relia::train

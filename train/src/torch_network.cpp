@@ -1,0 +1,226 @@
+#include "relia/train/torch_network.hpp"
+
+#include <cmath>
+
+namespace relia::train {
+namespace {
+
+torch::Tensor from_values(const std::vector<float>& values, const std::vector<std::uint32_t>& shape)
+{
+    std::vector<std::int64_t> dims(shape.begin(), shape.end());
+    return torch::from_blob(const_cast<float*>(values.data()), dims, torch::kFloat32).clone();
+}
+
+// The initial value of a tensor of the layout: PyTorch's usual uniform
+// +-1/sqrt(fan-in) for weights, zero biases, unit norms, and a decoder biased
+// towards the identity rotation so training starts from a plausible body.
+}  // namespace
+
+torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_width)
+{
+    std::vector<std::int64_t> dims(spec.shape.begin(), spec.shape.end());
+    const std::string& n = spec.name;
+    const auto ends_with = [&](std::string_view s) { return n.size() >= s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0; };
+    if (n.find(".gru.") != std::string::npos) {
+        const double bound = 1.0 / std::sqrt(static_cast<double>(gru_width));
+        return torch::empty(dims).uniform_(-bound, bound);
+    }
+    if (n.find("norm") != std::string::npos && ends_with(".weight")) return torch::ones(dims);
+    if (ends_with("embedding")) return torch::randn(dims) * 0.02;
+    if (n == "decoder.out.bias") {
+        torch::Tensor b = torch::zeros(dims);
+        b.select(1, 0).fill_(1.0);
+        b.select(1, 4).fill_(1.0);
+        return b;
+    }
+    if (ends_with("bias")) return torch::zeros(dims);
+    const double bound = 1.0 / std::sqrt(static_cast<double>(spec.shape.back()));
+    return torch::empty(dims).uniform_(-bound, bound);
+}
+
+namespace {
+
+torch::Tensor gru_cell(const torch::Tensor& x, const torch::Tensor& h, const torch::Tensor& w_ih,
+                       const torch::Tensor& w_hh, const torch::Tensor& b_ih, const torch::Tensor& b_hh)
+{
+    const auto gi = torch::addmm(b_ih, x, w_ih.t()).chunk(3, 1);
+    const auto gh = torch::addmm(b_hh, h, w_hh.t()).chunk(3, 1);
+    const torch::Tensor r = torch::sigmoid(gi[0] + gh[0]);
+    const torch::Tensor z = torch::sigmoid(gi[1] + gh[1]);
+    const torch::Tensor n = torch::tanh(gi[2] + r * gh[2]);
+    return (1 - z) * n + z * h;
+}
+
+}  // namespace
+
+torch::Tensor matrix_from_sixd(const torch::Tensor& sixd)
+{
+    const torch::Tensor a1 = sixd.narrow(-1, 0, 3);
+    const torch::Tensor a2 = sixd.narrow(-1, 3, 3);
+    const torch::Tensor b1 = a1 / a1.norm(2, -1, true).clamp_min(1e-12);
+    const torch::Tensor u = a2 - (b1 * a2).sum(-1, true) * b1;
+    const torch::Tensor b2 = u / u.norm(2, -1, true).clamp_min(1e-12);
+    const torch::Tensor b3 = torch::cross(b1, b2, -1);
+    return torch::stack({b1, b2, b3}, -1);
+}
+
+torch::Tensor sixd_from_matrix(const torch::Tensor& m)
+{
+    return torch::cat({m.select(-1, 0), m.select(-1, 1)}, -1);
+}
+
+torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, const std::string& prefix,
+                                  std::uint32_t layers, std::uint32_t heads)
+{
+    const std::int64_t batch = z.size(0), tokens = z.size(1), w = z.size(2);
+    const std::int64_t head_width = w / heads;
+    const double scale = 1.0 / std::sqrt(static_cast<double>(head_width));
+    const auto linear = [&](const torch::Tensor& x, const std::string& name) {
+        return torch::matmul(x, p(name + ".weight").t()) + p(name + ".bias");
+    };
+    const auto norm = [&](const torch::Tensor& x, const std::string& name) {
+        return torch::layer_norm(x, {w}, p(name + ".weight"), p(name + ".bias"), 1e-5);
+    };
+    for (std::uint32_t l = 0; l < layers; ++l) {
+        const std::string layer = prefix + ".layer" + std::to_string(l);
+        const torch::Tensor qkv = linear(norm(z, layer + ".norm1"), layer + ".attention.in");
+        const auto split = [&](int part) {
+            return qkv.narrow(2, part * w, w).view({batch, tokens, static_cast<std::int64_t>(heads), head_width}).transpose(1, 2);
+        };
+        const torch::Tensor weights = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) * scale, -1);
+        const torch::Tensor attended = torch::matmul(weights, split(2)).transpose(1, 2).reshape({batch, tokens, w});
+        z = z + linear(attended, layer + ".attention.out");
+        z = z + linear(torch::relu(linear(norm(z, layer + ".norm2"), layer + ".ffn.in")), layer + ".ffn.out");
+    }
+    return norm(z, prefix + ".norm");
+}
+
+TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
+    : config_(config), regression_blocks_(model::regression_blocks(config)),
+      prediction_blocks_(model::prediction_blocks(config))
+{
+    torch::NoGradGuard no_grad;
+    for (const model::TensorSpec& spec : model::weight_layout(config)) {
+        names_.push_back(spec.name);
+        parameters_.push_back(initial_value(spec, config.width).set_requires_grad(true));
+    }
+}
+
+TorchNetwork::TorchNetwork(const model::Weights& weights)
+    : config_(weights.config), regression_blocks_(model::regression_blocks(weights.config)),
+      prediction_blocks_(model::prediction_blocks(weights.config))
+{
+    for (const model::Tensor& t : weights.tensors) {
+        names_.push_back(t.name);
+        parameters_.push_back(from_values(t.values, t.shape).set_requires_grad(true));
+    }
+}
+
+const torch::Tensor& TorchNetwork::p(const std::string& name) const
+{
+    for (std::size_t i = 0; i < names_.size(); ++i)
+        if (names_[i] == name) return parameters_[i];
+    throw std::logic_error("no tensor " + name);  // a programming error: the layout defines every name
+}
+
+model::Weights TorchNetwork::to_weights() const
+{
+    model::Weights w{config_, {}};
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+        const torch::Tensor t = parameters_[i].detach().contiguous().to(torch::kFloat32);
+        model::Tensor out{names_[i], {}, std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel())};
+        for (auto d : t.sizes()) out.shape.push_back(static_cast<std::uint32_t>(d));
+        w.tensors.push_back(std::move(out));
+    }
+    return w;
+}
+
+SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
+{
+    const std::int64_t batch = input.features.size(0), length = input.features.size(1);
+    const std::int64_t t = config_.trackers, d = config_.width, joints = kJointCount;
+    const auto options = input.features.options();
+
+    const auto linear = [&](const torch::Tensor& x, const std::string& prefix) {
+        return torch::matmul(x, p(prefix + ".weight").t()) + p(prefix + ".bias");
+    };
+    const auto sparse = [&](const torch::Tensor& x, const std::string& prefix, const std::vector<model::SparseBlock>& blocks) {
+        std::vector<torch::Tensor> parts;
+        for (std::size_t i = 0; i < blocks.size(); ++i)
+            parts.push_back(torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size),
+                                          p(prefix + ".block" + std::to_string(i)).t()));
+        return torch::cat(parts, 1) + p(prefix + ".bias");
+    };
+    const auto gru = [&](const torch::Tensor& x, const torch::Tensor& h, const std::string& prefix) {
+        return gru_cell(x, h, p(prefix + ".weight_ih"), p(prefix + ".weight_hh"), p(prefix + ".bias_ih"),
+                        p(prefix + ".bias_hh"));
+    };
+    const torch::Tensor identity6 =
+        torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, joints, 6});
+
+    torch::Tensor tracker_hidden = torch::zeros({batch * t, d}, options);
+    torch::Tensor prediction_hidden = torch::zeros({batch, d}, options);
+    torch::Tensor previous_rotations, earlier_rotations, previous_positions, earlier_positions;
+    int history = 0;
+    std::vector<torch::Tensor> rotations, positions, decoded;
+    for (std::int64_t step = 0; step < length; ++step) {
+        const torch::Tensor x = input.features.select(1, step);
+        const torch::Tensor frame_rotation = input.rotation.select(1, step);  // [B, 3, 3]
+        const torch::Tensor origin = input.origin.select(1, step).unsqueeze(1);  // [B, 1, 3]
+
+        // Regression path: sparse FC per tracker, GRU per tracker, upsampling to 22 tokens.
+        const torch::Tensor tokens = sparse(x, "regression.sfc", regression_blocks_).view({batch, t, d});
+        const torch::Tensor validity = x.narrow(1, t * model::kTrackerFeatures, t).unsqueeze(2);
+        tracker_hidden = gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), tracker_hidden, "regression.gru");
+        const torch::Tensor regression_tokens =
+            linear(tracker_hidden.view({batch, t * d}), "regression.upsample").view({batch, joints, d});
+
+        // Prediction path: y(t-1) in this step's canonical frame.
+        torch::Tensor feedback = torch::zeros({batch, model::kFeedbackFeatures}, options);
+        if (history > 0) {
+            const torch::Tensor root = torch::matmul(frame_rotation.transpose(1, 2), previous_rotations.select(1, 0));
+            const torch::Tensor local = torch::cat({root.unsqueeze(1), previous_rotations.narrow(1, 1, 21)}, 1);
+            const torch::Tensor rotation_velocity =
+                history > 1 ? sixd_from_matrix(torch::matmul(earlier_rotations.transpose(-1, -2), previous_rotations))
+                            : identity6;
+            const torch::Tensor to_canonical = frame_rotation.unsqueeze(1);  // row vectors times R = R^T v
+            const torch::Tensor position = torch::matmul((previous_positions - origin).unsqueeze(-2), to_canonical).squeeze(-2);
+            const torch::Tensor velocity =
+                history > 1 ? torch::matmul((previous_positions - earlier_positions).unsqueeze(-2), to_canonical).squeeze(-2)
+                            : torch::zeros_like(position);
+            feedback = torch::cat({sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1),
+                                   velocity.flatten(1)}, 1);
+        }
+        prediction_hidden = gru(sparse(feedback, "prediction.sfc", prediction_blocks_), prediction_hidden, "prediction.gru");
+        const torch::Tensor prediction_tokens =
+            linear(prediction_hidden, "prediction.expand").view({batch, joints, d});
+
+        // Joint-relation Transformer over the 22 joint tokens.
+        const torch::Tensor z = transformer_encoder(torch::cat({regression_tokens, prediction_tokens}, 2) +
+                                                        p("transformer.joint_embedding"),
+                                                    [&](const std::string& n) -> const torch::Tensor& { return p(n); },
+                                                    "transformer", config_.layers, config_.heads);
+
+        // SFC decoder: every joint's own two-layer MLP, all at once.
+        const torch::Tensor hidden =
+            torch::relu(torch::einsum("bji,joi->bjo", {z, p("decoder.hidden.weight")}) + p("decoder.hidden.bias"));
+        const torch::Tensor out = torch::einsum("bji,joi->bjo", {hidden, p("decoder.out.weight")}) + p("decoder.out.bias");
+        const torch::Tensor rotation = matrix_from_sixd(out.narrow(2, 0, 6));
+        const torch::Tensor position = out.narrow(2, 6, 3);
+
+        // This step's output, in the world, for the next step's feedback.
+        const torch::Tensor world_root = torch::matmul(frame_rotation, rotation.select(1, 0));
+        earlier_rotations = previous_rotations;
+        earlier_positions = previous_positions;
+        previous_rotations = torch::cat({world_root.unsqueeze(1), rotation.narrow(1, 1, 21)}, 1);
+        previous_positions = torch::matmul(position.unsqueeze(-2), frame_rotation.transpose(1, 2).unsqueeze(1)).squeeze(-2) + origin;
+        history = std::min(history + 1, 2);
+
+        rotations.push_back(rotation);
+        positions.push_back(position);
+        decoded.push_back(out);
+    }
+    return {torch::stack(rotations, 1), torch::stack(positions, 1), torch::stack(decoded, 1)};
+}
+
+}  // namespace relia::train

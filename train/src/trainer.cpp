@@ -1,0 +1,414 @@
+#include "relia/train/trainer.hpp"
+
+#include "relia/model/animator.hpp"
+#include "relia/model/features.hpp"
+#include "relia/eval/metrics.hpp"
+#include "relia/core/rotations.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace relia::train {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kLossWeights[5] = {0.02, 1.0, 1.0, 1.0, 0.5};  // ori, rot, SMPL pos, decoded pos, velocity
+
+// Ground truth of one clip, computed once: tracker poses and joint positions by
+// forward kinematics.
+struct PreparedClip {
+    const Clip* clip;
+    std::vector<GlobalPose> global;
+};
+
+double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+struct Batch {
+    SequenceInput features;  // every frame, for the network
+    SequenceInput input;     // the predicted frames' canonical frames (features unused)
+    torch::Tensor truth_sixd;      // [B, L, 22, 6] local 6D, root in the canonical frame
+    torch::Tensor truth_canonical; // [B, L, 22, 3]
+    torch::Tensor truth_world;     // [B, L, 22, 3]
+};
+
+// Sequences of `length` frames; the truth (and the canonical frames) are of
+// the last length - context, the ones the network predicts.
+Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<double>& cumulative, int batch, int length,
+                 int context, int trackers, double p, double p_max, std::mt19937_64& rng)
+{
+    const int features = model::feature_count(trackers);
+    std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
+        origin(batch * length * 3), sixd(batch * length * 22 * 6), canonical(batch * length * 22 * 3),
+        world(batch * length * 22 * 3);
+    for (int b = 0; b < batch; ++b) {
+        const double u = uniform(rng) * cumulative.back();
+        const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
+        const PreparedClip& clip = clips[std::min(c, clips.size() - 1)];
+        const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.global.size() - length + 1));
+        const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
+        const std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
+        model::FeatureBuilder builder(trackers);
+        for (int t = 0; t < length; ++t) {
+            const std::size_t i = static_cast<std::size_t>(b) * length + t;
+            const GlobalPose& g = clip.global[start + t];
+            const LocalPose& local = clip.clip->frames[start + t];
+            model::TrackerInput in;
+            for (int r = 0; r < trackers; ++r) {
+                in.poses[r] = g.joint(kTrackerJoint[r]);
+                if (!(lost[t] & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            }
+            model::CanonicalFrame frame;
+            builder.push(in, f.data() + i * features, frame);
+            const Eigen::Matrix3f rc = frame.rotation();
+            Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + i * 9) = rc;
+            Eigen::Map<Eigen::Vector3f>(origin.data() + i * 3) = frame.origin;
+            for (int j = 0; j < kJointCount; ++j) {
+                Eigen::Matrix3f r = local.rotations[j].toRotationMatrix();
+                if (j == 0) r = rc.transpose() * g.rotations[0].toRotationMatrix();
+                Eigen::Map<Vec6<float>>(sixd.data() + (i * 22 + j) * 6) = relia::sixd_from_matrix(r);
+                Eigen::Map<Eigen::Vector3f>(canonical.data() + (i * 22 + j) * 3) = rc.transpose() * (g.positions[j] - frame.origin);
+                Eigen::Map<Eigen::Vector3f>(world.data() + (i * 22 + j) * 3) = g.positions[j];
+            }
+        }
+    }
+    const auto tensor = [](std::vector<float>& v, std::vector<std::int64_t> shape) {
+        return torch::from_blob(v.data(), shape, torch::kFloat32).clone();
+    };
+    const int predicted = length - context;
+    const auto last = [&](torch::Tensor t) { return t.narrow(1, context, predicted).contiguous(); };
+    const torch::Tensor rotation = tensor(rot, {batch, length, 3, 3}), frame_origin = tensor(origin, {batch, length, 3});
+    return {{tensor(f, {batch, length, features}), rotation, frame_origin},
+            {torch::Tensor(), last(rotation), last(frame_origin)},
+            last(tensor(sixd, {batch, length, 22, 6})), last(tensor(canonical, {batch, length, 22, 3})),
+            last(tensor(world, {batch, length, 22, 3}))};
+}
+
+// Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3].
+torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Tensor& root, const torch::Tensor& offsets)
+{
+    std::vector<torch::Tensor> global(kJointCount), position(kJointCount);
+    global[0] = rotations.select(2, 0);
+    position[0] = root;
+    for (int j = 1; j < kJointCount; ++j) {
+        const int parent = kParents[j];
+        global[j] = torch::matmul(global[parent], rotations.select(2, j));
+        position[j] = position[parent] + torch::matmul(global[parent], offsets[j]);
+    }
+    return torch::stack(position, 2);
+}
+
+std::string config_line(const model::NetworkConfig& c)
+{
+    return c.name + " " + std::to_string(c.trackers) + " " + std::to_string(c.width) + " " + std::to_string(c.layers) +
+           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+}
+
+std::string config_line(const WindowedConfig& c)
+{
+    return "window " + std::to_string(c.trackers) + " " + std::to_string(c.window) + " " + std::to_string(c.width) +
+           " " + std::to_string(c.layers) + " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+}
+
+// What the trainer trains: either network, seen the same way.
+class Trainable {
+public:
+    virtual ~Trainable() = default;
+    virtual SequenceOutput forward(const SequenceInput& input) const = 0;
+    virtual std::vector<torch::Tensor>& parameters() = 0;
+    // Frames of features before the first predicted one.
+    virtual int context() const = 0;
+    virtual int trackers() const = 0;
+    virtual std::string config_line() const = 0;
+    // A snapshot that steps frames, for validation.
+    virtual std::unique_ptr<model::FrameModel> frame_model() const = 0;
+};
+
+class ReliaTrainable final : public Trainable {
+public:
+    explicit ReliaTrainable(const model::NetworkConfig& config) : net_(config) {}
+    SequenceOutput forward(const SequenceInput& input) const override { return net_.forward(input); }
+    std::vector<torch::Tensor>& parameters() override { return net_.parameters(); }
+    int context() const override { return 0; }
+    int trackers() const override { return static_cast<int>(net_.config().trackers); }
+    std::string config_line() const override { return train::config_line(net_.config()); }
+    std::unique_ptr<model::FrameModel> frame_model() const override
+    {
+        return std::make_unique<model::Animator>(net_.to_weights());
+    }
+
+private:
+    TorchNetwork net_;
+};
+
+class WindowedTrainable final : public Trainable {
+public:
+    explicit WindowedTrainable(const WindowedConfig& config) : net_(config) {}
+    SequenceOutput forward(const SequenceInput& input) const override { return net_.forward(input); }
+    std::vector<torch::Tensor>& parameters() override { return net_.parameters(); }
+    int context() const override { return static_cast<int>(net_.config().window) - 1; }
+    int trackers() const override { return static_cast<int>(net_.config().trackers); }
+    std::string config_line() const override { return train::config_line(net_.config()); }
+    std::unique_ptr<model::FrameModel> frame_model() const override
+    {
+        WindowedNetwork copy(net_.config());
+        torch::NoGradGuard no_grad;
+        for (std::size_t i = 0; i < copy.parameters().size(); ++i)
+            copy.parameters()[i].copy_(net_.parameters()[i]);
+        return std::make_unique<WindowedAnimator>(std::move(copy));
+    }
+
+private:
+    WindowedNetwork net_;
+};
+
+LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
+{
+    const SequenceOutput out = net.forward(batch.features);
+    const torch::Tensor sixd = sixd_from_matrix(out.rotations);
+    const torch::Tensor orientation = torch::l1_loss(sixd.select(2, 0), batch.truth_sixd.select(2, 0));
+    const torch::Tensor rotation = torch::l1_loss(sixd, batch.truth_sixd);
+    // SMPL positions: forward kinematics of the predicted rotations from the true pelvis.
+    const torch::Tensor fk = forward_kinematics(out.rotations, batch.truth_canonical.select(2, 0), offsets);
+    const torch::Tensor fk_position = torch::l1_loss(fk, batch.truth_canonical);
+    const torch::Tensor decoded_position = torch::l1_loss(out.positions, batch.truth_canonical);
+    const torch::Tensor fk_world =
+        torch::matmul(fk.unsqueeze(-2), batch.input.rotation.transpose(-1, -2).unsqueeze(2)).squeeze(-2) +
+        batch.input.origin.unsqueeze(2);
+    const auto velocity_of = [](const torch::Tensor& p) {
+        return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
+    };
+    const torch::Tensor velocity = torch::l1_loss(velocity_of(fk_world), velocity_of(batch.truth_world));
+    total = kLossWeights[0] * orientation + kLossWeights[1] * rotation + kLossWeights[2] * fk_position +
+            kLossWeights[3] * decoded_position + kLossWeights[4] * velocity;
+    return {orientation.item<double>(), rotation.item<double>(), fk_position.item<double>(),
+            decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
+}
+
+std::string read_config_text(const fs::path& run_dir) {
+    std::ifstream in(run_dir / "config.txt");
+    std::string line;
+    std::getline(in, line);
+    return line;
+}
+
+Result<model::NetworkConfig> read_config(const fs::path& run_dir)
+{
+    std::istringstream in(read_config_text(run_dir));
+    model::NetworkConfig c;
+    if (!(in >> c.name >> c.trackers >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name == "window")
+        return Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a ReliaAvatar training run folder?"};
+    return c;
+}
+
+Result<WindowedConfig> read_windowed_config(const fs::path& run_dir)
+{
+    std::istringstream in(read_config_text(run_dir));
+    WindowedConfig c;
+    if (!(in >> c.name >> c.trackers >> c.window >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name != "window")
+        return Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a windowed baseline run folder?"};
+    return c;
+}
+
+// Restores a checkpoint's tensors into `parameters`.
+Status load_parameters(const fs::path& file, std::vector<torch::Tensor>& parameters)
+{
+    if (!fs::exists(file)) return Error{file.string() + ": no checkpoint yet"};
+    std::vector<torch::Tensor> loaded;
+    torch::load(loaded, file.string());
+    if (loaded.size() != parameters.size())
+        return Error{file.string() + ": holds " + std::to_string(loaded.size()) + " tensors, the config has " +
+                            std::to_string(parameters.size())};
+    torch::NoGradGuard no_grad;
+    for (std::size_t i = 0; i < loaded.size(); ++i) parameters[i].copy_(loaded[i]);
+    return Ok{};
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng)
+{
+    std::vector<std::uint8_t> lost(length, 0);
+    const double treatment = uniform(rng);
+    if (treatment < 1.0 / 3.0) return lost;  // standard
+    if (treatment < 2.0 / 3.0) {             // instantaneous
+        for (auto& m : lost)
+            for (int r = 0; r < kTrackerRoleCount; ++r)
+                if (uniform(rng) < p) m |= static_cast<std::uint8_t>(1u << r);
+        return lost;
+    }
+    for (int t = length / 2; t < length; ++t) lost[t] = 0x0F;  // prolonged: the second half
+    return lost;
+}
+
+double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const Clip*>& clips)
+{
+    const Skeleton skeleton;
+    eval::ErrorTotals totals(60.0);
+    GlobalPose truth;
+    for (const Clip* clip : clips) {
+        animator.reset();
+        totals.restart_sequence();
+        for (const LocalPose& frame : clip->frames) {
+            skeleton.forward(frame, truth);
+            model::TrackerInput in;
+            for (int r = 0; r < 3; ++r) {
+                in.poses[r] = truth.joint(kTrackerJoint[r]);
+                in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            }
+            const model::BodyPose& pose = animator.step(in);
+            totals.add(pose.positions, pose.local_rotations, truth.positions, frame.rotations);
+        }
+    }
+    return totals.mpjpe_cm();
+}
+
+Result<model::Weights> load_run(const fs::path& run_dir)
+{
+    auto config = read_config(run_dir);
+    if (!config) return config.error();
+    TorchNetwork net(*config);
+    if (Status s = load_parameters(run_dir / "parameters.pt", net.parameters()); !s) return s.error();
+    return net.to_weights();
+}
+
+Result<WindowedNetwork> load_windowed_run(const fs::path& run_dir)
+{
+    auto config = read_windowed_config(run_dir);
+    if (!config) return config.error();
+    WindowedNetwork net(*config);
+    if (Status s = load_parameters(run_dir / "parameters.pt", net.parameters()); !s) return s.error();
+    return net;
+}
+
+bool is_windowed_run(const fs::path& run_dir) { return read_windowed_config(run_dir).ok(); }
+
+Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
+{
+    const auto log = [&](const std::string& line) {
+        if (o.log) o.log(line);
+    };
+    torch::set_num_threads(1);
+    torch::manual_seed(static_cast<std::uint64_t>(o.seed));
+    std::error_code ec;
+    fs::create_directories(o.run_dir, ec);
+    if (ec) return Error{o.run_dir.string() + ": cannot create the run folder: " + ec.message()};
+
+    // Held-out clips for validation: every validation_share-th one.
+    std::vector<PreparedClip> training;
+    std::vector<const Clip*> validation;
+    const Skeleton skeleton;
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+        const auto share = static_cast<std::size_t>(std::max(o.validation_share, 0));
+        if (share > 0 && i % share == share - 1) {
+            if (static_cast<int>(validation.size()) < o.validation_clips) validation.push_back(&clips[i]);
+            continue;
+        }
+        PreparedClip p{&clips[i], {}};
+        for (const LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
+        training.push_back(std::move(p));
+    }
+    std::unique_ptr<Trainable> net;
+    if (o.windowed)
+        net = std::make_unique<WindowedTrainable>(*o.windowed);
+    else
+        net = std::make_unique<ReliaTrainable>(o.config);
+    const int frames = net->context() + o.length;  // per sequence
+    std::erase_if(training, [&](const PreparedClip& c) { return static_cast<int>(c.global.size()) < frames; });
+    if (training.empty()) return Error{"no training clip has the " + std::to_string(frames) + " frames a sequence needs"};
+    std::vector<double> cumulative;
+    double sum = 0;
+    for (const PreparedClip& c : training) cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
+
+    torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
+    int start = 0;
+    const fs::path params = o.run_dir / "parameters.pt", optimizer_state = o.run_dir / "optimizer.pt",
+                   state = o.run_dir / "iteration.txt";
+    if (fs::exists(params) && fs::exists(state)) {
+        if (read_config_text(o.run_dir) != net->config_line())
+            return Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
+        if (Status s = load_parameters(params, net->parameters()); !s) return s.error();
+        torch::load(optimizer, optimizer_state.string());
+        std::ifstream(state) >> start;
+        log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
+    } else {
+        std::ofstream(o.run_dir / "config.txt") << net->config_line() << "\n";
+    }
+
+    torch::Tensor offsets = torch::zeros({kJointCount, 3});
+    for (int j = 0; j < kJointCount; ++j)
+        for (int k = 0; k < 3; ++k) offsets[j][k] = skeleton.bone_offset(j)[k];
+
+    const int halve_every = o.halve_every > 0 ? o.halve_every : std::max(1, o.iterations / 6);
+    std::ofstream history(o.run_dir / "log.tsv", std::ios::app);
+    if (start == 0) history << "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
+    TrainResult result;
+    result.iterations_done = start;
+    LossTerms window;
+    int window_count = 0;
+    const auto begin = std::chrono::steady_clock::now();
+    const auto save = [&](int iteration) {
+        std::vector<torch::Tensor> detached;
+        for (auto& p : net->parameters()) detached.push_back(p.detach());
+        torch::save(detached, (params.string() + ".tmp"));
+        torch::save(optimizer, (optimizer_state.string() + ".tmp"));
+        fs::rename(params.string() + ".tmp", params);
+        fs::rename(optimizer_state.string() + ".tmp", optimizer_state);
+        std::ofstream(state) << iteration << "\n";
+    };
+    for (int it = start; it < o.iterations; ++it) {
+        const double lr = o.learning_rate * std::pow(0.5, it / halve_every);
+        for (auto& group : optimizer.param_groups())
+            static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+        std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
+        const Batch batch = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
+                                       o.instantaneous_p, o.instantaneous_p_max, rng);
+        torch::Tensor total;
+        optimizer.zero_grad();
+        const LossTerms terms = compute_losses(*net, batch, offsets, total);
+        total.backward();
+        optimizer.step();
+        window.orientation += terms.orientation;
+        window.rotation += terms.rotation;
+        window.fk_position += terms.fk_position;
+        window.decoded_position += terms.decoded_position;
+        window.velocity += terms.velocity;
+        window.total += terms.total;
+        ++window_count;
+
+        const int done = it + 1;
+        const bool validate = !validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
+        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(*net->frame_model(), validation);
+        if (done % o.log_every == 0 || validate || done == o.iterations) {
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+            const double rate = (done - start) / seconds;
+            const auto n = static_cast<double>(window_count);
+            LossTerms mean{window.orientation / n, window.rotation / n, window.fk_position / n,
+                           window.decoded_position / n, window.velocity / n, window.total / n};
+            char line[320];
+            std::snprintf(line, sizeof line,
+                          "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
+                          "%.2f it/s  ETA %.0f min%s",
+                          done, o.iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
+                          mean.decoded_position, mean.velocity, lr, rate, (o.iterations - done) / rate / 60.0,
+                          validate ? ("  val MPJPE " + std::to_string(result.validation_mpjpe_cm).substr(0, 5) + " cm").c_str() : "");
+            log(line);
+            history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
+                    << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.total << '\t'
+                    << (validate ? std::to_string(result.validation_mpjpe_cm) : "") << '\n';
+            history.flush();
+            if (result.iterations_done < start + o.log_every) result.first = mean;
+            result.last = mean;
+            window = LossTerms{};
+            window_count = 0;
+        }
+        if (done % o.checkpoint_every == 0 || done == o.iterations) save(done);
+        result.iterations_done = done;
+    }
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    return result;
+}
+
+}  // namespace relia::train
