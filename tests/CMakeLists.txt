@@ -149,7 +149,7 @@ add_executable(relia_daemon_tests
   daemon/publisher_test.cpp
   daemon/tick_loop_test.cpp
 )
-target_link_libraries(relia_daemon_tests PRIVATE relia_daemon GTest::gtest_main)
+target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval GTest::gtest_main)
 target_include_directories(relia_daemon_tests PRIVATE support)
 target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"
@@ -168,6 +168,10 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service INPUT ${CMA
 add_test(NAME systemd.verify_unit
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze verify \"$1\"" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
 set_tests_properties(systemd.verify_unit PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME daemon.reliad_links_only_what_it_runs
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/reliad_links_test.sh $<TARGET_FILE:reliad>)
+set_tests_properties(daemon.reliad_links_only_what_it_runs PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "reliad links only")
 add_test(NAME cli.reliad_checks_example_config COMMAND reliad --check --config ${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml)
 set_tests_properties(cli.reliad_checks_example_config PROPERTIES PASS_REGULAR_EXPRESSION "configuration is valid")
 add_test(NAME install.layout_and_c_consumer

@@ -3,8 +3,10 @@
 // non-finite reaches the output.
 #include "relia/daemon/source_thread.hpp"
 #include "relia/daemon/tick_loop.hpp"
+#include "relia/eval/evaluation.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/replay/recording.hpp"
+#include "relia/replay/replay_source.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,7 +16,6 @@
 
 namespace relia::daemon {
 namespace {
-
 
 struct LoopFixture {
     explicit LoopFixture(DaemonConfig config = default_config())
@@ -144,6 +145,58 @@ TEST(TickLoop, OffsetsAndHeightApply)
     EXPECT_NEAR(frame.trackers[0].position[2], 0.0f, 1e-6f);
     // The body is twice the mean shape: its head is near the 3 m tracker.
     EXPECT_NEAR(frame.positions[15][1], 3.0f, 0.25f);
+}
+
+// One data path: `relia eval` (through the replay driver) and the daemon's
+// loop give the model the same input for the same samples, with offsets on
+// every role, a pelvis, a user height and lost trackers.
+TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
+{
+    DaemonConfig config = default_config();
+    config.height = 1.85f;
+    config.roles[0]->offset.position = Eigen::Vector3f(0, -0.08f, -0.1f);
+    config.roles[1]->offset.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(0.4f, Eigen::Vector3f::UnitX()));
+    config.roles[2]->offset = {Eigen::Vector3f(0.02f, 0, 0.05f), Eigen::Quaternionf(Eigen::AngleAxisf(-0.3f, Eigen::Vector3f::UnitZ()))};
+    config.roles[3] = config.roles[0];
+    config.roles[3]->sensor = TrackerRole::Pelvis;
+    config.roles[3]->offset.position = Eigen::Vector3f(0, 0.05f, 0);
+    LoopFixture f(config);
+
+    replay::Recording sample = *replay::read_recording(replay::default_recording_path());
+    sample.frames.resize(120);
+    const std::vector<eval::TestRecording> set = eval::prepare_recordings({sample}, {"sample"});
+    const replay::LossSpec loss{replay::LossSpec::Kind::Instantaneous, 0.3, 0, 80};
+    std::vector<std::size_t> shown;
+    const model::InputStage stage(config.input_calibration());
+    const std::vector<model::TrackerInput> streamed = eval::stream_inputs(set[0], loss, 5, stage, shown);
+    ASSERT_EQ(streamed.size(), sample.frames.size());
+
+    // The same frames, as the replay driver hands them to a source thread.
+    replay::ReplayOptions options;
+    options.pacing = replay::Pacing::AsFastAsPossible;
+    options.loss = loss;
+    options.seed = 5;
+    replay::ReplaySource source(set[0].recording, options);
+    TrackerFrame frame;
+    int lost = 0;
+    for (std::size_t n = 0; n < streamed.size(); ++n) {
+        ASSERT_EQ(source.poll(frame, std::chrono::nanoseconds(0)), drivers::PollResult::Frame);
+        for (int r = 0; r < kTrackerRoleCount; ++r)
+            f.inputs_[r].publish({frame.trackers[r].pose, frame.timestamp_ns, frame.trackers[r].valid()});
+        f.tick(static_cast<std::int64_t>(n));
+        const model::TrackerInput& fed = f.loop_.last_input();
+        ASSERT_EQ(fed.valid_mask, streamed[n].valid_mask) << "frame " << n;
+        lost += fed.valid_mask != model::kAllRoles;
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            if (!fed.valid(r)) continue;
+            EXPECT_LT((fed.poses[r].position - streamed[n].poses[r].position).norm(), 1e-6f) << "frame " << n;
+            EXPECT_GT(std::abs(fed.poses[r].orientation.dot(streamed[n].poses[r].orientation)), 1.0f - 1e-6f);
+        }
+    }
+    EXPECT_GT(lost, 10) << "the loss reached both paths";
+    // And the offsets and height did apply: the input is not the raw recording.
+    const GlobalPose truth = Skeleton().forward(sample.frames[0]);
+    EXPECT_GT((streamed[0].poses[0].position - truth.positions[kTrackerJoint[0]]).norm(), 0.05f);
 }
 
 TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
