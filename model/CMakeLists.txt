@@ -4,6 +4,13 @@ add_library(relia_model
   src/animator.cpp
   src/features.cpp
   src/frame_model.cpp
+  src/layers/encoder_layer.cpp
+  src/layers/gru.cpp
+  src/layers/joint_decoder.cpp
+  src/layers/layer_norm.cpp
+  src/layers/layer_weights.cpp
+  src/layers/linear.cpp
+  src/layers/sparse_linear.cpp
   src/network_config.cpp
   src/tracker_input.cpp
   src/weights.cpp

@@ -1,7 +1,8 @@
 #include "relia/model/network_config.hpp"
 
-#include <span>
+#include "relia/model/tensor_names.hpp"
 
+#include <span>
 
 namespace relia::model {
 namespace {
@@ -12,8 +13,14 @@ const std::array<NetworkConfig, 3> kConfigs = {{
     {"tiny", 3, 16, 1, 2, 32},
 }};
 
+// The sparse FCs' input groups: a tracker's 18 features (features.hpp), and
+// the four groups of the feedback (FeedbackLayout).
 constexpr std::uint32_t kTrackerGroups[4] = {6, 6, 3, 3};
-constexpr std::uint32_t kFeedbackGroups[4] = {22 * 6, 22 * 6, 22 * 3, 22 * 3};
+constexpr std::uint32_t kFeedbackGroups[4] = {
+    FeedbackLayout::kRotationVelocities - FeedbackLayout::kRotations,
+    FeedbackLayout::kPositions - FeedbackLayout::kRotationVelocities,
+    FeedbackLayout::kPositionVelocities - FeedbackLayout::kPositions,
+    FeedbackLayout::kSize - FeedbackLayout::kPositionVelocities};
 
 }  // namespace
 
@@ -72,60 +79,62 @@ std::vector<SparseBlock> prediction_blocks(const NetworkConfig& config)
 void append_encoder_layout(std::vector<TensorSpec>& specs, const std::string& prefix, std::uint32_t layers,
                            std::uint32_t width, std::uint32_t ffn_width)
 {
-    const auto add = [&](const std::string& name, std::vector<std::uint32_t> shape) { specs.push_back({name, shape}); };
+    namespace names = tensor_names;
+    const auto linear = [&](const std::string& module, std::uint32_t in, std::uint32_t out) {
+        specs.push_back({names::join(module, names::kWeight), {out, in}});
+        specs.push_back({names::join(module, names::kBias), {out}});
+    };
+    const auto norm = [&](const std::string& module) {
+        specs.push_back({names::join(module, names::kWeight), {width}});
+        specs.push_back({names::join(module, names::kBias), {width}});
+    };
     for (std::uint32_t l = 0; l < layers; ++l) {
-        const std::string p = prefix + ".layer" + std::to_string(l);
-        add(p + ".norm1.weight", {width});
-        add(p + ".norm1.bias", {width});
-        add(p + ".attention.in.weight", {3 * width, width});  // q, k, v stacked
-        add(p + ".attention.in.bias", {3 * width});
-        add(p + ".attention.out.weight", {width, width});
-        add(p + ".attention.out.bias", {width});
-        add(p + ".norm2.weight", {width});
-        add(p + ".norm2.bias", {width});
-        add(p + ".ffn.in.weight", {ffn_width, width});
-        add(p + ".ffn.in.bias", {ffn_width});
-        add(p + ".ffn.out.weight", {width, ffn_width});
-        add(p + ".ffn.out.bias", {width});
+        const std::string layer = names::encoder_layer(prefix, l);
+        norm(names::join(layer, names::kNorm1));
+        linear(names::join(layer, names::kAttentionIn), width, 3 * width);  // q, k, v stacked
+        linear(names::join(layer, names::kAttentionOut), width, width);
+        norm(names::join(layer, names::kNorm2));
+        linear(names::join(layer, names::kFfnIn), width, ffn_width);
+        linear(names::join(layer, names::kFfnOut), ffn_width, width);
     }
-    add(prefix + ".norm.weight", {width});
-    add(prefix + ".norm.bias", {width});
+    norm(names::join(prefix, names::kFinalNorm));
 }
 
 std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
 {
+    namespace names = tensor_names;
     const std::uint32_t d = c.width, w = c.token_width(), t = c.trackers;
+    constexpr std::uint32_t joints = kJointCount;
     std::vector<TensorSpec> specs;
     const auto add = [&](std::string name, std::vector<std::uint32_t> shape) {
         specs.push_back({std::move(name), std::move(shape)});
     };
-    const auto sparse = [&](const std::string& prefix, const std::vector<SparseBlock>& blocks, std::uint32_t out) {
-        for (std::size_t i = 0; i < blocks.size(); ++i)
-            add(prefix + ".block" + std::to_string(i), {blocks[i].out_size, blocks[i].in_size});
-        add(prefix + ".bias", {out});
+    const auto sparse = [&](std::string_view module, const std::vector<SparseBlock>& blocks, std::uint32_t out) {
+        for (std::size_t i = 0; i < blocks.size(); ++i) add(names::block(module, i), {blocks[i].out_size, blocks[i].in_size});
+        add(names::join(module, names::kBias), {out});
     };
-    const auto gru = [&](const std::string& prefix, std::uint32_t in, std::uint32_t hidden) {
-        add(prefix + ".weight_ih", {3 * hidden, in});  // gates r, z, n as in PyTorch
-        add(prefix + ".weight_hh", {3 * hidden, hidden});
-        add(prefix + ".bias_ih", {3 * hidden});
-        add(prefix + ".bias_hh", {3 * hidden});
+    const auto gru = [&](std::string_view module, std::uint32_t in, std::uint32_t hidden) {
+        add(names::join(module, names::kWeightIh), {3 * hidden, in});  // gates r, z, n as in PyTorch
+        add(names::join(module, names::kWeightHh), {3 * hidden, hidden});
+        add(names::join(module, names::kBiasIh), {3 * hidden});
+        add(names::join(module, names::kBiasHh), {3 * hidden});
     };
-    const auto linear = [&](const std::string& prefix, std::uint32_t in, std::uint32_t out) {
-        add(prefix + ".weight", {out, in});
-        add(prefix + ".bias", {out});
+    const auto linear = [&](std::string_view module, std::uint32_t in, std::uint32_t out) {
+        add(names::join(module, names::kWeight), {out, in});
+        add(names::join(module, names::kBias), {out});
     };
-    sparse("regression.sfc", regression_blocks(c), t * d);
-    gru("regression.gru", d + 1, d);
-    linear("regression.upsample", t * d, 22 * d);
-    sparse("prediction.sfc", prediction_blocks(c), d);
-    gru("prediction.gru", d, d);
-    linear("prediction.expand", d, 22 * d);
-    add("transformer.joint_embedding", {22, w});
-    append_encoder_layout(specs, "transformer", c.layers, w, c.ffn_width);
-    add("decoder.hidden.weight", {22, d, w});  // per joint [out, in]
-    add("decoder.hidden.bias", {22, d});
-    add("decoder.out.weight", {22, kDecodedPerJoint, d});
-    add("decoder.out.bias", {22, kDecodedPerJoint});
+    sparse(names::kRegressionSfc, regression_blocks(c), t * d);
+    gru(names::kRegressionGru, d + 1, d);  // a tracker token and its validity
+    linear(names::kUpsample, t * d, joints * d);
+    sparse(names::kPredictionSfc, prediction_blocks(c), d);
+    gru(names::kPredictionGru, d, d);
+    linear(names::kExpand, d, joints * d);
+    add(std::string(names::kJointEmbedding), {joints, w});
+    append_encoder_layout(specs, std::string(names::kTransformer), c.layers, w, c.ffn_width);
+    add(names::join(names::kDecoderHidden, names::kWeight), {joints, d, w});  // per joint [out, in]
+    add(names::join(names::kDecoderHidden, names::kBias), {joints, d});
+    add(names::join(names::kDecoderOut, names::kWeight), {joints, kDecodedPerJoint, d});
+    add(names::join(names::kDecoderOut, names::kBias), {joints, kDecodedPerJoint});
     return specs;
 }
 

@@ -1,10 +1,16 @@
 // The embedded animator: the ReliaAvatar network in Eigen, one tracker frame
-// at a time. Weights are loaded once into pre-laid-out matrices; step() does
-// no allocation and throws nothing.
+// at a time, composed of the layer classes in layers/. Weights are loaded once
+// into pre-laid-out matrices; step() does no allocation and throws nothing.
 #pragma once
 
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
+#include "relia/model/layers/encoder_layer.hpp"
+#include "relia/model/layers/gru.hpp"
+#include "relia/model/layers/joint_decoder.hpp"
+#include "relia/model/layers/layer_norm.hpp"
+#include "relia/model/layers/linear.hpp"
+#include "relia/model/layers/sparse_linear.hpp"
 #include "relia/model/network_config.hpp"
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
@@ -35,51 +41,30 @@ public:
     const Decoded& decoded() const { return decoded_; }
 
 private:
-    using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-    using Vector = Eigen::VectorXf;
-
-    struct Linear {
-        Matrix weight;
-        Vector bias;
-    };
-    struct Gru {
-        Matrix weight_ih, weight_hh;
-        Vector bias_ih, bias_hh;
-    };
-    struct Sparse {
-        std::vector<SparseBlock> blocks;
-        std::vector<Matrix> weights;
-        Vector bias;
-    };
-    struct Norm {
-        Vector weight, bias;
-    };
-    struct Layer {
-        Norm norm1, norm2;
-        Linear attention_in, attention_out, ffn_in, ffn_out;
-    };
+    using Matrix = layers::Matrix;
+    using Vector = layers::Vector;
 
     void encode_regression(const float* features);
     void encode_prediction();
     void build_feedback(const CanonicalFrame& frame);
     void run_transformer();
     void decode(const CanonicalFrame& frame, int valid_trackers);
-    void gru_step(const Gru& gru, const float* input, int input_size, float* hidden);
-    void sparse_apply(const Sparse& sparse, const float* input, float* output) const;
-    void layer_norm(const Norm& norm, const Matrix& in, Matrix& out) const;
 
     NetworkConfig config_;
     Skeleton skeleton_;
     FeatureBuilder features_;
 
-    Sparse regression_sfc_, prediction_sfc_;
-    Gru regression_gru_, prediction_gru_;
-    Linear upsample_, expand_;
+    // The layers, in the order step() runs them (paper section 3.3).
+    layers::SparseLinear regression_sfc_;
+    layers::Gru regression_gru_;  // shared by the trackers, a state each
+    layers::Linear upsample_;
+    layers::SparseLinear prediction_sfc_;
+    layers::Gru prediction_gru_;
+    layers::Linear expand_;
     Matrix joint_embedding_;
-    std::vector<Layer> layers_;
-    Norm final_norm_;
-    std::vector<Matrix> decoder_hidden_, decoder_out_;  // per joint
-    Matrix decoder_hidden_bias_, decoder_out_bias_;     // row per joint
+    std::vector<layers::EncoderLayer> encoder_layers_;
+    layers::LayerNorm final_norm_;
+    layers::JointDecoder decoder_;
 
     // Recurrent state.
     Matrix tracker_hidden_;  // trackers x d
@@ -89,9 +74,9 @@ private:
     std::array<Eigen::Vector3f, kJointCount> previous_positions_, earlier_positions_;  // decoded, world
 
     // Scratch, sized once.
-    Vector input_features_, tracker_tokens_, gru_input_, gates_ih_, gates_hh_, feedback_, prediction_token_;
-    Vector regression_joint_tokens_, prediction_joint_tokens_, hidden_scratch_;
-    Matrix tokens_, normed_, qkv_, attention_, ffn_hidden_, scores_;
+    Vector input_features_, tracker_tokens_, gru_input_, feedback_, prediction_token_;
+    Vector regression_joint_tokens_, prediction_joint_tokens_;
+    Matrix tokens_, normed_;
     Decoded decoded_;
     BodyPose pose_;
     GlobalPose global_;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "relia/model/features.hpp"
+#include "relia/model/network_config.hpp"
 #include "relia/core/skeleton.hpp"
 
 #include <Eigen/Core>
@@ -43,7 +44,7 @@ public:
 // `frame`; joint 0's rotation relative to the frame) as a body: the world
 // rotation matrices (joint 0 global, others local) and decoded world
 // positions, and the pose by forward kinematics from the decoded pelvis.
-using Decoded = Eigen::Matrix<float, kJointCount, 9, Eigen::RowMajor>;
+using Decoded = Eigen::Matrix<float, kJointCount, kDecodedPerJoint, Eigen::RowMajor>;
 void decode_body(const Decoded& decoded, const CanonicalFrame& frame, const Skeleton& skeleton,
                  std::array<Eigen::Matrix3f, kJointCount>& rotations,
                  std::array<Eigen::Vector3f, kJointCount>& decoded_positions, GlobalPose& scratch, BodyPose& pose);

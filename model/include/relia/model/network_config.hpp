@@ -21,6 +21,8 @@
 //   6D local rotation and position.
 #pragma once
 
+#include "relia/core/skeleton.hpp"
+
 #include <array>
 #include <cstdint>
 #include <string>
@@ -43,8 +45,17 @@ struct NetworkConfig {
 
 // Per tracker: orientation 6D, rotational velocity 6D, position, linear velocity.
 inline constexpr int kTrackerFeatures = 18;
-// y(t): 22 local rotations 6D + their velocities + 22 positions + their velocities.
-inline constexpr int kFeedbackFeatures = 22 * (6 + 6 + 3 + 3);
+// y(t-1), the prediction path's input: four groups over the 22 joints, back
+// to back: local rotations (6D; the root's relative to the canonical frame),
+// their velocities R(t-2)^-1 R(t-1) (6D), positions, their velocities.
+struct FeedbackLayout {
+    static constexpr int kRotations = 0;
+    static constexpr int kRotationVelocities = kRotations + kJointCount * 6;
+    static constexpr int kPositions = kRotationVelocities + kJointCount * 6;
+    static constexpr int kPositionVelocities = kPositions + kJointCount * 3;
+    static constexpr int kSize = kPositionVelocities + kJointCount * 3;
+};
+inline constexpr int kFeedbackFeatures = FeedbackLayout::kSize;
 inline constexpr int kDecodedPerJoint = 9;  // 6D rotation + position
 
 // `paper`: GRU 256, Transformer 4 layers of 512 (section 4.1), 8 heads, FFN 1024.

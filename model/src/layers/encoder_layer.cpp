@@ -1,0 +1,68 @@
+#include "relia/model/layers/encoder_layer.hpp"
+
+#include "relia/model/tensor_names.hpp"
+
+#include <cmath>
+
+namespace relia::model::layers {
+
+namespace names = tensor_names;
+
+EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens)
+    : norm1_(weights, names::join(layer, names::kNorm1)),
+      norm2_(weights, names::join(layer, names::kNorm2)),
+      attention_in_(weights, names::join(layer, names::kAttentionIn)),
+      attention_out_(weights, names::join(layer, names::kAttentionOut)),
+      ffn_in_(weights, names::join(layer, names::kFfnIn)),
+      ffn_out_(weights, names::join(layer, names::kFfnOut)),
+      heads_(heads)
+{
+    const int width = attention_out_.outputs();
+    normed_.setZero(tokens, width);
+    qkv_.setZero(tokens, attention_in_.outputs());
+    attention_.setZero(tokens, width);
+    ffn_hidden_.setZero(tokens, ffn_in_.outputs());
+    scores_.setZero(tokens, tokens);
+}
+
+void EncoderLayer::attend()
+{
+    const Eigen::Index tokens = qkv_.rows();
+    const int width = static_cast<int>(attention_.cols());
+    const int head_width = width / heads_;
+    const float scale = 1.0f / std::sqrt(static_cast<float>(head_width));
+    for (int h = 0; h < heads_; ++h) {
+        const auto q = qkv_.middleCols(h * head_width, head_width);
+        const auto k = qkv_.middleCols(width + h * head_width, head_width);
+        const auto v = qkv_.middleCols(2 * width + h * head_width, head_width);
+        for (Eigen::Index i = 0; i < tokens; ++i) {
+            for (Eigen::Index j = 0; j < tokens; ++j) scores_(i, j) = q.row(i).dot(k.row(j)) * scale;
+            const float top = scores_.row(i).maxCoeff();
+            scores_.row(i) = (scores_.row(i).array() - top).exp().matrix();
+            scores_.row(i) /= scores_.row(i).sum();
+        }
+        for (Eigen::Index i = 0; i < tokens; ++i) {
+            attention_.row(i).segment(h * head_width, head_width).setZero();
+            for (Eigen::Index j = 0; j < tokens; ++j)
+                attention_.row(i).segment(h * head_width, head_width) += scores_(i, j) * v.row(j);
+        }
+    }
+}
+
+void EncoderLayer::apply(Matrix& tokens)
+{
+    // Self-attention (pre-norm, residual).
+    norm1_.apply_rows(tokens, normed_);
+    attention_in_.apply_rows(normed_, qkv_);
+    attend();
+    attention_out_.apply_rows(attention_, normed_);
+    tokens += normed_;
+    // Feed-forward (pre-norm, residual).
+    norm2_.apply_rows(tokens, normed_);
+    ffn_in_.apply_rows(normed_, ffn_hidden_);
+    ffn_hidden_ = ffn_hidden_.cwiseMax(0.0f);
+    ffn_out_.apply_rows(ffn_hidden_, attention_);
+    tokens += attention_;
+}
+
+}  // namespace relia::model::layers
