@@ -105,7 +105,7 @@ add_dependencies(relia_latency_bench reliad)
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
-  add_executable(relia_torch_tests train/parity_test.cpp train/trainer_test.cpp)
+  add_executable(relia_torch_tests train/layer_parity_test.cpp train/parity_test.cpp train/trainer_test.cpp)
   target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
   target_include_directories(relia_torch_tests PRIVATE support)
   target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)

@@ -1,8 +1,12 @@
 #include "relia/train/torch_network.hpp"
 
+#include "relia/model/tensor_names.hpp"
+
 #include <cmath>
 
 namespace relia::train {
+
+namespace names = model::tensor_names;
 namespace {
 
 torch::Tensor from_values(const std::vector<float>& values, const std::vector<std::uint32_t>& shape)
@@ -27,7 +31,7 @@ torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_wid
     }
     if (n.find("norm") != std::string::npos && ends_with(".weight")) return torch::ones(dims);
     if (ends_with("embedding")) return torch::randn(dims) * 0.02;
-    if (n == "decoder.out.bias") {
+    if (n == names::join(names::kDecoderOut, names::kBias)) {
         torch::Tensor b = torch::zeros(dims);
         b.select(1, 0).fill_(1.0);
         b.select(1, 4).fill_(1.0);
@@ -76,23 +80,24 @@ torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, con
     const std::int64_t head_width = w / heads;
     const double scale = 1.0 / std::sqrt(static_cast<double>(head_width));
     const auto linear = [&](const torch::Tensor& x, const std::string& name) {
-        return torch::matmul(x, p(name + ".weight").t()) + p(name + ".bias");
+        return torch::matmul(x, p(names::join(name, names::kWeight)).t()) + p(names::join(name, names::kBias));
     };
     const auto norm = [&](const torch::Tensor& x, const std::string& name) {
-        return torch::layer_norm(x, {w}, p(name + ".weight"), p(name + ".bias"), 1e-5);
+        return torch::layer_norm(x, {w}, p(names::join(name, names::kWeight)), p(names::join(name, names::kBias)), 1e-5);
     };
     for (std::uint32_t l = 0; l < layers; ++l) {
-        const std::string layer = prefix + ".layer" + std::to_string(l);
-        const torch::Tensor qkv = linear(norm(z, layer + ".norm1"), layer + ".attention.in");
+        const std::string layer = names::encoder_layer(prefix, l);
+        const torch::Tensor qkv = linear(norm(z, names::join(layer, names::kNorm1)), names::join(layer, names::kAttentionIn));
         const auto split = [&](int part) {
             return qkv.narrow(2, part * w, w).view({batch, tokens, static_cast<std::int64_t>(heads), head_width}).transpose(1, 2);
         };
         const torch::Tensor weights = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) * scale, -1);
         const torch::Tensor attended = torch::matmul(weights, split(2)).transpose(1, 2).reshape({batch, tokens, w});
-        z = z + linear(attended, layer + ".attention.out");
-        z = z + linear(torch::relu(linear(norm(z, layer + ".norm2"), layer + ".ffn.in")), layer + ".ffn.out");
+        z = z + linear(attended, names::join(layer, names::kAttentionOut));
+        z = z + linear(torch::relu(linear(norm(z, names::join(layer, names::kNorm2)), names::join(layer, names::kFfnIn))),
+                        names::join(layer, names::kFfnOut));
     }
-    return norm(z, prefix + ".norm");
+    return norm(z, names::join(prefix, names::kFinalNorm));
 }
 
 TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
@@ -141,19 +146,19 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
     const std::int64_t t = config_.trackers, d = config_.width, joints = kJointCount;
     const auto options = input.features.options();
 
-    const auto linear = [&](const torch::Tensor& x, const std::string& prefix) {
-        return torch::matmul(x, p(prefix + ".weight").t()) + p(prefix + ".bias");
+    const auto linear = [&](const torch::Tensor& x, std::string_view prefix) {
+        return torch::matmul(x, p(names::join(prefix, names::kWeight)).t()) + p(names::join(prefix, names::kBias));
     };
-    const auto sparse = [&](const torch::Tensor& x, const std::string& prefix, const std::vector<model::SparseBlock>& blocks) {
+    const auto sparse = [&](const torch::Tensor& x, std::string_view prefix, const std::vector<model::SparseBlock>& blocks) {
         std::vector<torch::Tensor> parts;
         for (std::size_t i = 0; i < blocks.size(); ++i)
             parts.push_back(torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size),
-                                          p(prefix + ".block" + std::to_string(i)).t()));
-        return torch::cat(parts, 1) + p(prefix + ".bias");
+                                          p(names::block(prefix, i)).t()));
+        return torch::cat(parts, 1) + p(names::join(prefix, names::kBias));
     };
-    const auto gru = [&](const torch::Tensor& x, const torch::Tensor& h, const std::string& prefix) {
-        return gru_cell(x, h, p(prefix + ".weight_ih"), p(prefix + ".weight_hh"), p(prefix + ".bias_ih"),
-                        p(prefix + ".bias_hh"));
+    const auto gru = [&](const torch::Tensor& x, const torch::Tensor& h, std::string_view prefix) {
+        return gru_cell(x, h, p(names::join(prefix, names::kWeightIh)), p(names::join(prefix, names::kWeightHh)),
+                        p(names::join(prefix, names::kBiasIh)), p(names::join(prefix, names::kBiasHh)));
     };
     const torch::Tensor identity6 =
         torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, joints, 6});
@@ -169,11 +174,11 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
         const torch::Tensor origin = input.origin.select(1, step).unsqueeze(1);  // [B, 1, 3]
 
         // Regression path: sparse FC per tracker, GRU per tracker, upsampling to 22 tokens.
-        const torch::Tensor tokens = sparse(x, "regression.sfc", regression_blocks_).view({batch, t, d});
+        const torch::Tensor tokens = sparse(x, names::kRegressionSfc, regression_blocks_).view({batch, t, d});
         const torch::Tensor validity = x.narrow(1, t * model::kTrackerFeatures, t).unsqueeze(2);
-        tracker_hidden = gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), tracker_hidden, "regression.gru");
+        tracker_hidden = gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), tracker_hidden, names::kRegressionGru);
         const torch::Tensor regression_tokens =
-            linear(tracker_hidden.view({batch, t * d}), "regression.upsample").view({batch, joints, d});
+            linear(tracker_hidden.view({batch, t * d}), names::kUpsample).view({batch, joints, d});
 
         // Prediction path: y(t-1) in this step's canonical frame.
         torch::Tensor feedback = torch::zeros({batch, model::kFeedbackFeatures}, options);
@@ -191,20 +196,20 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
             feedback = torch::cat({sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1),
                                    velocity.flatten(1)}, 1);
         }
-        prediction_hidden = gru(sparse(feedback, "prediction.sfc", prediction_blocks_), prediction_hidden, "prediction.gru");
+        prediction_hidden = gru(sparse(feedback, names::kPredictionSfc, prediction_blocks_), prediction_hidden, names::kPredictionGru);
         const torch::Tensor prediction_tokens =
-            linear(prediction_hidden, "prediction.expand").view({batch, joints, d});
+            linear(prediction_hidden, names::kExpand).view({batch, joints, d});
 
         // Joint-relation Transformer over the 22 joint tokens.
         const torch::Tensor z = transformer_encoder(torch::cat({regression_tokens, prediction_tokens}, 2) +
-                                                        p("transformer.joint_embedding"),
+                                                        p(std::string(names::kJointEmbedding)),
                                                     [&](const std::string& n) -> const torch::Tensor& { return p(n); },
-                                                    "transformer", config_.layers, config_.heads);
+                                                    std::string(names::kTransformer), config_.layers, config_.heads);
 
         // SFC decoder: every joint's own two-layer MLP, all at once.
         const torch::Tensor hidden =
-            torch::relu(torch::einsum("bji,joi->bjo", {z, p("decoder.hidden.weight")}) + p("decoder.hidden.bias"));
-        const torch::Tensor out = torch::einsum("bji,joi->bjo", {hidden, p("decoder.out.weight")}) + p("decoder.out.bias");
+            torch::relu(torch::einsum("bji,joi->bjo", {z, p(names::join(names::kDecoderHidden, names::kWeight))}) + p(names::join(names::kDecoderHidden, names::kBias)));
+        const torch::Tensor out = torch::einsum("bji,joi->bjo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) + p(names::join(names::kDecoderOut, names::kBias));
         const torch::Tensor rotation = matrix_from_sixd(out.narrow(2, 0, 6));
         const torch::Tensor position = out.narrow(2, 6, 3);
 

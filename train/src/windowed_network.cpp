@@ -2,26 +2,29 @@
 
 #include "relia/model/features.hpp"
 #include "relia/model/network_config.hpp"
+#include "relia/model/tensor_names.hpp"
 
 #include <bit>
 
 namespace relia::train {
 
+namespace names = model::tensor_names;
+
 std::vector<model::TensorSpec> windowed_layout(const WindowedConfig& c)
 {
     std::vector<model::TensorSpec> specs;
     const auto add = [&](const std::string& name, std::vector<std::uint32_t> shape) { specs.push_back({name, shape}); };
-    const auto linear = [&](const std::string& name, std::uint32_t in, std::uint32_t out) {
-        add(name + ".weight", {out, in});
-        add(name + ".bias", {out});
+    const auto linear = [&](std::string_view module, std::uint32_t in, std::uint32_t out) {
+        add(names::join(module, names::kWeight), {out, in});
+        add(names::join(module, names::kBias), {out});
     };
     const std::uint32_t w = c.width;
     linear("embed", static_cast<std::uint32_t>(model::feature_count(static_cast<int>(c.trackers))), w);
     add("encoder.position_embedding", {c.window, w});
     model::append_encoder_layout(specs, "encoder", c.layers, w, c.ffn_width);
-    linear("decoder.hidden", w, w);
-    add("decoder.out.weight", {kJointCount, model::kDecodedPerJoint, w});
-    add("decoder.out.bias", {kJointCount, model::kDecodedPerJoint});
+    linear(names::kDecoderHidden, w, w);
+    add(names::join(names::kDecoderOut, names::kWeight), {kJointCount, model::kDecodedPerJoint, w});
+    add(names::join(names::kDecoderOut, names::kBias), {kJointCount, model::kDecodedPerJoint});
     return specs;
 }
 
@@ -44,14 +47,15 @@ const torch::Tensor& WindowedNetwork::p(const std::string& name) const
 torch::Tensor WindowedNetwork::forward_windows(const torch::Tensor& features) const
 {
     const auto linear = [&](const torch::Tensor& x, const std::string& name) {
-        return torch::matmul(x, p(name + ".weight").t()) + p(name + ".bias");
+        return torch::matmul(x, p(names::join(name, names::kWeight)).t()) + p(names::join(name, names::kBias));
     };
     const torch::Tensor tokens = linear(features, "embed") + p("encoder.position_embedding");
     const torch::Tensor z = transformer_encoder(tokens, [&](const std::string& n) -> const torch::Tensor& { return p(n); },
                                                 "encoder", config_.layers, config_.heads);
     const torch::Tensor newest = z.select(1, z.size(1) - 1);  // [N, w]
-    const torch::Tensor hidden = torch::relu(linear(newest, "decoder.hidden"));
-    return torch::einsum("ni,joi->njo", {hidden, p("decoder.out.weight")}) + p("decoder.out.bias");
+    const torch::Tensor hidden = torch::relu(linear(newest, std::string(names::kDecoderHidden)));
+    return torch::einsum("ni,joi->njo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) +
+           p(names::join(names::kDecoderOut, names::kBias));
 }
 
 SequenceOutput WindowedNetwork::forward(const SequenceInput& input) const
