@@ -38,84 +38,77 @@ std::vector<std::string> can_interfaces()
     return found;
 }
 
+// The one table of devices: everything the daemon and the CLI need to know
+// about each kind, in kDeviceKinds order.
+struct DeviceDescriptor {
+    DeviceKind kind;
+    std::string_view name;         // in configurations and recordings
+    std::string_view description;  // for people
+    SensorRange sensors;
+    std::array<int, kTrackerRoleCount> default_sensors;  // head, left hand, right hand, pelvis; -1: none
+    std::unique_ptr<Protocol> (*make_protocol)(const DeviceOptions& options, int highest_sensor);
+    Connector (*connector)(const DeviceOptions& options);
+};
+
+Connector hid_connector(const DeviceOptions& options)
+{
+    return [target = hid_target(options.kind, options.where)] { return hid::connect(target); };
+}
+
+const std::array<DeviceDescriptor, kDeviceKinds.size()> kDevices = {{
+    {DeviceKind::Hydra, "hydra", "Razer Hydra (USB HID 1532:0300)", {0, hydra::kControllerCount - 1}, {-1, 0, 1, -1},
+     [](const DeviceOptions&, int) -> std::unique_ptr<Protocol> { return std::make_unique<hydra::HydraProtocol>(); },
+     hid_connector},
+    {DeviceKind::Wintracker, "wintracker", "VR-Space WintrackerIII (USB HID 09d9:64df)",
+     {0, wintracker::kSensorCount - 1}, {0, 1, 2, -1},
+     [](const DeviceOptions&, int highest) -> std::unique_ptr<Protocol> {
+         return std::make_unique<wintracker::WintrackerProtocol>(highest);
+     },
+     hid_connector},
+    {DeviceKind::Latus, "latus", "Polhemus Liberty Latus (USB 0f44:ff20)", {1, latus::kMaxStation}, {1, 2, 3, -1},
+     [](const DeviceOptions&, int highest) -> std::unique_ptr<Protocol> {
+         return std::make_unique<latus::LatusProtocol>(highest);
+     },
+     [](const DeviceOptions& options) -> Connector {
+         return [target = latus_target(options.where)] { return usb::connect(target); };
+     }},
+    {DeviceKind::Can, "can", "CAN trackers (Relia CAN tracker protocol 1, SocketCAN)",
+     {0, can_tracker::kMaxTrackers - 1}, {0, 1, 2, 3},
+     [](const DeviceOptions& options, int highest) -> std::unique_ptr<Protocol> {
+         return std::make_unique<can_tracker::CanTrackerProtocol>(options.can_base_id, highest);
+     },
+     [](const DeviceOptions& options) -> Connector {
+         return [interface = options.where.empty() ? std::string("can0") : options.where] {
+             return can::connect_socketcan(interface);
+         };
+     }},
+}};
+
+const DeviceDescriptor& descriptor(DeviceKind kind) { return kDevices[static_cast<std::size_t>(kind)]; }
+
 }  // namespace
 
-std::string_view device_kind_name(DeviceKind kind)
-{
-    switch (kind) {
-    case DeviceKind::Hydra: return "hydra";
-    case DeviceKind::Wintracker: return "wintracker";
-    case DeviceKind::Latus: return "latus";
-    case DeviceKind::Can: return "can";
-    }
-    return "unknown";
-}
+std::string_view device_kind_name(DeviceKind kind) { return descriptor(kind).name; }
 
 std::optional<DeviceKind> device_kind_named(std::string_view name)
 {
-    for (DeviceKind kind : kDeviceKinds)
-        if (device_kind_name(kind) == name) return kind;
+    for (const DeviceDescriptor& device : kDevices)
+        if (device.name == name) return device.kind;
     return std::nullopt;
 }
 
-std::string_view device_description(DeviceKind kind)
-{
-    switch (kind) {
-    case DeviceKind::Hydra: return "Razer Hydra (USB HID 1532:0300)";
-    case DeviceKind::Wintracker: return "VR-Space WintrackerIII (USB HID 09d9:64df)";
-    case DeviceKind::Latus: return "Polhemus Liberty Latus (USB 0f44:ff20)";
-    case DeviceKind::Can: return "CAN trackers (Relia CAN tracker protocol 1, SocketCAN)";
-    }
-    return "unknown";
-}
+std::string_view device_description(DeviceKind kind) { return descriptor(kind).description; }
 
-SensorRange sensor_range(DeviceKind kind)
-{
-    switch (kind) {
-    case DeviceKind::Hydra: return {0, hydra::kControllerCount - 1};
-    case DeviceKind::Wintracker: return {0, wintracker::kSensorCount - 1};
-    case DeviceKind::Latus: return {1, latus::kMaxStation};
-    case DeviceKind::Can: return {0, can_tracker::kMaxTrackers - 1};
-    }
-    return {0, 0};
-}
+SensorRange sensor_range(DeviceKind kind) { return descriptor(kind).sensors; }
 
-std::array<int, kTrackerRoleCount> default_sensors(DeviceKind kind)
-{
-    switch (kind) {
-    case DeviceKind::Hydra: return {-1, 0, 1, -1};
-    case DeviceKind::Wintracker: return {0, 1, 2, -1};
-    case DeviceKind::Latus: return {1, 2, 3, -1};
-    case DeviceKind::Can: return {0, 1, 2, 3};
-    }
-    return {-1, -1, -1, -1};
-}
+std::array<int, kTrackerRoleCount> default_sensors(DeviceKind kind) { return descriptor(kind).default_sensors; }
 
 std::unique_ptr<Protocol> make_protocol(const DeviceOptions& options)
 {
-    const int highest = std::max(0, options.placement.highest_sensor());
-    switch (options.kind) {
-    case DeviceKind::Hydra: return std::make_unique<hydra::HydraProtocol>();
-    case DeviceKind::Wintracker: return std::make_unique<wintracker::WintrackerProtocol>(highest);
-    case DeviceKind::Latus: return std::make_unique<latus::LatusProtocol>(highest);
-    case DeviceKind::Can: return std::make_unique<can_tracker::CanTrackerProtocol>(options.can_base_id, highest);
-    }
-    return nullptr;
+    return descriptor(options.kind).make_protocol(options, std::max(0, options.placement.highest_sensor()));
 }
 
-Connector device_connector(const DeviceOptions& options)
-{
-    switch (options.kind) {
-    case DeviceKind::Hydra:
-    case DeviceKind::Wintracker: return [target = hid_target(options.kind, options.where)] { return hid::connect(target); };
-    case DeviceKind::Latus: return [target = latus_target(options.where)] { return usb::connect(target); };
-    case DeviceKind::Can:
-        return [interface = options.where.empty() ? std::string("can0") : options.where] {
-            return can::connect_socketcan(interface);
-        };
-    }
-    return nullptr;
-}
+Connector device_connector(const DeviceOptions& options) { return descriptor(options.kind).connector(options); }
 
 Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const DeviceOptions& options)
 {

@@ -254,5 +254,15 @@ TEST_F(DeviceRecordingTest, BadFilesSayWhereAndWhy)
     EXPECT_FALSE(read_device_recording(file("missing.rdev")));
 }
 
+// The device table is in DeviceKind order: every kind finds itself by name.
+TEST(DeviceTable, EveryKindFindsItselfByItsName)
+{
+    for (DeviceKind kind : kDeviceKinds) {
+        const auto found = device_kind_named(device_kind_name(kind));
+        ASSERT_TRUE(found.has_value());
+        EXPECT_EQ(*found, kind) << device_kind_name(kind);
+    }
+}
+
 }  // namespace
 }  // namespace relia::drivers
