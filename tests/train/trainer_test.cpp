@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <unistd.h>
 
 using namespace relia;
@@ -79,6 +81,17 @@ TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
     auto mixed = tiny_options(dir, 80);
     mixed.config = *model::find_config("default");
     EXPECT_FALSE(train::train(clips, mixed));
+
+    // A damaged checkpoint is an error naming the file, not an exception.
+    std::ofstream(dir / "optimizer.pt") << "not a checkpoint";
+    auto damaged = train::train(clips, tiny_options(dir, 80));
+    ASSERT_FALSE(damaged);
+    EXPECT_NE(damaged.error().message.find((dir / "optimizer.pt").string() + ": cannot read the optimizer state"),
+              std::string::npos)
+        << damaged.error().message;
+    std::ofstream(dir / "parameters.pt") << "not a checkpoint";
+    EXPECT_FALSE(train::load_run(dir));
+    EXPECT_NE(train::load_run(dir).error().message.find("cannot read the checkpoint"), std::string::npos);
 }
 
 TEST(Trainer, SimulatedLossTreatments)

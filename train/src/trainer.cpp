@@ -3,12 +3,14 @@
 #include "relia/model/animator.hpp"
 #include "relia/model/features.hpp"
 #include "relia/eval/metrics.hpp"
+#include "relia/core/file_io.hpp"
 #include "relia/core/rotations.hpp"
 
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <span>
 #include <sstream>
 
 namespace relia::train {
@@ -212,18 +214,161 @@ Result<WindowedConfig> read_windowed_config(const fs::path& run_dir)
     return c;
 }
 
+// libtorch reports every failure by throwing c10::Error; at this module's
+// boundary that becomes an Error naming the file.
+template <class Operation>
+Status torch_call(const fs::path& file, std::string_view what, Operation&& operation)
+{
+    try {
+        operation();
+        return Ok{};
+    } catch (const std::exception& e) {
+        const std::string message = e.what();
+        return Error{file.string() + ": cannot " + std::string(what) + ": " + message.substr(0, message.find('\n'))};
+    }
+}
+
 // Restores a checkpoint's tensors into `parameters`.
 Status load_parameters(const fs::path& file, std::vector<torch::Tensor>& parameters)
 {
-    if (!fs::exists(file)) return Error{file.string() + ": no checkpoint yet"};
+    std::error_code error;
+    if (!fs::is_regular_file(file, error)) return Error{file.string() + ": no checkpoint yet"};
     std::vector<torch::Tensor> loaded;
-    torch::load(loaded, file.string());
+    if (Status s = torch_call(file, "read the checkpoint", [&] { torch::load(loaded, file.string()); }); !s) return s;
     if (loaded.size() != parameters.size())
         return Error{file.string() + ": holds " + std::to_string(loaded.size()) + " tensors, the config has " +
-                            std::to_string(parameters.size())};
+                     std::to_string(parameters.size())};
     torch::NoGradGuard no_grad;
-    for (std::size_t i = 0; i < loaded.size(); ++i) parameters[i].copy_(loaded[i]);
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+        if (!loaded[i].sizes().equals(parameters[i].sizes()))
+            return Error{file.string() + ": tensor " + std::to_string(i) + " has another shape than the config's"};
+        parameters[i].copy_(loaded[i]);
+    }
     return Ok{};
+}
+
+// Serialises with torch::save, then writes through a temporary file and rename.
+template <class T>
+Status save_atomically(const T& value, const fs::path& file)
+{
+    std::ostringstream out;
+    if (Status s = torch_call(file, "serialise the checkpoint", [&] { torch::save(value, out); }); !s) return s;
+    const std::string bytes = out.str();
+    return write_file_atomically(file, std::as_bytes(std::span(bytes.data(), bytes.size())));
+}
+
+Status write_text_atomically(const fs::path& file, const std::string& text)
+{
+    return write_file_atomically(file, std::as_bytes(std::span(text.data(), text.size())));
+}
+
+// A run folder's checkpoint: the parameters, the optimizer's state, and the
+// iteration they belong to (written last, so a run killed mid-save resumes
+// from the previous complete iteration count).
+struct Checkpoint {
+    explicit Checkpoint(const fs::path& run_dir)
+        : parameters(run_dir / "parameters.pt"), optimizer(run_dir / "optimizer.pt"), iteration(run_dir / "iteration.txt")
+    {
+    }
+
+    bool exists() const
+    {
+        std::error_code error;
+        return fs::is_regular_file(parameters, error) && fs::is_regular_file(iteration, error);
+    }
+
+    Result<int> restore(std::vector<torch::Tensor>& values, torch::optim::Adam& adam) const
+    {
+        if (Status s = load_parameters(parameters, values); !s) return s.error();
+        if (Status s = torch_call(optimizer, "read the optimizer state", [&] { torch::load(adam, optimizer.string()); }); !s)
+            return s.error();
+        int done = -1;
+        if (!(std::ifstream(iteration) >> done) || done < 0) return Error{iteration.string() + ": no iteration count"};
+        return done;
+    }
+
+    Status save(const std::vector<torch::Tensor>& values, const torch::optim::Adam& adam, int done) const
+    {
+        std::vector<torch::Tensor> detached;
+        for (const torch::Tensor& p : values) detached.push_back(p.detach());
+        if (Status s = save_atomically(detached, parameters); !s) return s;
+        if (Status s = save_atomically(adam, optimizer); !s) return s;
+        return write_text_atomically(iteration, std::to_string(done) + "\n");
+    }
+
+    fs::path parameters, optimizer, iteration;
+};
+
+struct ClipSplit {
+    std::vector<PreparedClip> training;
+    std::vector<const Clip*> validation;
+};
+
+// Every validation_share-th clip is held out for validation (up to
+// validation_clips of them); the rest train, with their forward kinematics.
+ClipSplit split_clips(const std::vector<Clip>& clips, const TrainOptions& o)
+{
+    ClipSplit split;
+    const Skeleton skeleton;
+    const auto share = static_cast<std::size_t>(std::max(o.validation_share, 0));
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+        if (share > 0 && i % share == share - 1) {
+            if (static_cast<int>(split.validation.size()) < o.validation_clips) split.validation.push_back(&clips[i]);
+            continue;
+        }
+        PreparedClip p{&clips[i], {}};
+        for (const LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
+        split.training.push_back(std::move(p));
+    }
+    return split;
+}
+
+// Mean loss terms over the iterations since the last progress line.
+struct LossWindow {
+    LossTerms sum;
+    int count = 0;
+
+    void add(const LossTerms& t)
+    {
+        sum.orientation += t.orientation;
+        sum.rotation += t.rotation;
+        sum.fk_position += t.fk_position;
+        sum.decoded_position += t.decoded_position;
+        sum.velocity += t.velocity;
+        sum.total += t.total;
+        ++count;
+    }
+    LossTerms take()
+    {
+        const auto n = static_cast<double>(count);
+        const LossTerms mean{sum.orientation / n, sum.rotation / n, sum.fk_position / n,
+                             sum.decoded_position / n, sum.velocity / n, sum.total / n};
+        *this = {};
+        return mean;
+    }
+};
+
+constexpr std::string_view kLogHeader =
+    "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
+
+std::string progress_line(int done, int iterations, const LossTerms& mean, double lr, double rate, const double* validation)
+{
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
+                  "%.2f it/s  ETA %.0f min%s",
+                  done, iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position, mean.decoded_position,
+                  mean.velocity, lr, rate, (iterations - done) / rate / 60.0,
+                  validation ? ("  val MPJPE " + std::to_string(*validation).substr(0, 5) + " cm").c_str() : "");
+    return line;
+}
+
+void append_history(std::ofstream& history, int done, const LossTerms& mean, const double* validation)
+{
+    history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
+            << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.total << '\t'
+            << (validation ? std::to_string(*validation) : "") << '\n';
+    history.flush();
 }
 
 }  // namespace
@@ -296,20 +441,8 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     fs::create_directories(o.run_dir, ec);
     if (ec) return Error{o.run_dir.string() + ": cannot create the run folder: " + ec.message()};
 
-    // Held-out clips for validation: every validation_share-th one.
-    std::vector<PreparedClip> training;
-    std::vector<const Clip*> validation;
-    const Skeleton skeleton;
-    for (std::size_t i = 0; i < clips.size(); ++i) {
-        const auto share = static_cast<std::size_t>(std::max(o.validation_share, 0));
-        if (share > 0 && i % share == share - 1) {
-            if (static_cast<int>(validation.size()) < o.validation_clips) validation.push_back(&clips[i]);
-            continue;
-        }
-        PreparedClip p{&clips[i], {}};
-        for (const LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
-        training.push_back(std::move(p));
-    }
+    ClipSplit split = split_clips(clips, o);
+    std::vector<PreparedClip>& training = split.training;
     std::unique_ptr<Trainable> net;
     if (o.windowed)
         net = std::make_unique<WindowedTrainable>(*o.windowed);
@@ -324,40 +457,32 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
 
     torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
     int start = 0;
-    const fs::path params = o.run_dir / "parameters.pt", optimizer_state = o.run_dir / "optimizer.pt",
-                   state = o.run_dir / "iteration.txt";
-    if (fs::exists(params) && fs::exists(state)) {
+    const Checkpoint checkpoint(o.run_dir);
+    if (checkpoint.exists()) {
         if (read_config_text(o.run_dir) != net->config_line())
             return Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
-        if (Status s = load_parameters(params, net->parameters()); !s) return s.error();
-        torch::load(optimizer, optimizer_state.string());
-        std::ifstream(state) >> start;
+        Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
+        if (!restored) return restored.error();
+        start = *restored;
         log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
-    } else {
-        std::ofstream(o.run_dir / "config.txt") << net->config_line() << "\n";
+    } else if (Status s = write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n"); !s) {
+        return s.error();
     }
 
+    const Skeleton skeleton;
     torch::Tensor offsets = torch::zeros({kJointCount, 3});
     for (int j = 0; j < kJointCount; ++j)
         for (int k = 0; k < 3; ++k) offsets[j][k] = skeleton.bone_offset(j)[k];
 
     const int halve_every = o.halve_every > 0 ? o.halve_every : std::max(1, o.iterations / 6);
-    std::ofstream history(o.run_dir / "log.tsv", std::ios::app);
-    if (start == 0) history << "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
+    const fs::path history_file = o.run_dir / "log.tsv";
+    std::ofstream history(history_file, std::ios::app);
+    if (!history) return Error{history_file.string() + ": cannot open for writing"};
+    if (start == 0) history << kLogHeader;
     TrainResult result;
     result.iterations_done = start;
-    LossTerms window;
-    int window_count = 0;
+    LossWindow window;
     const auto begin = std::chrono::steady_clock::now();
-    const auto save = [&](int iteration) {
-        std::vector<torch::Tensor> detached;
-        for (auto& p : net->parameters()) detached.push_back(p.detach());
-        torch::save(detached, (params.string() + ".tmp"));
-        torch::save(optimizer, (optimizer_state.string() + ".tmp"));
-        fs::rename(params.string() + ".tmp", params);
-        fs::rename(optimizer_state.string() + ".tmp", optimizer_state);
-        std::ofstream(state) << iteration << "\n";
-    };
     for (int it = start; it < o.iterations; ++it) {
         const double lr = o.learning_rate * std::pow(0.5, it / halve_every);
         for (auto& group : optimizer.param_groups())
@@ -367,44 +492,24 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
                                        o.instantaneous_p, o.instantaneous_p_max, rng);
         torch::Tensor total;
         optimizer.zero_grad();
-        const LossTerms terms = compute_losses(*net, batch, offsets, total);
+        window.add(compute_losses(*net, batch, offsets, total));
         total.backward();
         optimizer.step();
-        window.orientation += terms.orientation;
-        window.rotation += terms.rotation;
-        window.fk_position += terms.fk_position;
-        window.decoded_position += terms.decoded_position;
-        window.velocity += terms.velocity;
-        window.total += terms.total;
-        ++window_count;
 
         const int done = it + 1;
-        const bool validate = !validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
-        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(*net->frame_model(), validation);
+        const bool validate = !split.validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
+        if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(*net->frame_model(), split.validation);
         if (done % o.log_every == 0 || validate || done == o.iterations) {
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-            const double rate = (done - start) / seconds;
-            const auto n = static_cast<double>(window_count);
-            LossTerms mean{window.orientation / n, window.rotation / n, window.fk_position / n,
-                           window.decoded_position / n, window.velocity / n, window.total / n};
-            char line[320];
-            std::snprintf(line, sizeof line,
-                          "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
-                          "%.2f it/s  ETA %.0f min%s",
-                          done, o.iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
-                          mean.decoded_position, mean.velocity, lr, rate, (o.iterations - done) / rate / 60.0,
-                          validate ? ("  val MPJPE " + std::to_string(result.validation_mpjpe_cm).substr(0, 5) + " cm").c_str() : "");
-            log(line);
-            history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
-                    << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.total << '\t'
-                    << (validate ? std::to_string(result.validation_mpjpe_cm) : "") << '\n';
-            history.flush();
+            const LossTerms mean = window.take();
+            const double* validation = validate ? &result.validation_mpjpe_cm : nullptr;
+            log(progress_line(done, o.iterations, mean, lr, (done - start) / seconds, validation));
+            append_history(history, done, mean, validation);
             if (result.iterations_done < start + o.log_every) result.first = mean;
             result.last = mean;
-            window = LossTerms{};
-            window_count = 0;
         }
-        if (done % o.checkpoint_every == 0 || done == o.iterations) save(done);
+        if (done % o.checkpoint_every == 0 || done == o.iterations)
+            if (Status s = checkpoint.save(net->parameters(), optimizer, done); !s) return s.error();
         result.iterations_done = done;
     }
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
