@@ -3,7 +3,17 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+#include <string_view>
+
 namespace relia::cli {
+
+// The one way a command ends: its exit status travels back through CLI11 to
+// main() (as CLI::RuntimeError, which CLI11 returns without printing), so
+// every destructor on the way runs; no command calls std::exit.
+[[noreturn]] void finish(int status);
+// "WHO: MESSAGE" on stderr, then finish(1).
+[[noreturn]] void fail(const std::string& message, std::string_view who = "relia");
 
 void add_convert_commands(CLI::App& app);  // convert amass|bvh, dataset build
 void add_replay_command(CLI::App& app);    // replay

@@ -18,12 +18,6 @@ namespace rp = relia::replay;
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message)
-{
-    std::cerr << "relia: " << message << "\n";
-    std::exit(1);
-}
-
 // The files to convert: `input` itself, or every file with `extension` below it.
 std::vector<fs::path> inputs(const fs::path& input, const std::string& extension)
 {

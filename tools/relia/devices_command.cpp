@@ -179,7 +179,7 @@ int play_device(const DeviceCommandOptions& o)
 void add_device_commands(CLI::App& app)
 {
     app.add_subcommand("devices", "list the supported trackers that are connected, and whether they can be opened")
-        ->callback([] { std::exit(list_devices()); });
+        ->callback([] { finish(list_devices()); });
 
     auto o = std::make_shared<DeviceCommandOptions>();
     CLI::App* record = app.add_subcommand("record-device", "save what a tracking device sends, for bug reports and tests");
@@ -188,14 +188,14 @@ void add_device_commands(CLI::App& app)
     record->add_option("--where", o->where, "which one: hidraw node, USB port (1-4), CAN interface (default can0)");
     record->add_option("--base-id", o->base_id, "CAN: the first frame id of the trackers (default 0x300)");
     record->add_option("--seconds", o->seconds, "how long to record (default 10; Ctrl-C stops early)");
-    record->callback([o] { std::exit(record_device(*o)); });
+    record->callback([o] { finish(record_device(*o)); });
 
     auto p = std::make_shared<DeviceCommandOptions>();
     CLI::App* play = app.add_subcommand("play-device", "play a device recording through its driver and show the trackers");
     play->add_option("recording", p->file, "a file from relia record-device (or a candump -l log)")->required();
     play->add_option("--base-id", p->base_id, "CAN: the first frame id of the trackers (default 0x300)");
     play->add_flag("--fast", p->fast, "as fast as possible instead of at the recorded pace");
-    play->callback([p] { std::exit(play_device(*p)); });
+    play->callback([p] { finish(play_device(*p)); });
 }
 
 }  // namespace relia::cli

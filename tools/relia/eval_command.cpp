@@ -20,6 +20,8 @@ namespace relia::cli {
 namespace fs = std::filesystem;
 namespace {
 
+[[noreturn]] void fail_eval(const std::string& message) { fail(message, "relia eval"); }
+
 struct EvalOptions {
     std::string model = "default";
     fs::path data, report, baseline;
@@ -28,21 +30,15 @@ struct EvalOptions {
     std::string command;
 };
 
-[[noreturn]] void fail(const std::string& message)
-{
-    std::cerr << "relia eval: " << message << "\n";
-    std::exit(1);
-}
-
 std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every)
 {
     const std::vector<fs::path> files = replay::recording_files(dir);
-    if (files.empty()) fail(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
+    if (files.empty()) fail_eval(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
     std::vector<replay::Recording> recordings;
     std::vector<std::string> names;
     for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(std::max(every, 1))) {
         auto rec = replay::read_recording(files[i]);
-        if (!rec) fail(rec.error().message);
+        if (!rec) fail_eval(rec.error().message);
         recordings.push_back(std::move(*rec));
         names.push_back(files[i].stem().string());
     }
@@ -88,7 +84,7 @@ int run_eval(const EvalOptions& o)
 {
     const fs::path model_file = o.model == "default" ? model::default_weights_path() : fs::path(o.model);
     auto weights = model::read_weights(model_file);
-    if (!weights) fail(weights.error().message);
+    if (!weights) fail_eval(weights.error().message);
     const auto shared_weights = std::make_shared<model::Weights>(std::move(*weights));
     const int trackers = static_cast<int>(shared_weights->config.trackers);
 
@@ -100,7 +96,7 @@ int run_eval(const EvalOptions& o)
     const fs::path baseline_file = o.baseline.empty() ? model::default_weights_path().parent_path() / "window-baseline.pt" : o.baseline;
     if (fs::exists(baseline_file)) {
         auto network = train::WindowedNetwork::load(baseline_file);
-        if (!network) fail(network.error().message);
+        if (!network) fail_eval(network.error().message);
         auto shared_network = std::make_shared<train::WindowedNetwork>(std::move(*network));
         models.push_back({"windowed baseline", [shared_network] {
                               return std::make_unique<train::WindowedAnimator>(*shared_network);
@@ -109,7 +105,7 @@ int run_eval(const EvalOptions& o)
         std::printf("no windowed baseline at %s: evaluating without it\n", baseline_file.c_str());
     }
 #else
-    if (!o.baseline.empty()) fail("this relia was built without libtorch: it cannot run the windowed baseline");
+    if (!o.baseline.empty()) fail_eval("this relia was built without libtorch: it cannot run the windowed baseline");
 #endif
     models.push_back({"hold last pose", [shared_weights, trackers] {
                           return std::make_unique<eval::HoldLastPose>(std::make_unique<model::Animator>(*shared_weights),
@@ -142,7 +138,7 @@ int run_eval(const EvalOptions& o)
     table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     std::printf("%s\nevaluated in %.0f s\n", eval::format_table(table).c_str(), table.seconds);
     if (!o.report.empty()) {
-        if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s) fail(s.error().message);
+        if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s) fail_eval(s.error().message);
         std::printf("report: %s\n", (o.report / "report.md").c_str());
     }
     return 0;

@@ -1,5 +1,19 @@
 #include "commands.hpp"
 
+#include <iostream>
+
+namespace relia::cli {
+
+void finish(int status) { throw CLI::RuntimeError(status); }
+
+void fail(const std::string& message, std::string_view who)
+{
+    std::cerr << who << ": " << message << "\n";
+    finish(1);
+}
+
+}  // namespace relia::cli
+
 int main(int argc, char** argv)
 {
     CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch, devices)"};

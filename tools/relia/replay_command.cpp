@@ -66,10 +66,7 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
           eval::ErrorTotals& totals, bool print_stream)
 {
     auto recording = rp::read_recording(file);
-    if (!recording) {
-        std::cerr << "relia: " << recording.error().message << "\n";
-        std::exit(1);
-    }
+    if (!recording) fail(recording.error().message);
     std::printf("# %s: %zu frames at %g Hz (%.1f s), %s\n# licence: %s\n", recording->provenance.c_str(),
                 recording->frames.size(), recording->frame_rate, recording->duration_s(), file.c_str(),
                 recording->licence.c_str());
@@ -175,9 +172,7 @@ void add_replay_command(CLI::App& app)
     cmd->add_option("--rate", o->rate, "tracker rate, Hz (the recording is resampled)")->capture_default_str();
     cmd->add_flag("--animate", o->animate, "run the animator on the stream and print the body and its error");
     cmd->add_option("--model", o->model, "weights file for --animate (default: the shipped model)");
-    cmd->callback([o] {
-        if (const int rc = run_replay(*o); rc != 0) std::exit(rc);
-    });
+    cmd->callback([o] { finish(run_replay(*o)); });
 }
 
 }  // namespace relia::cli

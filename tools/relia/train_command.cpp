@@ -13,12 +13,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-[[noreturn]] void fail(const std::string& message)
-{
-    std::cerr << "relia: " << message << "\n";
-    std::exit(1);
-}
-
 std::vector<train::Clip> load_clips(const fs::path& dir)
 {
     const std::vector<fs::path> files = replay::recording_files(dir);
