@@ -15,3 +15,5 @@ if(TARGET relia_train)
   target_compile_options(relia PRIVATE -Wno-pedantic)
 endif()
 install(TARGETS relia RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Built beside reliad (build/daemon/), where the README's commands run both.
+set_target_properties(relia PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/daemon)
