@@ -68,25 +68,15 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
 
     auto pipeline = std::make_unique<Pipeline>();
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
-        std::vector<Route> routes;
-        bool pelvis = false;
-        std::array<int, kTrackerRoleCount> device_sensor_of_role{-1, -1, -1, -1};
-        const bool device = config.sources[s].device.has_value();
-        for (int r = 0; r < kTrackerRoleCount; ++r) {
-            const std::optional<RoleBinding>& binding = config.roles[r];
-            if (!binding || binding->source != static_cast<int>(s)) continue;
-            // A device source puts role r's sensor into slot r of its frames.
-            routes.push_back({device ? static_cast<TrackerRole>(r) : binding->sensor, r});
-            device_sensor_of_role[r] = binding->device_sensor;
-            pelvis = pelvis || binding->sensor == TrackerRole::Pelvis;
-        }
-        if (routes.empty()) {
+        const int index = static_cast<int>(s);
+        const std::uint8_t roles = roles_fed_by(config, index);
+        if (!roles) {
             log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
             continue;
         }
-        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config.sources[s], device_sensor_of_role, pelvis);
+        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config, index);
         if (!source) return source.error();
-        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), std::move(routes), inputs_,
+        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), roles, inputs_,
                                                                    config.sources[s].name, &publisher_,
                                                                    static_cast<std::uint32_t>(pipeline->sources.size())));
     }

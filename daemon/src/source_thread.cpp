@@ -8,10 +8,10 @@ namespace relia::daemon {
 
 using namespace std::chrono_literals;
 
-SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes,
-                           TrackerInputs& inputs, std::string name, Publisher* status_out, std::uint32_t index)
+SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
+                           std::string name, Publisher* status_out, std::uint32_t index)
     : source_(std::move(source)),
-      routes_(std::move(routes)),
+      roles_(roles),
       inputs_(inputs),
       name_(name.empty() ? std::string(source_->name()) : std::move(name)),
       status_out_(status_out),
@@ -59,9 +59,10 @@ void SourceThread::run(std::stop_token stop)
         const drivers::PollResult result = source_->poll(frame, 20ms);
         bool mask_changed = false;
         if (result == drivers::PollResult::Frame) {
-            for (const Route& route : routes_) {
-                const TrackerSample& sample = frame[route.sensor];
-                inputs_[route.role].publish({sample.pose, frame.timestamp_ns, sample.valid()});
+            for (int r = 0; r < kTrackerRoleCount; ++r) {
+                if (!(roles_ & role_bit(r))) continue;
+                const TrackerSample& sample = frame.trackers[r];
+                inputs_[r].publish({sample.pose, frame.timestamp_ns, sample.valid()});
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
                 first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);
@@ -89,27 +90,40 @@ void SourceThread::run(std::stop_token stop)
     }
 }
 
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(
-    const SourceConfig& config, const std::array<int, kTrackerRoleCount>& device_sensor_of_role,
-    bool with_pelvis)
+std::uint8_t roles_fed_by(const DaemonConfig& config, int index)
 {
-    if (config.device) {
-        drivers::DeviceOptions options = *config.device;
-        options.placement.sensor_of_role = device_sensor_of_role;
-        Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(config.name, options);
-        if (!driver) return Error{"[sources." + config.name + "] " + driver.error().message};
+    std::uint8_t roles = 0;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        if (config.roles[r] && config.roles[r]->source == index) roles |= role_bit(r);
+    return roles;
+}
+
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index)
+{
+    const SourceConfig& source = config.sources[static_cast<std::size_t>(index)];
+    const std::uint8_t roles = roles_fed_by(config, index);
+    if (source.device) {
+        drivers::DeviceOptions options = *source.device;
+        for (int r = 0; r < kTrackerRoleCount; ++r)
+            options.placement.sensor_of_role[r] = (roles & role_bit(r)) ? config.roles[r]->device_sensor : -1;
+        Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(source.name, options);
+        if (!driver) return Error{"[sources." + source.name + "] " + driver.error().message};
         return std::unique_ptr<drivers::TrackerSource>(std::move(*driver));
     }
-    Result<replay::Recording> recording = replay::read_recording(config.file);
-    if (!recording) return Error{"[sources." + config.name + "] " + recording.error().message};
-    const Result<replay::LossSpec> loss = replay::parse_loss_spec(config.loss);
+    Result<replay::Recording> recording = replay::read_recording(source.file);
+    if (!recording) return Error{"[sources." + source.name + "] " + recording.error().message};
+    const Result<replay::LossSpec> loss = replay::parse_loss_spec(source.loss);
     if (!loss) return loss.error();
     replay::ReplayOptions options;
     options.pacing = replay::Pacing::RealTime;
-    options.loop = config.loop;
+    options.loop = source.loop;
     options.loss = *loss;
-    options.seed = config.seed;
-    options.with_pelvis = with_pelvis;
+    options.seed = source.seed;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (!(roles & role_bit(r))) continue;
+        options.tracker_of_role[r] = config.roles[r]->sensor;
+        options.with_pelvis = options.with_pelvis || config.roles[r]->sensor == TrackerRole::Pelvis;
+    }
     return std::unique_ptr<drivers::TrackerSource>(
         std::make_unique<replay::ReplaySource>(std::move(*recording), options));
 }

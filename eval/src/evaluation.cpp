@@ -40,14 +40,15 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
         peak[i] = result.totals.last_peak_jerk();
         truth_peak[i] = result.totals.last_truth_peak_jerk();
 
-        const bool all_lost = (input.valid_mask & model::kHeadAndHands) == 0;
+        const bool all_lost = (input.valid_mask & kHeadAndHands) == 0;
         all_lost_for = all_lost ? all_lost_for + 1 : 0;
         if (all_lost && all_lost_for <= kAfterLossFrames) {
             result.after_loss_sum[all_lost_for - 1] += eval::mpjpe_cm(pose.positions, truth.positions);
             ++result.after_loss_count[all_lost_for - 1];
         }
         bool recovered = false;
-        for (int r = 0; r < 3; ++r) {
+        for (TrackerRole role : kHeadAndHandRoles) {
+            const int r = static_cast<int>(role);
             if (input.valid(r)) {
                 recovered = recovered || lost_for[r] >= kRecoveryAfterLost;
                 lost_for[r] = 0;

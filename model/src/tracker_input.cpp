@@ -9,7 +9,7 @@ void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& sampl
     input.valid_mask = 0;
     placed.rejected_mask = 0;
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        const std::uint8_t bit = role_bit(static_cast<TrackerRole>(r));
+        const std::uint8_t bit = role_bit(r);
         const TrackerSample& sample = samples[r];
         if (!sample.valid() || !(calibration_.configured_mask & bit)) continue;
         const RigidPose& offset = calibration_.offsets[r];

@@ -1,12 +1,13 @@
 #include "relia/replay/loss.hpp"
 
+#include "relia/core/tracker_frame.hpp"
+
 #include <charconv>
 #include <cstdio>
 
 namespace relia::replay {
 namespace {
 
-constexpr std::uint8_t kAllTrackers = (1u << kTrackerRoleCount) - 1;
 constexpr int kHandRoles[2] = {static_cast<int>(TrackerRole::LeftHand),
                                static_cast<int>(TrackerRole::RightHand)};
 
@@ -110,14 +111,14 @@ std::uint8_t LossInjector::next_lost_mask()
     case LossSpec::Kind::None: break;
     case LossSpec::Kind::Instantaneous:
         for (int r = 0; r < kTrackerRoleCount; ++r)
-            if (uniform() < spec_.probability) lost |= static_cast<std::uint8_t>(1u << r);
+            if (uniform() < spec_.probability) lost |= role_bit(r);
         break;
     case LossSpec::Kind::Prolonged:
-        if (static_cast<int>(frame_ % spec_.period) >= spec_.period - spec_.lost_frames) lost = kAllTrackers;
+        if (static_cast<int>(frame_ % spec_.period) >= spec_.period - spec_.lost_frames) lost = kAllRoles;
         break;
     case LossSpec::Kind::HandGaps:
         for (int h = 0; h < 2; ++h)
-            if (hand_lost(h)) lost |= static_cast<std::uint8_t>(1u << kHandRoles[h]);
+            if (hand_lost(h)) lost |= role_bit(kHandRoles[h]);
         break;
     }
     ++frame_;

@@ -52,10 +52,11 @@ drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanosec
     frame.timestamp_ns = due;
     frame.sequence = next_;
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        const bool present = r != static_cast<int>(TrackerRole::Pelvis) || options_.with_pelvis;
+        const TrackerRole tracker = options_.tracker_of_role[r];
+        const bool present = tracker != TrackerRole::Pelvis || options_.with_pelvis;
         TrackerSample& sample = frame.trackers[r];
-        if (present && !(lost & (1u << r))) {
-            sample.pose = tracker_poses_[index][r];
+        if (present && !(lost & role_bit(r))) {
+            sample.pose = tracker_poses_[index][static_cast<int>(tracker)];
             sample.flags = kTrackerValid;
         } else {
             sample = TrackerSample{};  // a lost tracker carries no pose

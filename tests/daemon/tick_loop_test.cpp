@@ -186,7 +186,7 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
         f.tick(static_cast<std::int64_t>(n));
         const model::TrackerInput& fed = f.loop_.last_input();
         ASSERT_EQ(fed.valid_mask, streamed[n].valid_mask) << "frame " << n;
-        lost += fed.valid_mask != model::kAllRoles;
+        lost += fed.valid_mask != kAllRoles;
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             if (!fed.valid(r)) continue;
             EXPECT_LT((fed.poses[r].position - streamed[n].poses[r].position).norm(), 1e-6f) << "frame " << n;
@@ -242,8 +242,7 @@ private:
 TEST(TickLoop, ANaNProducingDriverNeverReachesTheOutput)
 {
     LoopFixture f;
-    SourceThread source(std::make_unique<PoisonSource>(),
-                        {{TrackerRole::Head, 0}, {TrackerRole::LeftHand, 1}, {TrackerRole::RightHand, 2}}, f.inputs_);
+    SourceThread source(std::make_unique<PoisonSource>(), kHeadAndHands, f.inputs_);
     source.start();
     std::atomic<bool> stop{false};
     std::thread loop([&] { f.loop_.run(monotonic_now_ns(), stop); });

@@ -57,6 +57,25 @@ TEST(ReplaySource, ThreeTrackerSetupNeverReportsAPelvis)
     EXPECT_FALSE(frame[TrackerRole::Pelvis].valid());
 }
 
+// The replay places recorded trackers into role slots once, as a device's
+// Placement places its sensors: here the recording's right hand feeds the
+// left-hand role and its pelvis the head role.
+TEST(ReplaySource, PlacesRecordedTrackersIntoTheirRoles)
+{
+    const Recording rec = walking(3);
+    ReplayOptions options{Pacing::AsFastAsPossible, false, {}, 1, true};
+    options.tracker_of_role[static_cast<int>(TrackerRole::LeftHand)] = TrackerRole::RightHand;
+    options.tracker_of_role[static_cast<int>(TrackerRole::Head)] = TrackerRole::Pelvis;
+    ReplaySource source(rec, options);
+    TrackerFrame frame;
+    ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(0)), PollResult::Frame);
+    const GlobalPose g = Skeleton().forward(rec.frames[0]);
+    const auto joint = [](TrackerRole role) { return kTrackerJoint[static_cast<int>(role)]; };
+    EXPECT_TRUE(frame[TrackerRole::LeftHand].pose.position.isApprox(g.positions[joint(TrackerRole::RightHand)]));
+    EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(g.positions[joint(TrackerRole::Pelvis)]));
+    EXPECT_TRUE(frame[TrackerRole::RightHand].pose.position.isApprox(g.positions[joint(TrackerRole::RightHand)]));
+}
+
 TEST(ReplaySource, LoopsAndMarksInjectedLosses)
 {
     ReplayOptions options{Pacing::AsFastAsPossible, true, {LossSpec::Kind::Prolonged, 0.0, 20, 80}, 1, false};

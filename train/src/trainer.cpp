@@ -381,10 +381,10 @@ std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& 
     if (treatment < 2.0 / 3.0) {             // instantaneous
         for (auto& m : lost)
             for (int r = 0; r < kTrackerRoleCount; ++r)
-                if (uniform(rng) < p) m |= static_cast<std::uint8_t>(1u << r);
+                if (uniform(rng) < p) m |= role_bit(r);
         return lost;
     }
-    for (int t = length / 2; t < length; ++t) lost[t] = 0x0F;  // prolonged: the second half
+    for (int t = length / 2; t < length; ++t) lost[t] = kAllRoles;  // prolonged: the second half
     return lost;
 }
 
@@ -399,9 +399,10 @@ double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const C
         for (const LocalPose& frame : clip->frames) {
             skeleton.forward(frame, truth);
             model::TrackerInput in;
-            for (int r = 0; r < 3; ++r) {
+            for (TrackerRole role : kHeadAndHandRoles) {
+                const int r = static_cast<int>(role);
                 in.poses[r] = truth.joint(kTrackerJoint[r]);
-                in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+                in.valid_mask |= role_bit(r);
             }
             const model::BodyPose& pose = animator.step(in);
             totals.add(pose.positions, pose.local_rotations, truth.positions, frame.rotations);

@@ -22,6 +22,17 @@ bool is_unit_quaternion(const Eigen::Quaternionf& q);
 // True when `pose` passes the rule; its quaternion is then normalised.
 bool make_plausible(RigidPose& pose, float max_distance);
 
+// Tracker masks (TrackerFrame::validity_mask, TrackerInput::valid_mask, the
+// shared memory's masks): bit r stands for the tracker of role r.
+inline constexpr std::uint8_t role_bit(int role) { return static_cast<std::uint8_t>(1u << role); }
+inline constexpr std::uint8_t role_bit(TrackerRole role) { return role_bit(static_cast<int>(role)); }
+// The three trackers every setup has, and all four roles.
+inline constexpr std::array<TrackerRole, 3> kHeadAndHandRoles = {TrackerRole::Head, TrackerRole::LeftHand,
+                                                                 TrackerRole::RightHand};
+inline constexpr std::uint8_t kHeadAndHands =
+    role_bit(TrackerRole::Head) | role_bit(TrackerRole::LeftHand) | role_bit(TrackerRole::RightHand);
+inline constexpr std::uint8_t kAllRoles = kHeadAndHands | role_bit(TrackerRole::Pelvis);
+
 // Bits of TrackerSample::flags. Valid means a measured value this tick; a
 // sample without it must not be used by anyone downstream, whatever its pose.
 // The remaining bits are reserved for later flags (predicted, weak signal...).

@@ -16,17 +16,13 @@
 
 namespace relia::daemon {
 
-// Sensor `sensor` of the source feeds tracker role `role`.
-struct Route {
-    TrackerRole sensor;
-    int role;
-};
-
 class SourceThread {
 public:
     // `status_out`, when given, gets every change of the source's status as
     // source number `index` of the shared output (relia watch shows them).
-    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::vector<Route> routes, TrackerInputs& inputs,
+    // The source has placed its sensors into its frames' role slots; it feeds
+    // the roles in `roles` (a tracker mask).
+    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
                  std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0);
     ~SourceThread();  // stops and joins
     SourceThread(const SourceThread&) = delete;
@@ -45,7 +41,7 @@ private:
     void report(const drivers::DeviceStatus& status);
 
     std::unique_ptr<drivers::TrackerSource> source_;
-    std::vector<Route> routes_;
+    std::uint8_t roles_;
     TrackerInputs& inputs_;
     std::string name_;
     Publisher* status_out_;
@@ -56,12 +52,12 @@ private:
     std::jthread thread_;
 };
 
-// The source a [sources.NAME] table describes. A replay's frames hold the
-// recording's trackers by role (`with_pelvis` when some role reads its
-// pelvis); a device's frames hold, for each role r, sensor
-// `device_sensor_of_role[r]` (-1 for none).
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(
-    const SourceConfig& config, const std::array<int, kTrackerRoleCount>& device_sensor_of_role,
-    bool with_pelvis);
+// The roles that source `index` of `config` feeds, as a tracker mask.
+std::uint8_t roles_fed_by(const DaemonConfig& config, int index);
+
+// The source `config.sources[index]` describes, placing its sensors into the
+// role slots of its frames once, for the roles bound to it: a device's sensor
+// `device_sensor` (through its Placement), a replay's recorded tracker `sensor`.
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index);
 
 }  // namespace relia::daemon

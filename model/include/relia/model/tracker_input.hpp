@@ -16,12 +16,6 @@
 
 namespace relia::model {
 
-// Bit r of a tracker mask stands for the tracker of role r.
-inline constexpr std::uint8_t role_bit(TrackerRole role) { return static_cast<std::uint8_t>(1u << static_cast<int>(role)); }
-inline constexpr std::uint8_t kHeadAndHands = role_bit(TrackerRole::Head) | role_bit(TrackerRole::LeftHand) |
-                                              role_bit(TrackerRole::RightHand);
-inline constexpr std::uint8_t kAllRoles = kHeadAndHands | role_bit(TrackerRole::Pelvis);
-
 // What the animator consumes each tick: up to four tracker poses (world
 // frame, model body size) with bit r of valid_mask set when the tracker of
 // role r measured.

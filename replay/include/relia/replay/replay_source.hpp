@@ -20,6 +20,10 @@ struct ReplayOptions {
     LossSpec loss;
     std::uint64_t seed = 1;
     bool with_pelvis = false;  // the 4-tracker setup; otherwise head and both hands
+    // The recording's tracker that feeds each role of the frames (the replay's
+    // placement, as Placement::sensor_of_role is a device's); the same by default.
+    std::array<TrackerRole, kTrackerRoleCount> tracker_of_role = {TrackerRole::Head, TrackerRole::LeftHand,
+                                                                  TrackerRole::RightHand, TrackerRole::Pelvis};
 };
 
 class ReplaySource final : public drivers::TrackerSource {
