@@ -17,7 +17,10 @@ using replay::resample;
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-constexpr int kTrackerJoints[] = {15, 20, 21};
+constexpr int kTrackerJoints[] = {joints::kHead, joints::kLeftWrist, joints::kRightWrist};
+// The two legs, hip to knee to ankle: their length sets the root translation scale.
+constexpr int kLegs[2][3] = {{joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle},
+                             {joints::kRightHip, joints::kRightKnee, joints::kRightAnkle}};
 
 bool parse_axis(std::string_view token, Eigen::Vector3d& axis)
 {
@@ -212,10 +215,14 @@ double RetargetReport::max_orientation_error_deg() const
     return worst;
 }
 
-Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double frame_rate)
+namespace {
+
+using SourceJoints = std::array<int, kJointCount>;  // the BVH joint of each SMPL joint; -1 unmapped
+using Alignment = std::array<Eigen::Quaterniond, kJointCount>;
+
+Result<SourceJoints> find_source_joints(const BvhMotion& motion, const JointMap& map)
 {
-    if (motion.frame_count == 0) return Error{"the BVH file has no frames"};
-    std::array<int, kJointCount> source{};
+    SourceJoints source{};
     for (int j = 0; j < kJointCount; ++j) {
         source[j] = -1;
         if (!map.joints[j]) continue;
@@ -224,96 +231,88 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
             return Error{"joint map: source joint \"" + map.joints[j]->source + "\" (for " +
                          std::string(kJointNames[j]) + ") is not in the BVH hierarchy"};
     }
-    const auto mapped_parent = mapped_parents(map);
+    return source;
+}
 
-    std::vector<Eigen::Quaterniond> rot;
-    std::vector<Eigen::Vector3d> pos;
-    motion.forward(0, rot, pos);
+// Units: explicit, or centimetres when the skeleton is taller than 3 units.
+double units_to_metres(const BvhMotion& motion, const JointMap& map)
+{
+    if (map.units != JointMap::Units::Auto) return map.units == JointMap::Units::Centimetres ? 0.01 : 1.0;
+    double max_offset = 0.0;
+    for (const BvhJoint& joint : motion.joints) max_offset = std::max(max_offset, joint.offset.norm());
+    return max_offset > 3.0 ? 0.01 : 1.0;
+}
 
-    // Units: explicit, or centimetres when the skeleton is taller than 3 units.
-    double units = map.units == JointMap::Units::Centimetres ? 0.01 : 1.0;
-    if (map.units == JointMap::Units::Auto) {
-        double max_offset = 0.0;
-        for (const BvhJoint& joint : motion.joints) max_offset = std::max(max_offset, joint.offset.norm());
-        units = max_offset > 3.0 ? 0.01 : 1.0;
-    }
+// The map's axes for joint `j`, turned by its twist about the SMPL bone.
+Eigen::Matrix3d mapped_axes(const JointMapEntry& entry, int j, const Skeleton& smpl)
+{
+    if (entry.twist_deg == 0.0) return entry.axes;
+    int child = -1;
+    for (int c = 0; c < kJointCount && child < 0; ++c)
+        if (kParents[c] == j) child = c;
+    const Eigen::Vector3d bone = child >= 0 ? smpl.bone_offset(child).cast<double>() : smpl.bone_offset(j).cast<double>();
+    return entry.axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
+}
 
-    const Skeleton smpl;
-    // Rest alignment A_j (SMPL joint frame in the source joint's frame).
-    std::array<Eigen::Quaterniond, kJointCount> alignment;
-    for (int j = 0; j < kJointCount; ++j) {
-        if (!map.joints[j]) continue;
-        const JointMapEntry& entry = *map.joints[j];
-        Eigen::Matrix3d axes = entry.axes;
-        if (entry.twist_deg != 0.0) {
-            int child = -1;
-            for (int c = 0; c < kJointCount && child < 0; ++c)
-                if (kParents[c] == j) child = c;
-            const Eigen::Vector3d bone = child >= 0 ? smpl.bone_offset(child).cast<double>()
-                                                    : smpl.bone_offset(j).cast<double>();
-            axes = axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
+// Rest alignment A_j (SMPL joint frame in the source joint's frame) of one joint.
+Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointMap& map, const SourceJoints& source,
+                                           const std::array<int, kJointCount>& mapped_parent, const Skeleton& smpl, int j)
+{
+    const JointMapEntry& entry = *map.joints[j];
+    const Eigen::Matrix3d axes = mapped_axes(entry, j, smpl);
+    // Bones in SMPL rest coordinates (through `axes`) and in source coordinates.
+    const auto bones = [&](int c) -> Result<std::pair<Eigen::Vector3d, Eigen::Vector3d>> {
+        const auto bone = zero_pose_bone(motion, source[j], source[c]);
+        if (!bone)
+            return Error{"joint map: " + map.joints[c]->source + " (" + std::string(kJointNames[c]) +
+                         ") does not descend from " + entry.source + " (" + std::string(kJointNames[j]) +
+                         ") in the BVH hierarchy"};
+        return std::pair{Eigen::Vector3d(axes * (smpl.rest_joints()[c] - smpl.rest_joints()[j]).cast<double>()), *bone};
+    };
+    const int primary = primary_child(j, mapped_parent, map);
+    std::vector<Eigen::Vector3d> side_from, side_to;
+    std::pair<Eigen::Vector3d, Eigen::Vector3d> primary_bone;
+    for (int c = 0; c < kJointCount; ++c) {
+        if (mapped_parent[c] != j || !map.joints[c]) continue;
+        auto bone = bones(c);
+        if (!bone) return bone.error();
+        if (c == primary) {
+            primary_bone = *bone;
+        } else {
+            side_from.push_back(bone->first);
+            side_to.push_back(bone->second);
         }
-        // Bones in SMPL rest coordinates (through `axes`) and in source coordinates.
-        const auto bones = [&](int c) -> Result<std::pair<Eigen::Vector3d, Eigen::Vector3d>> {
-            const auto bone = zero_pose_bone(motion, source[j], source[c]);
-            if (!bone)
-                return Error{"joint map: " + map.joints[c]->source + " (" + std::string(kJointNames[c]) +
-                             ") does not descend from " + entry.source + " (" + std::string(kJointNames[j]) +
-                             ") in the BVH hierarchy"};
-            return std::pair{Eigen::Vector3d(axes * (smpl.rest_joints()[c] - smpl.rest_joints()[j]).cast<double>()),
-                             *bone};
-        };
-        const int primary = primary_child(j, mapped_parent, map);
-        std::vector<Eigen::Vector3d> side_from, side_to;
-        std::pair<Eigen::Vector3d, Eigen::Vector3d> primary_bone;
-        for (int c = 0; c < kJointCount; ++c) {
-            if (mapped_parent[c] != j || !map.joints[c]) continue;
-            auto bone = bones(c);
-            if (!bone) return bone.error();
-            if (c == primary) {
-                primary_bone = *bone;
-            } else {
-                side_from.push_back(bone->first);
-                side_to.push_back(bone->second);
-            }
-        }
-        // Two side branches (hips, collars): their joining line sets the twist,
-        // since where each sits relative to the joint is body shape, not motion.
-        if (side_from.size() == 2) {
-            side_from = {side_from[0] - side_from[1]};
-            side_to = {side_to[0] - side_to[1]};
-        }
-        Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
-        if (primary >= 0 && primary_bone.second.norm() > 1e-9)
-            correction = align_bones(primary_bone.first, primary_bone.second, side_from, side_to);
-        alignment[j] = Eigen::Quaterniond(correction * axes).normalized();
     }
-
-    // Root translation scale: SMPL leg length over source leg length.
-    double leg_scale = 1.0;
-    {
-        const int legs[2][3] = {{1, 4, 7}, {2, 5, 8}};
-        double smpl_length = 0.0, source_length = 0.0;
-        bool complete = true;
-        for (const auto& leg : legs)
-            for (int k = 0; k < 2; ++k) {
-                smpl_length += (smpl.rest_joints()[leg[k + 1]] - smpl.rest_joints()[leg[k]]).norm();
-                if (source[leg[k]] < 0 || source[leg[k + 1]] < 0) complete = false;
-                else source_length += units * (pos[source[leg[k + 1]]] - pos[source[leg[k]]]).norm();
-            }
-        if (complete && source_length > 0.0) leg_scale = smpl_length / source_length;
+    // Two side branches (hips, collars): their joining line sets the twist,
+    // since where each sits relative to the joint is body shape, not motion.
+    if (side_from.size() == 2) {
+        side_from = {side_from[0] - side_from[1]};
+        side_to = {side_to[0] - side_to[1]};
     }
+    Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+    if (primary >= 0 && primary_bone.second.norm() > 1e-9)
+        correction = align_bones(primary_bone.first, primary_bone.second, side_from, side_to);
+    return Eigen::Quaterniond(correction * axes).normalized();
+}
 
-    Retargeted out;
-    Recording& rec = out.recording;
-    rec.frame_rate = motion.frame_rate();
-    rec.frames.resize(motion.frame_count);
-    RetargetReport& report = out.report;
-    report.units_to_metres = units;
-    report.leg_scale = leg_scale;
-    report.frames = motion.frame_count;
-    // The bones compared: each link into a mapped joint, except that the two
-    // side branches of a joint (hips, collars) are compared as the line joining them.
+// Root translation scale: SMPL leg length over source leg length (1 when a leg is unmapped).
+double leg_scale(const SourceJoints& source, const std::vector<Eigen::Vector3d>& rest_positions, double units,
+                 const Skeleton& smpl)
+{
+    double smpl_length = 0.0, source_length = 0.0;
+    for (const auto& leg : kLegs)
+        for (int k = 0; k < 2; ++k) {
+            smpl_length += (smpl.rest_joints()[leg[k + 1]] - smpl.rest_joints()[leg[k]]).norm();
+            if (source[leg[k]] < 0 || source[leg[k + 1]] < 0) return 1.0;
+            source_length += units * (rest_positions[source[leg[k + 1]]] - rest_positions[source[leg[k]]]).norm();
+        }
+    return source_length > 0.0 ? smpl_length / source_length : 1.0;
+}
+
+// The bones compared: each link into a mapped joint, except that the two
+// side branches of a joint (hips, collars) are compared as the line joining them.
+void add_compared_bones(const JointMap& map, const std::array<int, kJointCount>& mapped_parent, RetargetReport& report)
+{
     for (int j = 0; j < kJointCount; ++j) {
         if (!map.joints[j]) continue;
         const int primary = primary_child(j, mapped_parent, map);
@@ -328,45 +327,92 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
     }
     for (int j : kTrackerJoints)
         if (map.joints[j]) report.orientations.push_back({j, 0.0, 0.0});
+}
+
+// One BVH frame as an SMPL pose: mapped joints take the source's global
+// rotation times their alignment, unmapped ones follow their parent.
+void retarget_frame(const std::vector<Eigen::Quaterniond>& rot, const std::vector<Eigen::Vector3d>& pos,
+                    const JointMap& map, const SourceJoints& source, const Alignment& alignment, double scale,
+                    const Skeleton& smpl, std::array<Eigen::Quaterniond, kJointCount>& global, LocalPose& pose)
+{
+    for (int j = 0; j < kJointCount; ++j) {
+        const int p = kParents[j];
+        global[j] = map.joints[j] ? (rot[source[j]] * alignment[j]).normalized() : global[p];
+        pose.rotations[j] = (p < 0 ? global[j] : global[p].conjugate() * global[j]).cast<float>().normalized();
+    }
+    // The root follows the hip joints (their midpoint) where both are
+    // mapped: how far above them the pelvis joint sits is body shape.
+    const int left = source[joints::kLeftHip], right = source[joints::kRightHip];
+    Eigen::Vector3d anchor = pos[source[joints::kPelvis]];
+    Eigen::Vector3d anchor_offset = Eigen::Vector3d::Zero();
+    if (left >= 0 && right >= 0) {
+        anchor = 0.5 * (pos[left] + pos[right]);
+        anchor_offset = global[joints::kPelvis] *
+                        (0.5 * (smpl.rest_joints()[joints::kLeftHip] + smpl.rest_joints()[joints::kRightHip])).cast<double>();
+    }
+    pose.root_position = (scale * anchor - anchor_offset).cast<float>();
+}
+
+// Adds one frame's bone and orientation errors to the report's sums.
+void score_frame(const GlobalPose& fk, const std::vector<Eigen::Vector3d>& pos, const SourceJoints& source,
+                 const std::array<Eigen::Quaterniond, kJointCount>& global, RetargetReport& report)
+{
+    for (RetargetReport::Bone& bone : report.bones) {
+        const Eigen::Vector3d smpl_bone = (fk.positions[bone.to] - fk.positions[bone.from]).cast<double>();
+        const Eigen::Vector3d source_bone = pos[source[bone.to]] - pos[source[bone.from]];
+        if (source_bone.norm() < 1e-9) continue;
+        const double angle = angle_between(smpl_bone, source_bone) * kRadToDeg;
+        bone.mean_deg += angle;
+        bone.max_deg = std::max(bone.max_deg, angle);
+    }
+    for (RetargetReport::Orientation& o : report.orientations) {
+        const double angle = rotation_angle_between(fk.rotations[o.joint].cast<double>(), global[o.joint]) * kRadToDeg;
+        o.mean_deg += angle;
+        o.max_deg = std::max(o.max_deg, angle);
+    }
+}
+
+}  // namespace
+
+Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double frame_rate)
+{
+    if (motion.frame_count == 0) return Error{"the BVH file has no frames"};
+    const Result<SourceJoints> source = find_source_joints(motion, map);
+    if (!source) return source.error();
+    const auto mapped_parent = mapped_parents(map);
+    std::vector<Eigen::Quaterniond> rot;
+    std::vector<Eigen::Vector3d> pos;
+    motion.forward(0, rot, pos);
+    const double units = units_to_metres(motion, map);
+    const Skeleton smpl;
+    Alignment alignment;
+    for (int j = 0; j < kJointCount; ++j) {
+        if (!map.joints[j]) continue;
+        Result<Eigen::Quaterniond> a = joint_alignment(motion, map, *source, mapped_parent, smpl, j);
+        if (!a) return a.error();
+        alignment[j] = *a;
+    }
+
+    Retargeted out;
+    Recording& rec = out.recording;
+    rec.frame_rate = motion.frame_rate();
+    rec.frames.resize(motion.frame_count);
+    RetargetReport& report = out.report;
+    report.units_to_metres = units;
+    report.leg_scale = leg_scale(*source, pos, units, smpl);
+    report.frames = motion.frame_count;
+    add_compared_bones(map, mapped_parent, report);
 
     std::vector<double> foot_heights;
     foot_heights.reserve(motion.frame_count);
     GlobalPose fk;
+    std::array<Eigen::Quaterniond, kJointCount> global;
     for (int f = 0; f < motion.frame_count; ++f) {
         motion.forward(f, rot, pos);
-        std::array<Eigen::Quaterniond, kJointCount> global;
-        LocalPose& pose = rec.frames[f];
-        for (int j = 0; j < kJointCount; ++j) {
-            const int p = kParents[j];
-            global[j] = map.joints[j] ? (rot[source[j]] * alignment[j]).normalized() : global[p];
-            pose.rotations[j] = (p < 0 ? global[j] : global[p].conjugate() * global[j]).cast<float>().normalized();
-        }
-        // The root follows the hip joints (their midpoint) where both are
-        // mapped: how far above them the pelvis joint sits is body shape.
-        Eigen::Vector3d anchor = pos[source[0]];
-        Eigen::Vector3d anchor_offset = Eigen::Vector3d::Zero();
-        if (source[1] >= 0 && source[2] >= 0) {
-            anchor = 0.5 * (pos[source[1]] + pos[source[2]]);
-            anchor_offset = global[0] * (0.5 * (smpl.rest_joints()[1] + smpl.rest_joints()[2])).cast<double>();
-        }
-        pose.root_position = (leg_scale * units * anchor - anchor_offset).cast<float>();
-
-        smpl.forward(pose, fk);
-        for (RetargetReport::Bone& bone : report.bones) {
-            const Eigen::Vector3d smpl_bone = (fk.positions[bone.to] - fk.positions[bone.from]).cast<double>();
-            const Eigen::Vector3d source_bone = pos[source[bone.to]] - pos[source[bone.from]];
-            if (source_bone.norm() < 1e-9) continue;
-            const double angle = angle_between(smpl_bone, source_bone) * kRadToDeg;
-            bone.mean_deg += angle;
-            bone.max_deg = std::max(bone.max_deg, angle);
-        }
-        for (RetargetReport::Orientation& o : report.orientations) {
-            const double angle =
-                rotation_angle_between(fk.rotations[o.joint].cast<double>(), global[o.joint]) * kRadToDeg;
-            o.mean_deg += angle;
-            o.max_deg = std::max(o.max_deg, angle);
-        }
-        foot_heights.push_back(std::min(fk.positions[10].y(), fk.positions[11].y()));
+        retarget_frame(rot, pos, map, *source, alignment, report.leg_scale * units, smpl, global, rec.frames[f]);
+        smpl.forward(rec.frames[f], fk);
+        score_frame(fk, pos, *source, global, report);
+        foot_heights.push_back(std::min(fk.positions[joints::kLeftFoot].y(), fk.positions[joints::kRightFoot].y()));
     }
     for (RetargetReport::Bone& bone : report.bones) bone.mean_deg /= motion.frame_count;
     for (RetargetReport::Orientation& o : report.orientations) o.mean_deg /= motion.frame_count;

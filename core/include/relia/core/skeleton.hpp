@@ -29,10 +29,19 @@ inline constexpr std::array<std::string_view, kJointCount> kJointNames = {
 
 std::optional<int> joint_index(std::string_view name);
 
+// SMPL-22 joint indices by name, in kJointNames order.
+namespace joints {
+inline constexpr int kPelvis = 0, kLeftHip = 1, kRightHip = 2, kSpine1 = 3, kLeftKnee = 4, kRightKnee = 5, kSpine2 = 6,
+                     kLeftAnkle = 7, kRightAnkle = 8, kSpine3 = 9, kLeftFoot = 10, kRightFoot = 11, kNeck = 12,
+                     kLeftCollar = 13, kRightCollar = 14, kHead = 15, kLeftShoulder = 16, kRightShoulder = 17,
+                     kLeftElbow = 18, kRightElbow = 19, kLeftWrist = 20, kRightWrist = 21;
+}  // namespace joints
+
 // The body parts a tracker can be worn on, and the SMPL joint each measures.
 enum class TrackerRole : std::uint8_t { Head = 0, LeftHand = 1, RightHand = 2, Pelvis = 3 };
 inline constexpr int kTrackerRoleCount = 4;
-inline constexpr std::array<int, kTrackerRoleCount> kTrackerJoint = {15, 20, 21, 0};
+inline constexpr std::array<int, kTrackerRoleCount> kTrackerJoint = {joints::kHead, joints::kLeftWrist,
+                                                                     joints::kRightWrist, joints::kPelvis};
 inline constexpr std::array<std::string_view, kTrackerRoleCount> kTrackerRoleNames = {
     "head", "left_hand", "right_hand", "pelvis"};
 
