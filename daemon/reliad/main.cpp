@@ -42,15 +42,84 @@ void lock_memory(const DaemonConfig& config)
                     "); pages may be swapped out. Allow it with LimitMEMLOCK= or set [realtime] lock_memory = false");
 }
 
-int run(const Options& options)
+// Signals are taken by the main thread alone, with sigtimedwait; every
+// thread started after this inherits the block.
+sigset_t block_signals()
 {
-    // Signals are taken by this thread alone, with sigtimedwait; every
-    // thread started from here on inherits the block.
     sigset_t signals;
     sigemptyset(&signals);
     for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals, s);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    return signals;
+}
 
+// SIGHUP: a new configuration replaces the running one, or the running one stays.
+void reload(const Options& options, Service& service, const Notifier& notifier)
+{
+    notifier.send("RELOADING=1");
+    relia::Result<DaemonConfig> next = read_configuration(options);
+    relia::Status reloaded = next ? service.reload(*next) : relia::Status(next.error());
+    if (reloaded)
+        log_info("reloaded the configuration: " + next->origin);
+    else
+        log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
+    notifier.send("READY=1\nSTATUS=" + service.status_line());
+}
+
+// Supervision between signals: the watchdog is fed only while the loop is
+// ticking, overruns are logged, the STATUS line is refreshed every 5 s.
+class Supervisor {
+public:
+    explicit Supervisor(const Notifier& notifier) : notifier_(notifier)
+    {
+        const auto watchdog = notifier.watchdog_interval();
+        wake_ = watchdog ? std::min<std::chrono::nanoseconds>(*watchdog / 2, 1s) : 1s;
+    }
+
+    timespec wake_interval() const
+    {
+        return {static_cast<time_t>(wake_.count() / 1'000'000'000), static_cast<long>(wake_.count() % 1'000'000'000)};
+    }
+
+    void check(const Service& service, bool reloaded)
+    {
+        const LoopStats& stats = service.stats();
+        const std::uint64_t ticks = stats.ticks.load(std::memory_order_acquire);
+        if (ticks != ticks_seen_) notifier_.send("WATCHDOG=1");
+        ticks_seen_ = ticks;
+        const std::uint64_t overruns = stats.overruns.load();
+        if (overruns != overruns_logged_) {
+            log_warning(std::to_string(overruns - overruns_logged_) + " ticks overran their period (" +
+                        std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
+            overruns_logged_ = overruns;
+        }
+        if (++wakes_since_status_ * wake_ >= 5s || reloaded) {
+            notifier_.send("STATUS=" + service.status_line());
+            log_debug(service.status_line());
+            wakes_since_status_ = 0;
+        }
+    }
+
+private:
+    const Notifier& notifier_;
+    std::chrono::nanoseconds wake_;
+    std::uint64_t ticks_seen_ = 0, overruns_logged_ = 0;
+    int wakes_since_status_ = 0;
+};
+
+void announce(const DaemonConfig& config, const Service& service, const Notifier& notifier)
+{
+    const Publisher& publisher = service.publisher();
+    char epoch[32];
+    std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
+    log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
+             (config.model.empty() ? relia::model::default_weights_path() : config.model).string());
+    notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + service.status_line());
+}
+
+int run(const Options& options)
+{
+    const sigset_t signals = block_signals();
     const Notifier notifier = Notifier::from_environment();
     relia::Result<DaemonConfig> config = read_configuration(options);
     if (!config) {
@@ -72,19 +141,9 @@ int run(const Options& options)
         notifier.send("STATUS=failed to start: " + service.error().message);
         return 1;
     }
-    const Publisher& publisher = (*service)->publisher();
-    char epoch[32];
-    std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
-    log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
-             (config->model.empty() ? relia::model::default_weights_path() : config->model).string());
-    notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + (*service)->status_line());
-
-    // Supervision: the watchdog is fed only while the loop is ticking.
-    const auto watchdog = notifier.watchdog_interval();
-    const std::chrono::nanoseconds wake = watchdog ? std::min<std::chrono::nanoseconds>(*watchdog / 2, 1s) : 1s;
-    const timespec timeout{static_cast<time_t>(wake.count() / 1'000'000'000), static_cast<long>(wake.count() % 1'000'000'000)};
-    std::uint64_t ticks_seen = 0, overruns_logged = 0;
-    int wakes_since_status = 0;
+    announce(*config, **service, notifier);
+    Supervisor supervisor(notifier);
+    const timespec timeout = supervisor.wake_interval();
     for (;;) {
         const int signal = sigtimedwait(&signals, nullptr, &timeout);
         if (signal == SIGTERM || signal == SIGINT) {
@@ -92,31 +151,8 @@ int run(const Options& options)
             notifier.send("STOPPING=1");
             break;
         }
-        if (signal == SIGHUP) {
-            notifier.send("RELOADING=1");
-            relia::Result<DaemonConfig> next = read_configuration(options);
-            relia::Status reloaded = next ? (*service)->reload(*next) : relia::Status(next.error());
-            if (reloaded)
-                log_info("reloaded the configuration: " + next->origin);
-            else
-                log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
-            notifier.send("READY=1\nSTATUS=" + (*service)->status_line());
-        }
-        const LoopStats& stats = (*service)->stats();
-        const std::uint64_t ticks = stats.ticks.load(std::memory_order_acquire);
-        if (ticks != ticks_seen) notifier.send("WATCHDOG=1");
-        ticks_seen = ticks;
-        const std::uint64_t overruns = stats.overruns.load();
-        if (overruns != overruns_logged) {
-            log_warning(std::to_string(overruns - overruns_logged) + " ticks overran their period (" +
-                        std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
-            overruns_logged = overruns;
-        }
-        if (++wakes_since_status * wake >= 5s || signal == SIGHUP) {
-            notifier.send("STATUS=" + (*service)->status_line());
-            log_debug((*service)->status_line());
-            wakes_since_status = 0;
-        }
+        if (signal == SIGHUP) reload(options, **service, notifier);
+        supervisor.check(**service, signal == SIGHUP);
     }
     service->reset();
     log_info("stopped");
