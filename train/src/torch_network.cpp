@@ -140,86 +140,113 @@ model::Weights TorchNetwork::to_weights() const
     return w;
 }
 
+torch::Tensor TorchNetwork::linear(const torch::Tensor& x, std::string_view module) const
+{
+    return torch::matmul(x, p(names::join(module, names::kWeight)).t()) + p(names::join(module, names::kBias));
+}
+
+torch::Tensor TorchNetwork::sparse(const torch::Tensor& x, std::string_view module,
+                                   const std::vector<model::SparseBlock>& blocks) const
+{
+    std::vector<torch::Tensor> parts;
+    for (std::size_t i = 0; i < blocks.size(); ++i)
+        parts.push_back(torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size), p(names::block(module, i)).t()));
+    return torch::cat(parts, 1) + p(names::join(module, names::kBias));
+}
+
+torch::Tensor TorchNetwork::gru(const torch::Tensor& x, const torch::Tensor& h, std::string_view module) const
+{
+    return gru_cell(x, h, p(names::join(module, names::kWeightIh)), p(names::join(module, names::kWeightHh)),
+                    p(names::join(module, names::kBiasIh)), p(names::join(module, names::kBiasHh)));
+}
+
+// Regression path: sparse FC per tracker, GRU per tracker, upsampling to 22 tokens.
+torch::Tensor TorchNetwork::regression_tokens(const torch::Tensor& x, Recurrence& state) const
+{
+    const std::int64_t batch = x.size(0), t = config_.trackers, d = config_.width;
+    const torch::Tensor tokens = sparse(x, names::kRegressionSfc, regression_blocks_).view({batch, t, d});
+    const torch::Tensor validity = x.narrow(1, t * model::kTrackerFeatures, t).unsqueeze(2);
+    state.tracker_hidden =
+        gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), state.tracker_hidden, names::kRegressionGru);
+    return linear(state.tracker_hidden.view({batch, t * d}), names::kUpsample).view({batch, kJointCount, d});
+}
+
+// y(t-1) in this step's canonical frame (zero before the first output), FeedbackLayout order.
+torch::Tensor TorchNetwork::feedback(const Recurrence& state, const torch::Tensor& frame_rotation,
+                                     const torch::Tensor& origin) const
+{
+    const std::int64_t batch = frame_rotation.size(0);
+    const auto options = frame_rotation.options();
+    if (state.history == 0) return torch::zeros({batch, model::kFeedbackFeatures}, options);
+    const torch::Tensor identity6 =
+        torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, kJointCount, 6});
+    const torch::Tensor root = torch::matmul(frame_rotation.transpose(1, 2), state.previous_rotations.select(1, 0));
+    const torch::Tensor local = torch::cat({root.unsqueeze(1), state.previous_rotations.narrow(1, 1, kJointCount - 1)}, 1);
+    const torch::Tensor rotation_velocity =
+        state.history > 1 ? sixd_from_matrix(torch::matmul(state.earlier_rotations.transpose(-1, -2), state.previous_rotations))
+                          : identity6;
+    const torch::Tensor to_canonical = frame_rotation.unsqueeze(1);  // row vectors times R = R^T v
+    const torch::Tensor position = torch::matmul((state.previous_positions - origin).unsqueeze(-2), to_canonical).squeeze(-2);
+    const torch::Tensor velocity =
+        state.history > 1
+            ? torch::matmul((state.previous_positions - state.earlier_positions).unsqueeze(-2), to_canonical).squeeze(-2)
+            : torch::zeros_like(position);
+    return torch::cat({sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1),
+                       velocity.flatten(1)},
+                      1);
+}
+
+// Prediction path: sparse FC over y(t-1), GRU, expansion to 22 tokens.
+torch::Tensor TorchNetwork::prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const
+{
+    const std::int64_t batch = feedback_features.size(0), d = config_.width;
+    state.prediction_hidden =
+        gru(sparse(feedback_features, names::kPredictionSfc, prediction_blocks_), state.prediction_hidden, names::kPredictionGru);
+    return linear(state.prediction_hidden, names::kExpand).view({batch, kJointCount, d});
+}
+
+// SFC decoder: every joint's own two-layer MLP, all at once: [B, 22, 2d] -> [B, 22, 9].
+torch::Tensor TorchNetwork::decode_joints(const torch::Tensor& z) const
+{
+    const torch::Tensor hidden =
+        torch::relu(torch::einsum("bji,joi->bjo", {z, p(names::join(names::kDecoderHidden, names::kWeight))}) +
+                    p(names::join(names::kDecoderHidden, names::kBias)));
+    return torch::einsum("bji,joi->bjo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) +
+           p(names::join(names::kDecoderOut, names::kBias));
+}
+
 SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
 {
     const std::int64_t batch = input.features.size(0), length = input.features.size(1);
-    const std::int64_t t = config_.trackers, d = config_.width, joints = kJointCount;
     const auto options = input.features.options();
-
-    const auto linear = [&](const torch::Tensor& x, std::string_view prefix) {
-        return torch::matmul(x, p(names::join(prefix, names::kWeight)).t()) + p(names::join(prefix, names::kBias));
-    };
-    const auto sparse = [&](const torch::Tensor& x, std::string_view prefix, const std::vector<model::SparseBlock>& blocks) {
-        std::vector<torch::Tensor> parts;
-        for (std::size_t i = 0; i < blocks.size(); ++i)
-            parts.push_back(torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size),
-                                          p(names::block(prefix, i)).t()));
-        return torch::cat(parts, 1) + p(names::join(prefix, names::kBias));
-    };
-    const auto gru = [&](const torch::Tensor& x, const torch::Tensor& h, std::string_view prefix) {
-        return gru_cell(x, h, p(names::join(prefix, names::kWeightIh)), p(names::join(prefix, names::kWeightHh)),
-                        p(names::join(prefix, names::kBiasIh)), p(names::join(prefix, names::kBiasHh)));
-    };
-    const torch::Tensor identity6 =
-        torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, joints, 6});
-
-    torch::Tensor tracker_hidden = torch::zeros({batch * t, d}, options);
-    torch::Tensor prediction_hidden = torch::zeros({batch, d}, options);
-    torch::Tensor previous_rotations, earlier_rotations, previous_positions, earlier_positions;
-    int history = 0;
+    Recurrence state;
+    state.tracker_hidden = torch::zeros({batch * config_.trackers, config_.width}, options);
+    state.prediction_hidden = torch::zeros({batch, config_.width}, options);
     std::vector<torch::Tensor> rotations, positions, decoded;
     for (std::int64_t step = 0; step < length; ++step) {
         const torch::Tensor x = input.features.select(1, step);
-        const torch::Tensor frame_rotation = input.rotation.select(1, step);  // [B, 3, 3]
+        const torch::Tensor frame_rotation = input.rotation.select(1, step);     // [B, 3, 3]
         const torch::Tensor origin = input.origin.select(1, step).unsqueeze(1);  // [B, 1, 3]
 
-        // Regression path: sparse FC per tracker, GRU per tracker, upsampling to 22 tokens.
-        const torch::Tensor tokens = sparse(x, names::kRegressionSfc, regression_blocks_).view({batch, t, d});
-        const torch::Tensor validity = x.narrow(1, t * model::kTrackerFeatures, t).unsqueeze(2);
-        tracker_hidden = gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), tracker_hidden, names::kRegressionGru);
-        const torch::Tensor regression_tokens =
-            linear(tracker_hidden.view({batch, t * d}), names::kUpsample).view({batch, joints, d});
-
-        // Prediction path: y(t-1) in this step's canonical frame.
-        torch::Tensor feedback = torch::zeros({batch, model::kFeedbackFeatures}, options);
-        if (history > 0) {
-            const torch::Tensor root = torch::matmul(frame_rotation.transpose(1, 2), previous_rotations.select(1, 0));
-            const torch::Tensor local = torch::cat({root.unsqueeze(1), previous_rotations.narrow(1, 1, 21)}, 1);
-            const torch::Tensor rotation_velocity =
-                history > 1 ? sixd_from_matrix(torch::matmul(earlier_rotations.transpose(-1, -2), previous_rotations))
-                            : identity6;
-            const torch::Tensor to_canonical = frame_rotation.unsqueeze(1);  // row vectors times R = R^T v
-            const torch::Tensor position = torch::matmul((previous_positions - origin).unsqueeze(-2), to_canonical).squeeze(-2);
-            const torch::Tensor velocity =
-                history > 1 ? torch::matmul((previous_positions - earlier_positions).unsqueeze(-2), to_canonical).squeeze(-2)
-                            : torch::zeros_like(position);
-            feedback = torch::cat({sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1),
-                                   velocity.flatten(1)}, 1);
-        }
-        prediction_hidden = gru(sparse(feedback, names::kPredictionSfc, prediction_blocks_), prediction_hidden, names::kPredictionGru);
-        const torch::Tensor prediction_tokens =
-            linear(prediction_hidden, names::kExpand).view({batch, joints, d});
-
+        const torch::Tensor regression = regression_tokens(x, state);
+        const torch::Tensor prediction = prediction_tokens(feedback(state, frame_rotation, origin), state);
         // Joint-relation Transformer over the 22 joint tokens.
-        const torch::Tensor z = transformer_encoder(torch::cat({regression_tokens, prediction_tokens}, 2) +
+        const torch::Tensor z = transformer_encoder(torch::cat({regression, prediction}, 2) +
                                                         p(std::string(names::kJointEmbedding)),
                                                     [&](const std::string& n) -> const torch::Tensor& { return p(n); },
                                                     std::string(names::kTransformer), config_.layers, config_.heads);
-
-        // SFC decoder: every joint's own two-layer MLP, all at once.
-        const torch::Tensor hidden =
-            torch::relu(torch::einsum("bji,joi->bjo", {z, p(names::join(names::kDecoderHidden, names::kWeight))}) + p(names::join(names::kDecoderHidden, names::kBias)));
-        const torch::Tensor out = torch::einsum("bji,joi->bjo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) + p(names::join(names::kDecoderOut, names::kBias));
+        const torch::Tensor out = decode_joints(z);
         const torch::Tensor rotation = matrix_from_sixd(out.narrow(2, 0, 6));
         const torch::Tensor position = out.narrow(2, 6, 3);
 
         // This step's output, in the world, for the next step's feedback.
         const torch::Tensor world_root = torch::matmul(frame_rotation, rotation.select(1, 0));
-        earlier_rotations = previous_rotations;
-        earlier_positions = previous_positions;
-        previous_rotations = torch::cat({world_root.unsqueeze(1), rotation.narrow(1, 1, 21)}, 1);
-        previous_positions = torch::matmul(position.unsqueeze(-2), frame_rotation.transpose(1, 2).unsqueeze(1)).squeeze(-2) + origin;
-        history = std::min(history + 1, 2);
+        state.earlier_rotations = state.previous_rotations;
+        state.earlier_positions = state.previous_positions;
+        state.previous_rotations = torch::cat({world_root.unsqueeze(1), rotation.narrow(1, 1, kJointCount - 1)}, 1);
+        state.previous_positions =
+            torch::matmul(position.unsqueeze(-2), frame_rotation.transpose(1, 2).unsqueeze(1)).squeeze(-2) + origin;
+        state.history = std::min(state.history + 1, 2);
 
         rotations.push_back(rotation);
         positions.push_back(position);

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace relia::train {
@@ -45,7 +46,22 @@ public:
     model::Weights to_weights() const;
 
 private:
+    // The recurrent state the autoregressive pass carries from step to step.
+    struct Recurrence {
+        torch::Tensor tracker_hidden, prediction_hidden;
+        torch::Tensor previous_rotations, earlier_rotations;  // [B, 22, 3, 3]: root in the world, others local
+        torch::Tensor previous_positions, earlier_positions;  // [B, 22, 3], world
+        int history = 0;                                      // outputs available for feedback (0, 1 or 2)
+    };
+
     const torch::Tensor& p(const std::string& name) const;
+    torch::Tensor linear(const torch::Tensor& x, std::string_view module) const;
+    torch::Tensor sparse(const torch::Tensor& x, std::string_view module, const std::vector<model::SparseBlock>& blocks) const;
+    torch::Tensor gru(const torch::Tensor& x, const torch::Tensor& h, std::string_view module) const;
+    torch::Tensor regression_tokens(const torch::Tensor& x, Recurrence& state) const;
+    torch::Tensor feedback(const Recurrence& state, const torch::Tensor& frame_rotation, const torch::Tensor& origin) const;
+    torch::Tensor prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const;
+    torch::Tensor decode_joints(const torch::Tensor& z) const;
 
     model::NetworkConfig config_;
     std::vector<std::string> names_;
