@@ -37,6 +37,14 @@ find_package(ZLIB REQUIRED)
 # The trainer (train/) is optional: built when libtorch is installed.
 find_package(Torch QUIET)
 
+# One library per folder: its sources, and its include/ as the public headers.
+function(relia_add_library name)
+  add_library(${name} ${ARGN})
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+endfunction()
+
 # Dependencies point one way (README, "Layout"):
 # core <- model, drivers <- replay <- data, eval, train <- daemon, tools/relia.
 add_subdirectory(core)

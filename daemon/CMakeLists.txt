@@ -3,7 +3,7 @@
 # runs: the drivers, the replay driver and the animator (tests/daemon checks).
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 
-add_library(relia_daemon
+relia_add_library(relia_daemon
   src/config.cpp
   src/log.cpp
   src/notify.cpp
@@ -13,9 +13,6 @@ add_library(relia_daemon
   src/source_thread.cpp
   src/tick_loop.cpp
 )
-target_include_directories(relia_daemon PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS Threads::Threads)
 set(RELIA_CONFIG_FILE "/etc/relia/reliad.toml" CACHE FILEPATH "where reliad reads its configuration by default")
 target_compile_definitions(relia_daemon PRIVATE RELIA_DEFAULT_CONFIG="${RELIA_CONFIG_FILE}")

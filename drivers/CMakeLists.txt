@@ -8,7 +8,7 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
 # The protocols and the device recording format: byte parsing without device
 # libraries (the fuzz targets link only this).
-add_library(relia_protocols STATIC
+relia_add_library(relia_protocols STATIC
   core/axes.cpp
   core/device_recording.cpp
   core/link.cpp
@@ -19,9 +19,6 @@ add_library(relia_protocols STATIC
   usb/latus/latus.cpp
   can/tracker/can_tracker.cpp
 )
-target_include_directories(relia_protocols PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_protocols PUBLIC relia_core)
 set_target_properties(relia_protocols PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

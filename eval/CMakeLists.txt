@@ -1,12 +1,9 @@
 # relia_eval: the pose-error metrics, the reference models, the paper's
 # benchmark through the replay driver and the model's input stage, and the report.
-add_library(relia_eval
+relia_add_library(relia_eval
   src/evaluation.cpp
   src/metrics.cpp
   src/reference_models.cpp
   src/report.cpp
 )
-target_include_directories(relia_eval PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_eval PUBLIC relia_model relia_replay relia_core PRIVATE Threads::Threads)

@@ -1,6 +1,6 @@
 # relia_model: the animator runtime only (the ReliaAvatar network in Eigen,
 # its input stage and its weights file).
-add_library(relia_model
+relia_add_library(relia_model
   src/animator.cpp
   src/features.cpp
   src/frame_model.cpp
@@ -15,9 +15,6 @@ add_library(relia_model
   src/tracker_input.cpp
   src/weights.cpp
 )
-target_include_directories(relia_model PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_model PUBLIC relia_core PRIVATE ZLIB::ZLIB)
 # The shipped default model: found installed, or else in this source tree.
 target_compile_definitions(relia_model PRIVATE

@@ -1,13 +1,10 @@
 # relia_replay: the recording format (.rrec), loss injection, and the replay
 # driver that plays a recording in place of hardware.
-add_library(relia_replay
+relia_add_library(relia_replay
   src/loss.cpp
   src/recording.cpp
   src/replay_source.cpp
 )
-target_include_directories(relia_replay PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(relia_replay PUBLIC relia_drivers relia_core PRIVATE Threads::Threads)
 # The bundled sample recording: found installed, or else in this source tree.
 target_compile_definitions(relia_replay PRIVATE
