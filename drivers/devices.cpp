@@ -22,7 +22,12 @@ hid::HidTarget hid_target(DeviceKind kind, const std::string& path)
 
 usb::UsbTarget latus_target(const std::string& port)
 {
-    return {"Polhemus Liberty Latus", latus::kVendorId, latus::kProductId, 0, latus::kEndpointIn, latus::kEndpointOut,
+    return {"Polhemus Liberty Latus",
+            latus::kVendorId,
+            latus::kProductId,
+            0,
+            latus::kEndpointIn,
+            latus::kEndpointOut,
             port};
 }
 
@@ -56,24 +61,38 @@ Connector hid_connector(const DeviceOptions& options)
 }
 
 const std::array<DeviceDescriptor, kDeviceKinds.size()> kDevices = {{
-    {DeviceKind::Hydra, "hydra", "Razer Hydra (USB HID 1532:0300)", {0, hydra::kControllerCount - 1}, {-1, 0, 1, -1},
+    {DeviceKind::Hydra,
+     "hydra",
+     "Razer Hydra (USB HID 1532:0300)",
+     {0, hydra::kControllerCount - 1},
+     {-1, 0, 1, -1},
      [](const DeviceOptions&, int) -> std::unique_ptr<Protocol> { return std::make_unique<hydra::HydraProtocol>(); },
      hid_connector},
-    {DeviceKind::Wintracker, "wintracker", "VR-Space WintrackerIII (USB HID 09d9:64df)",
-     {0, wintracker::kSensorCount - 1}, {0, 1, 2, -1},
+    {DeviceKind::Wintracker,
+     "wintracker",
+     "VR-Space WintrackerIII (USB HID 09d9:64df)",
+     {0, wintracker::kSensorCount - 1},
+     {0, 1, 2, -1},
      [](const DeviceOptions&, int highest) -> std::unique_ptr<Protocol> {
          return std::make_unique<wintracker::WintrackerProtocol>(highest);
      },
      hid_connector},
-    {DeviceKind::Latus, "latus", "Polhemus Liberty Latus (USB 0f44:ff20)", {1, latus::kMaxStation}, {1, 2, 3, -1},
+    {DeviceKind::Latus,
+     "latus",
+     "Polhemus Liberty Latus (USB 0f44:ff20)",
+     {1, latus::kMaxStation},
+     {1, 2, 3, -1},
      [](const DeviceOptions&, int highest) -> std::unique_ptr<Protocol> {
          return std::make_unique<latus::LatusProtocol>(highest);
      },
      [](const DeviceOptions& options) -> Connector {
          return [target = latus_target(options.where)] { return usb::connect(target); };
      }},
-    {DeviceKind::Can, "can", "CAN trackers (Relia CAN tracker protocol 1, SocketCAN)",
-     {0, can_tracker::kMaxTrackers - 1}, {0, 1, 2, 3},
+    {DeviceKind::Can,
+     "can",
+     "CAN trackers (Relia CAN tracker protocol 1, SocketCAN)",
+     {0, can_tracker::kMaxTrackers - 1},
+     {0, 1, 2, 3},
      [](const DeviceOptions& options, int highest) -> std::unique_ptr<Protocol> {
          return std::make_unique<can_tracker::CanTrackerProtocol>(options.can_base_id, highest);
      },
@@ -119,8 +138,8 @@ Result<std::unique_ptr<DeviceDriver>> make_device_driver(std::string name, const
         Result<DeviceRecording> recording = read_device_recording(options.recording);
         if (!recording) return recording.error();
         if (recording->device != device_kind_name(options.kind))
-            return Error{options.recording.string() + ": records a \"" + recording->device +
-                                "\" device, not a \"" + std::string(device_kind_name(options.kind)) + "\""};
+            return Error{options.recording.string() + ": records a \"" + recording->device + "\" device, not a \"" +
+                         std::string(device_kind_name(options.kind)) + "\""};
         auto link = std::make_shared<std::unique_ptr<Link>>(std::make_unique<RecordedLink>(
             std::move(*recording), "recording " + options.recording.filename().string(),
             options.recording_paced ? RecordedLink::Pacing::Recorded : RecordedLink::Pacing::AsFastAsPossible));

@@ -188,3 +188,7 @@ add_test(NAME cli.eval_report
   COMMAND relia eval default --data ${eval_data} --report ${CMAKE_CURRENT_BINARY_DIR}/eval-report)
 set_tests_properties(cli.eval_report PROPERTIES FIXTURES_REQUIRED eval_data
   PASS_REGULAR_EXPRESSION "prolonged M=60.*evaluated in [0-9]+ s.*report: .*eval-report/report.md")
+
+# The source layout of .clang-format holds for every file.
+add_test(NAME format.clang_format_clean COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/format_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(format.clang_format_clean PROPERTIES SKIP_RETURN_CODE 77 PASS_REGULAR_EXPRESSION "every source file is formatted")

@@ -15,13 +15,14 @@
 namespace relia::daemon {
 namespace {
 
-
 // Reads one table: every lookup records the key as known, so that finish()
 // can reject the keys nobody asked for.
 class TableReader {
 public:
     TableReader(const toml::table& table, std::string file, std::string path)
-        : table_(table), file_(std::move(file)), path_(std::move(path))
+        : table_(table),
+          file_(std::move(file)),
+          path_(std::move(path))
     {
     }
 
@@ -59,7 +60,8 @@ public:
     {
         const toml::node* node = find(key);
         if (!node) return Ok{};
-        if (!node->is_boolean()) return error_at(node->source(), key, "must be true or false (got " + describe(*node) + ")");
+        if (!node->is_boolean())
+            return error_at(node->source(), key, "must be true or false (got " + describe(*node) + ")");
         out = *node->value<bool>();
         return Ok{};
     }
@@ -176,8 +178,8 @@ Status read_output(TableReader& reader, OutputConfig& output)
 {
     if (Status s = reader.string("name", output.name); !s) return s;
     const bool name_ok = !output.name.empty() && output.name.size() < 60 &&
-                         output.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") ==
-                             std::string::npos;
+                         output.name.find_first_not_of(
+                             "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") == std::string::npos;
     if (!name_ok)
         return reader.error_at(reader.table().get("name")->source(), "name",
                                "must be 1-59 letters, digits, '-', '_' or '.' (got \"" + output.name + "\")");
@@ -189,8 +191,7 @@ Status read_output(TableReader& reader, OutputConfig& output)
         const auto& where = reader.table().get("mode")->source();
         if (*end != '\0' || value > 0777)
             return reader.error_at(where, "mode", "must be an octal mode such as \"0640\" (got \"" + mode + "\")");
-        if (value & 0002)
-            return reader.error_at(where, "mode", "must not be world-writable (got \"" + mode + "\")");
+        if (value & 0002) return reader.error_at(where, "mode", "must not be world-writable (got \"" + mode + "\")");
         if (!(value & 0200))
             return reader.error_at(where, "mode", "must let the daemon write (owner w) (got \"" + mode + "\")");
         output.mode = static_cast<std::uint32_t>(value);

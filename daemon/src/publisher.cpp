@@ -17,13 +17,12 @@
 namespace relia::daemon {
 namespace {
 
-
 std::string errno_text() { return std::strerror(errno); }
 
 // The process holding a write lock on the segment, or 0 when none does.
 pid_t lock_holder(int fd)
 {
-    struct flock lock{};
+    struct flock lock {};
     lock.l_type = F_WRLCK;
     lock.l_whence = SEEK_SET;
     if (fcntl(fd, F_GETLK, &lock) != 0 || lock.l_type == F_UNLCK) return 0;
@@ -36,8 +35,9 @@ Result<gid_t> group_id(const std::string& name)
     group entry{};
     group* found = nullptr;
     if (getgrnam_r(name.c_str(), &entry, buffer.data(), buffer.size(), &found) != 0 || !found)
-        return Error{"output.group '" + name +
-                     "': no such group (install systemd/relia.sysusers with systemd-sysusers, or set output.group = \"\")"};
+        return Error{
+            "output.group '" + name +
+            "': no such group (install systemd/relia.sysusers with systemd-sysusers, or set output.group = \"\")"};
     return found->gr_gid;
 }
 
@@ -77,7 +77,7 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     const std::size_t size = header_size + sizeof(relia_slot) * output.slots;
     Publisher publisher(*fd, nullptr, size, path);
 
-    struct flock lock{};
+    struct flock lock {};
     lock.l_type = F_WRLCK;
     lock.l_whence = SEEK_SET;
     if (fcntl(*fd, F_OFD_SETLK, &lock) != 0) return Error{"cannot lock /dev/shm" + path + ": " + errno_text()};
@@ -119,7 +119,11 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
 }
 
 Publisher::Publisher(int fd, void* map, std::size_t size, std::string path)
-    : fd_(fd), map_(map), size_(size), path_(std::move(path)), header_(static_cast<relia_header*>(map))
+    : fd_(fd),
+      map_(map),
+      size_(size),
+      path_(std::move(path)),
+      header_(static_cast<relia_header*>(map))
 {
 }
 
@@ -201,7 +205,8 @@ void Publisher::set_source_status(std::uint32_t index, std::string_view name, co
 
 void Publisher::set_source_count(std::uint32_t count)
 {
-    std::atomic_ref(header_->source_count).store(std::min<std::uint32_t>(count, RELIA_MAX_SOURCES), std::memory_order_release);
+    std::atomic_ref(header_->source_count)
+        .store(std::min<std::uint32_t>(count, RELIA_MAX_SOURCES), std::memory_order_release);
 }
 
 }  // namespace relia::daemon

@@ -16,8 +16,8 @@ void make_thread_realtime(const RealtimeConfig& realtime, int priority, std::str
     param.sched_priority = priority;
     const std::string what = std::string(thread_name) + " thread";
     if (const int error = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param))
-        log_warning("realtime: cannot run the " + what + " with SCHED_FIFO priority " + std::to_string(priority) + " (" +
-                    std::strerror(error) +
+        log_warning("realtime: cannot run the " + what + " with SCHED_FIFO priority " + std::to_string(priority) +
+                    " (" + std::strerror(error) +
                     "); running with normal scheduling. Allow it with LimitRTPRIO= (the service file does) or set "
                     "[realtime] enabled = false");
     else

@@ -76,9 +76,9 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
         }
         Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config, index);
         if (!source) return source.error();
-        pipeline->sources.push_back(std::make_unique<SourceThread>(std::move(*source), roles, inputs_,
-                                                                   config.sources[s].name, &publisher_,
-                                                                   static_cast<std::uint32_t>(pipeline->sources.size())));
+        pipeline->sources.push_back(
+            std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
+                                           static_cast<std::uint32_t>(pipeline->sources.size())));
     }
     pipeline->loop = std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_);
     return pipeline;
@@ -126,8 +126,8 @@ Status Service::reload(const DaemonConfig& config)
 
 std::string Service::status_line() const
 {
-    std::string line = std::to_string(static_cast<int>(std::lround(config_.frame_rate))) + " Hz to /dev/shm" +
-                       publisher_.path() + ":";
+    std::string line =
+        std::to_string(static_cast<int>(std::lround(config_.frame_rate))) + " Hz to /dev/shm" + publisher_.path() + ":";
     const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
     const std::uint32_t configured = config_.configured_mask();
     for (int r = 0; r < kTrackerRoleCount; ++r) {
@@ -139,7 +139,8 @@ std::string Service::status_line() const
         for (const auto& source : pipeline_->sources) {
             const drivers::DeviceStatus status = source->status();
             line += "; " + source->name() + " " + std::string(drivers::device_state_name(status.state));
-            if (status.state != drivers::DeviceState::Connected && !status.message.empty()) line += " (" + status.message + ")";
+            if (status.state != drivers::DeviceState::Connected && !status.message.empty())
+                line += " (" + status.message + ")";
         }
     return line;
 }

@@ -120,9 +120,10 @@ void TickLoop::tick(std::int64_t tick_time_ns)
         frame_.flags |= RELIA_FRAME_HELD;
     }
     frame_.validity_mask = input_.valid_mask;
-    frame_.confidence = configured_mask_ ? static_cast<float>(std::popcount(static_cast<std::uint32_t>(input_.valid_mask))) /
-                                               static_cast<float>(std::popcount(configured_mask_))
-                                         : 0.0f;
+    frame_.confidence = configured_mask_
+                            ? static_cast<float>(std::popcount(static_cast<std::uint32_t>(input_.valid_mask))) /
+                                  static_cast<float>(std::popcount(configured_mask_))
+                            : 0.0f;
     frame_.tick_time_ns = tick_time_ns;
     frame_.sample_time_ns = oldest_sample_ns == INT64_MAX ? tick_time_ns : oldest_sample_ns;
     frame_.publish_time_ns = monotonic_now_ns();

@@ -7,8 +7,8 @@
 
 namespace relia::data {
 
-using replay::Recording;
 using replay::kModelFrameRate;
+using replay::Recording;
 using replay::resample;
 
 Eigen::Matrix3d amass_to_project_frame()

@@ -84,7 +84,8 @@ double BvhMotion::frame_rate() const
     return std::abs(rate - whole) < 1e-4 * rate ? whole : rate;
 }
 
-void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations, std::vector<Eigen::Vector3d>& positions) const
+void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations,
+                        std::vector<Eigen::Vector3d>& positions) const
 {
     rotations.resize(joints.size());
     positions.resize(joints.size());
@@ -97,12 +98,18 @@ void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations, std::
         for (std::size_t c = 0; c < joint.channels.size(); ++c) {
             const double x = v[joint.first_channel + c];
             switch (joint.channels[c]) {
-            case BvhChannel::Xposition: translation.x() = x; break;
-            case BvhChannel::Yposition: translation.y() = x; break;
-            case BvhChannel::Zposition: translation.z() = x; break;
-            case BvhChannel::Xrotation: local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitX()); break;
-            case BvhChannel::Yrotation: local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitY()); break;
-            case BvhChannel::Zrotation: local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitZ()); break;
+                case BvhChannel::Xposition: translation.x() = x; break;
+                case BvhChannel::Yposition: translation.y() = x; break;
+                case BvhChannel::Zposition: translation.z() = x; break;
+                case BvhChannel::Xrotation:
+                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitX());
+                    break;
+                case BvhChannel::Yrotation:
+                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitY());
+                    break;
+                case BvhChannel::Zrotation:
+                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitZ());
+                    break;
             }
         }
         if (joint.parent < 0) {

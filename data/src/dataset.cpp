@@ -16,8 +16,8 @@ extern char** environ;
 
 namespace relia::data {
 
-using replay::Recording;
 using replay::kModelFrameRate;
+using replay::Recording;
 using replay::write_recording;
 namespace fs = std::filesystem;
 
@@ -120,8 +120,8 @@ Result<DatasetSummary> build_bandai_dataset(const DatasetOptions& options)
                 r.frames = converted->recording.frames.size();
                 r.bone_error = converted->report.mean_bone_error_deg();
                 r.orientation_error = converted->report.max_orientation_error_deg();
-                const fs::path out = options.output / (r.test ? "test" : "train") /
-                                     files[i].filename().replace_extension(".rrec");
+                const fs::path out =
+                    options.output / (r.test ? "test" : "train") / files[i].filename().replace_extension(".rrec");
                 written = write_recording(converted->recording, out);
             }
             std::lock_guard lock(mutex);

@@ -51,13 +51,17 @@ double load(const std::byte* p)
 double load_value(const Dtype& t, const std::byte* p)
 {
     switch (t.kind) {
-    case 'f': return t.size == 4 ? load<float>(p) : load<double>(p);
-    case 'i':
-        return t.size == 1 ? load<std::int8_t>(p) : t.size == 2 ? load<std::int16_t>(p)
-             : t.size == 4 ? load<std::int32_t>(p) : load<std::int64_t>(p);
-    default:
-        return t.size == 1 ? load<std::uint8_t>(p) : t.size == 2 ? load<std::uint16_t>(p)
-             : t.size == 4 ? load<std::uint32_t>(p) : load<std::uint64_t>(p);
+        case 'f': return t.size == 4 ? load<float>(p) : load<double>(p);
+        case 'i':
+            return t.size == 1   ? load<std::int8_t>(p)
+                   : t.size == 2 ? load<std::int16_t>(p)
+                   : t.size == 4 ? load<std::int32_t>(p)
+                                 : load<std::int64_t>(p);
+        default:
+            return t.size == 1   ? load<std::uint8_t>(p)
+                   : t.size == 2 ? load<std::uint16_t>(p)
+                   : t.size == 4 ? load<std::uint32_t>(p)
+                                 : load<std::uint64_t>(p);
     }
 }
 
@@ -123,8 +127,8 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
     }
     if (in.remaining() != count * type.size)
         return in.error_at(in.offset(), "data has " + std::to_string(in.remaining()) + " bytes, shape needs " +
-                                            std::to_string(count * type.size) + (in.remaining() < count * type.size
-                                                                                     ? " (truncated)" : ""));
+                                            std::to_string(count * type.size) +
+                                            (in.remaining() < count * type.size ? " (truncated)" : ""));
     array.values.resize(count);
     const std::byte* data = bytes.data() + in.offset();
     for (std::size_t i = 0; i < count; ++i) array.values[i] = load_value(type, data + i * type.size);

@@ -11,8 +11,8 @@
 
 namespace relia::data {
 
-using replay::Recording;
 using replay::kModelFrameRate;
+using replay::Recording;
 using replay::resample;
 namespace {
 
@@ -133,14 +133,19 @@ Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
         };
         if (words[0] == "units") {
             if (words.size() != 2) return bad("expected \"units cm|m|auto\"");
-            if (words[1] == "cm") map.units = JointMap::Units::Centimetres;
-            else if (words[1] == "m") map.units = JointMap::Units::Metres;
-            else if (words[1] == "auto") map.units = JointMap::Units::Auto;
-            else return bad("unknown units \"" + std::string(words[1]) + "\" (cm, m or auto)");
+            if (words[1] == "cm")
+                map.units = JointMap::Units::Centimetres;
+            else if (words[1] == "m")
+                map.units = JointMap::Units::Metres;
+            else if (words[1] == "auto")
+                map.units = JointMap::Units::Auto;
+            else
+                return bad("unknown units \"" + std::string(words[1]) + "\" (cm, m or auto)");
             continue;
         }
         const auto joint = joint_index(words[0]);
-        if (!joint) return bad("\"" + std::string(words[0]) + "\" is not an SMPL-22 joint name (e.g. pelvis, left_wrist)");
+        if (!joint)
+            return bad("\"" + std::string(words[0]) + "\" is not an SMPL-22 joint name (e.g. pelvis, left_wrist)");
         if (map.joints[*joint]) return bad("SMPL joint " + std::string(words[0]) + " is mapped twice");
         if (words.size() != 2 && words.size() != 5 && words.size() != 7)
             return bad("expected \"SMPL-JOINT SOURCE-JOINT [X-AXIS Y-AXIS Z-AXIS [twist DEGREES]]\"");
@@ -153,8 +158,8 @@ Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
                 entry.axes.col(k) = axis;
             }
             if (std::abs(entry.axes.determinant() - 1.0) > 1e-9)
-                return bad("axes " + std::string(words[2]) + " " + std::string(words[3]) + " " +
-                           std::string(words[4]) + " do not form a rotation (repeated axis or a mirror)");
+                return bad("axes " + std::string(words[2]) + " " + std::string(words[3]) + " " + std::string(words[4]) +
+                           " do not form a rotation (repeated axis or a mirror)");
         }
         if (words.size() == 7) {
             const auto [end, ec] = std::from_chars(words[6].data(), words[6].data() + words[6].size(), entry.twist_deg);
@@ -250,13 +255,15 @@ Eigen::Matrix3d mapped_axes(const JointMapEntry& entry, int j, const Skeleton& s
     int child = -1;
     for (int c = 0; c < kJointCount && child < 0; ++c)
         if (kParents[c] == j) child = c;
-    const Eigen::Vector3d bone = child >= 0 ? smpl.bone_offset(child).cast<double>() : smpl.bone_offset(j).cast<double>();
+    const Eigen::Vector3d bone =
+        child >= 0 ? smpl.bone_offset(child).cast<double>() : smpl.bone_offset(j).cast<double>();
     return entry.axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
 }
 
 // Rest alignment A_j (SMPL joint frame in the source joint's frame) of one joint.
 Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointMap& map, const SourceJoints& source,
-                                           const std::array<int, kJointCount>& mapped_parent, const Skeleton& smpl, int j)
+                                           const std::array<int, kJointCount>& mapped_parent, const Skeleton& smpl,
+                                           int j)
 {
     const JointMapEntry& entry = *map.joints[j];
     const Eigen::Matrix3d axes = mapped_axes(entry, j, smpl);
@@ -319,11 +326,15 @@ void add_compared_bones(const JointMap& map, const std::array<int, kJointCount>&
         std::vector<int> sides;
         for (int c = 0; c < kJointCount; ++c) {
             if (mapped_parent[c] != j || !map.joints[c]) continue;
-            if (c == primary) report.bones.push_back({j, c, 0.0, 0.0});
-            else sides.push_back(c);
+            if (c == primary)
+                report.bones.push_back({j, c, 0.0, 0.0});
+            else
+                sides.push_back(c);
         }
-        if (sides.size() == 2) report.bones.push_back({sides[1], sides[0], 0.0, 0.0});
-        else for (int c : sides) report.bones.push_back({j, c, 0.0, 0.0});
+        if (sides.size() == 2)
+            report.bones.push_back({sides[1], sides[0], 0.0, 0.0});
+        else
+            for (int c : sides) report.bones.push_back({j, c, 0.0, 0.0});
     }
     for (int j : kTrackerJoints)
         if (map.joints[j]) report.orientations.push_back({j, 0.0, 0.0});
@@ -347,8 +358,9 @@ void retarget_frame(const std::vector<Eigen::Quaterniond>& rot, const std::vecto
     Eigen::Vector3d anchor_offset = Eigen::Vector3d::Zero();
     if (left >= 0 && right >= 0) {
         anchor = 0.5 * (pos[left] + pos[right]);
-        anchor_offset = global[joints::kPelvis] *
-                        (0.5 * (smpl.rest_joints()[joints::kLeftHip] + smpl.rest_joints()[joints::kRightHip])).cast<double>();
+        anchor_offset =
+            global[joints::kPelvis] *
+            (0.5 * (smpl.rest_joints()[joints::kLeftHip] + smpl.rest_joints()[joints::kRightHip])).cast<double>();
     }
     pose.root_position = (scale * anchor - anchor_offset).cast<float>();
 }
@@ -425,7 +437,8 @@ std::string format_report(const RetargetReport& report)
 {
     std::ostringstream out;
     char line[160];
-    std::snprintf(line, sizeof line, "retargeting error over %d frames (units x%g, leg scale %.3f, feet %.3f m above floor)\n",
+    std::snprintf(line, sizeof line,
+                  "retargeting error over %d frames (units x%g, leg scale %.3f, feet %.3f m above floor)\n",
                   report.frames, report.units_to_metres, report.leg_scale, report.foot_height_m);
     out << line << "  bone direction (degrees)            mean     max\n";
     for (const auto& b : report.bones) {

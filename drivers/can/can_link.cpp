@@ -37,28 +37,32 @@ Status CanSocketLink::write(std::span<const std::uint8_t> bytes)
 Connection connect_socketcan(const std::string& interface)
 {
     if (interface.empty() || interface.size() >= IFNAMSIZ)
-        return {nullptr, {DeviceState::Error, "CAN interface name \"" + interface + "\" is not a valid interface name"}};
+        return {nullptr,
+                {DeviceState::Error, "CAN interface name \"" + interface + "\" is not a valid interface name"}};
     UniqueFd socket(::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW));
     if (!socket) {
         const int error = errno;
         if (error == EAFNOSUPPORT || error == EPROTONOSUPPORT)
-            return {nullptr, {DeviceState::Error, "this kernel has no SocketCAN (socket(AF_CAN): " +
-                                                      std::string(std::strerror(error)) +
-                                                      "); load it with `sudo modprobe can-raw`"}};
+            return {nullptr,
+                    {DeviceState::Error,
+                     "this kernel has no SocketCAN (socket(AF_CAN): " + std::string(std::strerror(error)) +
+                         "); load it with `sudo modprobe can-raw`"}};
         return {nullptr, {DeviceState::Error, "cannot create a CAN socket: " + std::string(std::strerror(error))}};
     }
     ifreq request{};
     std::strncpy(request.ifr_name, interface.c_str(), IFNAMSIZ - 1);
     if (::ioctl(socket.get(), SIOCGIFINDEX, &request) < 0)
-        return {nullptr, {DeviceState::Lost, "no CAN interface \"" + interface +
-                                                 "\" (`ip link show type can` lists them; bring one up with `sudo ip "
-                                                 "link set " + interface + " up type can bitrate 1000000`)"}};
+        return {nullptr,
+                {DeviceState::Lost, "no CAN interface \"" + interface +
+                                        "\" (`ip link show type can` lists them; bring one up with `sudo ip "
+                                        "link set " +
+                                        interface + " up type can bitrate 1000000`)"}};
     sockaddr_can address{};
     address.can_family = AF_CAN;
     address.can_ifindex = request.ifr_ifindex;
     if (::bind(socket.get(), reinterpret_cast<sockaddr*>(&address), sizeof address) < 0)
-        return {nullptr, {DeviceState::Error, "cannot bind to CAN interface \"" + interface +
-                                                  "\": " + std::strerror(errno)}};
+        return {nullptr,
+                {DeviceState::Error, "cannot bind to CAN interface \"" + interface + "\": " + std::strerror(errno)}};
     return {std::make_unique<CanSocketLink>(std::move(socket), interface), {DeviceState::Lost, interface + " opened"}};
 }
 

@@ -57,8 +57,8 @@ void DeviceDriver::send_start(std::int64_t now)
     }
     phase_ = Phase::Starting;
     started_ns_ = now;
-    set_status(DeviceState::Lost, std::string(protocol_->device_name()) + " at " + link_->describe() +
-                                      ": opened, waiting for data");
+    set_status(DeviceState::Lost,
+               std::string(protocol_->device_name()) + " at " + link_->describe() + ": opened, waiting for data");
 }
 
 void DeviceDriver::disconnect(std::string why)
@@ -77,8 +77,9 @@ bool DeviceDriver::check_silence(std::int64_t now, TrackerFrame& frame)
     const std::int64_t silent_for = now - last_message_ns_;
     if (silent_for > to_ns(timings_.silent_after)) {
         send_start(now);
-        if (link_) status_.message = std::string(protocol_->device_name()) + " at " + link_->describe() +
-                                     " stopped sending; sent the start commands again";
+        if (link_)
+            status_.message = std::string(protocol_->device_name()) + " at " + link_->describe() +
+                              " stopped sending; sent the start commands again";
         return false;
     }
     if (silent_for > to_ns(timings_.stale_after) && !stale_reported_) {
@@ -114,36 +115,36 @@ PollResult DeviceDriver::poll(TrackerFrame& frame, std::chrono::nanoseconds time
         const ReadResult read = link_->read(buffer_, std::chrono::milliseconds((wait_ns + 999'999) / 1'000'000));
         const std::int64_t after = monotonic_now_ns();
         switch (read.status) {
-        case ReadStatus::Data: {
-            const std::span<const std::uint8_t> message(buffer_.data(), read.size);
-            if (tap_) tap_(message, after);
-            protocol_->feed(message, after);
-            last_message_ns_ = after;
-            stale_reported_ = false;
-            if (phase_ != Phase::Streaming) {
-                phase_ = Phase::Streaming;
-                set_status(DeviceState::Connected,
-                           std::string(protocol_->device_name()) + " at " + link_->describe() + ": streaming");
+            case ReadStatus::Data: {
+                const std::span<const std::uint8_t> message(buffer_.data(), read.size);
+                if (tap_) tap_(message, after);
+                protocol_->feed(message, after);
+                last_message_ns_ = after;
+                stale_reported_ = false;
+                if (phase_ != Phase::Streaming) {
+                    phase_ = Phase::Streaming;
+                    set_status(DeviceState::Connected,
+                               std::string(protocol_->device_name()) + " at " + link_->describe() + ": streaming");
+                }
+                break;
             }
-            break;
-        }
-        case ReadStatus::Timeout:
-            if (check_silence(after, frame)) return PollResult::Frame;
-            break;
-        case ReadStatus::Disconnected:
-        case ReadStatus::Failed: {
-            const bool unplugged = read.status == ReadStatus::Disconnected;
-            disconnect(std::string(protocol_->device_name()) + " at " + link_->describe() +
-                       (unplugged ? " was unplugged; waiting for it to come back" : ": read failed; reopening it"));
-            next_connect_ns_ = after + to_ns(timings_.retry_interval);
-            mark_all_invalid(frame, after, sequence_++);
-            return PollResult::Frame;
-        }
-        case ReadStatus::Ended:
-            ended_ = true;
-            link_.reset();
-            set_status(DeviceState::Finished, "the recorded session ended");
-            return PollResult::Finished;
+            case ReadStatus::Timeout:
+                if (check_silence(after, frame)) return PollResult::Frame;
+                break;
+            case ReadStatus::Disconnected:
+            case ReadStatus::Failed: {
+                const bool unplugged = read.status == ReadStatus::Disconnected;
+                disconnect(std::string(protocol_->device_name()) + " at " + link_->describe() +
+                           (unplugged ? " was unplugged; waiting for it to come back" : ": read failed; reopening it"));
+                next_connect_ns_ = after + to_ns(timings_.retry_interval);
+                mark_all_invalid(frame, after, sequence_++);
+                return PollResult::Frame;
+            }
+            case ReadStatus::Ended:
+                ended_ = true;
+                link_.reset();
+                set_status(DeviceState::Finished, "the recorded session ended");
+                return PollResult::Finished;
         }
     }
 }

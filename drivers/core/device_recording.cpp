@@ -53,7 +53,8 @@ bool parse_candump_frame(std::string_view text, std::vector<std::uint8_t>& out)
     frame.can_id = hash > 3 ? (id | CAN_EFF_FLAG) : id;
     frame.len = static_cast<std::uint8_t>(data.size());
     if (!data.empty()) std::memcpy(frame.data, data.data(), data.size());
-    out.assign(reinterpret_cast<const std::uint8_t*>(&frame), reinterpret_cast<const std::uint8_t*>(&frame) + sizeof frame);
+    out.assign(reinterpret_cast<const std::uint8_t*>(&frame),
+               reinterpret_cast<const std::uint8_t*>(&frame) + sizeof frame);
     return true;
 }
 
@@ -160,8 +161,7 @@ DeviceRecordingWriter::DeviceRecordingWriter(std::ofstream out, std::filesystem:
 }
 
 Result<DeviceRecordingWriter> DeviceRecordingWriter::create(const std::filesystem::path& file,
-                                                                   const std::string& device,
-                                                                   const std::string& can_interface)
+                                                            const std::string& device, const std::string& can_interface)
 {
     std::ofstream out(file, std::ios::trunc);
     if (!out) return Error{file.string() + ": cannot create: " + std::strerror(errno)};
@@ -202,7 +202,9 @@ Status DeviceRecordingWriter::close()
 }
 
 RecordedLink::RecordedLink(DeviceRecording recording, std::string name, Pacing pacing)
-    : recording_(std::move(recording)), name_(std::move(name)), pacing_(pacing)
+    : recording_(std::move(recording)),
+      name_(std::move(name)),
+      pacing_(pacing)
 {
 }
 

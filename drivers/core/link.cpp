@@ -2,10 +2,7 @@
 
 namespace relia::drivers {
 
-Status Link::set_feature(std::span<const std::uint8_t>)
-{
-    return Error{describe() + ": has no HID feature reports"};
-}
+Status Link::set_feature(std::span<const std::uint8_t>) { return Error{describe() + ": has no HID feature reports"}; }
 
 Result<std::size_t> Link::get_feature(std::span<std::uint8_t>)
 {

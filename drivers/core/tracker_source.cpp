@@ -5,10 +5,10 @@ namespace relia::drivers {
 std::string_view device_state_name(DeviceState state)
 {
     switch (state) {
-    case DeviceState::Connected: return "connected";
-    case DeviceState::Lost: return "lost";
-    case DeviceState::Error: return "error";
-    case DeviceState::Finished: return "finished";
+        case DeviceState::Connected: return "connected";
+        case DeviceState::Lost: return "lost";
+        case DeviceState::Error: return "error";
+        case DeviceState::Finished: return "finished";
     }
     return "unknown";
 }

@@ -50,8 +50,7 @@ HidapiLink::HidapiLink(HidHandle data, HidHandle command, std::string data_path,
 {
 }
 
-Result<std::unique_ptr<HidapiLink>> HidapiLink::open(const std::string& data_path,
-                                                            const std::string& command_path)
+Result<std::unique_ptr<HidapiLink>> HidapiLink::open(const std::string& data_path, const std::string& command_path)
 {
     init_once();
     HidHandle data(hid_open_path(data_path.c_str()));

@@ -73,7 +73,10 @@ std::vector<UsbDevice> enumerate(std::uint16_t vendor_id, std::uint16_t product_
 LibusbLink::LibusbLink(std::unique_ptr<libusb_context, ContextClose> context,
                        std::unique_ptr<libusb_device_handle, HandleClose> handle, const UsbTarget& target,
                        std::string port)
-    : context_(std::move(context)), handle_(std::move(handle)), target_(target), port_(std::move(port))
+    : context_(std::move(context)),
+      handle_(std::move(handle)),
+      target_(target),
+      port_(std::move(port))
 {
 }
 
@@ -82,8 +85,9 @@ LibusbLink::~LibusbLink() { libusb_release_interface(handle_.get(), target_.inte
 ReadResult LibusbLink::read(std::span<std::uint8_t> buffer, std::chrono::milliseconds timeout)
 {
     int transferred = 0;
-    const int r = libusb_bulk_transfer(handle_.get(), target_.endpoint_in, buffer.data(), static_cast<int>(buffer.size()),
-                                       &transferred, static_cast<unsigned>(std::max<long>(1, timeout.count())));
+    const int r =
+        libusb_bulk_transfer(handle_.get(), target_.endpoint_in, buffer.data(), static_cast<int>(buffer.size()),
+                             &transferred, static_cast<unsigned>(std::max<long>(1, timeout.count())));
     if (transferred > 0) return {ReadStatus::Data, static_cast<std::size_t>(transferred)};
     if (r == 0 || r == LIBUSB_ERROR_TIMEOUT) return {ReadStatus::Timeout, 0};
     if (r == LIBUSB_ERROR_NO_DEVICE) return {ReadStatus::Disconnected, 0};
@@ -132,9 +136,10 @@ Connection connect(const UsbTarget& target)
     if (libusb_kernel_driver_active(handle.get(), target.interface_number) == 1)
         libusb_detach_kernel_driver(handle.get(), target.interface_number);
     if (const int r = libusb_claim_interface(handle.get(), target.interface_number); r != 0)
-        return {nullptr, {DeviceState::Error, what + " at " + node + ": cannot claim interface " +
-                                                  std::to_string(target.interface_number) + ": " + libusb_strerror(r) +
-                                                  (r == LIBUSB_ERROR_BUSY ? " (another program has it)" : "")}};
+        return {nullptr,
+                {DeviceState::Error, what + " at " + node + ": cannot claim interface " +
+                                         std::to_string(target.interface_number) + ": " + libusb_strerror(r) +
+                                         (r == LIBUSB_ERROR_BUSY ? " (another program has it)" : "")}};
     return {std::make_unique<LibusbLink>(std::move(context), std::move(handle), target, port),
             {DeviceState::Lost, what + " opened"}};
 }

@@ -36,7 +36,8 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
         const model::TrackerInput& input = inputs[n];
         const model::BodyPose& pose = poses[n];
         const GlobalPose& truth = recording.truth[i];
-        result.totals.add(pose.positions, pose.local_rotations, truth.positions, recording.recording.frames[i].rotations);
+        result.totals.add(pose.positions, pose.local_rotations, truth.positions,
+                          recording.recording.frames[i].rotations);
         peak[i] = result.totals.last_peak_jerk();
         truth_peak[i] = result.totals.last_truth_peak_jerk();
 
@@ -134,8 +135,9 @@ std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings,
     for (std::size_t i = 0; i < recordings.size(); ++i) {
         TestRecording& t = out.emplace_back();
         t.name = i < names.size() ? names[i] : std::to_string(i);
-        t.recording = std::abs(recordings[i].frame_rate - kModelFrameRate) > 1e-9 ? resample(recordings[i], kModelFrameRate)
-                                                                                  : std::move(recordings[i]);
+        t.recording = std::abs(recordings[i].frame_rate - kModelFrameRate) > 1e-9
+                          ? resample(recordings[i], kModelFrameRate)
+                          : std::move(recordings[i]);
         for (const LocalPose& pose : t.recording.frames) t.truth.push_back(skeleton.forward(pose));
     }
     return out;
@@ -151,8 +153,10 @@ ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecordin
         workers.emplace_back([&, t] {
             std::unique_ptr<model::FrameModel> model = make();
             // Every recording has its own loss stream from the seed, whoever runs it.
-            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size(); i += static_cast<std::size_t>(threads))
-                evaluate_recording(*model, recordings[i], loss, seed * 1000003ull + i, partial[static_cast<std::size_t>(t)]);
+            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size();
+                 i += static_cast<std::size_t>(threads))
+                evaluate_recording(*model, recordings[i], loss, seed * 1000003ull + i,
+                                   partial[static_cast<std::size_t>(t)]);
         });
     for (std::thread& w : workers) w.join();
     ScenarioResult result;

@@ -67,7 +67,8 @@ void ErrorTotals::add(const JointPositions& predicted, const JointRotations& pre
     }
     last_peak_jerk_ = last_truth_peak_jerk_ = 0.0;
     if (history_ >= 3) {
-        const Jerk mine = jerk({&previous_predicted_[2], &previous_predicted_[1], &previous_predicted_[0], &predicted}, frame_rate_);
+        const Jerk mine =
+            jerk({&previous_predicted_[2], &previous_predicted_[1], &previous_predicted_[0], &predicted}, frame_rate_);
         const Jerk theirs = jerk({&previous_truth_[2], &previous_truth_[1], &previous_truth_[0], &truth}, frame_rate_);
         jerk_sum_ += mine.mean;
         truth_jerk_sum_ += theirs.mean;

@@ -12,7 +12,8 @@ using model::FrameModel;
 using model::TrackerInput;
 
 HoldLastPose::HoldLastPose(std::unique_ptr<FrameModel> inner, int trackers)
-    : inner_(std::move(inner)), all_valid_(static_cast<std::uint8_t>((1u << trackers) - 1u))
+    : inner_(std::move(inner)),
+      all_valid_(static_cast<std::uint8_t>((1u << trackers) - 1u))
 {
     reset();
 }

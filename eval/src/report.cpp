@@ -24,10 +24,14 @@ std::string escape(const std::string& s)
 {
     std::string out;
     for (char c : s) {
-        if (c == '&') out += "&amp;";
-        else if (c == '<') out += "&lt;";
-        else if (c == '>') out += "&gt;";
-        else out += c;
+        if (c == '&')
+            out += "&amp;";
+        else if (c == '<')
+            out += "&lt;";
+        else if (c == '>')
+            out += "&gt;";
+        else
+            out += c;
     }
     return out;
 }
@@ -83,12 +87,13 @@ std::string skeletons_svg(const SkeletonStrip& strip)
         if (strip.lost[f])
             svg += "<rect x=\"" + fixed(x0, 1) + "\" y=\"" + fixed(top - 16, 1) + "\" width=\"" + fixed(cell, 1) +
                    "\" height=\"" + fixed(height - top + 6, 1) + "\" fill=\"#fde0dd\"/>\n";
-        svg += "<text x=\"" + fixed(x0 + 8, 1) + "\" y=\"" + fixed(top - 4, 1) + "\">" + escape(strip.labels[f]) + "</text>\n";
+        svg += "<text x=\"" + fixed(x0 + 8, 1) + "\" y=\"" + fixed(top - 4, 1) + "\">" + escape(strip.labels[f]) +
+               "</text>\n";
     }
     for (std::size_t r = 0; r < strip.rows.size(); ++r) {
         const double y0 = top + cell * 1.4 * static_cast<double>(r);
-        svg += "<text x=\"6\" y=\"" + fixed(y0 + cell * 0.7, 1) + "\" fill=\"" + (r == 0 ? std::string("#000") : kColors[(r - 1) % 6]) +
-               "\">" + escape(strip.rows[r]) + "</text>\n";
+        svg += "<text x=\"6\" y=\"" + fixed(y0 + cell * 0.7, 1) + "\" fill=\"" +
+               (r == 0 ? std::string("#000") : kColors[(r - 1) % 6]) + "\">" + escape(strip.rows[r]) + "</text>\n";
         for (std::size_t f = 0; f < strip.frames.size(); ++f) {
             const double x0 = label_width + cell * static_cast<double>(f);
             const eval::JointPositions& pose = strip.poses[r][f];
@@ -96,17 +101,19 @@ std::string skeletons_svg(const SkeletonStrip& strip)
             const auto point = [&](int j) {
                 const Eigen::Vector3f p = turn * pose[j] - pelvis;
                 // Side view: forward (+z) to the right, up to the top; 1 m = 0.55 cells.
-                return std::pair<double, double>{x0 + cell / 2 + p.z() * cell * 0.55, y0 + cell * 0.75 - p.y() * cell * 0.55};
+                return std::pair<double, double>{x0 + cell / 2 + p.z() * cell * 0.55,
+                                                 y0 + cell * 0.75 - p.y() * cell * 0.55};
             };
             const std::string color = r == 0 ? "#000" : kColors[(r - 1) % 6];
             for (int j = 1; j < kJointCount; ++j) {
                 const auto [ax, ay] = point(kParents[j]);
                 const auto [bx, by] = point(j);
-                svg += "<line x1=\"" + fixed(ax, 1) + "\" y1=\"" + fixed(ay, 1) + "\" x2=\"" + fixed(bx, 1) + "\" y2=\"" +
-                       fixed(by, 1) + "\" stroke=\"" + color + "\" stroke-width=\"2\"/>\n";
+                svg += "<line x1=\"" + fixed(ax, 1) + "\" y1=\"" + fixed(ay, 1) + "\" x2=\"" + fixed(bx, 1) +
+                       "\" y2=\"" + fixed(by, 1) + "\" stroke=\"" + color + "\" stroke-width=\"2\"/>\n";
             }
             const auto [hx, hy] = point(15);
-            svg += "<circle cx=\"" + fixed(hx, 1) + "\" cy=\"" + fixed(hy, 1) + "\" r=\"5\" fill=\"none\" stroke=\"" + color + "\"/>\n";
+            svg += "<circle cx=\"" + fixed(hx, 1) + "\" cy=\"" + fixed(hy, 1) + "\" r=\"5\" fill=\"none\" stroke=\"" +
+                   color + "\"/>\n";
         }
     }
     return svg + "</svg>\n";
@@ -142,8 +149,8 @@ std::string line_plot_svg(const std::string& title, const std::string& x_label, 
     svg += "<text x=\"" + fixed(left, 0) + "\" y=\"20\" font-size=\"14\">" + escape(title) + "</text>\n";
     for (int i = 0; i <= 5; ++i) {
         const double v = y_top * i / 5.0, y = py(v);
-        svg += "<line x1=\"" + fixed(left, 1) + "\" y1=\"" + fixed(y, 1) + "\" x2=\"" + fixed(left + plot_w, 1) + "\" y2=\"" +
-               fixed(y, 1) + "\" stroke=\"#ddd\"/>\n";
+        svg += "<line x1=\"" + fixed(left, 1) + "\" y1=\"" + fixed(y, 1) + "\" x2=\"" + fixed(left + plot_w, 1) +
+               "\" y2=\"" + fixed(y, 1) + "\" stroke=\"#ddd\"/>\n";
         svg += "<text x=\"" + fixed(left - 6, 1) + "\" y=\"" + fixed(y + 4, 1) + "\" text-anchor=\"end\">" +
                fixed(v, y_top < 5 ? 1 : 0) + "</text>\n";
     }
@@ -152,8 +159,8 @@ std::string line_plot_svg(const std::string& title, const std::string& x_label, 
                fixed(v, v == std::floor(v) ? 0 : 1) + "</text>\n";
     svg += "<line x1=\"" + fixed(left, 1) + "\" y1=\"" + fixed(top + plot_h, 1) + "\" x2=\"" + fixed(left + plot_w, 1) +
            "\" y2=\"" + fixed(top + plot_h, 1) + "\" stroke=\"#000\"/>\n";
-    svg += "<text x=\"" + fixed(left + plot_w / 2, 1) + "\" y=\"" + fixed(height - 12, 1) + "\" text-anchor=\"middle\">" +
-           escape(x_label) + "</text>\n";
+    svg += "<text x=\"" + fixed(left + plot_w / 2, 1) + "\" y=\"" + fixed(height - 12, 1) +
+           "\" text-anchor=\"middle\">" + escape(x_label) + "</text>\n";
     svg += "<text transform=\"translate(16 " + fixed(top + plot_h / 2, 1) + ") rotate(-90)\" text-anchor=\"middle\">" +
            escape(y_label) + "</text>\n";
     for (std::size_t s = 0; s < series.size(); ++s) {
@@ -163,15 +170,16 @@ std::string line_plot_svg(const std::string& title, const std::string& x_label, 
             if (!std::isfinite(series[s].y[i])) continue;
             path += (path.empty() ? "M" : " L") + fixed(px(x[i]), 1) + " " + fixed(py(series[s].y[i]), 1);
             if (x.size() <= 12)
-                svg += "<circle cx=\"" + fixed(px(x[i]), 1) + "\" cy=\"" + fixed(py(series[s].y[i]), 1) + "\" r=\"3\" fill=\"" +
-                       color + "\"/>\n";
+                svg += "<circle cx=\"" + fixed(px(x[i]), 1) + "\" cy=\"" + fixed(py(series[s].y[i]), 1) +
+                       "\" r=\"3\" fill=\"" + color + "\"/>\n";
         }
         svg += "<path d=\"" + path + "\" fill=\"none\" stroke=\"" + color + "\" stroke-width=\"2\"/>\n";
         const double ly = top + 10 + 18 * static_cast<double>(s);
-        svg += "<line x1=\"" + fixed(left + plot_w + 12, 1) + "\" y1=\"" + fixed(ly, 1) + "\" x2=\"" + fixed(left + plot_w + 32, 1) +
-               "\" y2=\"" + fixed(ly, 1) + "\" stroke=\"" + color + "\" stroke-width=\"2\"/>\n";
-        svg += "<text x=\"" + fixed(left + plot_w + 38, 1) + "\" y=\"" + fixed(ly + 4, 1) + "\">" + escape(series[s].name) +
-               "</text>\n";
+        svg += "<line x1=\"" + fixed(left + plot_w + 12, 1) + "\" y1=\"" + fixed(ly, 1) + "\" x2=\"" +
+               fixed(left + plot_w + 32, 1) + "\" y2=\"" + fixed(ly, 1) + "\" stroke=\"" + color +
+               "\" stroke-width=\"2\"/>\n";
+        svg += "<text x=\"" + fixed(left + plot_w + 38, 1) + "\" y=\"" + fixed(ly + 4, 1) + "\">" +
+               escape(series[s].name) + "</text>\n";
     }
     return svg + "</svg>\n";
 }
@@ -181,8 +189,8 @@ std::string format_table(const EvaluationTable& t)
     std::string out;
     char line[512];
     for (std::size_t m = 0; m < t.models.size(); ++m) {
-        std::snprintf(line, sizeof line, "\n%s\n%-22s %8s %8s %9s %7s %7s %7s %7s %9s\n", t.models[m].c_str(), "scenario",
-                      "MPJRE", "MPJPE", "MPJVE", "Jitter", "H-PE", "U-PE", "L-PE", "rec.jerk");
+        std::snprintf(line, sizeof line, "\n%s\n%-22s %8s %8s %9s %7s %7s %7s %7s %9s\n", t.models[m].c_str(),
+                      "scenario", "MPJRE", "MPJPE", "MPJVE", "Jitter", "H-PE", "U-PE", "L-PE", "rec.jerk");
         out += line;
         for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
             const ScenarioResult& r = t.results[m][s];
@@ -204,14 +212,17 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
 
     std::string md = "# Relia evaluation\n\n";
     md += "Produced by `" + t.command + "` in " + fixed(t.seconds, 0) + " s: " + std::to_string(t.recordings) +
-          " recordings, " + std::to_string(t.frames) + " frames (" + fixed(static_cast<double>(t.frames) / 60.0 / 60.0, 1) +
+          " recordings, " + std::to_string(t.frames) + " frames (" +
+          fixed(static_cast<double>(t.frames) / 60.0 / 60.0, 1) +
           " min at 60 Hz) per scenario and seed. Every model streams frame by frame through the replay driver with "
           "loss injection, as in the daemon. Instantaneous rows average 5 seeds.\n\n";
-    md += "MPJRE: degrees, geodesic (the angle of R_pred^-1 R_true) over the 22 local rotations. MPJPE, hand (H-PE), "
-          "upper-body (U-PE) and lower-body (L-PE, pelvis included) position errors: cm. MPJVE: cm/s. Jitter: mean "
-          "jerk, 100 m/s^3 (ground truth: " + fixed(t.results.empty() ? 0 : t.results[0][0].totals.truth_jitter()) +
-          "). Recovery jerk: the largest joint jerk from 2 frames before to 10 after a tracker returns from 10 or more "
-          "lost frames, m/s^3, mean over returns (what users see as snapping).\n\n";
+    md +=
+        "MPJRE: degrees, geodesic (the angle of R_pred^-1 R_true) over the 22 local rotations. MPJPE, hand (H-PE), "
+        "upper-body (U-PE) and lower-body (L-PE, pelvis included) position errors: cm. MPJVE: cm/s. Jitter: mean "
+        "jerk, 100 m/s^3 (ground truth: " +
+        fixed(t.results.empty() ? 0 : t.results[0][0].totals.truth_jitter()) +
+        "). Recovery jerk: the largest joint jerk from 2 frames before to 10 after a tracker returns from 10 or more "
+        "lost frames, m/s^3, mean over returns (what users see as snapping).\n\n";
     md += "## MPJPE (cm) by scenario\n\n| scenario |";
     for (const std::string& m : t.models) md += " " + m + " |";
     md += "\n|---|";
@@ -228,8 +239,10 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
         md += "\n";
     }
     md += "\n![MPJPE versus p](mpjpe-vs-p.svg) ![MPJPE versus M](mpjpe-vs-m.svg)\n\n";
-    md += "## Every metric\n\n| model | scenario | MPJRE | MPJPE | MPJVE | Jitter | H-PE | U-PE | L-PE | recovery jerk |\n"
-          "|---|---|---|---|---|---|---|---|---|---|\n";
+    md +=
+        "## Every metric\n\n| model | scenario | MPJRE | MPJPE | MPJVE | Jitter | H-PE | U-PE | L-PE | recovery jerk "
+        "|\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t m = 0; m < t.models.size(); ++m)
         for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
             const ScenarioResult& r = t.results[m][s];
@@ -237,8 +250,9 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
                   fixed(r.totals.mpjpe_cm()) + " | " + fixed(r.totals.mpjve_cm_s()) + " | " + fixed(r.totals.jitter()) +
                   " | " + fixed(r.totals.hand_cm()) + " | " + fixed(r.totals.upper_body_cm()) + " | " +
                   fixed(r.totals.lower_body_cm()) + " | " +
-                  (r.recoveries ? fixed(r.recovery_peak_jerk(), 0) + " (truth " + fixed(r.truth_recovery_peak_jerk(), 0) + ")"
-                                : std::string("-")) +
+                  (r.recoveries
+                       ? fixed(r.recovery_peak_jerk(), 0) + " (truth " + fixed(r.truth_recovery_peak_jerk(), 0) + ")"
+                       : std::string("-")) +
                   " |\n";
         }
 
@@ -249,7 +263,8 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
     std::vector<Series> after;
     if (!prolonged.empty()) {
         const std::size_t s = prolonged.back();
-        md += "\n## MPJPE (cm) at the k-th frame after every tracker vanished (" + t.scenarios[s].name + ")\n\n| model |";
+        md +=
+            "\n## MPJPE (cm) at the k-th frame after every tracker vanished (" + t.scenarios[s].name + ")\n\n| model |";
         for (int k : kAfterLossReported) md += " " + std::to_string(k) + " |";
         md += "\n|---|";
         for (std::size_t i = 0; i < kAfterLossReported.size(); ++i) md += "---|";
@@ -268,11 +283,13 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
 
     const std::pair<std::string, std::string> files[] = {
         {"report.md", md},
-        {"mpjpe-vs-p.svg", plot_against(t, "instantaneous", "MPJPE under instantaneous loss", "p (each tracker lost per frame)")},
+        {"mpjpe-vs-p.svg",
+         plot_against(t, "instantaneous", "MPJPE under instantaneous loss", "p (each tracker lost per frame)")},
         {"mpjpe-vs-m.svg", plot_against(t, "prolonged", "MPJPE under prolonged loss", "M (frames lost of every 80)")},
         {"error-after-loss.svg", line_plot_svg("MPJPE k frames after every tracker vanished", "k (frames, 60 Hz)",
                                                "MPJPE (cm)", k_values, after)},
-        {"skeletons.svg", strip.rows.empty() ? std::string("<svg xmlns=\"http://www.w3.org/2000/svg\"/>\n") : skeletons_svg(strip)},
+        {"skeletons.svg",
+         strip.rows.empty() ? std::string("<svg xmlns=\"http://www.w3.org/2000/svg\"/>\n") : skeletons_svg(strip)},
     };
     for (const auto& [name, text] : files)
         if (Status s = write_text(dir / name, text); !s) return s;

@@ -79,13 +79,14 @@ void Animator::build_feedback(const CanonicalFrame& frame)
     if (history_ == 0) return;  // y(-1) = 0 at the start, as in the paper's eq. (4)
     const Eigen::Matrix3f to_canonical = frame.rotation().transpose();
     for (int j = 0; j < kJointCount; ++j) {
-        const Eigen::Matrix3f rotation = j == 0 ? Eigen::Matrix3f(to_canonical * previous_rotations_[0])
-                                                : previous_rotations_[j];
+        const Eigen::Matrix3f rotation =
+            j == 0 ? Eigen::Matrix3f(to_canonical * previous_rotations_[0]) : previous_rotations_[j];
         feedback_.segment<6>(FeedbackLayout::kRotations + 6 * j) = sixd_from_matrix(rotation);
         feedback_.segment<6>(FeedbackLayout::kRotationVelocities + 6 * j) =
             history_ > 1 ? sixd_from_matrix(Eigen::Matrix3f(earlier_rotations_[j].transpose() * previous_rotations_[j]))
                          : kIdentity6;
-        feedback_.segment<3>(FeedbackLayout::kPositions + 3 * j) = to_canonical * (previous_positions_[j] - frame.origin);
+        feedback_.segment<3>(FeedbackLayout::kPositions + 3 * j) =
+            to_canonical * (previous_positions_[j] - frame.origin);
         feedback_.segment<3>(FeedbackLayout::kPositionVelocities + 3 * j) =
             history_ > 1 ? Eigen::Vector3f(to_canonical * (previous_positions_[j] - earlier_positions_[j]))
                          : Eigen::Vector3f::Zero();

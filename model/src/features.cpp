@@ -56,9 +56,9 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
         const Eigen::Matrix3f rotational_velocity =
             had_previous ? Eigen::Matrix3f(previous_[r].orientation.normalized().toRotationMatrix().transpose() * world)
                          : Eigen::Matrix3f::Identity();
-        const Eigen::Vector3f velocity =
-            had_previous ? Eigen::Vector3f(to_canonical * (pose.position - previous_[r].position))
-                         : Eigen::Vector3f::Zero();
+        const Eigen::Vector3f velocity = had_previous
+                                             ? Eigen::Vector3f(to_canonical * (pose.position - previous_[r].position))
+                                             : Eigen::Vector3f::Zero();
         Eigen::Map<Vec6<float>> orientation(out), rotation_rate(out + 6);
         Eigen::Map<Eigen::Vector3f> position(out + 12), linear_rate(out + 15);
         orientation = sixd_from_matrix(Eigen::Matrix3f(to_canonical * world));

@@ -2,7 +2,6 @@
 
 #include "relia/core/rotations.hpp"
 
-
 namespace relia::model {
 
 BodyPose BodyPose::rest()

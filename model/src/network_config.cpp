@@ -16,11 +16,10 @@ const std::array<NetworkConfig, 3> kConfigs = {{
 // The sparse FCs' input groups: a tracker's 18 features (features.hpp), and
 // the four groups of the feedback (FeedbackLayout).
 constexpr std::uint32_t kTrackerGroups[4] = {6, 6, 3, 3};
-constexpr std::uint32_t kFeedbackGroups[4] = {
-    FeedbackLayout::kRotationVelocities - FeedbackLayout::kRotations,
-    FeedbackLayout::kPositions - FeedbackLayout::kRotationVelocities,
-    FeedbackLayout::kPositionVelocities - FeedbackLayout::kPositions,
-    FeedbackLayout::kSize - FeedbackLayout::kPositionVelocities};
+constexpr std::uint32_t kFeedbackGroups[4] = {FeedbackLayout::kRotationVelocities - FeedbackLayout::kRotations,
+                                              FeedbackLayout::kPositions - FeedbackLayout::kRotationVelocities,
+                                              FeedbackLayout::kPositionVelocities - FeedbackLayout::kPositions,
+                                              FeedbackLayout::kSize - FeedbackLayout::kPositionVelocities};
 
 }  // namespace
 
@@ -110,7 +109,8 @@ std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
         specs.push_back({std::move(name), std::move(shape)});
     };
     const auto sparse = [&](std::string_view module, const std::vector<SparseBlock>& blocks, std::uint32_t out) {
-        for (std::size_t i = 0; i < blocks.size(); ++i) add(names::block(module, i), {blocks[i].out_size, blocks[i].in_size});
+        for (std::size_t i = 0; i < blocks.size(); ++i)
+            add(names::block(module, i), {blocks[i].out_size, blocks[i].in_size});
         add(names::join(module, names::kBias), {out});
     };
     const auto gru = [&](std::string_view module, std::uint32_t in, std::uint32_t hidden) {

@@ -75,16 +75,18 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
     std::uint32_t version = 0;
     if (!in.read(version, "version", error)) return error;
     if (version > kWeightsVersion)
-        return in.error_at(8, "weights format version " + std::to_string(version) + " is newer than this build reads (" +
-                                  std::to_string(kWeightsVersion) + "); update Relia");
+        return in.error_at(8, "weights format version " + std::to_string(version) +
+                                  " is newer than this build reads (" + std::to_string(kWeightsVersion) +
+                                  "); update Relia");
     if (version == 0) return in.error_at(8, "weights format version 0 is invalid");
     if (bytes.size() < in.offset() + 4) return in.error_at(bytes.size(), "truncated: no checksum");
     std::uint32_t stored_crc = 0;
     std::memcpy(&stored_crc, bytes.data() + bytes.size() - 4, 4);
     const std::uint32_t crc = crc32_of(bytes.first(bytes.size() - 4));
     if (crc != stored_crc)
-        return in.error_at(bytes.size() - 4, "checksum mismatch: the file is truncated or corrupted (re-export or "
-                                             "re-download it)");
+        return in.error_at(bytes.size() - 4,
+                           "checksum mismatch: the file is truncated or corrupted (re-export or "
+                           "re-download it)");
     const std::span<const std::byte> body = bytes.first(bytes.size() - 4);
     ByteReader table(body, name);
     table.seek(in.offset());
@@ -94,7 +96,8 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
     if (!table.read(name_length, "config name length", error) ||
         !table.read_string(w.config.name, name_length, "config name", error))
         return error;
-    for (std::uint32_t* v : {&w.config.trackers, &w.config.width, &w.config.layers, &w.config.heads, &w.config.ffn_width})
+    for (std::uint32_t* v :
+         {&w.config.trackers, &w.config.width, &w.config.layers, &w.config.heads, &w.config.ffn_width})
         if (!table.read(*v, "config", error)) return error;
     const NetworkConfig& c = w.config;
     if ((c.trackers != 3 && c.trackers != 4) || c.width == 0 || c.width % 4 != 0 || c.layers == 0 || c.heads == 0 ||
@@ -123,8 +126,8 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
             return table.error_at(entry_at, "tensor \"" + t.name + "\" is not part of config \"" + c.name + "\"");
         if (dtype != kFloat32) return table.error_at(entry_at, "tensor \"" + t.name + "\": dtype must be float32");
         if (t.shape != spec->second.shape)
-            return table.error_at(entry_at, "tensor \"" + t.name + "\" has shape " + shape_text(t.shape) + ", config \"" +
-                                                c.name + "\" needs " + shape_text(spec->second.shape));
+            return table.error_at(entry_at, "tensor \"" + t.name + "\" has shape " + shape_text(t.shape) +
+                                                ", config \"" + c.name + "\" needs " + shape_text(spec->second.shape));
         if (size != spec->second.size() * sizeof(float) || offset > body.size() || size > body.size() - offset)
             return table.error_at(entry_at, "tensor \"" + t.name + "\": data at offset " + std::to_string(offset) +
                                                 " (" + std::to_string(size) + " bytes) does not fit the file");

@@ -8,8 +8,7 @@
 namespace relia::replay {
 namespace {
 
-constexpr int kHandRoles[2] = {static_cast<int>(TrackerRole::LeftHand),
-                               static_cast<int>(TrackerRole::RightHand)};
+constexpr int kHandRoles[2] = {static_cast<int>(TrackerRole::LeftHand), static_cast<int>(TrackerRole::RightHand)};
 
 template <class T>
 bool parse_number(std::string_view s, T& value)
@@ -27,7 +26,7 @@ Result<LossSpec> parse_loss_spec(std::string_view text)
     const std::string_view arg = colon == std::string_view::npos ? std::string_view() : text.substr(colon + 1);
     const auto bad = [&](std::string_view why) {
         return Error{"--loss \"" + std::string(text) + "\": " + std::string(why) +
-                            " (expected none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps)"};
+                     " (expected none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps)"};
     };
     LossSpec spec;
     if (kind == "none" && arg.empty()) return spec;
@@ -58,14 +57,14 @@ std::string describe(const LossSpec& spec)
 {
     char buf[96];
     switch (spec.kind) {
-    case LossSpec::Kind::None: return "none";
-    case LossSpec::Kind::Instantaneous:
-        std::snprintf(buf, sizeof buf, "instantaneous p=%g", spec.probability);
-        return buf;
-    case LossSpec::Kind::Prolonged:
-        std::snprintf(buf, sizeof buf, "prolonged M=%d of every %d frames", spec.lost_frames, spec.period);
-        return buf;
-    case LossSpec::Kind::HandGaps: return "hand gaps";
+        case LossSpec::Kind::None: return "none";
+        case LossSpec::Kind::Instantaneous:
+            std::snprintf(buf, sizeof buf, "instantaneous p=%g", spec.probability);
+            return buf;
+        case LossSpec::Kind::Prolonged:
+            std::snprintf(buf, sizeof buf, "prolonged M=%d of every %d frames", spec.lost_frames, spec.period);
+            return buf;
+        case LossSpec::Kind::HandGaps: return "hand gaps";
     }
     return "unknown";
 }
@@ -108,18 +107,18 @@ std::uint8_t LossInjector::next_lost_mask()
 {
     std::uint8_t lost = 0;
     switch (spec_.kind) {
-    case LossSpec::Kind::None: break;
-    case LossSpec::Kind::Instantaneous:
-        for (int r = 0; r < kTrackerRoleCount; ++r)
-            if (uniform() < spec_.probability) lost |= role_bit(r);
-        break;
-    case LossSpec::Kind::Prolonged:
-        if (static_cast<int>(frame_ % spec_.period) >= spec_.period - spec_.lost_frames) lost = kAllRoles;
-        break;
-    case LossSpec::Kind::HandGaps:
-        for (int h = 0; h < 2; ++h)
-            if (hand_lost(h)) lost |= role_bit(kHandRoles[h]);
-        break;
+        case LossSpec::Kind::None: break;
+        case LossSpec::Kind::Instantaneous:
+            for (int r = 0; r < kTrackerRoleCount; ++r)
+                if (uniform() < spec_.probability) lost |= role_bit(r);
+            break;
+        case LossSpec::Kind::Prolonged:
+            if (static_cast<int>(frame_ % spec_.period) >= spec_.period - spec_.lost_frames) lost = kAllRoles;
+            break;
+        case LossSpec::Kind::HandGaps:
+            for (int h = 0; h < 2; ++h)
+                if (hand_lost(h)) lost |= role_bit(kHandRoles[h]);
+            break;
     }
     ++frame_;
     return lost;

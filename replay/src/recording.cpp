@@ -90,9 +90,10 @@ Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_
                                    " bytes)");
     const std::uint64_t expected = header_size + std::uint64_t(frame_count) * frame_size;
     if (bytes.size() < expected)
-        return in.error_at(bytes.size(), "truncated: header promises " + std::to_string(frame_count) +
-                                             " frames (" + std::to_string(expected) + " bytes), file ends after " +
-                                             std::to_string((bytes.size() - header_size) / frame_size) + " whole frames");
+        return in.error_at(bytes.size(), "truncated: header promises " + std::to_string(frame_count) + " frames (" +
+                                             std::to_string(expected) + " bytes), file ends after " +
+                                             std::to_string((bytes.size() - header_size) / frame_size) +
+                                             " whole frames");
     if (bytes.size() > expected)
         return in.error_at(expected, std::to_string(bytes.size() - expected) + " bytes after the last of " +
                                          std::to_string(frame_count) + " frames");
@@ -111,7 +112,8 @@ Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_
                                            ": rotation is NaN or Inf");
             if (std::abs(q.norm() - 1.0f) > kUnitTolerance)
                 return in.error_at(at, "frame " + std::to_string(f) + ", joint " + std::string(kJointNames[j]) +
-                                           ": rotation is not a unit quaternion (norm " + std::to_string(q.norm()) + ")");
+                                           ": rotation is not a unit quaternion (norm " + std::to_string(q.norm()) +
+                                           ")");
             pose.rotations[j] = q.normalized();
         }
         const std::size_t at = in.offset();

@@ -70,9 +70,9 @@ drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanosec
 drivers::DeviceStatus ReplaySource::status() const
 {
     if (finished_) return {drivers::DeviceState::Finished, "replay: end of recording"};
-    return {drivers::DeviceState::Connected,
-            "replay: " + recording_.provenance + " at " + std::to_string(recording_.frame_rate) + " Hz, loss " +
-                describe(options_.loss)};
+    return {drivers::DeviceState::Connected, "replay: " + recording_.provenance + " at " +
+                                                 std::to_string(recording_.frame_rate) + " Hz, loss " +
+                                                 describe(options_.loss)};
 }
 
 }  // namespace relia::replay

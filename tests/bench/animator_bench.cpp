@@ -1,7 +1,7 @@
 // Time of one Animator::step() per config (Google Benchmark):
 //   ./build/tests/relia_bench --benchmark_filter=Step
-#include "relia/model/animator.hpp"
 #include "random_weights.hpp"
+#include "relia/model/animator.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -19,7 +19,8 @@ static void AnimatorStep(benchmark::State& state, const char* name)
         in.poses[1].position.x() += 1e-4f;
         benchmark::DoNotOptimize(animator.step(in).positions[20].x());
     }
-    state.counters["frames/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["frames/s"] =
+        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK_CAPTURE(AnimatorStep, default, "default")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(AnimatorStep, paper, "paper")->Unit(benchmark::kMicrosecond);

@@ -25,7 +25,9 @@ struct Percentiles {
 Percentiles percentiles(std::vector<double> values)
 {
     std::sort(values.begin(), values.end());
-    const auto at = [&](double q) { return values[static_cast<std::size_t>(q * static_cast<double>(values.size() - 1))]; };
+    const auto at = [&](double q) {
+        return values[static_cast<std::size_t>(q * static_cast<double>(values.size() - 1))];
+    };
     return {at(0.50), at(0.99), values.back()};
 }
 
@@ -44,9 +46,12 @@ int main(int argc, char** argv)
     bool realtime = false;
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];
-        if (arg == "--frames" && i + 1 < argc) frames = std::atol(argv[++i]);
-        else if (arg == "--rate" && i + 1 < argc) rate = std::atof(argv[++i]);
-        else if (arg == "--realtime") realtime = true;
+        if (arg == "--frames" && i + 1 < argc)
+            frames = std::atol(argv[++i]);
+        else if (arg == "--rate" && i + 1 < argc)
+            rate = std::atof(argv[++i]);
+        else if (arg == "--realtime")
+            realtime = true;
         else {
             std::fprintf(stderr, "usage: relia_latency_bench [--frames N] [--rate HZ] [--realtime]\n");
             return 2;
@@ -54,8 +59,8 @@ int main(int argc, char** argv)
     }
     const std::string name = "relia-bench-" + std::to_string(getpid());
     const std::filesystem::path config = std::filesystem::temp_directory_path() / (name + ".toml");
-    std::ofstream(config) << "frame_rate = " << rate << "\n[output]\nname = \"" << name << "\"\n[realtime]\nenabled = "
-                          << (realtime ? "true" : "false")
+    std::ofstream(config) << "frame_rate = " << rate << "\n[output]\nname = \"" << name
+                          << "\"\n[realtime]\nenabled = " << (realtime ? "true" : "false")
                           << "\n[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsource = \"replay\"\n"
                              "[roles.left_hand]\nsource = \"replay\"\n[roles.right_hand]\nsource = \"replay\"\n";
     relia::test::ChildProcess daemon({RELIAD_PATH, "--config", config.string()});
@@ -67,9 +72,10 @@ int main(int argc, char** argv)
     std::int64_t last_publish = 0;
     const double period_ms = 1000.0 / rate;
     relia_frame frame;
-    const std::int64_t give_up = relia_now_ns() + static_cast<std::int64_t>((static_cast<double>(frames) / rate + 30) * 1e9);
-    std::printf("reliad at %.0f Hz (realtime %s), reading %ld frames (about %.0f s)...\n", rate, realtime ? "on" : "off",
-                frames, static_cast<double>(frames) / rate);
+    const std::int64_t give_up =
+        relia_now_ns() + static_cast<std::int64_t>((static_cast<double>(frames) / rate + 30) * 1e9);
+    std::printf("reliad at %.0f Hz (realtime %s), reading %ld frames (about %.0f s)...\n", rate,
+                realtime ? "on" : "off", frames, static_cast<double>(frames) / rate);
     std::fflush(stdout);
     while (static_cast<long>(end_to_end.size()) < frames && relia_now_ns() < give_up) {
         // A consumer polling every 50 us: that is the resolution of the end-to-end figure.

@@ -1,11 +1,11 @@
 // The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
 // counts every malloc (operator new and Eigen both end there) while they run.
+#include "random_weights.hpp"
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/can/can_link.hpp"
 #include "relia/drivers/can/can_tracker.hpp"
 #include "relia/drivers/device_driver.hpp"
 #include "relia/model/animator.hpp"
-#include "random_weights.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -98,7 +98,9 @@ TEST(DeviceDriver, StreamingAllocatesNothing)
     placement.sensor_of_role = {0, 1, 2, -1};
     drv::DeviceDriver driver(
         "can", std::make_unique<drv::can_tracker::CanTrackerProtocol>(0x300, 2),
-        [end] { return drv::Connection{std::make_unique<drv::can::CanSocketLink>(std::move(*end), "pair"), {}}; },
+        [end] {
+            return drv::Connection{std::make_unique<drv::can::CanSocketLink>(std::move(*end), "pair"), {}};
+        },
         placement);
     TrackerFrame frame;
     for (int sample = 0; sample < 100; ++sample) {

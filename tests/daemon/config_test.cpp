@@ -5,7 +5,6 @@
 namespace relia::daemon {
 namespace {
 
-
 std::string error_of(const std::string& text)
 {
     const Result<DaemonConfig> config = parse_config(text, "test.toml");
@@ -66,7 +65,7 @@ sensor = "pelvis"
 offset_position = [0.0, 0.1, 0.0]
 offset_rotation = [90, 0, 0]
 )",
-                                                            "test.toml");
+                                                     "test.toml");
     ASSERT_TRUE(config.ok()) << config.error().message;
     EXPECT_EQ(config->log_level, LogLevel::Debug);
     EXPECT_EQ(config->frame_rate, 90.0);
@@ -99,8 +98,9 @@ TEST(Config, UnknownKeysNameTheKeyAndLine)
     EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
               "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, height, model, "
               "max_tracker_distance, output, realtime, sources, roles)");
-    EXPECT_NE(error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
-              std::string::npos);
+    EXPECT_NE(
+        error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
+        std::string::npos);
     EXPECT_NE(error_of(std::string(kMinimal) + "[roles.lefthand]\nsource = \"replay\"\n")
                   .find("test.toml:6: unknown key 'roles.lefthand'"),
               std::string::npos);
@@ -127,9 +127,10 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
     EXPECT_NE(error_of(std::string(kMinimal) + "offset_position = [0, 0]\n")
                   .find("test.toml:6: 'roles.head.offset_position' must be three numbers"),
               std::string::npos);
-    EXPECT_NE(error_of("[sources.replay]\ndriver = \"replay\"\nloss = \"sometimes\"\n[roles.head]\nsource = \"replay\"\n")
-                  .find("test.toml:3: 'sources.replay.loss' "),
-              std::string::npos);
+    EXPECT_NE(
+        error_of("[sources.replay]\ndriver = \"replay\"\nloss = \"sometimes\"\n[roles.head]\nsource = \"replay\"\n")
+            .find("test.toml:3: 'sources.replay.loss' "),
+        std::string::npos);
     EXPECT_EQ(error_of("[sources.kinect]\ndriver = \"kinect\"\n[roles.head]\nsource = \"kinect\"\n"),
               "test.toml:2: 'sources.kinect.driver' must be one of replay, hydra, wintracker, latus, can (got "
               "\"kinect\")");
@@ -157,7 +158,7 @@ sensor = 1
 source = "bus"
 sensor = 5
 )",
-                                                            "test.toml");
+                                                     "test.toml");
     ASSERT_TRUE(config.ok()) << config.error().message;
     ASSERT_EQ(config->sources.size(), 2u);
     const int hydra_index = config->sources[0].name == "hydra" ? 0 : 1;
@@ -179,10 +180,12 @@ sensor = 5
 TEST(Config, HardwareSourceErrorsSayWhatFits)
 {
     const std::string hydra = "[sources.hydra]\ndriver = \"hydra\"\n";
-    EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = 2\n"),
-              "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
-    EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = \"head\"\n"),
-              "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
+    EXPECT_EQ(
+        error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = 2\n"),
+        "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
+    EXPECT_EQ(
+        error_of(hydra + "[roles.head]\nsource = \"hydra\"\nsensor = \"head\"\n"),
+        "test.toml:5: 'roles.head.sensor' must be a sensor number of the Razer Hydra (USB HID 1532:0300), 0 to 1");
     EXPECT_EQ(error_of(hydra + "[roles.head]\nsource = \"hydra\"\n"),
               "test.toml: [roles.head] needs 'sensor': it must be a sensor number of the Razer Hydra (USB HID "
               "1532:0300), 0 to 1");

@@ -24,7 +24,8 @@ protected:
     void SetUp() override
     {
         const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        name_ = "relia-proc-" + std::to_string(getpid()) + "-" + std::to_string(std::hash<std::string>{}(info->name()) % 100000);
+        name_ = "relia-proc-" + std::to_string(getpid()) + "-" +
+                std::to_string(std::hash<std::string>{}(info->name()) % 100000);
         dir_ = std::filesystem::temp_directory_path() / name_;
         std::filesystem::remove_all(dir_);
         std::filesystem::create_directories(dir_);
@@ -38,18 +39,15 @@ protected:
     std::string write_config(double rate, int slots, const std::string& loss = "none", const std::string& extra = "")
     {
         std::ostringstream text;
-        text << "frame_rate = " << rate << "\nlog_level = \"debug\"\n" << extra << "[output]\nname = \"" << name_
-             << "\"\nslots = " << slots << "\n[realtime]\nenabled = false\n"
+        text << "frame_rate = " << rate << "\nlog_level = \"debug\"\n"
+             << extra << "[output]\nname = \"" << name_ << "\"\nslots = " << slots << "\n[realtime]\nenabled = false\n"
              << "[sources.replay]\ndriver = \"replay\"\nloss = \"" << loss << "\"\n"
              << "[roles.head]\nsource = \"replay\"\n[roles.left_hand]\nsource = \"replay\"\n"
              << "[roles.right_hand]\nsource = \"replay\"\n";
         write_file(config_path(), text.str());
         return config_path();
     }
-    static void write_file(const std::filesystem::path& path, const std::string& text)
-    {
-        std::ofstream(path) << text;
-    }
+    static void write_file(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
     std::string config_path() const { return (dir_ / "reliad.toml").string(); }
     std::string log_path() const { return (dir_ / "reliad.log").string(); }
     std::string log_text() const

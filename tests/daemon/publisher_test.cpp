@@ -1,5 +1,5 @@
-#include "relia/daemon/latest_value.hpp"
 #include "relia/daemon/publisher.hpp"
+#include "relia/daemon/latest_value.hpp"
 
 #include <gtest/gtest.h>
 
@@ -40,7 +40,7 @@ TEST(Publisher, SegmentHasExactlyTheConfiguredMode)
     Result<Publisher> publisher = Publisher::create(output_named(unique_name()), 60.0, 0b111);
     umask(old_umask);
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
-    struct stat st{};
+    struct stat st {};
     ASSERT_EQ(stat(("/dev/shm" + publisher->path()).c_str(), &st), 0);
     EXPECT_EQ(st.st_mode & 07777, 0640u);
 }

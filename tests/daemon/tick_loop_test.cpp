@@ -1,8 +1,8 @@
 // The loop with the shipped model, a real publisher and a reader: what
 // drivers hand over is checked before the model sees it, and nothing
 // non-finite reaches the output.
-#include "relia/daemon/source_thread.hpp"
 #include "relia/daemon/tick_loop.hpp"
+#include "relia/daemon/source_thread.hpp"
 #include "relia/eval/evaluation.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/replay/recording.hpp"
@@ -156,7 +156,8 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     config.height = 1.85f;
     config.roles[0]->offset.position = Eigen::Vector3f(0, -0.08f, -0.1f);
     config.roles[1]->offset.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(0.4f, Eigen::Vector3f::UnitX()));
-    config.roles[2]->offset = {Eigen::Vector3f(0.02f, 0, 0.05f), Eigen::Quaternionf(Eigen::AngleAxisf(-0.3f, Eigen::Vector3f::UnitZ()))};
+    config.roles[2]->offset = {Eigen::Vector3f(0.02f, 0, 0.05f),
+                               Eigen::Quaternionf(Eigen::AngleAxisf(-0.3f, Eigen::Vector3f::UnitZ()))};
     config.roles[3] = config.roles[0];
     config.roles[3]->sensor = TrackerRole::Pelvis;
     config.roles[3]->offset.position = Eigen::Vector3f(0, 0.05f, 0);

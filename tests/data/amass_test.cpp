@@ -5,8 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <gtest/gtest.h>
+#include <limits>
 #include <numbers>
 #include <zip.h>
 
@@ -54,7 +54,7 @@ std::vector<std::pair<std::string, std::string>> amass_members(const std::string
 {
     std::vector<T> poses(frames * 156, T(0)), trans;
     for (int f = 0; f < frames; ++f) {
-        poses[f * 156 + 0] = T(std::numbers::pi / 2);  // root: +90 degrees about x
+        poses[f * 156 + 0] = T(std::numbers::pi / 2);      // root: +90 degrees about x
         poses[f * 156 + 3 * 18 + 1] = T(-0.5 - 0.01 * f);  // left elbow about y
         trans.insert(trans.end(), {T(1.0), T(2.0 + 0.01 * f), T(0.9)});
     }
@@ -109,7 +109,8 @@ class AmassImport : public ::testing::TestWithParam<std::tuple<bool, bool>> {};
 TEST_P(AmassImport, ConvertsZUpToTheProjectFrameAndResamplesTo60Hz)
 {
     const auto [deflate, doubles] = GetParam();
-    const auto path = temp(std::string("amass-") + (deflate ? "deflated" : "stored") + (doubles ? "-f8" : "-f4") + ".npz");
+    const auto path =
+        temp(std::string("amass-") + (deflate ? "deflated" : "stored") + (doubles ? "-f8" : "-f4") + ".npz");
     write_npz(path, doubles ? amass_members<double>("<f8", 5) : amass_members<float>("<f4", 5), deflate);
     auto rec = import_amass(path);
     ASSERT_TRUE(rec) << rec.error().message;
@@ -128,8 +129,7 @@ TEST_P(AmassImport, ConvertsZUpToTheProjectFrameAndResamplesTo60Hz)
     EXPECT_NE(rec->provenance.find(path.filename().string()), std::string::npos);
 }
 
-INSTANTIATE_TEST_SUITE_P(StoredDeflatedF4F8, AmassImport,
-                         ::testing::Combine(::testing::Bool(), ::testing::Bool()));
+INSTANTIATE_TEST_SUITE_P(StoredDeflatedF4F8, AmassImport, ::testing::Combine(::testing::Bool(), ::testing::Bool()));
 
 TEST(AmassImportErrors, NameTheFileAndTheField)
 {

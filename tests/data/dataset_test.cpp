@@ -41,7 +41,8 @@ TEST(Dataset, SplitsByTheTestListAndConvertsEveryFile)
     DatasetOptions options;
     options.archive = make_archive(root, names);
     options.split = root / "split.txt";
-    std::ofstream(options.split) << "dataset/Bandai-Namco-Research-Motiondataset-2/data/dataset-2_walk_normal_010.bvh\n";
+    std::ofstream(options.split)
+        << "dataset/Bandai-Namco-Research-Motiondataset-2/data/dataset-2_walk_normal_010.bvh\n";
     options.output = root / "out";
     options.cache = root / "cache";
     std::size_t calls = 0;

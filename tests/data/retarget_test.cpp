@@ -40,8 +40,8 @@ void expect_same_motion(const std::vector<LocalPose>& expected, const Recording&
 
 TEST(JointMap, ParsesAxesTwistUnitsAndComments)
 {
-    auto map = parse_joint_map("# comment\nunits m\npelvis Hips -Y X Z  # trailing\nleft_wrist Hand_L X Y Z twist -45\n",
-                               "m.map");
+    auto map = parse_joint_map(
+        "# comment\nunits m\npelvis Hips -Y X Z  # trailing\nleft_wrist Hand_L X Y Z twist -45\n", "m.map");
     ASSERT_TRUE(map) << map.error().message;
     EXPECT_EQ(map->units, JointMap::Units::Metres);
     ASSERT_TRUE(map->joints[0]);
@@ -100,7 +100,8 @@ TEST(Retarget, TwistTurnsAJointFrameAboutItsBone)
     expect_same_motion(poses, run(rig, poses, map).recording);
     // Without the twist the hand is off by those 30 degrees.
     const Retargeted plain = run(rig, poses, std::string(bandai_joint_map_text()));
-    EXPECT_NEAR(rotation_angle_between(plain.recording.frames[3].rotations[20], poses[3].rotations[20]) * 180 / std::numbers::pi,
+    EXPECT_NEAR(rotation_angle_between(plain.recording.frames[3].rotations[20], poses[3].rotations[20]) * 180 /
+                    std::numbers::pi,
                 30.0, 0.5);
 }
 
@@ -124,7 +125,8 @@ TEST(Retarget, ABadJointMapShowsInTheReport)
     const SyntheticRig rig = SyntheticRig::bandai();
     const auto poses = relia::testing::random_poses(rig, 10, 0.5, rng);
     std::string map(bandai_joint_map_text());
-    for (const auto& [a, b] : {std::pair{"UpperArm_L", "UpperArm_X"}, {"UpperArm_R", "UpperArm_L"}, {"UpperArm_X", "UpperArm_R"}})
+    for (const auto& [a, b] :
+         {std::pair{"UpperArm_L", "UpperArm_X"}, {"UpperArm_R", "UpperArm_L"}, {"UpperArm_X", "UpperArm_R"}})
         map.replace(map.find(a), std::string(a).size(), b);
     auto motion = parse_bvh(rig.bvh(poses, 1.0 / 30.0), "synthetic.bvh");
     auto result = retarget(*motion, *parse_joint_map(map, "swapped"), 30.0);
@@ -135,7 +137,8 @@ TEST(Retarget, ABadJointMapShowsInTheReport)
     // Shifted by one joint (left_collar left out, left_shoulder on Shoulder_L):
     // the source upper arm now turns inside what SMPL takes for one bone.
     std::string shifted(bandai_joint_map_text());
-    shifted.erase(shifted.find("left_collar "), shifted.find("\n", shifted.find("left_collar ")) - shifted.find("left_collar ") + 1);
+    shifted.erase(shifted.find("left_collar "),
+                  shifted.find("\n", shifted.find("left_collar ")) - shifted.find("left_collar ") + 1);
     shifted.replace(shifted.find("UpperArm_L"), 10, "Shoulder_L");
     const auto big_poses = relia::testing::random_poses(rig, 20, 1.2, rng);
     auto big_motion = parse_bvh(rig.bvh(big_poses, 1.0 / 30.0), "synthetic.bvh");

@@ -178,8 +178,7 @@ class DeviceRecordingTest : public ::testing::Test {
 protected:
     std::filesystem::path file(const std::string& name) const
     {
-        return std::filesystem::path(::testing::TempDir()) /
-               (std::to_string(getpid()) + "-" + name);
+        return std::filesystem::path(::testing::TempDir()) / (std::to_string(getpid()) + "-" + name);
     }
 };
 

@@ -14,7 +14,7 @@ namespace relia::test {
 struct FakeDevice {
     std::mutex mutex;
     std::deque<std::vector<std::uint8_t>> pending;  // messages the next reads return
-    bool unplugged = false;                          // reads say Disconnected
+    bool unplugged = false;                         // reads say Disconnected
     std::vector<std::vector<std::uint8_t>> written, features_set;
     int opens = 0;
 

@@ -162,8 +162,8 @@ TEST(Wintracker, ParsesASensorRecord)
     // 0.1 mm units; Polhemus axes (x forward, y right, z down) -> (-y, -z, x).
     expect_near(record->pose.position, {-0.2f, 0.3f, 0.1f});
     // A yaw about the device's z (down) is a yaw about the project's -y.
-    expect_same_rotation(record->pose.orientation,
-                         Eigen::Quaternionf(Eigen::AngleAxisf(std::numbers::pi_v<float> / 2, -Eigen::Vector3f::UnitY())));
+    expect_same_rotation(record->pose.orientation, Eigen::Quaternionf(Eigen::AngleAxisf(std::numbers::pi_v<float> / 2,
+                                                                                        -Eigen::Vector3f::UnitY())));
 }
 
 TEST(Wintracker, RejectsCorruptReports)
@@ -387,8 +387,8 @@ TEST(CanTracker, SequenceWrapGapStatusAndImpossibleQuaternion)
     };
     EXPECT_TRUE(feed(can_sample(0, 254)));
     EXPECT_TRUE(feed(can_sample(0, 255)));
-    EXPECT_TRUE(feed(can_sample(0, 0)));    // wraps
-    EXPECT_FALSE(feed(can_sample(0, 2)));   // 1 lost
+    EXPECT_TRUE(feed(can_sample(0, 0)));      // wraps
+    EXPECT_FALSE(feed(can_sample(0, 2)));     // 1 lost
     EXPECT_FALSE(feed(can_sample(0, 3, 1)));  // weak signal
     EXPECT_TRUE(feed(can_sample(0, 4)));
     auto frames = can_tracker::encode(can_sample(0, 5));

@@ -37,7 +37,8 @@ inline std::vector<std::uint8_t> hydra_report(std::uint8_t sequence, const RawCo
         put_i16(bytes, at + 2, r.y_mm);
         put_i16(bytes, at + 4, r.z_mm);
         const float q[4] = {r.qw, r.qx, r.qy, r.qz};
-        for (int i = 0; i < 4; ++i) put_i16(bytes, at + 6 + 2 * i, static_cast<int>(std::lround(std::min(q[i] * 32768.0f, 32767.0f))));
+        for (int i = 0; i < 4; ++i)
+            put_i16(bytes, at + 6 + 2 * i, static_cast<int>(std::lround(std::min(q[i] * 32768.0f, 32767.0f))));
         bytes[at + 14] = r.buttons;
         bytes[at + 19] = r.trigger;
     }

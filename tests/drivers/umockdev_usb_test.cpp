@@ -76,7 +76,7 @@ TEST_F(LatusUnderUmockdev, RecordedBulkStreamBecomesFrames)
     ASSERT_EQ(frames.size(), 40u) << (*driver)->status().message;
     for (std::size_t f = 0; f < frames.size(); ++f) {
         const bool weak = f >= 10 && f <= 14;
-        const bool damaged = f == 30;  // station 3's record: skipped, so frame 30 lacks it...
+        const bool damaged = f == 30;    // station 3's record: skipped, so frame 30 lacks it...
         const bool after_gap = f == 31;  // ...and frame 31 follows a gap in its frame count
         std::uint8_t expected = 0b111;
         if (weak) expected &= ~0b010;

@@ -30,7 +30,8 @@ TEST(Metrics, HandComputedCases)
     JointRotations identity, turned;
     identity.fill(Eigen::Quaternionf::Identity());
     turned = identity;
-    turned[3] = Eigen::Quaternionf(Eigen::AngleAxisf(22.0f * std::numbers::pi_v<float> / 180.0f, Eigen::Vector3f::UnitX()));
+    turned[3] =
+        Eigen::Quaternionf(Eigen::AngleAxisf(22.0f * std::numbers::pi_v<float> / 180.0f, Eigen::Vector3f::UnitX()));
     EXPECT_NEAR(mpjre_deg(turned, identity), 1.0, 1e-4);  // 22 degrees on one of 22 joints
     // Velocity: truth still, prediction moving 1 mm per frame at 60 Hz = 6 cm/s.
     JointPositions moved = truth;
@@ -188,7 +189,8 @@ TEST(Report, RendersFromATinyRun)
         strip.poses[0].push_back(set[0].truth[static_cast<std::size_t>(f)].positions);
         strip.poses[1].push_back(poses[static_cast<std::size_t>(f)].positions);
     }
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("relia-report-" + std::to_string(getpid()));
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("relia-report-" + std::to_string(getpid()));
     ASSERT_TRUE(write_report(table, strip, dir).ok());
     const auto read = [&](const char* name) {
         std::ifstream in(dir / name);

@@ -1,11 +1,11 @@
 #include "relia/model/animator.hpp"
+#include "random_weights.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/weights.hpp"
-#include "random_weights.hpp"
 
 #include <cstring>
-#include <limits>
 #include <gtest/gtest.h>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -24,8 +24,10 @@ std::vector<TrackerInput> body_stream(int frames, const Eigen::Vector3f& shift, 
     for (int f = 0; f < frames; ++f) {
         LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.2f * std::sin(0.03f * f), 0.95f, 0.02f * f));
         pose.rotations[0] = Eigen::Quaternionf(Eigen::AngleAxisf(0.4f * std::sin(0.02f * f), Eigen::Vector3f::UnitY()));
-        pose.rotations[16] = Eigen::Quaternionf(Eigen::AngleAxisf(-1.2f + 0.4f * std::sin(0.1f * f), Eigen::Vector3f::UnitZ()));
-        pose.rotations[15] = Eigen::Quaternionf(Eigen::AngleAxisf(0.2f * std::sin(0.05f * f), Eigen::Vector3f::UnitX()));
+        pose.rotations[16] =
+            Eigen::Quaternionf(Eigen::AngleAxisf(-1.2f + 0.4f * std::sin(0.1f * f), Eigen::Vector3f::UnitZ()));
+        pose.rotations[15] =
+            Eigen::Quaternionf(Eigen::AngleAxisf(0.2f * std::sin(0.05f * f), Eigen::Vector3f::UnitX()));
         const GlobalPose g = skeleton.forward(pose);
         TrackerInput in;
         for (int r = 0; r < 3; ++r) {
@@ -116,8 +118,8 @@ TEST(Animator, OutputFollowsTheUserAroundTheRoom)
         for (int j = 0; j < kJointCount; ++j) {
             worst_position = std::max(worst_position, double((turn * p.positions[j] + shift - q.positions[j]).norm()));
             const Eigen::Matrix3f expected = (turn * p.global_rotations[j]).toRotationMatrix();
-            worst_rotation = std::max(worst_rotation,
-                                      double((expected - q.global_rotations[j].toRotationMatrix()).cwiseAbs().maxCoeff()));
+            worst_rotation = std::max(
+                worst_rotation, double((expected - q.global_rotations[j].toRotationMatrix()).cwiseAbs().maxCoeff()));
         }
     }
     EXPECT_LT(worst_position, 1e-4);
@@ -214,4 +216,3 @@ TEST(Weights, RoundTripAndEveryRejection)
     other.config.width = 32;
     expect_error(serialize_weights(other), "has shape");
 }
-

@@ -29,10 +29,7 @@ Recording sample_recording(int frames, double rate = 30.0)
     return rec;
 }
 
-std::filesystem::path temp_path(const std::string& name)
-{
-    return std::filesystem::path(::testing::TempDir()) / name;
-}
+std::filesystem::path temp_path(const std::string& name) { return std::filesystem::path(::testing::TempDir()) / name; }
 
 template <class T>
 void poke(std::vector<std::byte>& bytes, std::size_t offset, T value)
@@ -89,8 +86,8 @@ TEST(Recording, RejectsNewerVersion)
 TEST(Recording, RejectsTruncationAnywhere)
 {
     const auto bytes = serialize_recording(sample_recording(3));
-    for (std::size_t size : {std::size_t{0}, std::size_t{5}, std::size_t{20}, kHeaderSize - 1, kHeaderSize + 10,
-                             bytes.size() - 1}) {
+    for (std::size_t size :
+         {std::size_t{0}, std::size_t{5}, std::size_t{20}, kHeaderSize - 1, kHeaderSize + 10, bytes.size() - 1}) {
         const auto r = parse_recording(std::span(bytes).first(size), "cut.rrec");
         ASSERT_FALSE(r) << size;
         EXPECT_NE(r.error().message.find("cut.rrec: at byte offset"), std::string::npos) << r.error().message;

@@ -99,9 +99,11 @@ TEST(ReplaySource, RewindReplaysTheSameLosses)
     ReplaySource source(walking(40), options);
     TrackerFrame frame;
     std::vector<std::uint8_t> first, second;
-    while (source.poll(frame, std::chrono::milliseconds(0)) == PollResult::Frame) first.push_back(frame.validity_mask());
+    while (source.poll(frame, std::chrono::milliseconds(0)) == PollResult::Frame)
+        first.push_back(frame.validity_mask());
     source.rewind();
-    while (source.poll(frame, std::chrono::milliseconds(0)) == PollResult::Frame) second.push_back(frame.validity_mask());
+    while (source.poll(frame, std::chrono::milliseconds(0)) == PollResult::Frame)
+        second.push_back(frame.validity_mask());
     EXPECT_EQ(first.size(), 40u);
     EXPECT_EQ(first, second);
 }

@@ -45,7 +45,8 @@ int main(int argc, char** argv)
             fprintf(stderr, "torn frame %llu\n", (unsigned long long)frame.frame_number);
             bad = 1;
         } else if (frame.frame_number < last) {
-            fprintf(stderr, "frame %llu after %llu\n", (unsigned long long)frame.frame_number, (unsigned long long)last);
+            fprintf(stderr, "frame %llu after %llu\n", (unsigned long long)frame.frame_number,
+                    (unsigned long long)last);
             bad = 1;
         } else if (!finite_frame(&frame)) {
             fprintf(stderr, "frame %llu holds NaN\n", (unsigned long long)frame.frame_number);
@@ -56,7 +57,8 @@ int main(int argc, char** argv)
             ++frames;
             /* The frame just before this one in time, looked up by time. */
             if (relia_read_at_or_before(&client, frame.sample_time_ns - 1, &earlier) == RELIA_OK &&
-                (earlier.sample_time_ns >= frame.sample_time_ns || relia_frame_checksum(&earlier) != earlier.checksum)) {
+                (earlier.sample_time_ns >= frame.sample_time_ns ||
+                 relia_frame_checksum(&earlier) != earlier.checksum)) {
                 fprintf(stderr, "read_at_or_before gave frame %llu at %lld for before %lld\n",
                         (unsigned long long)earlier.frame_number, (long long)earlier.sample_time_ns,
                         (long long)frame.sample_time_ns);

@@ -20,7 +20,8 @@ namespace relia::test {
 class ChildProcess {
 public:
     // stdout and stderr go to `log_file` when given.
-    ChildProcess(std::vector<std::string> argv, std::vector<std::string> extra_env = {}, const std::string& log_file = {})
+    ChildProcess(std::vector<std::string> argv, std::vector<std::string> extra_env = {},
+                 const std::string& log_file = {})
     {
         std::vector<char*> args;
         for (std::string& a : argv) args.push_back(a.data());

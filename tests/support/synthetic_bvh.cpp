@@ -102,10 +102,13 @@ std::string SyntheticRig::bvh(const std::vector<LocalPose>& poses, double frame_
                 self(self, c, depth + 1);
                 leaf = false;
             }
-        if (leaf) out << indent << "\tEnd Site\n" << indent << "\t{\n" << indent << "\t\tOFFSET 0 5 0\n" << indent << "\t}\n";
+        if (leaf)
+            out << indent << "\tEnd Site\n" << indent << "\t{\n" << indent << "\t\tOFFSET 0 5 0\n" << indent << "\t}\n";
         out << indent << "}\n";
     };
-    if (ground_root) out << "ROOT joint_Root\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+    if (ground_root)
+        out << "ROOT joint_Root\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+               "Yrotation\n";
     write_joint(write_joint, 0, ground_root ? 1 : 0);
     if (ground_root) out << "}\n";
 
@@ -126,7 +129,8 @@ std::string SyntheticRig::bvh(const std::vector<LocalPose>& poses, double frame_
                 out << position.x() << " " << position.y() << " " << position.z() << " ";
             }
             const std::string& o = rotation_order[j];
-            const Eigen::Vector3d e = local.eulerAngles(o[0] - 'X', o[1] - 'X', o[2] - 'X') * (180.0 / std::numbers::pi);
+            const Eigen::Vector3d e =
+                local.eulerAngles(o[0] - 'X', o[1] - 'X', o[2] - 'X') * (180.0 / std::numbers::pi);
             out << e[0] << " " << e[1] << " " << e[2] << " ";
         }
         out << "\n";
@@ -143,7 +147,8 @@ std::vector<LocalPose> random_poses(const SyntheticRig& rig, int count, double m
         for (int j = 0; j < kJointCount; ++j) {
             if (rig.names[j].empty()) continue;
             const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
-            pose.rotations[j] = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(max_angle * u(rng)), axis.cast<float>()));
+            pose.rotations[j] =
+                Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(max_angle * u(rng)), axis.cast<float>()));
         }
         poses.push_back(pose);
     }

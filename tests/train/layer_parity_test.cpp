@@ -146,10 +146,12 @@ TEST_F(LayerParity, JointDecoderIsTheTorchPerJointMlp)
     const torch::Tensor z = random({kJointCount, width});
     Decoded out;
     decoder.apply(eigen_matrix(z), out);
-    const torch::Tensor hidden = torch::relu(torch::einsum("ji,joi->jo", {z, p(names::join(names::kDecoderHidden, names::kWeight))}) +
-                                             p(names::join(names::kDecoderHidden, names::kBias)));
-    const torch::Tensor expected = torch::einsum("ji,joi->jo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) +
-                                   p(names::join(names::kDecoderOut, names::kBias));
+    const torch::Tensor hidden =
+        torch::relu(torch::einsum("ji,joi->jo", {z, p(names::join(names::kDecoderHidden, names::kWeight))}) +
+                    p(names::join(names::kDecoderHidden, names::kBias)));
+    const torch::Tensor expected =
+        torch::einsum("ji,joi->jo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) +
+        p(names::join(names::kDecoderOut, names::kBias));
     EXPECT_LT(max_difference(out.data(), expected), kTolerance);
 }
 

@@ -20,9 +20,12 @@ std::vector<model::TrackerInput> tracker_stream(int trackers)
     for (int f = 0; f < 300; ++f) {
         LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.3f * std::sin(f * 0.02f), 0.95f, 0.01f * f));
         pose.rotations[0] = Eigen::Quaternionf(Eigen::AngleAxisf(0.01f * f, Eigen::Vector3f::UnitY()));
-        pose.rotations[16] = Eigen::Quaternionf(Eigen::AngleAxisf(-1.0f + 0.5f * std::sin(f * 0.05f), Eigen::Vector3f::UnitZ()));
-        pose.rotations[19] = Eigen::Quaternionf(Eigen::AngleAxisf(0.8f * std::sin(f * 0.07f), Eigen::Vector3f::UnitY()));
-        pose.rotations[15] = Eigen::Quaternionf(Eigen::AngleAxisf(0.3f * std::sin(f * 0.03f), Eigen::Vector3f::UnitX()));
+        pose.rotations[16] =
+            Eigen::Quaternionf(Eigen::AngleAxisf(-1.0f + 0.5f * std::sin(f * 0.05f), Eigen::Vector3f::UnitZ()));
+        pose.rotations[19] =
+            Eigen::Quaternionf(Eigen::AngleAxisf(0.8f * std::sin(f * 0.07f), Eigen::Vector3f::UnitY()));
+        pose.rotations[15] =
+            Eigen::Quaternionf(Eigen::AngleAxisf(0.3f * std::sin(f * 0.03f), Eigen::Vector3f::UnitX()));
         const GlobalPose g = skeleton.forward(pose);
         model::TrackerInput in;
         const std::uint8_t lost = f > 120 && f < 160 ? 0x0F : loss.next_lost_mask();  // and a prolonged gap
@@ -67,7 +70,8 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
     double worst_rotation = 0, worst_position = 0;
     for (int t = 0; t < length; ++t) {
         animator.step(stream[t]);
-        const Eigen::Matrix3f frame_rotation = Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + t * 9);
+        const Eigen::Matrix3f frame_rotation =
+            Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + t * 9);
         for (int j = 0; j < kJointCount; ++j) {
             const auto r = out.rotations[0][t][j];
             const auto p = out.positions[0][t][j];

@@ -1,6 +1,6 @@
+#include "relia/train/trainer.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/replay/recording.hpp"
-#include "relia/train/trainer.hpp"
 
 #include <filesystem>
 #include <gtest/gtest.h>
@@ -103,8 +103,10 @@ TEST(Trainer, SimulatedLossTreatments)
         const bool second_half = mask[16] == 0x0F && mask[31] == 0x0F && mask[15] == 0 && mask[0] == 0;
         bool any = false;
         for (auto m : mask) any |= m != 0;
-        if (!any) ++standard;
-        else if (second_half && std::count(mask.begin() + 16, mask.end(), 0x0F) == 16) ++prolonged;
+        if (!any)
+            ++standard;
+        else if (second_half && std::count(mask.begin() + 16, mask.end(), 0x0F) == 16)
+            ++prolonged;
         else {
             ++instantaneous;
             for (auto m : mask) {
@@ -153,7 +155,8 @@ TEST(WindowedBaseline, TrainsAndItsBatchedRunMatchesStepping)
     for (std::size_t f = 0; f < inputs.size(); ++f) {
         const model::BodyPose& stepped = stepper.step(inputs[f]);
         for (int j = 0; j < kJointCount; ++j)
-            ASSERT_LT((stepped.positions[j] - batched[f].positions[j]).norm(), 1e-4f) << "frame " << f << " joint " << j;
+            ASSERT_LT((stepped.positions[j] - batched[f].positions[j]).norm(), 1e-4f)
+                << "frame " << f << " joint " << j;
     }
     fs::remove_all(dir);
 }

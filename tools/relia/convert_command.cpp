@@ -1,8 +1,8 @@
 #include "commands.hpp"
 
+#include "relia/core/file_io.hpp"
 #include "relia/data/amass.hpp"
 #include "relia/data/dataset.hpp"
-#include "relia/core/file_io.hpp"
 #include "relia/data/retarget.hpp"
 
 #include <chrono>
@@ -79,10 +79,11 @@ void convert_bvh(const ConvertOptions& o)
         result->recording.licence = "as the source BVH file";
         const fs::path out = output_for(file, o.input, o.output);
         if (auto written = rp::write_recording(result->recording, out); !written) fail(written.error().message);
-        std::printf("%s -> %s: %zu frames at %g Hz (%.1f s); mean bone error %.2f deg, worst tracker orientation %.2f deg\n",
-                    file.c_str(), out.c_str(), result->recording.frames.size(), result->recording.frame_rate,
-                    result->recording.duration_s(), result->report.mean_bone_error_deg(),
-                    result->report.max_orientation_error_deg());
+        std::printf(
+            "%s -> %s: %zu frames at %g Hz (%.1f s); mean bone error %.2f deg, worst tracker orientation %.2f deg\n",
+            file.c_str(), out.c_str(), result->recording.frames.size(), result->recording.frame_rate,
+            result->recording.duration_s(), result->report.mean_bone_error_deg(),
+            result->report.max_orientation_error_deg());
         if (!o.quiet) std::fputs(data::format_report(result->report).c_str(), stdout);
     }
 }
@@ -119,7 +120,8 @@ void add_convert_commands(CLI::App& app)
     convert->require_subcommand(1);
 
     CLI::App* amass = convert->add_subcommand("amass", "AMASS .npz file or folder (z-up) -> recording(s) at 60 Hz");
-    CLI::App* bvh = convert->add_subcommand("bvh", "BVH file or folder -> SMPL-22 recording(s), with the retargeting error");
+    CLI::App* bvh =
+        convert->add_subcommand("bvh", "BVH file or folder -> SMPL-22 recording(s), with the retargeting error");
     for (CLI::App* sub : {amass, bvh}) {
         sub->add_option("input", options->input, "file or folder")->required()->check(CLI::ExistingPath);
         sub->add_option("-o,--output", options->output, "output file (or folder, for a folder input)")->required();
@@ -149,7 +151,8 @@ void add_convert_commands(CLI::App& app)
         const auto start = std::chrono::steady_clock::now();
         auto bar = std::make_shared<ProgressBar>();
         o.progress = [bar](std::size_t done, std::size_t total) { bar->update(done, total); };
-        std::fprintf(stderr, "archive %s, unpacked in %s (kept; later runs reuse it)\n", o.archive.c_str(), o.cache.c_str());
+        std::fprintf(stderr, "archive %s, unpacked in %s (kept; later runs reuse it)\n", o.archive.c_str(),
+                     o.cache.c_str());
         auto summary = data::build_bandai_dataset(o);
         if (!summary) fail(summary.error().message);
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -35,8 +35,9 @@ int list_devices()
                     d.product.c_str(), d.usable ? "ready" : "NOT USABLE");
         if (!d.usable) std::printf("      %s\n", d.problem.c_str());
     }
-    std::printf("\nUse one in /etc/relia/reliad.toml: [sources.NAME] driver = \"KIND\", device = \"WHERE\" "
-                "(see reliad.example.toml).\n");
+    std::printf(
+        "\nUse one in /etc/relia/reliad.toml: [sources.NAME] driver = \"KIND\", device = \"WHERE\" "
+        "(see reliad.example.toml).\n");
     return 0;
 }
 
@@ -129,8 +130,8 @@ int record_device(const DeviceCommandOptions& o)
     (*driver)->set_tap([&](std::span<const std::uint8_t> message, std::int64_t t) { writer->add(message, t); });
     std::array<std::uint64_t, 4> valid{};
     const std::uint64_t frames = run_source(**driver, o.seconds, valid, false);
-    const std::string diagnostics = std::string((*driver)->protocol().device_name()) + ": " +
-                                    (*driver)->protocol().diagnostics();
+    const std::string diagnostics =
+        std::string((*driver)->protocol().device_name()) + ": " + (*driver)->protocol().diagnostics();
     driver->reset();  // the device is back in its own mode before the file is closed
     if (Status s = writer->close(); !s) {
         std::cerr << "relia: " << s.error().message << "\n";
@@ -139,8 +140,9 @@ int record_device(const DeviceCommandOptions& o)
     std::printf("# recorded %zu messages from the %s to %s\n", writer->count(), o.kind.c_str(), o.file.c_str());
     print_valid(frames, valid, *options);
     std::printf("# %s\n", diagnostics.c_str());
-    std::printf("# play it back: relia play-device %s; or in reliad: [sources.%s] driver = \"%s\", recording = \"%s\"\n",
-                o.file.c_str(), o.kind.c_str(), o.kind.c_str(), o.file.c_str());
+    std::printf(
+        "# play it back: relia play-device %s; or in reliad: [sources.%s] driver = \"%s\", recording = \"%s\"\n",
+        o.file.c_str(), o.kind.c_str(), o.kind.c_str(), o.file.c_str());
     return writer->count() > 0 ? 0 : 1;
 }
 
@@ -160,7 +162,8 @@ int play_device(const DeviceCommandOptions& o)
     }
     options->recording = o.file;
     options->recording_paced = !o.fast;
-    std::printf("# %s: %zu messages from a %s\n", o.file.c_str(), recording->messages.size(), recording->device.c_str());
+    std::printf("# %s: %zu messages from a %s\n", o.file.c_str(), recording->messages.size(),
+                recording->device.c_str());
     Result<std::unique_ptr<drv::DeviceDriver>> driver = drv::make_device_driver(recording->device, *options);
     if (!driver) {
         std::cerr << "relia: " << driver.error().message << "\n";
@@ -182,7 +185,8 @@ void add_device_commands(CLI::App& app)
         ->callback([] { finish(list_devices()); });
 
     auto o = std::make_shared<DeviceCommandOptions>();
-    CLI::App* record = app.add_subcommand("record-device", "save what a tracking device sends, for bug reports and tests");
+    CLI::App* record =
+        app.add_subcommand("record-device", "save what a tracking device sends, for bug reports and tests");
     record->add_option("device", o->kind, "hydra, wintracker, latus or can")->required();
     record->add_option("-o,--output", o->file, "the recording to write")->required();
     record->add_option("--where", o->where, "which one: hidraw node, USB port (1-4), CAN interface (default can0)");
@@ -191,7 +195,8 @@ void add_device_commands(CLI::App& app)
     record->callback([o] { finish(record_device(*o)); });
 
     auto p = std::make_shared<DeviceCommandOptions>();
-    CLI::App* play = app.add_subcommand("play-device", "play a device recording through its driver and show the trackers");
+    CLI::App* play =
+        app.add_subcommand("play-device", "play a device recording through its driver and show the trackers");
     play->add_option("recording", p->file, "a file from relia record-device (or a candump -l log)")->required();
     play->add_option("--base-id", p->base_id, "CAN: the first frame id of the trackers (default 0x300)");
     play->add_flag("--fast", p->fast, "as fast as possible instead of at the recorded pace");

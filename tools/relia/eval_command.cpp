@@ -2,11 +2,11 @@
 // given model beside the windowed baseline and two trivial references.
 #include "commands.hpp"
 
-#include "relia/model/animator.hpp"
-#include "relia/model/weights.hpp"
 #include "relia/eval/evaluation.hpp"
 #include "relia/eval/reference_models.hpp"
 #include "relia/eval/report.hpp"
+#include "relia/model/animator.hpp"
+#include "relia/model/weights.hpp"
 #ifdef RELIA_HAVE_TORCH
 #include "relia/train/windowed_network.hpp"
 #endif
@@ -48,20 +48,21 @@ std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every)
 // The skeleton drawings: the second loss of a prolonged M = 40 scenario in a
 // walking take (or the first long enough).
 eval::SkeletonStrip make_strip(const std::vector<eval::EvaluatedModel>& models,
-                                 const std::vector<eval::TestRecording>& recordings)
+                               const std::vector<eval::TestRecording>& recordings)
 {
     eval::SkeletonStrip strip;
     const eval::TestRecording* chosen = nullptr;
     for (const auto& r : recordings)
-        if (r.truth.size() >= 180 && (!chosen || (r.name.find("walk") != std::string::npos &&
-                                                  chosen->name.find("walk") == std::string::npos)))
+        if (r.truth.size() >= 180 &&
+            (!chosen || (r.name.find("walk") != std::string::npos && chosen->name.find("walk") == std::string::npos)))
             chosen = &r;
     if (!chosen) return strip;
     const replay::LossSpec loss{replay::LossSpec::Kind::Prolonged, 0, 40, 80};
     strip.recording = chosen->name;
     strip.scenario = "prolonged M=40: frames 120-159 lost";
-    const std::pair<int, const char*> columns[] = {{116, "before"}, {120, "lost +1"}, {130, "lost +11"}, {140, "lost +21"},
-                                                   {150, "lost +31"}, {159, "lost +40"}, {164, "back +5"}, {175, "back +16"}};
+    const std::pair<int, const char*> columns[] = {{116, "before"},   {120, "lost +1"},  {130, "lost +11"},
+                                                   {140, "lost +21"}, {150, "lost +31"}, {159, "lost +40"},
+                                                   {164, "back +5"},  {175, "back +16"}};
     for (const auto& [frame, label] : columns) {
         strip.frames.push_back(frame);
         strip.labels.push_back(label);
@@ -93,14 +94,14 @@ int run_eval(const EvalOptions& o)
                       [shared_weights] { return std::make_unique<model::Animator>(*shared_weights); }});
 #ifdef RELIA_HAVE_TORCH
     torch::set_num_threads(1);
-    const fs::path baseline_file = o.baseline.empty() ? model::default_weights_path().parent_path() / "window-baseline.pt" : o.baseline;
+    const fs::path baseline_file =
+        o.baseline.empty() ? model::default_weights_path().parent_path() / "window-baseline.pt" : o.baseline;
     if (fs::exists(baseline_file)) {
         auto network = train::WindowedNetwork::load(baseline_file);
         if (!network) fail_eval(network.error().message);
         auto shared_network = std::make_shared<train::WindowedNetwork>(std::move(*network));
-        models.push_back({"windowed baseline", [shared_network] {
-                              return std::make_unique<train::WindowedAnimator>(*shared_network);
-                          }});
+        models.push_back({"windowed baseline",
+                          [shared_network] { return std::make_unique<train::WindowedAnimator>(*shared_network); }});
     } else {
         std::printf("no windowed baseline at %s: evaluating without it\n", baseline_file.c_str());
     }
@@ -108,8 +109,8 @@ int run_eval(const EvalOptions& o)
     if (!o.baseline.empty()) fail_eval("this relia was built without libtorch: it cannot run the windowed baseline");
 #endif
     models.push_back({"hold last pose", [shared_weights, trackers] {
-                          return std::make_unique<eval::HoldLastPose>(std::make_unique<model::Animator>(*shared_weights),
-                                                                       trackers);
+                          return std::make_unique<eval::HoldLastPose>(
+                              std::make_unique<model::Animator>(*shared_weights), trackers);
                       }});
     models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
 
@@ -127,7 +128,8 @@ int run_eval(const EvalOptions& o)
         table.results.emplace_back();
         for (const eval::Scenario& s : table.scenarios) {
             eval::ScenarioResult merged;
-            for (std::uint64_t seed : s.seeds) merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads));
+            for (std::uint64_t seed : s.seeds)
+                merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads));
             table.results.back().push_back(merged);
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             std::printf("  %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(), s.name.c_str(),
@@ -138,7 +140,8 @@ int run_eval(const EvalOptions& o)
     table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     std::printf("%s\nevaluated in %.0f s\n", eval::format_table(table).c_str(), table.seconds);
     if (!o.report.empty()) {
-        if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s) fail_eval(s.error().message);
+        if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s)
+            fail_eval(s.error().message);
         std::printf("report: %s\n", (o.report / "report.md").c_str());
     }
     return 0;
@@ -149,11 +152,14 @@ int run_eval(const EvalOptions& o)
 void add_eval_command(CLI::App& app)
 {
     auto o = std::make_shared<EvalOptions>();
-    CLI::App* cmd = app.add_subcommand("eval", "the paper's benchmark: standard, instantaneous, prolonged and hand-gap "
-                                               "loss, against a windowed baseline and trivial references");
-    cmd->add_option("model", o->model, "weights file (.rlw), or \"default\" for the shipped model")->capture_default_str();
+    CLI::App* cmd = app.add_subcommand("eval",
+                                       "the paper's benchmark: standard, instantaneous, prolonged and hand-gap "
+                                       "loss, against a windowed baseline and trivial references");
+    cmd->add_option("model", o->model, "weights file (.rlw), or \"default\" for the shipped model")
+        ->capture_default_str();
     cmd->add_option("--data", o->data, "folder of test recordings (DIR/test of `relia dataset build`)")
-        ->required()->check(CLI::ExistingDirectory);
+        ->required()
+        ->check(CLI::ExistingDirectory);
     cmd->add_option("--report", o->report, "write report.md and SVG figures into this folder");
     cmd->add_option("--baseline", o->baseline, "windowed baseline (default: the shipped window-baseline.pt)");
     cmd->add_option("--threads", o->threads, "threads")->capture_default_str();

@@ -1,8 +1,8 @@
 #include "commands.hpp"
 
+#include "relia/eval/metrics.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/tracker_input.hpp"
-#include "relia/eval/metrics.hpp"
 #include "relia/replay/replay_source.hpp"
 
 #include <cstdio>
@@ -57,8 +57,8 @@ void print_body(const model::BodyPose& pose, double mpjpe_cm)
 
 void print_errors(const char* label, const eval::ErrorTotals& totals)
 {
-    std::printf("# %s: %ld frames, MPJPE %.2f cm, MPJRE %.2f deg (geodesic), MPJVE %.2f cm/s\n", label,
-                totals.frames(), totals.mpjpe_cm(), totals.mpjre_deg(), totals.mpjve_cm_s());
+    std::printf("# %s: %ld frames, MPJPE %.2f cm, MPJRE %.2f deg (geodesic), MPJVE %.2f cm/s\n", label, totals.frames(),
+                totals.mpjpe_cm(), totals.mpjre_deg(), totals.mpjve_cm_s());
 }
 
 // Plays one recording; with an animator, adds its error against the recording to `totals`.
@@ -150,7 +150,8 @@ int run_replay(const ReplayCommandOptions& o)
     eval::ErrorTotals totals(o.rate);
     for (const fs::path& file : files)
         play(file, o, *loss, animator ? &*animator : nullptr, totals, !o.summary && files.size() == 1);
-    if (animator && files.size() > 1) print_errors(("all " + std::to_string(files.size()) + " recordings").c_str(), totals);
+    if (animator && files.size() > 1)
+        print_errors(("all " + std::to_string(files.size()) + " recordings").c_str(), totals);
     return 0;
 }
 
@@ -159,10 +160,13 @@ int run_replay(const ReplayCommandOptions& o)
 void add_replay_command(CLI::App& app)
 {
     auto o = std::make_shared<ReplayCommandOptions>();
-    CLI::App* cmd = app.add_subcommand("replay", "play recordings as tracker input; print the tracker stream (and the body)");
+    CLI::App* cmd =
+        app.add_subcommand("replay", "play recordings as tracker input; print the tracker stream (and the body)");
     cmd->add_option("input", o->input, "recording (.rrec) or a folder of them (played one after another)")
-        ->required()->check(CLI::ExistingPath);
-    cmd->add_option("--loss", o->loss, "none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps")->capture_default_str();
+        ->required()
+        ->check(CLI::ExistingPath);
+    cmd->add_option("--loss", o->loss, "none, instantaneous:P, prolonged:M[/PERIOD] or hand-gaps")
+        ->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed of the loss injection")->capture_default_str();
     cmd->add_flag("--fast", o->fast, "as fast as possible instead of real time");
     cmd->add_flag("--loop", o->loop, "start again at the end (until interrupted)");

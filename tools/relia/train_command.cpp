@@ -21,7 +21,8 @@ std::vector<train::Clip> load_clips(const fs::path& dir)
     for (const fs::path& f : files) {
         auto rec = replay::read_recording(f);
         if (!rec) fail(rec.error().message);
-        if (std::abs(rec->frame_rate - replay::kModelFrameRate) > 1e-9) *rec = replay::resample(*rec, replay::kModelFrameRate);
+        if (std::abs(rec->frame_rate - replay::kModelFrameRate) > 1e-9)
+            *rec = replay::resample(*rec, replay::kModelFrameRate);
         clips.push_back({f.filename().string(), std::move(rec->frames)});
     }
     return clips;
@@ -39,14 +40,16 @@ void add_train_commands(CLI::App& app)
                     "network config: paper, default or tiny; or window, the windowed AvatarPoser-style baseline")
         ->capture_default_str();
     cmd->add_option("--data", *data, "folder of training recordings (e.g. DIR/train of `relia dataset build`)")
-        ->required()->check(CLI::ExistingDirectory);
+        ->required()
+        ->check(CLI::ExistingDirectory);
     cmd->add_option("-o,--output", o->run_dir, "run folder: checkpoints, log.tsv; an existing run resumes")->required();
     cmd->add_option("--iterations", o->iterations, "total iterations")->capture_default_str();
     cmd->add_option("--batch", o->batch, "sequences per iteration")->capture_default_str();
     cmd->add_option("--length", o->length, "frames per sequence (L)")->capture_default_str();
     cmd->add_option("--lr", o->learning_rate, "initial learning rate")->capture_default_str();
     cmd->add_option("--halve-every", o->halve_every, "halve the learning rate every N iterations (0: iterations/6)");
-    cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")->capture_default_str();
+    cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")
+        ->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed")->capture_default_str();
     cmd->add_option("--loss-p", o->instantaneous_p, "instantaneous-loss probability of the loss simulation")
         ->capture_default_str();
@@ -79,7 +82,8 @@ void add_train_commands(CLI::App& app)
     auto run = std::make_shared<fs::path>();
     auto out = std::make_shared<fs::path>();
     CLI::App* exp = app.add_subcommand(
-        "export", "write a training run's latest checkpoint as a weights file (.rlw; the windowed baseline: a torch archive)");
+        "export",
+        "write a training run's latest checkpoint as a weights file (.rlw; the windowed baseline: a torch archive)");
     exp->add_option("run", *run, "run folder")->required()->check(CLI::ExistingDirectory);
     exp->add_option("-o,--output", *out, "weights file")->required();
     exp->callback([run, out] {

@@ -17,29 +17,30 @@ namespace {
 
 struct WatchOptions {
     std::string name = RELIA_DEFAULT_NAME;
-    long frames = 0;      // stop after this many frames; 0 = never
-    double seconds = 0;   // stop after this long; 0 = never
+    long frames = 0;     // stop after this many frames; 0 = never
+    double seconds = 0;  // stop after this long; 0 = never
 };
 
 const char* attach_problem(int state)
 {
     switch (state) {
-    case RELIA_NOT_FOUND: return "waiting for reliad to publish";
-    case RELIA_DEAD: return "reliad died or hung; waiting for it to come back";
-    case RELIA_PERMISSION: return "not allowed to read it: add yourself to the daemon's group (relia) and log in again";
-    case RELIA_INCOMPATIBLE: return "published by an incompatible reliad (another ABI major version)";
-    default: return "no frame yet";
+        case RELIA_NOT_FOUND: return "waiting for reliad to publish";
+        case RELIA_DEAD: return "reliad died or hung; waiting for it to come back";
+        case RELIA_PERMISSION:
+            return "not allowed to read it: add yourself to the daemon's group (relia) and log in again";
+        case RELIA_INCOMPATIBLE: return "published by an incompatible reliad (another ABI major version)";
+        default: return "no frame yet";
     }
 }
 
 const char* source_state_name(std::uint32_t state)
 {
     switch (state) {
-    case RELIA_SOURCE_CONNECTED: return "connected";
-    case RELIA_SOURCE_LOST: return "LOST";
-    case RELIA_SOURCE_ERROR: return "ERROR";
-    case RELIA_SOURCE_FINISHED: return "finished";
-    default: return "?";
+        case RELIA_SOURCE_CONNECTED: return "connected";
+        case RELIA_SOURCE_LOST: return "LOST";
+        case RELIA_SOURCE_ERROR: return "ERROR";
+        case RELIA_SOURCE_FINISHED: return "finished";
+        default: return "?";
     }
 }
 
@@ -50,8 +51,8 @@ std::string describe_sources(relia_client& client)
     relia_source_status status;
     for (std::uint32_t i = 0; relia_read_source(&client, i, &status) == RELIA_OK; ++i) {
         char line[400];
-        std::snprintf(line, sizeof line, "source %-10s %-9s %.*s\n", status.name, source_state_name(status.state),
-                      100, status.message);
+        std::snprintf(line, sizeof line, "source %-10s %-9s %.*s\n", status.name, source_state_name(status.state), 100,
+                      status.message);
         out += line;
     }
     return out;
@@ -65,7 +66,8 @@ std::string describe(const relia_frame& frame, const relia_header& header, doubl
                   static_cast<unsigned long long>(header.epoch), header.frame_rate,
                   static_cast<unsigned long long>(header.overruns));
     out += line;
-    std::snprintf(line, sizeof line, "frame %-9llu rate %5.1f Hz  latency %5.2f ms (sample to read)  %5.2f ms (tick to publish)\n",
+    std::snprintf(line, sizeof line,
+                  "frame %-9llu rate %5.1f Hz  latency %5.2f ms (sample to read)  %5.2f ms (tick to publish)\n",
                   static_cast<unsigned long long>(frame.frame_number), rate, latency_ms,
                   static_cast<double>(frame.publish_time_ns - frame.tick_time_ns) / 1e6);
     out += line;
@@ -76,13 +78,14 @@ std::string describe(const relia_frame& frame, const relia_header& header, doubl
         out += "  " + std::string(kTrackerRoleNames[r]) + (configured ? (valid ? " ok" : " LOST") : " -");
     }
     std::snprintf(line, sizeof line, "   confidence %.2f%s%s\n", frame.confidence,
-                  (frame.flags & RELIA_FRAME_PREDICTED) ? "  PREDICTED" : "", (frame.flags & RELIA_FRAME_HELD) ? "  HELD" : "");
+                  (frame.flags & RELIA_FRAME_PREDICTED) ? "  PREDICTED" : "",
+                  (frame.flags & RELIA_FRAME_HELD) ? "  HELD" : "");
     out += line;
     out += "joint              x       y       z\n";
     for (const char* joint : {"head", "left_wrist", "right_wrist", "pelvis", "left_ankle", "right_ankle"}) {
         const int j = *joint_index(joint);
-        std::snprintf(line, sizeof line, "%-13s %7.3f %7.3f %7.3f\n", joint, frame.positions[j][0], frame.positions[j][1],
-                      frame.positions[j][2]);
+        std::snprintf(line, sizeof line, "%-13s %7.3f %7.3f %7.3f\n", joint, frame.positions[j][0],
+                      frame.positions[j][1], frame.positions[j][2]);
         out += line;
     }
     return out;
@@ -126,8 +129,9 @@ int watch(const WatchOptions& options)
         const bool done = options.frames > 0 && frames_seen >= options.frames;
         if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
             if (state == RELIA_OK) {
-                const std::string text = describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms) +
-                                         describe_sources(client);
+                const std::string text =
+                    describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms) +
+                    describe_sources(client);
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
                 std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));

@@ -24,7 +24,9 @@ torch::Tensor initial_value(const model::TensorSpec& spec, std::uint32_t gru_wid
 {
     std::vector<std::int64_t> dims(spec.shape.begin(), spec.shape.end());
     const std::string& n = spec.name;
-    const auto ends_with = [&](std::string_view s) { return n.size() >= s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0; };
+    const auto ends_with = [&](std::string_view s) {
+        return n.size() >= s.size() && n.compare(n.size() - s.size(), s.size(), s) == 0;
+    };
     if (n.find(".gru.") != std::string::npos) {
         const double bound = 1.0 / std::sqrt(static_cast<double>(gru_width));
         return torch::empty(dims).uniform_(-bound, bound);
@@ -68,10 +70,7 @@ torch::Tensor matrix_from_sixd(const torch::Tensor& sixd)
     return torch::stack({b1, b2, b3}, -1);
 }
 
-torch::Tensor sixd_from_matrix(const torch::Tensor& m)
-{
-    return torch::cat({m.select(-1, 0), m.select(-1, 1)}, -1);
-}
+torch::Tensor sixd_from_matrix(const torch::Tensor& m) { return torch::cat({m.select(-1, 0), m.select(-1, 1)}, -1); }
 
 torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, const std::string& prefix,
                                   std::uint32_t layers, std::uint32_t heads)
@@ -83,25 +82,31 @@ torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, con
         return torch::matmul(x, p(names::join(name, names::kWeight)).t()) + p(names::join(name, names::kBias));
     };
     const auto norm = [&](const torch::Tensor& x, const std::string& name) {
-        return torch::layer_norm(x, {w}, p(names::join(name, names::kWeight)), p(names::join(name, names::kBias)), 1e-5);
+        return torch::layer_norm(x, {w}, p(names::join(name, names::kWeight)), p(names::join(name, names::kBias)),
+                                 1e-5);
     };
     for (std::uint32_t l = 0; l < layers; ++l) {
         const std::string layer = names::encoder_layer(prefix, l);
-        const torch::Tensor qkv = linear(norm(z, names::join(layer, names::kNorm1)), names::join(layer, names::kAttentionIn));
+        const torch::Tensor qkv =
+            linear(norm(z, names::join(layer, names::kNorm1)), names::join(layer, names::kAttentionIn));
         const auto split = [&](int part) {
-            return qkv.narrow(2, part * w, w).view({batch, tokens, static_cast<std::int64_t>(heads), head_width}).transpose(1, 2);
+            return qkv.narrow(2, part * w, w)
+                .view({batch, tokens, static_cast<std::int64_t>(heads), head_width})
+                .transpose(1, 2);
         };
         const torch::Tensor weights = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) * scale, -1);
         const torch::Tensor attended = torch::matmul(weights, split(2)).transpose(1, 2).reshape({batch, tokens, w});
         z = z + linear(attended, names::join(layer, names::kAttentionOut));
-        z = z + linear(torch::relu(linear(norm(z, names::join(layer, names::kNorm2)), names::join(layer, names::kFfnIn))),
-                        names::join(layer, names::kFfnOut));
+        z = z +
+            linear(torch::relu(linear(norm(z, names::join(layer, names::kNorm2)), names::join(layer, names::kFfnIn))),
+                   names::join(layer, names::kFfnOut));
     }
     return norm(z, names::join(prefix, names::kFinalNorm));
 }
 
 TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
-    : config_(config), regression_blocks_(model::regression_blocks(config)),
+    : config_(config),
+      regression_blocks_(model::regression_blocks(config)),
       prediction_blocks_(model::prediction_blocks(config))
 {
     torch::NoGradGuard no_grad;
@@ -112,7 +117,8 @@ TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
 }
 
 TorchNetwork::TorchNetwork(const model::Weights& weights)
-    : config_(weights.config), regression_blocks_(model::regression_blocks(weights.config)),
+    : config_(weights.config),
+      regression_blocks_(model::regression_blocks(weights.config)),
       prediction_blocks_(model::prediction_blocks(weights.config))
 {
     for (const model::Tensor& t : weights.tensors) {
@@ -150,7 +156,8 @@ torch::Tensor TorchNetwork::sparse(const torch::Tensor& x, std::string_view modu
 {
     std::vector<torch::Tensor> parts;
     for (std::size_t i = 0; i < blocks.size(); ++i)
-        parts.push_back(torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size), p(names::block(module, i)).t()));
+        parts.push_back(
+            torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size), p(names::block(module, i)).t()));
     return torch::cat(parts, 1) + p(names::join(module, names::kBias));
 }
 
@@ -181,27 +188,31 @@ torch::Tensor TorchNetwork::feedback(const Recurrence& state, const torch::Tenso
     const torch::Tensor identity6 =
         torch::tensor({1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f}, options).expand({batch, kJointCount, 6});
     const torch::Tensor root = torch::matmul(frame_rotation.transpose(1, 2), state.previous_rotations.select(1, 0));
-    const torch::Tensor local = torch::cat({root.unsqueeze(1), state.previous_rotations.narrow(1, 1, kJointCount - 1)}, 1);
+    const torch::Tensor local =
+        torch::cat({root.unsqueeze(1), state.previous_rotations.narrow(1, 1, kJointCount - 1)}, 1);
     const torch::Tensor rotation_velocity =
-        state.history > 1 ? sixd_from_matrix(torch::matmul(state.earlier_rotations.transpose(-1, -2), state.previous_rotations))
-                          : identity6;
+        state.history > 1
+            ? sixd_from_matrix(torch::matmul(state.earlier_rotations.transpose(-1, -2), state.previous_rotations))
+            : identity6;
     const torch::Tensor to_canonical = frame_rotation.unsqueeze(1);  // row vectors times R = R^T v
-    const torch::Tensor position = torch::matmul((state.previous_positions - origin).unsqueeze(-2), to_canonical).squeeze(-2);
+    const torch::Tensor position =
+        torch::matmul((state.previous_positions - origin).unsqueeze(-2), to_canonical).squeeze(-2);
     const torch::Tensor velocity =
         state.history > 1
-            ? torch::matmul((state.previous_positions - state.earlier_positions).unsqueeze(-2), to_canonical).squeeze(-2)
+            ? torch::matmul((state.previous_positions - state.earlier_positions).unsqueeze(-2), to_canonical)
+                  .squeeze(-2)
             : torch::zeros_like(position);
-    return torch::cat({sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1),
-                       velocity.flatten(1)},
-                      1);
+    return torch::cat(
+        {sixd_from_matrix(local).flatten(1), rotation_velocity.flatten(1), position.flatten(1), velocity.flatten(1)},
+        1);
 }
 
 // Prediction path: sparse FC over y(t-1), GRU, expansion to 22 tokens.
 torch::Tensor TorchNetwork::prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const
 {
     const std::int64_t batch = feedback_features.size(0), d = config_.width;
-    state.prediction_hidden =
-        gru(sparse(feedback_features, names::kPredictionSfc, prediction_blocks_), state.prediction_hidden, names::kPredictionGru);
+    state.prediction_hidden = gru(sparse(feedback_features, names::kPredictionSfc, prediction_blocks_),
+                                  state.prediction_hidden, names::kPredictionGru);
     return linear(state.prediction_hidden, names::kExpand).view({batch, kJointCount, d});
 }
 
@@ -231,10 +242,10 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
         const torch::Tensor regression = regression_tokens(x, state);
         const torch::Tensor prediction = prediction_tokens(feedback(state, frame_rotation, origin), state);
         // Joint-relation Transformer over the 22 joint tokens.
-        const torch::Tensor z = transformer_encoder(torch::cat({regression, prediction}, 2) +
-                                                        p(std::string(names::kJointEmbedding)),
-                                                    [&](const std::string& n) -> const torch::Tensor& { return p(n); },
-                                                    std::string(names::kTransformer), config_.layers, config_.heads);
+        const torch::Tensor z = transformer_encoder(
+            torch::cat({regression, prediction}, 2) + p(std::string(names::kJointEmbedding)),
+            [&](const std::string& n) -> const torch::Tensor& { return p(n); }, std::string(names::kTransformer),
+            config_.layers, config_.heads);
         const torch::Tensor out = decode_joints(z);
         const torch::Tensor rotation = matrix_from_sixd(out.narrow(2, 0, 6));
         const torch::Tensor position = out.narrow(2, 6, 3);

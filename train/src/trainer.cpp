@@ -1,10 +1,10 @@
 #include "relia/train/trainer.hpp"
 
-#include "relia/model/animator.hpp"
-#include "relia/model/features.hpp"
-#include "relia/eval/metrics.hpp"
 #include "relia/core/file_io.hpp"
 #include "relia/core/rotations.hpp"
+#include "relia/eval/metrics.hpp"
+#include "relia/model/animator.hpp"
+#include "relia/model/features.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -29,11 +29,11 @@ struct PreparedClip {
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 struct Batch {
-    SequenceInput features;  // every frame, for the network
-    SequenceInput input;     // the predicted frames' canonical frames (features unused)
-    torch::Tensor truth_sixd;      // [B, L, 22, 6] local 6D, root in the canonical frame
-    torch::Tensor truth_canonical; // [B, L, 22, 3]
-    torch::Tensor truth_world;     // [B, L, 22, 3]
+    SequenceInput features;         // every frame, for the network
+    SequenceInput input;            // the predicted frames' canonical frames (features unused)
+    torch::Tensor truth_sixd;       // [B, L, 22, 6] local 6D, root in the canonical frame
+    torch::Tensor truth_canonical;  // [B, L, 22, 3]
+    torch::Tensor truth_world;      // [B, L, 22, 3]
 };
 
 // Sequences of `length` frames; the truth (and the canonical frames) are of
@@ -71,7 +71,8 @@ Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<doubl
                 Eigen::Matrix3f r = local.rotations[j].toRotationMatrix();
                 if (j == 0) r = rc.transpose() * g.rotations[0].toRotationMatrix();
                 Eigen::Map<Vec6<float>>(sixd.data() + (i * 22 + j) * 6) = relia::sixd_from_matrix(r);
-                Eigen::Map<Eigen::Vector3f>(canonical.data() + (i * 22 + j) * 3) = rc.transpose() * (g.positions[j] - frame.origin);
+                Eigen::Map<Eigen::Vector3f>(canonical.data() + (i * 22 + j) * 3) =
+                    rc.transpose() * (g.positions[j] - frame.origin);
                 Eigen::Map<Eigen::Vector3f>(world.data() + (i * 22 + j) * 3) = g.positions[j];
             }
         }
@@ -81,15 +82,18 @@ Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<doubl
     };
     const int predicted = length - context;
     const auto last = [&](torch::Tensor t) { return t.narrow(1, context, predicted).contiguous(); };
-    const torch::Tensor rotation = tensor(rot, {batch, length, 3, 3}), frame_origin = tensor(origin, {batch, length, 3});
+    const torch::Tensor rotation = tensor(rot, {batch, length, 3, 3}),
+                        frame_origin = tensor(origin, {batch, length, 3});
     return {{tensor(f, {batch, length, features}), rotation, frame_origin},
             {torch::Tensor(), last(rotation), last(frame_origin)},
-            last(tensor(sixd, {batch, length, 22, 6})), last(tensor(canonical, {batch, length, 22, 3})),
+            last(tensor(sixd, {batch, length, 22, 6})),
+            last(tensor(canonical, {batch, length, 22, 3})),
             last(tensor(world, {batch, length, 22, 3}))};
 }
 
 // Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3].
-torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Tensor& root, const torch::Tensor& offsets)
+torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Tensor& root,
+                                 const torch::Tensor& offsets)
 {
     std::vector<torch::Tensor> global(kJointCount), position(kJointCount);
     global[0] = rotations.select(2, 0);
@@ -157,8 +161,7 @@ public:
     {
         WindowedNetwork copy(net_.config());
         torch::NoGradGuard no_grad;
-        for (std::size_t i = 0; i < copy.parameters().size(); ++i)
-            copy.parameters()[i].copy_(net_.parameters()[i]);
+        for (std::size_t i = 0; i < copy.parameters().size(); ++i) copy.parameters()[i].copy_(net_.parameters()[i]);
         return std::make_unique<WindowedAnimator>(std::move(copy));
     }
 
@@ -185,11 +188,12 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     const torch::Tensor velocity = torch::l1_loss(velocity_of(fk_world), velocity_of(batch.truth_world));
     total = kLossWeights[0] * orientation + kLossWeights[1] * rotation + kLossWeights[2] * fk_position +
             kLossWeights[3] * decoded_position + kLossWeights[4] * velocity;
-    return {orientation.item<double>(), rotation.item<double>(), fk_position.item<double>(),
+    return {orientation.item<double>(),      rotation.item<double>(), fk_position.item<double>(),
             decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
 }
 
-std::string read_config_text(const fs::path& run_dir) {
+std::string read_config_text(const fs::path& run_dir)
+{
     std::ifstream in(run_dir / "config.txt");
     std::string line;
     std::getline(in, line);
@@ -201,7 +205,8 @@ Result<model::NetworkConfig> read_config(const fs::path& run_dir)
     std::istringstream in(read_config_text(run_dir));
     model::NetworkConfig c;
     if (!(in >> c.name >> c.trackers >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name == "window")
-        return Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a ReliaAvatar training run folder?"};
+        return Error{(run_dir / "config.txt").string() +
+                     ": missing or unreadable; is this a ReliaAvatar training run folder?"};
     return c;
 }
 
@@ -209,8 +214,10 @@ Result<WindowedConfig> read_windowed_config(const fs::path& run_dir)
 {
     std::istringstream in(read_config_text(run_dir));
     WindowedConfig c;
-    if (!(in >> c.name >> c.trackers >> c.window >> c.width >> c.layers >> c.heads >> c.ffn_width) || c.name != "window")
-        return Error{(run_dir / "config.txt").string() + ": missing or unreadable; is this a windowed baseline run folder?"};
+    if (!(in >> c.name >> c.trackers >> c.window >> c.width >> c.layers >> c.heads >> c.ffn_width) ||
+        c.name != "window")
+        return Error{(run_dir / "config.txt").string() +
+                     ": missing or unreadable; is this a windowed baseline run folder?"};
     return c;
 }
 
@@ -267,7 +274,9 @@ Status write_text_atomically(const fs::path& file, const std::string& text)
 // from the previous complete iteration count).
 struct Checkpoint {
     explicit Checkpoint(const fs::path& run_dir)
-        : parameters(run_dir / "parameters.pt"), optimizer(run_dir / "optimizer.pt"), iteration(run_dir / "iteration.txt")
+        : parameters(run_dir / "parameters.pt"),
+          optimizer(run_dir / "optimizer.pt"),
+          iteration(run_dir / "iteration.txt")
     {
     }
 
@@ -280,7 +289,9 @@ struct Checkpoint {
     Result<int> restore(std::vector<torch::Tensor>& values, torch::optim::Adam& adam) const
     {
         if (Status s = load_parameters(parameters, values); !s) return s.error();
-        if (Status s = torch_call(optimizer, "read the optimizer state", [&] { torch::load(adam, optimizer.string()); }); !s)
+        if (Status s =
+                torch_call(optimizer, "read the optimizer state", [&] { torch::load(adam, optimizer.string()); });
+            !s)
             return s.error();
         int done = -1;
         if (!(std::ifstream(iteration) >> done) || done < 0) return Error{iteration.string() + ": no iteration count"};
@@ -341,7 +352,7 @@ struct LossWindow {
     LossTerms take()
     {
         const auto n = static_cast<double>(count);
-        const LossTerms mean{sum.orientation / n, sum.rotation / n, sum.fk_position / n,
+        const LossTerms mean{sum.orientation / n,      sum.rotation / n, sum.fk_position / n,
                              sum.decoded_position / n, sum.velocity / n, sum.total / n};
         *this = {};
         return mean;
@@ -351,14 +362,15 @@ struct LossWindow {
 constexpr std::string_view kLogHeader =
     "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
 
-std::string progress_line(int done, int iterations, const LossTerms& mean, double lr, double rate, const double* validation)
+std::string progress_line(int done, int iterations, const LossTerms& mean, double lr, double rate,
+                          const double* validation)
 {
     char line[320];
     std::snprintf(line, sizeof line,
                   "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
                   "%.2f it/s  ETA %.0f min%s",
-                  done, iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position, mean.decoded_position,
-                  mean.velocity, lr, rate, (iterations - done) / rate / 60.0,
+                  done, iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
+                  mean.decoded_position, mean.velocity, lr, rate, (iterations - done) / rate / 60.0,
                   validation ? ("  val MPJPE " + std::to_string(*validation).substr(0, 5) + " cm").c_str() : "");
     return line;
 }
@@ -451,10 +463,12 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         net = std::make_unique<ReliaTrainable>(o.config);
     const int frames = net->context() + o.length;  // per sequence
     std::erase_if(training, [&](const PreparedClip& c) { return static_cast<int>(c.global.size()) < frames; });
-    if (training.empty()) return Error{"no training clip has the " + std::to_string(frames) + " frames a sequence needs"};
+    if (training.empty())
+        return Error{"no training clip has the " + std::to_string(frames) + " frames a sequence needs"};
     std::vector<double> cumulative;
     double sum = 0;
-    for (const PreparedClip& c : training) cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
+    for (const PreparedClip& c : training)
+        cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
 
     torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
     int start = 0;
@@ -486,8 +500,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     const auto begin = std::chrono::steady_clock::now();
     for (int it = start; it < o.iterations; ++it) {
         const double lr = o.learning_rate * std::pow(0.5, it / halve_every);
-        for (auto& group : optimizer.param_groups())
-            static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+        for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
         const Batch batch = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
                                        o.instantaneous_p, o.instantaneous_p_max, rng);

@@ -50,8 +50,9 @@ torch::Tensor WindowedNetwork::forward_windows(const torch::Tensor& features) co
         return torch::matmul(x, p(names::join(name, names::kWeight)).t()) + p(names::join(name, names::kBias));
     };
     const torch::Tensor tokens = linear(features, "embed") + p("encoder.position_embedding");
-    const torch::Tensor z = transformer_encoder(tokens, [&](const std::string& n) -> const torch::Tensor& { return p(n); },
-                                                "encoder", config_.layers, config_.heads);
+    const torch::Tensor z = transformer_encoder(
+        tokens, [&](const std::string& n) -> const torch::Tensor& { return p(n); }, "encoder", config_.layers,
+        config_.heads);
     const torch::Tensor newest = z.select(1, z.size(1) - 1);  // [N, w]
     const torch::Tensor hidden = torch::relu(linear(newest, std::string(names::kDecoderHidden)));
     return torch::einsum("ni,joi->njo", {hidden, p(names::join(names::kDecoderOut, names::kWeight))}) +
@@ -63,8 +64,9 @@ SequenceOutput WindowedNetwork::forward(const SequenceInput& input) const
     const std::int64_t batch = input.features.size(0), frames = input.features.size(1), window = config_.window;
     const std::int64_t length = frames - window + 1;
     // [B, L, F, window] -> [B * L, window, F]
-    const torch::Tensor windows = input.features.unfold(1, window, 1).permute({0, 1, 3, 2}).reshape(
-        {batch * length, window, input.features.size(2)});
+    const torch::Tensor windows = input.features.unfold(1, window, 1)
+                                      .permute({0, 1, 3, 2})
+                                      .reshape({batch * length, window, input.features.size(2)});
     const torch::Tensor out = forward_windows(windows).view({batch, length, kJointCount, model::kDecodedPerJoint});
     return {matrix_from_sixd(out.narrow(3, 0, 6)), out.narrow(3, 6, 3), out};
 }
@@ -73,9 +75,10 @@ Status WindowedNetwork::save(const std::filesystem::path& file) const
 {
     torch::serialize::OutputArchive archive;
     const WindowedConfig& c = config_;
-    archive.write("config", torch::tensor({static_cast<std::int64_t>(c.trackers), static_cast<std::int64_t>(c.window),
-                                           static_cast<std::int64_t>(c.width), static_cast<std::int64_t>(c.layers),
-                                           static_cast<std::int64_t>(c.heads), static_cast<std::int64_t>(c.ffn_width)}));
+    archive.write("config",
+                  torch::tensor({static_cast<std::int64_t>(c.trackers), static_cast<std::int64_t>(c.window),
+                                 static_cast<std::int64_t>(c.width), static_cast<std::int64_t>(c.layers),
+                                 static_cast<std::int64_t>(c.heads), static_cast<std::int64_t>(c.ffn_width)}));
     for (std::size_t i = 0; i < names_.size(); ++i) archive.write(names_[i], parameters_[i].detach());
     const std::string temporary = file.string() + ".tmp";
     try {
@@ -96,7 +99,8 @@ Result<WindowedNetwork> WindowedNetwork::load(const std::filesystem::path& file)
         archive.load_from(file.string());
         torch::Tensor values;
         archive.read("config", values);
-        if (values.numel() != 6) return Error{file.string() + ": the config holds " + std::to_string(values.numel()) + " values, not 6"};
+        if (values.numel() != 6)
+            return Error{file.string() + ": the config holds " + std::to_string(values.numel()) + " values, not 6"};
         const auto v = [&](int i) { return static_cast<std::uint32_t>(values[i].item<std::int64_t>()); };
         WindowedConfig config{"window", v(0), v(1), v(2), v(3), v(4), v(5)};
         WindowedNetwork network(config);
@@ -166,7 +170,8 @@ void WindowedAnimator::run(std::span<const model::TrackerInput> inputs, std::vec
     std::vector<model::CanonicalFrame> canonical(inputs.size());
     std::vector<std::uint8_t> usable(inputs.size());
     for (std::size_t i = 0; i < inputs.size(); ++i)
-        usable[i] = features_.push(inputs[i], features[window - 1 + static_cast<std::int64_t>(i)].data_ptr<float>(), canonical[i]);
+        usable[i] = features_.push(inputs[i], features[window - 1 + static_cast<std::int64_t>(i)].data_ptr<float>(),
+                                   canonical[i]);
     const torch::Tensor windows = features.unfold(0, window, 1).permute({0, 2, 1});  // [frames, window, F]
     constexpr std::int64_t kBatch = 256;
     for (std::int64_t start = 0; start < frames; start += kBatch) {

@@ -43,7 +43,7 @@ extern "C" {
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
 #define RELIA_ABI_MINOR 1                 /* bumped when fields are appended (1.1: source status) */
 #define RELIA_JOINT_COUNT 22
-#define RELIA_TRACKER_COUNT 4             /* head, left hand, right hand, pelvis */
+#define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
 #define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
 
@@ -73,18 +73,18 @@ typedef struct relia_pose {
 } relia_pose;
 
 typedef struct relia_frame {
-    uint32_t checksum;        /* FNV-1a of the bytes after this field: relia_frame_checksum() */
-    uint32_t flags;           /* RELIA_FRAME_* */
-    uint64_t frame_number;    /* 1, 2, ... within an epoch; consecutive unless ticks overran */
-    int64_t sample_time_ns;   /* oldest valid tracker sample used; tick_time_ns when none */
-    int64_t tick_time_ns;     /* the tick's scheduled time (the loop's fixed-rate grid) */
-    int64_t publish_time_ns;  /* when the frame was written */
-    uint32_t validity_mask;   /* bit r: tracker of role r was valid (head, left, right, pelvis) */
-    float confidence;         /* valid trackers / configured trackers, 0..1 */
-    relia_pose trackers[RELIA_TRACKER_COUNT];          /* what the model saw (offsets applied); zero when invalid */
-    float local_rotations[RELIA_JOINT_COUNT][4];       /* SMPL-22, relative to the parent; joint 0 global */
-    float positions[RELIA_JOINT_COUNT][3];             /* world joint positions */
-    float root_translation[3];                         /* world position of the pelvis joint */
+    uint32_t checksum;                           /* FNV-1a of the bytes after this field: relia_frame_checksum() */
+    uint32_t flags;                              /* RELIA_FRAME_* */
+    uint64_t frame_number;                       /* 1, 2, ... within an epoch; consecutive unless ticks overran */
+    int64_t sample_time_ns;                      /* oldest valid tracker sample used; tick_time_ns when none */
+    int64_t tick_time_ns;                        /* the tick's scheduled time (the loop's fixed-rate grid) */
+    int64_t publish_time_ns;                     /* when the frame was written */
+    uint32_t validity_mask;                      /* bit r: tracker of role r was valid (head, left, right, pelvis) */
+    float confidence;                            /* valid trackers / configured trackers, 0..1 */
+    relia_pose trackers[RELIA_TRACKER_COUNT];    /* what the model saw (offsets applied); zero when invalid */
+    float local_rotations[RELIA_JOINT_COUNT][4]; /* SMPL-22, relative to the parent; joint 0 global */
+    float positions[RELIA_JOINT_COUNT][3];       /* world joint positions */
+    float root_translation[3];                   /* world position of the pelvis joint */
     uint32_t reserved;
 } relia_frame;
 
@@ -94,17 +94,17 @@ typedef struct relia_slot {
 } __attribute__((aligned(64))) relia_slot;
 
 typedef struct relia_source_status {
-    uint32_t sequence;  /* odd while being written: read with relia_read_source() */
-    uint32_t state;     /* RELIA_SOURCE_* */
-    char name[32];      /* the [sources.NAME] table, NUL-terminated */
-    char message[248];  /* for people: what is going on and what to do, NUL-terminated */
+    uint32_t sequence; /* odd while being written: read with relia_read_source() */
+    uint32_t state;    /* RELIA_SOURCE_* */
+    char name[32];     /* the [sources.NAME] table, NUL-terminated */
+    char message[248]; /* for people: what is going on and what to do, NUL-terminated */
 } relia_source_status;
 
 typedef struct relia_header {
-    uint64_t magic;                 /* RELIA_MAGIC, stored last when the segment is ready */
+    uint64_t magic; /* RELIA_MAGIC, stored last when the segment is ready */
     uint16_t abi_major, abi_minor;
-    uint32_t header_size;           /* offset of the first slot */
-    uint32_t frame_size;            /* sizeof(relia_frame) of the publisher */
+    uint32_t header_size; /* offset of the first slot */
+    uint32_t frame_size;  /* sizeof(relia_frame) of the publisher */
     uint32_t slot_size;
     uint32_t slot_count;
     uint32_t joint_count;
@@ -113,12 +113,12 @@ typedef struct relia_header {
     uint32_t coordinate_convention; /* RELIA_COORDINATES_* */
     int32_t clock_id;               /* CLOCK_MONOTONIC */
     int32_t publisher_pid;
-    uint32_t configured_mask;       /* trackers the configuration feeds */
-    uint64_t epoch;                 /* random, new on every daemon start */
+    uint32_t configured_mask; /* trackers the configuration feeds */
+    uint64_t epoch;           /* random, new on every daemon start */
     /* Updated every tick, atomically: */
-    int64_t heartbeat_ns;           /* CLOCK_MONOTONIC of the last tick, even with every tracker lost */
-    uint64_t latest_frame;          /* frame_number of the newest complete frame; 0 before the first */
-    uint64_t overruns;              /* ticks that missed their deadline by a period or more */
+    int64_t heartbeat_ns;  /* CLOCK_MONOTONIC of the last tick, even with every tracker lost */
+    uint64_t latest_frame; /* frame_number of the newest complete frame; 0 before the first */
+    uint64_t overruns;     /* ticks that missed their deadline by a period or more */
     /* ABI 1.1: the state of every tracker source, updated when it changes. */
     uint32_t source_count;
     uint32_t reserved_;
@@ -127,12 +127,12 @@ typedef struct relia_header {
 
 typedef struct relia_client {
     char name[64];
-    int fd;                      /* -1 while detached */
+    int fd; /* -1 while detached */
     const relia_header* header;
     size_t size;
-    uint64_t epoch;              /* of the attached publisher */
-    uint64_t attaches;           /* how many times it attached: > 1 after a daemon restart */
-    int64_t stale_after_ns;      /* heartbeat age that counts as hung */
+    uint64_t epoch;         /* of the attached publisher */
+    uint64_t attaches;      /* how many times it attached: > 1 after a daemon restart */
+    int64_t stale_after_ns; /* heartbeat age that counts as hung */
 } relia_client;
 
 /* FNV-1a over the frame after its checksum field. */
@@ -193,8 +193,8 @@ static inline int relia_attach_(relia_client* c)
     if (__atomic_load_n(&h->magic, __ATOMIC_ACQUIRE) != RELIA_MAGIC) {
         result = RELIA_NOT_FOUND; /* not initialised yet */
     } else if (h->abi_major != RELIA_ABI_MAJOR || h->frame_size < sizeof(relia_frame) ||
-               h->slot_size < sizeof(relia_slot) || h->slot_count == 0 ||
-               h->joint_count != RELIA_JOINT_COUNT || h->tracker_count != RELIA_TRACKER_COUNT ||
+               h->slot_size < sizeof(relia_slot) || h->slot_count == 0 || h->joint_count != RELIA_JOINT_COUNT ||
+               h->tracker_count != RELIA_TRACKER_COUNT ||
                (uint64_t)h->header_size + (uint64_t)h->slot_size * h->slot_count > (uint64_t)st.st_size) {
         result = RELIA_INCOMPATIBLE;
     } else if (!relia_publisher_alive_(fd)) {

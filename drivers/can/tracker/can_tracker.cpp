@@ -48,11 +48,11 @@ Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id)
     if (frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG))
         return Error{"CAN frame " + std::to_string(id) + ": extended, remote or error frame"};
     if (id < base_id || id >= base_id + 2 * kMaxTrackers)
-        return Error{"CAN frame id " + std::to_string(id) + " is not a tracker's (base " +
-                            std::to_string(base_id) + ")"};
+        return Error{"CAN frame id " + std::to_string(id) + " is not a tracker's (base " + std::to_string(base_id) +
+                     ")"};
     if (frame.len != 8)
         return Error{"CAN frame id " + std::to_string(id) + ": " + std::to_string(frame.len) +
-                            " data bytes, expected 8"};
+                     " data bytes, expected 8"};
     Part part;
     part.tracker = static_cast<int>((id - base_id) / 2);
     part.orientation = ((id - base_id) & 1) != 0;
@@ -64,7 +64,8 @@ Result<Part> parse_frame(const can_frame& frame, std::uint32_t base_id)
 }
 
 CanTrackerProtocol::CanTrackerProtocol(std::uint32_t base_id, int highest_tracker)
-    : base_id_(base_id), cycle_(std::min(highest_tracker, kMaxTrackers - 1))
+    : base_id_(base_id),
+      cycle_(std::min(highest_tracker, kMaxTrackers - 1))
 {
 }
 

@@ -33,10 +33,11 @@ Result<Report> parse_report(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() != kReportSize)
         return Error{"Razer Hydra input report of " + std::to_string(bytes.size()) + " bytes, expected " +
-                            std::to_string(kReportSize)};
+                     std::to_string(kReportSize)};
     Report report;
     report.sequence = bytes[kSequenceOffset];
-    for (int c = 0; c < kControllerCount; ++c) report.controllers[c] = parse_controller(bytes.data() + kControllerOffset[c]);
+    for (int c = 0; c < kControllerCount; ++c)
+        report.controllers[c] = parse_controller(bytes.data() + kControllerOffset[c]);
     return report;
 }
 

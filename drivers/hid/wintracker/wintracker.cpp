@@ -8,10 +8,9 @@ Result<Record> parse_report(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() != kReportSize)
         return Error{"WintrackerIII report of " + std::to_string(bytes.size()) + " bytes, expected " +
-                            std::to_string(kReportSize)};
+                     std::to_string(kReportSize)};
     if (bytes[1] < '0' || bytes[1] >= '0' + kSensorCount)
-        return Error{"WintrackerIII report: byte 1 (sensor) is " + std::to_string(bytes[1]) +
-                            ", expected '0' to '2'"};
+        return Error{"WintrackerIII report: byte 1 (sensor) is " + std::to_string(bytes[1]) + ", expected '0' to '2'"};
     Record record;
     record.type = bytes[0];
     record.sensor = bytes[1] - '0';
@@ -27,14 +26,20 @@ Result<Record> parse_report(std::span<const std::uint8_t> bytes)
 
 std::array<std::uint8_t, 7> enable_command(const std::array<bool, kSensorCount>& enabled)
 {
-    return {0, 'S', 'A', static_cast<std::uint8_t>(enabled[0] ? '1' : '0'),
-            static_cast<std::uint8_t>(enabled[1] ? '1' : '0'), static_cast<std::uint8_t>(enabled[2] ? '1' : '0'), '\n'};
+    return {0,
+            'S',
+            'A',
+            static_cast<std::uint8_t>(enabled[0] ? '1' : '0'),
+            static_cast<std::uint8_t>(enabled[1] ? '1' : '0'),
+            static_cast<std::uint8_t>(enabled[2] ? '1' : '0'),
+            '\n'};
 }
 
 std::array<std::uint8_t, 5> hemisphere_command() { return {0, 'S', 'H', 'U', '\n'}; }
 
 WintrackerProtocol::WintrackerProtocol(int highest_sensor)
-    : highest_(std::min(highest_sensor, kSensorCount - 1)), cycle_(highest_)
+    : highest_(std::min(highest_sensor, kSensorCount - 1)),
+      cycle_(highest_)
 {
 }
 

@@ -31,11 +31,11 @@ Result<Record> parse_record(std::span<const std::uint8_t> bytes)
 {
     if (bytes.size() < kRecordSize)
         return Error{"Latus record of " + std::to_string(bytes.size()) + " bytes, expected " +
-                            std::to_string(kRecordSize)};
+                     std::to_string(kRecordSize)};
     if (bytes[0] != 'L' || bytes[1] != 'U') return Error{"Latus record: does not start with \"LU\""};
     if (bytes[2] < 1 || bytes[2] > kMaxStation)
         return Error{"Latus record: byte 2 (station) is " + std::to_string(bytes[2]) + ", expected 1 to " +
-                            std::to_string(kMaxStation)};
+                     std::to_string(kMaxStation)};
     if (!known_status(bytes[4]))
         return Error{"Latus record: byte 4 (status) is " + std::to_string(bytes[4]) + ", expected ' ' or 'A'-'Z'"};
     if (bytes[44] != ' ') return Error{"Latus record: byte 44 is " + std::to_string(bytes[44]) + ", expected ' '"};
@@ -63,7 +63,7 @@ std::array<std::uint8_t, kRecordSize> encode_record(const Record& record, const 
     bytes[4] = static_cast<std::uint8_t>(record.status);
     const std::uint16_t payload = kRecordSize - 8;
     std::memcpy(bytes.data() + 6, &payload, 2);
-    const float fields[7] = {position_inches.x(), position_inches.y(), position_inches.z(), device_quaternion.w(),
+    const float fields[7] = {position_inches.x(),   position_inches.y(),   position_inches.z(),  device_quaternion.w(),
                              device_quaternion.x(), device_quaternion.y(), device_quaternion.z()};
     std::memcpy(bytes.data() + 8, fields, sizeof fields);
     std::memcpy(bytes.data() + 36, &record.timestamp_ms, 4);
@@ -86,8 +86,8 @@ void RecordStream::feed(std::span<const std::uint8_t> bytes)
 void RecordStream::drop(std::size_t count)
 {
     count = std::min(count, size_);
-    std::copy(buffer_.begin() + static_cast<std::ptrdiff_t>(count), buffer_.begin() + static_cast<std::ptrdiff_t>(size_),
-              buffer_.begin());
+    std::copy(buffer_.begin() + static_cast<std::ptrdiff_t>(count),
+              buffer_.begin() + static_cast<std::ptrdiff_t>(size_), buffer_.begin());
     size_ -= count;
 }
 

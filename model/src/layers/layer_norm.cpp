@@ -20,7 +20,8 @@ void LayerNorm::apply_rows(const Matrix& in, Matrix& out) const
         const float mean = in.row(j).mean();
         const float variance = (in.row(j).array() - mean).square().mean();
         const float scale = 1.0f / std::sqrt(variance + kEpsilon);
-        out.row(j) = ((in.row(j).array() - mean) * scale * weight_.transpose().array() + bias_.transpose().array()).matrix();
+        out.row(j) =
+            ((in.row(j).array() - mean) * scale * weight_.transpose().array() + bias_.transpose().array()).matrix();
     }
 }
 

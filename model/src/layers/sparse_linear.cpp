@@ -7,7 +7,8 @@ namespace relia::model::layers {
 namespace names = tensor_names;
 
 SparseLinear::SparseLinear(const Weights& weights, std::string_view module, std::vector<SparseBlock> blocks)
-    : blocks_(std::move(blocks)), bias_(vector(tensor(weights, names::join(module, names::kBias))))
+    : blocks_(std::move(blocks)),
+      bias_(vector(tensor(weights, names::join(module, names::kBias))))
 {
     for (std::size_t i = 0; i < blocks_.size(); ++i)
         weights_.push_back(matrix(tensor(weights, names::block(module, i)), blocks_[i].out_size, blocks_[i].in_size));
@@ -19,7 +20,8 @@ void SparseLinear::apply(const float* in, float* out) const
     y = bias_;
     for (std::size_t i = 0; i < blocks_.size(); ++i) {
         const SparseBlock& b = blocks_[i];
-        y.segment(b.out_offset, b.out_size).noalias() += weights_[i] * Eigen::Map<const Vector>(in + b.in_offset, b.in_size);
+        y.segment(b.out_offset, b.out_size).noalias() +=
+            weights_[i] * Eigen::Map<const Vector>(in + b.in_offset, b.in_size);
     }
 }
 

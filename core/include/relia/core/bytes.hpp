@@ -74,8 +74,8 @@ public:
 private:
     Error truncated(std::string_view field, std::size_t need) const
     {
-        return error_at(offset_, "truncated: " + std::string(field) + " needs " + std::to_string(need) +
-                                     " bytes, " + std::to_string(remaining()) + " left");
+        return error_at(offset_, "truncated: " + std::string(field) + " needs " + std::to_string(need) + " bytes, " +
+                                     std::to_string(remaining()) + " left");
     }
 
     std::span<const std::byte> bytes_;

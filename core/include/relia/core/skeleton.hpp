@@ -18,14 +18,14 @@ namespace relia {
 inline constexpr int kJointCount = 22;
 
 // Parent of each joint; -1 for the root (pelvis). Parents come before children.
-inline constexpr std::array<int, kJointCount> kParents = {
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19};
+inline constexpr std::array<int, kJointCount> kParents = {-1, 0, 0, 0, 1,  2,  3,  4,  5,  6,  7,
+                                                          8,  9, 9, 9, 12, 13, 14, 16, 17, 18, 19};
 
 inline constexpr std::array<std::string_view, kJointCount> kJointNames = {
-    "pelvis",      "left_hip",       "right_hip",      "spine1",     "left_knee",   "right_knee",
-    "spine2",      "left_ankle",     "right_ankle",    "spine3",     "left_foot",   "right_foot",
-    "neck",        "left_collar",    "right_collar",   "head",       "left_shoulder",
-    "right_shoulder", "left_elbow",  "right_elbow",    "left_wrist", "right_wrist"};
+    "pelvis",     "left_hip",    "right_hip",    "spine1",     "left_knee",     "right_knee",
+    "spine2",     "left_ankle",  "right_ankle",  "spine3",     "left_foot",     "right_foot",
+    "neck",       "left_collar", "right_collar", "head",       "left_shoulder", "right_shoulder",
+    "left_elbow", "right_elbow", "left_wrist",   "right_wrist"};
 
 std::optional<int> joint_index(std::string_view name);
 
@@ -42,8 +42,8 @@ enum class TrackerRole : std::uint8_t { Head = 0, LeftHand = 1, RightHand = 2, P
 inline constexpr int kTrackerRoleCount = 4;
 inline constexpr std::array<int, kTrackerRoleCount> kTrackerJoint = {joints::kHead, joints::kLeftWrist,
                                                                      joints::kRightWrist, joints::kPelvis};
-inline constexpr std::array<std::string_view, kTrackerRoleCount> kTrackerRoleNames = {
-    "head", "left_hand", "right_hand", "pelvis"};
+inline constexpr std::array<std::string_view, kTrackerRoleCount> kTrackerRoleNames = {"head", "left_hand", "right_hand",
+                                                                                      "pelvis"};
 
 struct RigidPose {
     Eigen::Vector3f position = Eigen::Vector3f::Zero();

@@ -2,9 +2,9 @@
 // every key). Unknown keys and bad values are errors naming the key and line.
 #pragma once
 
-#include "relia/drivers/devices.hpp"
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/drivers/devices.hpp"
 #include "relia/model/tracker_input.hpp"
 
 #include <array>
@@ -49,9 +49,9 @@ struct SourceConfig {
 // Which source and sensor feed a tracker role, and the device-to-joint offset
 // (a controller's origin is not the wrist): joint = device * offset.
 struct RoleBinding {
-    int source = -1;  // index into DaemonConfig::sources
+    int source = -1;                         // index into DaemonConfig::sources
     TrackerRole sensor = TrackerRole::Head;  // a replay's tracker
-    int device_sensor = -1;                                // a device's sensor number
+    int device_sensor = -1;                  // a device's sensor number
     RigidPose offset;
 };
 
@@ -60,8 +60,8 @@ struct DaemonConfig {
     LogLevel log_level = LogLevel::Info;
     double frame_rate = 60.0;
     float height = Skeleton::kMeanShapeHeight;  // metres
-    std::filesystem::path model;                       // empty: the shipped default
-    float max_tracker_distance = 10.0f;  // metres from the origin; farther is a bad sample
+    std::filesystem::path model;                // empty: the shipped default
+    float max_tracker_distance = 10.0f;         // metres from the origin; farther is a bad sample
     OutputConfig output;
     RealtimeConfig realtime;
     std::vector<SourceConfig> sources;

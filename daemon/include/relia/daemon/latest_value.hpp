@@ -35,9 +35,9 @@ private:
     static_assert(std::atomic<std::uint32_t>::is_always_lock_free);
 
     std::array<T, 3> buffers_{};
-    std::uint32_t back_ = 0;                 // the writer's
+    std::uint32_t back_ = 0;  // the writer's
     alignas(64) std::atomic<std::uint32_t> middle_{1};
-    alignas(64) std::uint32_t front_ = 2;    // the reader's
+    alignas(64) std::uint32_t front_ = 2;  // the reader's
 };
 
 }  // namespace relia::daemon

@@ -2,9 +2,9 @@
 // The layout is relia/relia_client.h, which consumers include as well.
 #pragma once
 
+#include "relia/core/result.hpp"
 #include "relia/daemon/config.hpp"
 #include "relia/drivers/tracker_source.hpp"
-#include "relia/core/result.hpp"
 #include "relia/relia_client.h"
 
 #include <cstdint>
@@ -18,8 +18,7 @@ public:
     // holding a lock on it for as long as the publisher lives (readers see a
     // dead daemon by the lock). A segment left by a crashed daemon is
     // replaced; one that a live daemon holds is an error.
-    static Result<Publisher> create(const OutputConfig& output, double frame_rate,
-                                           std::uint32_t configured_mask);
+    static Result<Publisher> create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask);
 
     Publisher(Publisher&& other) noexcept;
     Publisher& operator=(Publisher&&) = delete;

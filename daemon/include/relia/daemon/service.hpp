@@ -22,7 +22,7 @@ public:
     // ticking. Errors name the file or key at fault.
     static Result<std::unique_ptr<Service>> start(const DaemonConfig& config);
     Service(const DaemonConfig& config, Publisher publisher);  // idle until start() launches it
-    ~Service();  // stops the loop and the sources, removes the output
+    ~Service();                                                // stops the loop and the sources, removes the output
     Service(const Service&) = delete;
     Service& operator=(const Service&) = delete;
 

@@ -17,9 +17,9 @@ namespace relia::daemon {
 
 // What a driver thread hands to the loop for one tracker role.
 struct TrackerReading {
-    RigidPose pose;     // device pose, world frame
+    RigidPose pose;                 // device pose, world frame
     std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when measured
-    bool valid = false;        // the driver's own verdict
+    bool valid = false;             // the driver's own verdict
 };
 
 using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>;
@@ -28,7 +28,7 @@ using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>
 struct LoopStats {
     std::atomic<std::uint64_t> ticks{0};
     std::atomic<std::uint64_t> overruns{0};
-    std::atomic<std::uint64_t> held_frames{0};  // the model's output was not finite
+    std::atomic<std::uint64_t> held_frames{0};                             // the model's output was not finite
     std::array<std::atomic<std::uint64_t>, kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
     std::atomic<std::uint32_t> last_mask{0};
 };

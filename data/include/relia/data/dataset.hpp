@@ -12,10 +12,10 @@
 namespace relia::data {
 
 struct DatasetOptions {
-    std::filesystem::path archive;     // bandai-namco-motion.tar.xz
-    std::filesystem::path split;       // bandai-test-split.txt: test files, paths inside the archive
-    std::filesystem::path output;      // gets train/ and test/
-    std::filesystem::path cache;       // where the archive is unpacked (kept for the next run)
+    std::filesystem::path archive;  // bandai-namco-motion.tar.xz
+    std::filesystem::path split;    // bandai-test-split.txt: test files, paths inside the archive
+    std::filesystem::path output;   // gets train/ and test/
+    std::filesystem::path cache;    // where the archive is unpacked (kept for the next run)
     double frame_rate = replay::kModelFrameRate;
     unsigned threads = 2;
     std::function<void(std::size_t done, std::size_t total)> progress;  // called from worker threads, serialised

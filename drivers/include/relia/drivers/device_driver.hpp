@@ -37,8 +37,8 @@ class DeviceDriver final : public TrackerSource {
 public:
     enum class Phase : std::uint8_t { Closed, Starting, Streaming };
 
-    DeviceDriver(std::string name, std::unique_ptr<Protocol> protocol, Connector connector,
-                 const Placement& placement, const DriverTimings& timings = {});
+    DeviceDriver(std::string name, std::unique_ptr<Protocol> protocol, Connector connector, const Placement& placement,
+                 const DriverTimings& timings = {});
     ~DeviceDriver() override;  // stops streaming on a connected device
     DeviceDriver(const DeviceDriver&) = delete;
     DeviceDriver& operator=(const DeviceDriver&) = delete;

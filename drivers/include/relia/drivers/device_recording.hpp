@@ -10,8 +10,8 @@
 // Plain `candump -l` logs are accepted as recordings of the "can" device.
 #pragma once
 
-#include "relia/drivers/link.hpp"
 #include "relia/core/result.hpp"
+#include "relia/drivers/link.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -42,7 +42,7 @@ class DeviceRecordingWriter {
 public:
     // `can_interface` non-empty: messages are CAN frames, written as candump lines.
     static Result<DeviceRecordingWriter> create(const std::filesystem::path& file, const std::string& device,
-                                                       const std::string& can_interface = "");
+                                                const std::string& can_interface = "");
     // `timestamp_ns` is CLOCK_MONOTONIC, as drivers stamp messages.
     void add(std::span<const std::uint8_t> message, std::int64_t timestamp_ns);
     Status close();

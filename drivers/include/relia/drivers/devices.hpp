@@ -15,8 +15,8 @@
 namespace relia::drivers {
 
 enum class DeviceKind : std::uint8_t { Hydra, Wintracker, Latus, Can };
-inline constexpr std::array<DeviceKind, 4> kDeviceKinds = {DeviceKind::Hydra, DeviceKind::Wintracker,
-                                                           DeviceKind::Latus, DeviceKind::Can};
+inline constexpr std::array<DeviceKind, 4> kDeviceKinds = {DeviceKind::Hydra, DeviceKind::Wintracker, DeviceKind::Latus,
+                                                           DeviceKind::Can};
 
 std::string_view device_kind_name(DeviceKind kind);  // "hydra", "wintracker", "latus", "can"
 std::optional<DeviceKind> device_kind_named(std::string_view name);

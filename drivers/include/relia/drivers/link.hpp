@@ -4,8 +4,8 @@
 // session) all implement it, so the device code above it is the same.
 #pragma once
 
-#include "relia/drivers/tracker_source.hpp"
 #include "relia/core/result.hpp"
+#include "relia/drivers/tracker_source.hpp"
 
 #include <chrono>
 #include <cstddef>

@@ -5,8 +5,8 @@
 // onto tracker roles) is DeviceDriver's, the same for every device.
 #pragma once
 
-#include "relia/drivers/link.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/drivers/link.hpp"
 
 #include <array>
 #include <chrono>
@@ -20,9 +20,9 @@ namespace relia::drivers {
 inline constexpr int kMaxSensors = 16;
 
 struct SensorReading {
-    RigidPose pose;  // in the device's frame, metres
-    bool present = false;   // the device reported this sensor in this frame
-    bool valid = false;     // and the report is trustworthy (no gap, no weak signal...)
+    RigidPose pose;        // in the device's frame, metres
+    bool present = false;  // the device reported this sensor in this frame
+    bool valid = false;    // and the report is trustworthy (no gap, no weak signal...)
 };
 
 struct SensorFrame {

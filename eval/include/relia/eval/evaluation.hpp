@@ -22,8 +22,8 @@ using replay::LossSpec;
 using replay::Recording;
 
 struct Scenario {
-    std::string name;   // e.g. "instantaneous p=0.5"
-    std::string group;  // "standard", "instantaneous", "prolonged", "hand gaps"
+    std::string name;      // e.g. "instantaneous p=0.5"
+    std::string group;     // "standard", "instantaneous", "prolonged", "hand gaps"
     double parameter = 0;  // p or M; 0 for standard
     LossSpec loss;
     std::vector<std::uint64_t> seeds;  // results are averaged over these
@@ -62,7 +62,7 @@ struct EvaluatedModel {
 // A recording with its ground truth computed once.
 struct TestRecording {
     std::string name;
-    Recording recording;                   // at kModelFrameRate
+    Recording recording;            // at kModelFrameRate
     std::vector<GlobalPose> truth;  // per frame
 };
 std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names);

@@ -22,8 +22,8 @@ using JointRotations = std::array<Eigen::Quaternionf, kJointCount>;
 
 double mpjpe_cm(const JointPositions& predicted, const JointPositions& truth);
 double mpjre_deg(const JointRotations& predicted, const JointRotations& truth);
-double mpjve_cm_s(const JointPositions& predicted, const JointPositions& predicted_before,
-                  const JointPositions& truth, const JointPositions& truth_before, double frame_rate);
+double mpjve_cm_s(const JointPositions& predicted, const JointPositions& predicted_before, const JointPositions& truth,
+                  const JointPositions& truth_before, double frame_rate);
 
 inline constexpr std::array<int, 2> kHandJoints = {20, 21};
 // The pelvis counts as lower body.
@@ -68,7 +68,7 @@ private:
     double hand_sum_ = 0.0, upper_sum_ = 0.0, lower_sum_ = 0.0;
     double last_peak_jerk_ = 0.0, last_truth_peak_jerk_ = 0.0;
     long frames_ = 0, velocity_frames_ = 0, jerk_frames_ = 0;
-    int history_ = 0;  // frames of this sequence so far, up to 3
+    int history_ = 0;                                                        // frames of this sequence so far, up to 3
     std::array<JointPositions, 3> previous_predicted_{}, previous_truth_{};  // newest first
 };
 

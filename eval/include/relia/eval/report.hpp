@@ -25,10 +25,10 @@ struct EvaluationTable {
 // one loss, for the skeleton drawings.
 struct SkeletonStrip {
     std::string recording, scenario;
-    std::vector<int> frames;             // recording frame indices
-    std::vector<std::string> labels;     // per frame, e.g. "lost +20"
-    std::vector<bool> lost;              // per frame: every tracker lost
-    std::vector<std::string> rows;       // "ground truth", then the models
+    std::vector<int> frames;                               // recording frame indices
+    std::vector<std::string> labels;                       // per frame, e.g. "lost +20"
+    std::vector<bool> lost;                                // per frame: every tracker lost
+    std::vector<std::string> rows;                         // "ground truth", then the models
     std::vector<std::vector<eval::JointPositions>> poses;  // [row][frame]
 };
 

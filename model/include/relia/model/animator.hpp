@@ -3,6 +3,8 @@
 // into pre-laid-out matrices; step() does no allocation and throws nothing.
 #pragma once
 
+#include "relia/core/result.hpp"
+#include "relia/core/skeleton.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
 #include "relia/model/layers/encoder_layer.hpp"
@@ -12,8 +14,6 @@
 #include "relia/model/layers/linear.hpp"
 #include "relia/model/layers/sparse_linear.hpp"
 #include "relia/model/network_config.hpp"
-#include "relia/core/result.hpp"
-#include "relia/core/skeleton.hpp"
 #include "relia/model/weights.hpp"
 
 #include <Eigen/Core>

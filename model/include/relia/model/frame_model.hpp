@@ -3,16 +3,16 @@
 // evaluation as this.
 #pragma once
 
+#include "relia/core/skeleton.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/network_config.hpp"
-#include "relia/core/skeleton.hpp"
 
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <span>
-#include <vector>
 #include <string>
+#include <vector>
 
 namespace relia::model {
 

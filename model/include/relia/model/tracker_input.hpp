@@ -29,8 +29,8 @@ struct TrackerInput {
 struct InputCalibration {
     // joint = device * offset, per role (a controller's origin is not the wrist).
     std::array<RigidPose, kTrackerRoleCount> offsets{};
-    std::uint8_t configured_mask = kAllRoles;  // roles some source feeds
-    float max_distance = 10.0f;                // metres from the origin
+    std::uint8_t configured_mask = kAllRoles;   // roles some source feeds
+    float max_distance = 10.0f;                 // metres from the origin
     float height = Skeleton::kMeanShapeHeight;  // the user's, metres
 
     float scale() const { return height / Skeleton::kMeanShapeHeight; }

@@ -15,8 +15,8 @@
 // weight_layout(config).
 #pragma once
 
-#include "relia/model/network_config.hpp"
 #include "relia/core/result.hpp"
+#include "relia/model/network_config.hpp"
 
 #include <cstddef>
 #include <filesystem>

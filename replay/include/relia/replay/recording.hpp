@@ -32,7 +32,6 @@
 
 namespace relia::replay {
 
-
 inline constexpr std::uint32_t kRecordingVersion = 1;
 inline constexpr char kRecordingMagic[8] = {'R', 'E', 'L', 'I', 'A', 'R', 'E', 'C'};
 inline constexpr double kModelFrameRate = 60.0;

@@ -4,8 +4,8 @@
 // batched and differentiable (the parity test holds them to 1e-4).
 #pragma once
 
-#include "relia/model/network_config.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/model/network_config.hpp"
 #include "relia/model/weights.hpp"
 
 #include <torch/torch.h>
@@ -56,10 +56,12 @@ private:
 
     const torch::Tensor& p(const std::string& name) const;
     torch::Tensor linear(const torch::Tensor& x, std::string_view module) const;
-    torch::Tensor sparse(const torch::Tensor& x, std::string_view module, const std::vector<model::SparseBlock>& blocks) const;
+    torch::Tensor sparse(const torch::Tensor& x, std::string_view module,
+                         const std::vector<model::SparseBlock>& blocks) const;
     torch::Tensor gru(const torch::Tensor& x, const torch::Tensor& h, std::string_view module) const;
     torch::Tensor regression_tokens(const torch::Tensor& x, Recurrence& state) const;
-    torch::Tensor feedback(const Recurrence& state, const torch::Tensor& frame_rotation, const torch::Tensor& origin) const;
+    torch::Tensor feedback(const Recurrence& state, const torch::Tensor& frame_rotation,
+                           const torch::Tensor& origin) const;
     torch::Tensor prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const;
     torch::Tensor decode_joints(const torch::Tensor& z) const;
 

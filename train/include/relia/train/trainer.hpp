@@ -3,9 +3,9 @@
 // L1 losses, Adam with a halving learning rate; checkpoints for resuming.
 #pragma once
 
-#include "relia/model/network_config.hpp"
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/model/network_config.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/train/torch_network.hpp"
 #include "relia/train/windowed_network.hpp"
@@ -30,12 +30,12 @@ struct TrainOptions {
     std::filesystem::path run_dir;
     int iterations = 3000;
     int batch = 32;
-    int length = 32;            // L: frames predicted per sequence (the baseline sees window - 1 more before them)
+    int length = 32;  // L: frames predicted per sequence (the baseline sees window - 1 more before them)
     double learning_rate = 5e-4;
-    int halve_every = 0;        // 0: iterations / 6, the paper's 15k of 90k scaled to the run
+    int halve_every = 0;               // 0: iterations / 6, the paper's 15k of 90k scaled to the run
     double instantaneous_p = 0.1;      // the paper's
     double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
-    int validate_every = 250;   // validation MPJPE on held-out clips, through the Eigen animator
+    int validate_every = 250;          // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
     int validation_share = 20;  // every 20th clip is held out
@@ -50,8 +50,8 @@ struct LossTerms {
 
 struct TrainResult {
     int iterations_done = 0;
-    LossTerms first;              // mean over the first log interval of this call
-    LossTerms last;               // mean over the last log interval
+    LossTerms first;  // mean over the first log interval of this call
+    LossTerms last;   // mean over the last log interval
     double validation_mpjpe_cm = 0;
     double seconds = 0;
 };

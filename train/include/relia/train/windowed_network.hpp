@@ -5,9 +5,9 @@
 // trainer on the same data as ReliaAvatar; inference in libtorch.
 #pragma once
 
-#include "relia/model/frame_model.hpp"
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/model/frame_model.hpp"
 #include "relia/train/torch_network.hpp"
 
 #include <torch/torch.h>
@@ -21,9 +21,9 @@ namespace relia::train {
 struct WindowedConfig {
     std::string name = "window";
     std::uint32_t trackers = 3;
-    std::uint32_t window = 40;     // frames seen, the current one last
-    std::uint32_t width = 128;     // token width: ReliaAvatar default's Transformer width
-    std::uint32_t layers = 2;      // as ReliaAvatar default's Transformer
+    std::uint32_t window = 40;  // frames seen, the current one last
+    std::uint32_t width = 128;  // token width: ReliaAvatar default's Transformer width
+    std::uint32_t layers = 2;   // as ReliaAvatar default's Transformer
     std::uint32_t heads = 4;
     std::uint32_t ffn_width = 256;
 

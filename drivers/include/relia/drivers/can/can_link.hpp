@@ -3,8 +3,8 @@
 // socketpair(AF_UNIX, SOCK_SEQPACKET)).
 #pragma once
 
-#include "relia/drivers/link.hpp"
 #include "relia/core/unique_fd.hpp"
+#include "relia/drivers/link.hpp"
 
 #include <string>
 

@@ -42,7 +42,7 @@ std::array<can_frame, 2> encode(const Sample& sample, std::uint32_t base_id = kD
 // One frame of the protocol, decoded on its own.
 struct Part {
     int tracker = 0;
-    bool orientation = false;  // else position
+    bool orientation = false;                       // else position
     Eigen::Vector3f xyz = Eigen::Vector3f::Zero();  // metres, or the quaternion's vector part
     std::uint8_t sequence = 0;
     std::uint8_t status = 0;

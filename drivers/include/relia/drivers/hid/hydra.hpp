@@ -18,9 +18,9 @@ inline constexpr std::size_t kFeatureSize = 91;  // byte 0 is the report number 
 inline constexpr int kControllerCount = 2;
 
 struct Controller {
-    RigidPose pose;       // project axes, metres, relative to the base; hemisphere unresolved
-    bool plausible = false;      // the quaternion is a unit one
-    std::uint8_t buttons = 0;    // 0x01 bumper, 0x02 "3", 0x04 "1", 0x08 "2", 0x10 "4", 0x20 start, 0x40 stick
+    RigidPose pose;                  // project axes, metres, relative to the base; hemisphere unresolved
+    bool plausible = false;          // the quaternion is a unit one
+    std::uint8_t buttons = 0;        // 0x01 bumper, 0x02 "3", 0x04 "1", 0x08 "2", 0x10 "4", 0x20 start, 0x40 stick
     float stick_x = 0, stick_y = 0;  // -1..1
     float trigger = 0;               // 0..1
 };

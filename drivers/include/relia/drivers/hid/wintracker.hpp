@@ -18,10 +18,10 @@ inline constexpr int kSensorCount = 3;
 
 struct Record {
     std::uint8_t type = 0;
-    int sensor = 0;                 // 0-2
-    RigidPose pose;          // project axes, metres, relative to the source
-    Eigen::Vector3f angles_deg = Eigen::Vector3f::Zero();   // azimuth, elevation, roll as sent (tenths of a degree / 10)
-    bool plausible = false;         // the quaternion is a unit one
+    int sensor = 0;                                        // 0-2
+    RigidPose pose;                                        // project axes, metres, relative to the source
+    Eigen::Vector3f angles_deg = Eigen::Vector3f::Zero();  // azimuth, elevation, roll as sent (tenths of a degree / 10)
+    bool plausible = false;                                // the quaternion is a unit one
 };
 
 Result<Record> parse_report(std::span<const std::uint8_t> bytes);

@@ -20,11 +20,11 @@ inline constexpr int kMaxStation = kMaxSensors - 1;  // stations are numbered fr
 
 struct Record {
     int station = 0;
-    char status = ' ';              // ' ' tracking; 'A'-'F' weak signal and similar
-    RigidPose pose;          // project axes, metres, relative to the source
+    char status = ' ';  // ' ' tracking; 'A'-'F' weak signal and similar
+    RigidPose pose;     // project axes, metres, relative to the source
     std::uint32_t timestamp_ms = 0;
     std::uint32_t frame_count = 0;
-    bool plausible = false;         // the quaternion is a unit one
+    bool plausible = false;  // the quaternion is a unit one
 };
 
 // One 45-byte record starting at "LU".
