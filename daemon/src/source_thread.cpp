@@ -61,8 +61,7 @@ void SourceThread::run(std::stop_token stop)
         if (result == drivers::PollResult::Frame) {
             for (int r = 0; r < kTrackerRoleCount; ++r) {
                 if (!(roles_ & role_bit(r))) continue;
-                const TrackerSample& sample = frame.trackers[r];
-                inputs_[r].publish({sample.pose, frame.timestamp_ns, sample.valid()});
+                inputs_[r].publish({frame.trackers[r], frame.timestamp_ns});
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
                 first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);

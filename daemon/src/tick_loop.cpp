@@ -62,11 +62,11 @@ void TickLoop::take_samples()
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         TrackerReading reading;
         // No fresh sample this tick: invalid for the model, whatever came before.
-        if (!inputs_[r].take(reading) || !reading.valid) {
+        if (!inputs_[r].take(reading) || !reading.sample.valid()) {
             samples_[r] = {};
             continue;
         }
-        samples_[r] = {reading.pose, kTrackerValid};
+        samples_[r] = reading.sample;
         sample_times_ns_[r] = reading.timestamp_ns;
     }
 }

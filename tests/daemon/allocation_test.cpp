@@ -73,7 +73,7 @@ TEST(TickLoop, TickAllocatesNothing)
             RigidPose pose;
             pose.position = Eigen::Vector3f(0.1f * r + 0.001f * f, 1.2f + 0.2f * (r == 0), 0.0f);
             if (f % 7 == 0) pose.position.x() = std::numeric_limits<float>::quiet_NaN();  // rejected
-            if (f % 50 < 40) inputs[r].publish({pose, f, true});
+            if (f % 50 < 40) inputs[r].publish({{pose, kTrackerValid}, f});
         }
         allocations = 0;
         counting = true;

@@ -48,7 +48,7 @@ struct LoopFixture {
         static const replay::Recording recording = *replay::read_recording(replay::default_recording_path());
         GlobalPose global;
         Skeleton().forward(recording.frames[index], global);
-        for (int r = 0; r < 3; ++r) inputs_[r].publish({global.joint(kTrackerJoint[r]), time_ns, true});
+        for (int r = 0; r < 3; ++r) inputs_[r].publish({{global.joint(kTrackerJoint[r]), kTrackerValid}, time_ns});
     }
 
     DaemonConfig config_;
@@ -112,10 +112,10 @@ TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)
         f.feed_recording_frame(static_cast<std::size_t>(i), i);
         RigidPose poisoned;
         poisoned.position = Eigen::Vector3f(nan, 1.6f, 0.0f);
-        f.inputs_[0].publish({poisoned, i, true});  // head: NaN
+        f.inputs_[0].publish({{poisoned, kTrackerValid}, i});  // head: NaN
         RigidPose far;
         far.position = Eigen::Vector3f(100.0f, 1.0f, 0.0f);
-        f.inputs_[1].publish({far, i, true});  // left hand: 100 m away
+        f.inputs_[1].publish({{far, kTrackerValid}, i});  // left hand: 100 m away
         const relia_frame frame = f.tick(100 + i);
         ASSERT_EQ(frame.validity_mask, 0b100u) << "frame " << i;
         ASSERT_TRUE(all_finite(frame)) << "frame " << i;
@@ -136,7 +136,7 @@ TEST(TickLoop, OffsetsAndHeightApply)
     head.position = Eigen::Vector3f(0, 3.0f, 0);
     head.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(M_PI / 2), Eigen::Vector3f::UnitY()));
     for (int i = 0; i < 30; ++i) {
-        f.inputs_[0].publish({head, i, true});
+        f.inputs_[0].publish({{head, kTrackerValid}, i});
         frame = f.tick(i);
     }
     // +z in the device frame turned 90 degrees about y is +x.
@@ -182,8 +182,7 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     int lost = 0;
     for (std::size_t n = 0; n < streamed.size(); ++n) {
         ASSERT_EQ(source.poll(frame, std::chrono::nanoseconds(0)), drivers::PollResult::Frame);
-        for (int r = 0; r < kTrackerRoleCount; ++r)
-            f.inputs_[r].publish({frame.trackers[r].pose, frame.timestamp_ns, frame.trackers[r].valid()});
+        for (int r = 0; r < kTrackerRoleCount; ++r) f.inputs_[r].publish({frame.trackers[r], frame.timestamp_ns});
         f.tick(static_cast<std::int64_t>(n));
         const model::TrackerInput& fed = f.loop_.last_input();
         ASSERT_EQ(fed.valid_mask, streamed[n].valid_mask) << "frame " << n;

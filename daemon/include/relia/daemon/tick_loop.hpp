@@ -17,9 +17,8 @@ namespace relia::daemon {
 
 // What a driver thread hands to the loop for one tracker role.
 struct TrackerReading {
-    RigidPose pose;                 // device pose, world frame
+    TrackerSample sample;           // world frame, with the driver's validity
     std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when measured
-    bool valid = false;             // the driver's own verdict
 };
 
 using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>;
