@@ -8,6 +8,7 @@ target_link_libraries(relia_test_support PUBLIC relia_data)
 
 # One folder per source folder.
 add_executable(relia_tests
+  core/file_io_test.cpp
   core/rotations_test.cpp
   core/skeleton_test.cpp
   core/tracker_frame_test.cpp

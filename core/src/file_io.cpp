@@ -1,23 +1,39 @@
 #include "relia/core/file_io.hpp"
 
+#include "relia/core/unique_fd.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <system_error>
-#include <unistd.h>
 
 namespace relia {
 
 Result<std::vector<std::byte>> read_file(const std::filesystem::path& path)
 {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return Error{path.string() + ": cannot open: " + std::strerror(errno)};
-    in.seekg(0, std::ios::end);
-    const auto size = static_cast<std::size_t>(in.tellg());
-    in.seekg(0);
-    std::vector<std::byte> bytes(size);
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size)))
-        return Error{path.string() + ": read failed"};
+    // O_NONBLOCK: opening a FIFO with no writer must not hang the caller.
+    const UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK));
+    if (!fd) return Error{path.string() + ": cannot open: " + std::strerror(errno)};
+    struct stat info {};
+    if (fstat(fd.get(), &info) != 0) return Error{path.string() + ": cannot stat: " + std::strerror(errno)};
+    if (S_ISDIR(info.st_mode)) return Error{path.string() + ": is a directory, not a file"};
+    if (!S_ISREG(info.st_mode)) return Error{path.string() + ": is not a regular file (a FIFO, socket or device)"};
+    if (static_cast<std::uint64_t>(info.st_size) > kMaxFileBytes)
+        return Error{path.string() + ": " + std::to_string(info.st_size) + " bytes, more than the " +
+                     std::to_string(kMaxFileBytes >> 20) + " MiB any Relia file has"};
+    std::vector<std::byte> bytes(static_cast<std::size_t>(info.st_size));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::read(fd.get(), bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) return Error{path.string() + ": read failed: " + std::strerror(errno)};
+        if (n == 0) return Error{path.string() + ": shrank while being read"};
+        done += static_cast<std::size_t>(n);
+    }
     return bytes;
 }
 
@@ -46,7 +62,8 @@ Status write_file_atomically(const std::filesystem::path& path, std::span<const 
 
 std::filesystem::path installed_or_source(const std::filesystem::path& installed, const std::filesystem::path& source)
 {
-    return std::filesystem::exists(installed) ? installed : source;
+    std::error_code error;  // an unreadable parent folder means "not installed", not an exception
+    return std::filesystem::exists(installed, error) ? installed : source;
 }
 
 }  // namespace relia

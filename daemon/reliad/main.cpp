@@ -28,7 +28,8 @@ relia::Result<DaemonConfig> read_configuration(const Options& options)
 {
     if (!options.config_file.empty()) return load_config(options.config_file);
     const std::filesystem::path file = default_config_path();
-    if (std::filesystem::exists(file)) return load_config(file);
+    std::error_code unreadable;  // a folder we may not search: then there is no file to read either
+    if (std::filesystem::exists(file, unreadable)) return load_config(file);
     DaemonConfig config = default_config();
     config.origin = "built-in defaults (no " + file.string() + ")";
     return config;
@@ -54,11 +55,23 @@ sigset_t block_signals()
 }
 
 // SIGHUP: a new configuration replaces the running one, or the running one stays.
+// Whatever a reload throws (it should return errors, but it allocates and
+// calls libraries) is a failed reload, never the end of the daemon.
+relia::Status try_reload(const Options& options, Service& service, relia::Result<DaemonConfig>& next)
+{
+    try {
+        next = read_configuration(options);
+        return next ? service.reload(*next) : relia::Status(next.error());
+    } catch (const std::exception& e) {
+        return relia::Error{std::string("unexpected error: ") + e.what()};
+    }
+}
+
 void reload(const Options& options, Service& service, const Notifier& notifier)
 {
     notifier.send("RELOADING=1");
-    relia::Result<DaemonConfig> next = read_configuration(options);
-    relia::Status reloaded = next ? service.reload(*next) : relia::Status(next.error());
+    relia::Result<DaemonConfig> next = relia::Error{"not read"};
+    relia::Status reloaded = try_reload(options, service, next);
     if (reloaded)
         log_info("reloaded the configuration: " + next->origin);
     else
@@ -170,5 +183,10 @@ int main(int argc, char** argv)
                        "; built-in defaults when that does not exist)");
     app.add_flag("--check", options.check, "check the configuration and exit");
     CLI11_PARSE(app, argc, argv);
-    return run(options);
+    try {
+        return run(options);
+    } catch (const std::exception& e) {  // a last resort: say why, exit with a status systemd can act on
+        log_error(std::string("stopping on an unexpected error: ") + e.what());
+        return 1;
+    }
 }

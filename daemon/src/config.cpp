@@ -234,7 +234,8 @@ Status read_device(TableReader& reader, drivers::DeviceOptions& device)
     std::string recording;
     if (Status s = reader.string("recording", recording); !s) return s;
     device.recording = recording;
-    if (!recording.empty() && !std::filesystem::exists(device.recording))
+    std::error_code unreadable;  // a parent folder we may not search counts as "does not exist", not an exception
+    if (!recording.empty() && !std::filesystem::exists(device.recording, unreadable))
         return reader.error_at(reader.table().get("recording")->source(), "recording",
                                "names a file that does not exist (got \"" + recording + "\")");
     return reader.finish();

@@ -91,7 +91,13 @@ void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime)
     for (auto& source : pipeline.sources) source->start(realtime, std::max(1, realtime.priority - 1));
     pipeline.thread = std::thread([&pipeline, realtime] {
         make_thread_realtime(realtime, realtime.priority, "loop");
-        pipeline.loop->run(first_tick(pipeline.sources, pipeline.loop->period_ns()), pipeline.stop);
+        try {
+            pipeline.loop->run(first_tick(pipeline.sources, pipeline.loop->period_ns()), pipeline.stop);
+        } catch (const std::exception& e) {
+            // The heartbeat and the watchdog stop with the loop: readers see
+            // the daemon as dead and systemd restarts it.
+            log_error(std::string("the loop stopped on an unexpected error: ") + e.what());
+        }
     });
 }
 

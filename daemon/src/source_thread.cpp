@@ -37,7 +37,18 @@ void SourceThread::start(const RealtimeConfig& realtime, int priority)
 {
     thread_ = std::jthread([this, realtime, priority](std::stop_token stop) {
         make_thread_realtime(realtime, priority, std::string(source_->name()) + " driver");
-        run(stop);
+        try {
+            run(stop);
+        } catch (const std::exception& e) {
+            // No exception may end the daemon: this source stops, its trackers
+            // go lost (no fresh samples), and the reason is shown.
+            const drivers::DeviceStatus failed{drivers::DeviceState::Error,
+                                               std::string("stopped on an unexpected error: ") + e.what()};
+            log(LogLevel::Error, name_ + ": " + failed.message);
+            std::lock_guard lock(status_mutex_);
+            status_ = failed;
+            report(failed);
+        }
     });
 }
 

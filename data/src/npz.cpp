@@ -1,5 +1,7 @@
 #include "relia/data/npz.hpp"
 
+#include "relia/core/file_io.hpp"
+
 #include "relia/core/bytes.hpp"
 
 #include <charconv>
@@ -137,15 +139,20 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
 
 Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& path)
 {
-    int err = 0;
-    std::unique_ptr<zip_t, ZipCloser> archive(zip_open(path.c_str(), ZIP_RDONLY, &err));
+    // Read through read_file (regular files only, bounded size), then unzipped from memory.
+    Result<std::vector<std::byte>> bytes = read_file(path);
+    if (!bytes) return bytes.error();
+    zip_error_t ze;
+    zip_error_init(&ze);
+    zip_source_t* source = zip_source_buffer_create(bytes->data(), bytes->size(), 0, &ze);
+    std::unique_ptr<zip_t, ZipCloser> archive(source ? zip_open_from_source(source, ZIP_RDONLY, &ze) : nullptr);
     if (!archive) {
-        zip_error_t ze;
-        zip_error_init_with_code(&ze, err);
+        if (source) zip_source_free(source);
         Error e{path.string() + ": cannot open as .npz (zip): " + zip_error_strerror(&ze)};
         zip_error_fini(&ze);
         return e;
     }
+    zip_error_fini(&ze);
     std::map<std::string, NpyArray> arrays;
     const zip_int64_t n = zip_get_num_entries(archive.get(), 0);
     for (zip_int64_t i = 0; i < n; ++i) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 
@@ -216,6 +217,45 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
     EXPECT_FALSE(std::filesystem::exists("/dev/shm/" + name_)) << "a clean stop removes the output";
     relia_close(&client);
+}
+
+// A model path that is a directory or a FIFO, given on SIGHUP: logged, the
+// running configuration kept, the daemon alive and publishing; at start, a
+// clear error and exit 1 (no abort, no hang).
+TEST_F(DaemonProcess, ABadModelPathIsLoggedAndTheRunningConfigurationKept)
+{
+    const std::string config = write_config(60, 64);
+    ChildProcess daemon({RELIAD_PATH, "--config", config}, {}, log_path());
+    relia_client client;
+    relia_open(&client, name_.c_str());
+    relia_frame frame;
+    ASSERT_TRUE(wait_for_frame(client, frame, 10s)) << log_text();
+
+    const std::filesystem::path fifo = dir_ / "model.fifo";
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    for (const std::filesystem::path& bad : {dir_, fifo}) {
+        write_config(60, 64, "none", "model = \"" + bad.string() + "\"\n");
+        daemon.signal(SIGHUP);
+        const auto until = std::chrono::steady_clock::now() + 5s;
+        while (log_text().find("reload failed, keeping the running configuration: " + bad.string()) == std::string::npos &&
+               std::chrono::steady_clock::now() < until)
+            std::this_thread::sleep_for(20ms);
+        EXPECT_NE(log_text().find("reload failed, keeping the running configuration: " + bad.string() + ": is "),
+                  std::string::npos)
+            << log_text();
+        const std::uint64_t before = frame.frame_number;
+        std::this_thread::sleep_for(100ms);
+        ASSERT_TRUE(wait_for_frame(client, frame, 1s)) << log_text();
+        EXPECT_GT(frame.frame_number, before) << "still publishing after " << bad;
+    }
+    daemon.signal(SIGTERM);
+    EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
+    relia_close(&client);
+
+    // At start: exit 1 with the reason.
+    ChildProcess start({RELIAD_PATH, "--config", config}, {}, log_path());
+    EXPECT_EQ(start.wait(10s), std::optional<int>(1)) << log_text();
+    EXPECT_NE(log_text().find(fifo.string() + ": is not a regular file"), std::string::npos) << log_text();
 }
 
 TEST_F(DaemonProcess, WatchShowsTheLiveStream)
