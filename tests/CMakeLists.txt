@@ -145,6 +145,7 @@ add_executable(check_reader support/check_reader.c)
 target_link_libraries(check_reader PRIVATE relia_client m)
 target_compile_options(check_reader PRIVATE -Wall -Wextra -Wpedantic)
 add_executable(relia_daemon_tests
+  daemon/client_test.cpp
   daemon/config_test.cpp
   daemon/daemon_process_test.cpp
   daemon/publisher_test.cpp

@@ -191,7 +191,9 @@ Status read_output(TableReader& reader, OutputConfig& output)
         const auto& where = reader.table().get("mode")->source();
         if (*end != '\0' || value > 0777)
             return reader.error_at(where, "mode", "must be an octal mode such as \"0640\" (got \"" + mode + "\")");
-        if (value & 0002) return reader.error_at(where, "mode", "must not be world-writable (got \"" + mode + "\")");
+        if (value & 0022)
+            return reader.error_at(where, "mode",
+                                   "must let only the daemon write: no group or other w (got \"" + mode + "\")");
         if (!(value & 0200))
             return reader.error_at(where, "mode", "must let the daemon write (owner w) (got \"" + mode + "\")");
         output.mode = static_cast<std::uint32_t>(value);

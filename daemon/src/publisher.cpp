@@ -96,6 +96,7 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     if (map == MAP_FAILED) return Error{"cannot map /dev/shm" + path + ": " + errno_text()};
     publisher.map_ = map;
     publisher.header_ = static_cast<relia_header*>(map);
+    publisher.slot_count_ = output.slots;
 
     relia_header& h = *publisher.header_;
     h.abi_major = RELIA_ABI_MAJOR;
@@ -133,6 +134,7 @@ Publisher::Publisher(Publisher&& other) noexcept
       size_(other.size_),
       path_(std::move(other.path_)),
       header_(std::exchange(other.header_, nullptr)),
+      slot_count_(other.slot_count_),
       next_frame_(other.next_frame_)
 {
 }
@@ -147,8 +149,8 @@ Publisher::~Publisher()
 
 relia_slot& Publisher::slot(std::uint64_t frame_number)
 {
-    char* base = static_cast<char*>(map_) + header_->header_size;
-    return *reinterpret_cast<relia_slot*>(base + (frame_number % header_->slot_count) * header_->slot_size);
+    char* base = static_cast<char*>(map_) + sizeof(relia_header);
+    return *reinterpret_cast<relia_slot*>(base + (frame_number % slot_count_) * sizeof(relia_slot));
 }
 
 void Publisher::publish(relia_frame& frame)

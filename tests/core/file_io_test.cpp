@@ -60,8 +60,8 @@ TEST_F(FileIo, InstalledOrSourceNeverThrows)
     fs::create_directories(dir_ / "locked");
     std::ofstream(dir_ / "locked" / "x");
     fs::permissions(dir_ / "locked", fs::perms::none);
-    EXPECT_EQ(installed_or_source(dir_ / "locked" / "x", dir_ / "source"), geteuid() == 0 ? dir_ / "locked" / "x"
-                                                                                            : dir_ / "source");
+    EXPECT_EQ(installed_or_source(dir_ / "locked" / "x", dir_ / "source"),
+              geteuid() == 0 ? dir_ / "locked" / "x" : dir_ / "source");
     fs::permissions(dir_ / "locked", fs::perms::owner_all);
 }
 

@@ -46,7 +46,7 @@ model = "/opt/m.rlw"
 max_tracker_distance = 5
 [output]
 name = "body-2"
-mode = "0660"
+mode = "0640"
 group = "video"
 slots = 8
 [realtime]
@@ -73,7 +73,7 @@ offset_rotation = [90, 0, 0]
     EXPECT_EQ(config->model, "/opt/m.rlw");
     EXPECT_FLOAT_EQ(config->max_tracker_distance, 5.0f);
     EXPECT_EQ(config->output.name, "body-2");
-    EXPECT_EQ(config->output.mode, 0660u);
+    EXPECT_EQ(config->output.mode, 0640u);
     EXPECT_EQ(config->output.group, "video");
     EXPECT_EQ(config->output.slots, 8u);
     EXPECT_FALSE(config->realtime.enabled);
@@ -117,7 +117,10 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
     EXPECT_EQ(error_of(std::string("log_level = \"loud\"\n") + kMinimal),
               "test.toml:1: 'log_level' must be one of error, warning, info, debug (got \"loud\")");
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nmode = \"0666\"\n"),
-              "test.toml:7: 'output.mode' must not be world-writable (got \"0666\")");
+              "test.toml:7: 'output.mode' must let only the daemon write: no group or other w (got \"0666\")");
+    // A group member who may write could forge poses or redirect the daemon's writes.
+    EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nmode = \"0660\"\n"),
+              "test.toml:7: 'output.mode' must let only the daemon write: no group or other w (got \"0660\")");
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nslots = 2.5\n"),
               "test.toml:7: 'output.slots' must be a number from 4 to 4096 (got 2.5)");
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nname = \"../etc\"\n"),

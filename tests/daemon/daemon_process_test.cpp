@@ -10,8 +10,8 @@
 #include <fstream>
 #include <sstream>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 
 namespace relia::daemon {
@@ -237,7 +237,8 @@ TEST_F(DaemonProcess, ABadModelPathIsLoggedAndTheRunningConfigurationKept)
         write_config(60, 64, "none", "model = \"" + bad.string() + "\"\n");
         daemon.signal(SIGHUP);
         const auto until = std::chrono::steady_clock::now() + 5s;
-        while (log_text().find("reload failed, keeping the running configuration: " + bad.string()) == std::string::npos &&
+        while (log_text().find("reload failed, keeping the running configuration: " + bad.string()) ==
+                   std::string::npos &&
                std::chrono::steady_clock::now() < until)
             std::this_thread::sleep_for(20ms);
         EXPECT_NE(log_text().find("reload failed, keeping the running configuration: " + bad.string() + ": is "),
@@ -253,9 +254,12 @@ TEST_F(DaemonProcess, ABadModelPathIsLoggedAndTheRunningConfigurationKept)
     relia_close(&client);
 
     // At start: exit 1 with the reason.
-    ChildProcess start({RELIAD_PATH, "--config", config}, {}, log_path());
-    EXPECT_EQ(start.wait(10s), std::optional<int>(1)) << log_text();
-    EXPECT_NE(log_text().find(fifo.string() + ": is not a regular file"), std::string::npos) << log_text();
+    const std::string start_log = (dir_ / "start.log").string();
+    ChildProcess start({RELIAD_PATH, "--config", config}, {}, start_log);
+    EXPECT_EQ(start.wait(10s), std::optional<int>(1));
+    std::ifstream in(start_log);
+    const std::string text(std::istreambuf_iterator<char>(in), {});
+    EXPECT_NE(text.find(fifo.string() + ": is not a regular file"), std::string::npos) << text;
 }
 
 TEST_F(DaemonProcess, WatchShowsTheLiveStream)
@@ -339,8 +343,9 @@ TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
     write_file(config_path(), "[output]\nname = \"x\"\nmode = \"0777\"\n");
     ChildProcess check({RELIAD_PATH, "--config", config_path()}, {}, log_path());
     EXPECT_EQ(check.wait(10s), std::optional<int>(1));
-    EXPECT_NE(log_text().find("<3>configuration: " + config_path() + ":3: 'output.mode' must not be world-writable"),
-              std::string::npos)
+    EXPECT_NE(
+        log_text().find("<3>configuration: " + config_path() + ":3: 'output.mode' must let only the daemon write"),
+        std::string::npos)
         << log_text();
 
     ChildProcess example({RELIAD_PATH, "--check", "--config", RELIA_EXAMPLE_CONFIG}, {}, log_path());

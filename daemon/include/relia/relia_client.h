@@ -61,11 +61,17 @@ extern "C" {
 
 /* Return values. */
 #define RELIA_OK 0
-#define RELIA_NO_FRAME 1     /* attached and alive, but no frame (yet, or none that old) */
-#define RELIA_NOT_FOUND 2    /* no daemon is publishing under this name (yet); retry later */
-#define RELIA_DEAD 3         /* the publisher died or hung; the next call looks for a new one */
-#define RELIA_PERMISSION 4   /* the segment exists but this user may not read it (group relia) */
-#define RELIA_INCOMPATIBLE 5 /* another ABI major version, or sizes this header does not know */
+#define RELIA_NO_FRAME 1   /* attached and alive, but no frame (yet, or none that old) */
+#define RELIA_NOT_FOUND 2  /* no daemon is publishing under this name (yet); retry later */
+#define RELIA_DEAD 3       /* the publisher died or hung; the next call looks for a new one */
+#define RELIA_PERMISSION 4 /* the segment exists but this user may not read it (group relia) */
+#define RELIA_INCOMPATIBLE \
+    5 /* another ABI major version, sizes this header does not know or that do not
+                              * fit the segment, not a shared-memory file, or one others may write */
+
+/* How often a read retries a slot the writer keeps lapping, or a source
+ * status that stays mid-write, before it gives up with RELIA_NO_FRAME. */
+#define RELIA_READ_RETRIES 16
 
 typedef struct relia_pose {
     float position[3];    /* metres, world */
@@ -130,6 +136,9 @@ typedef struct relia_client {
     int fd; /* -1 while detached */
     const relia_header* header;
     size_t size;
+    /* The ring's layout, validated against the segment's size once at attach
+     * and kept: sizes are never re-read from shared memory. */
+    uint32_t header_size, slot_size, slot_count;
     uint64_t epoch;         /* of the attached publisher */
     uint64_t attaches;      /* how many times it attached: > 1 after a daemon restart */
     int64_t stale_after_ns; /* heartbeat age that counts as hung */
@@ -172,14 +181,30 @@ static inline int relia_publisher_alive_(int fd)
     return lock.l_type != F_UNLCK;
 }
 
+/* RELIA_OK when the header describes a ring that fits `size` bytes. */
+static inline int relia_valid_layout_(const relia_header* h, size_t size)
+{
+    if (h->abi_major != RELIA_ABI_MAJOR || h->frame_size < sizeof(relia_frame) || h->slot_size < sizeof(relia_slot) ||
+        h->slot_count == 0 || h->header_size < sizeof(relia_header) || h->joint_count != RELIA_JOINT_COUNT ||
+        h->tracker_count != RELIA_TRACKER_COUNT || !(h->frame_rate >= 1.0f && h->frame_rate <= 1000.0f) ||
+        (uint64_t)h->header_size + (uint64_t)h->slot_size * h->slot_count > (uint64_t)size)
+        return RELIA_INCOMPATIBLE;
+    return RELIA_OK;
+}
+
 static inline int relia_attach_(relia_client* c)
 {
     char path[80] = "/";
     strncat(path, c->name, sizeof path - 2);
-    int fd = shm_open(path, O_RDONLY, 0);
-    if (fd < 0) return errno == EACCES ? RELIA_PERMISSION : RELIA_NOT_FOUND;
+    /* O_NONBLOCK: a FIFO planted under the name must not hang the open. */
+    int fd = shm_open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK, 0);
+    if (fd < 0) return errno == EACCES ? RELIA_PERMISSION : errno == ELOOP ? RELIA_INCOMPATIBLE : RELIA_NOT_FOUND;
     struct stat st;
-    if (fstat(fd, &st) != 0 || (size_t)st.st_size < sizeof(relia_header)) {
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || (st.st_mode & (S_IWGRP | S_IWOTH))) {
+        close(fd);
+        return RELIA_INCOMPATIBLE; /* not a segment, or one others could forge */
+    }
+    if ((size_t)st.st_size < sizeof(relia_header)) {
         close(fd);
         return RELIA_NOT_FOUND; /* being created */
     }
@@ -192,10 +217,7 @@ static inline int relia_attach_(relia_client* c)
     int result = RELIA_OK;
     if (__atomic_load_n(&h->magic, __ATOMIC_ACQUIRE) != RELIA_MAGIC) {
         result = RELIA_NOT_FOUND; /* not initialised yet */
-    } else if (h->abi_major != RELIA_ABI_MAJOR || h->frame_size < sizeof(relia_frame) ||
-               h->slot_size < sizeof(relia_slot) || h->slot_count == 0 || h->joint_count != RELIA_JOINT_COUNT ||
-               h->tracker_count != RELIA_TRACKER_COUNT ||
-               (uint64_t)h->header_size + (uint64_t)h->slot_size * h->slot_count > (uint64_t)st.st_size) {
+    } else if (relia_valid_layout_(h, (size_t)st.st_size) != RELIA_OK) {
         result = RELIA_INCOMPATIBLE;
     } else if (!relia_publisher_alive_(fd)) {
         result = RELIA_DEAD; /* left behind by a crashed daemon */
@@ -208,22 +230,32 @@ static inline int relia_attach_(relia_client* c)
     c->fd = fd;
     c->header = h;
     c->size = (size_t)st.st_size;
+    c->header_size = h->header_size;
+    c->slot_size = h->slot_size;
+    c->slot_count = h->slot_count;
     c->epoch = h->epoch;
     c->attaches += 1;
     /* Hung: no tick for six periods, and never less than 50 ms. */
-    int64_t period = (int64_t)(1e9 / (h->frame_rate > 0 ? h->frame_rate : 60.0f));
+    int64_t period = (int64_t)(1e9 / h->frame_rate);
     c->stale_after_ns = 6 * period > 50000000 ? 6 * period : 50000000;
     return RELIA_OK;
 }
 
-/* Attached to a live publisher? Attaches (again) when needed. */
+/* Attached to a live, ticking publisher? Attaches (again) when needed; a
+ * fresh attach passes the same heartbeat test as every read. */
 static inline int relia_check(relia_client* c)
 {
-    if (!c->header) return relia_attach_(c);
+    if (!c->header) {
+        int attached = relia_attach_(c);
+        if (attached != RELIA_OK) return attached;
+    }
     int64_t heartbeat = __atomic_load_n(&c->header->heartbeat_ns, __ATOMIC_ACQUIRE);
     /* Before its first frame a starting daemon is judged by its lock alone. */
     int started = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE) != 0;
-    if (!relia_publisher_alive_(c->fd) || (started && relia_now_ns() - heartbeat > c->stale_after_ns)) {
+    struct stat st;
+    /* A segment cut shorter than mapped would fault (SIGBUS) on the next copy. */
+    int shrunk = fstat(c->fd, &st) != 0 || (size_t)st.st_size < c->size;
+    if (shrunk || !relia_publisher_alive_(c->fd) || (started && relia_now_ns() - heartbeat > c->stale_after_ns)) {
         relia_detach_(c);
         return RELIA_DEAD;
     }
@@ -244,8 +276,8 @@ static inline void relia_close(relia_client* c) { relia_detach_(c); }
 
 static inline const relia_slot* relia_slot_(const relia_client* c, uint64_t frame_number)
 {
-    const char* base = (const char*)c->header + c->header->header_size;
-    return (const relia_slot*)(base + (frame_number % c->header->slot_count) * c->header->slot_size);
+    const char* base = (const char*)c->header + c->header_size;
+    return (const relia_slot*)(base + (frame_number % c->slot_count) * c->slot_size);
 }
 
 /* Copies the slot's frame if it holds `frame_number` and was not being
@@ -265,12 +297,13 @@ static inline int relia_read_latest(relia_client* c, relia_frame* out)
 {
     int state = relia_check(c);
     if (state != RELIA_OK) return state;
-    for (;;) {
+    for (int attempt = 0; attempt < RELIA_READ_RETRIES; ++attempt) {
         uint64_t latest = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE);
         if (latest == 0) return RELIA_NO_FRAME;
         if (relia_copy_slot_(relia_slot_(c, latest), latest, out)) return RELIA_OK;
         /* The writer lapped us while copying: take the newer frame. */
     }
+    return RELIA_NO_FRAME; /* a writer that laps every read, or a `latest` no slot holds */
 }
 
 /* The newest frame whose sample_time_ns is at or before `sample_time_ns`,
@@ -279,9 +312,9 @@ static inline int relia_read_at_or_before(relia_client* c, int64_t sample_time_n
 {
     int state = relia_check(c);
     if (state != RELIA_OK) return state;
-    for (int attempt = 0; attempt < 8; ++attempt) {
+    for (int attempt = 0; attempt < RELIA_READ_RETRIES; ++attempt) {
         uint64_t latest = __atomic_load_n(&c->header->latest_frame, __ATOMIC_ACQUIRE);
-        uint64_t span = c->header->slot_count - 1u; /* the slot after the newest may be mid-write */
+        uint64_t span = c->slot_count - 1u; /* the slot after the newest may be mid-write */
         uint64_t oldest = latest > span ? latest - span + 1u : 1u;
         uint64_t n = latest;
         for (; n >= oldest && n > 0; --n) {
@@ -302,16 +335,17 @@ static inline int relia_read_source(relia_client* c, uint32_t index, relia_sourc
     if (c->header->abi_minor < 1 || index >= c->header->source_count || index >= RELIA_MAX_SOURCES)
         return RELIA_NO_FRAME;
     const relia_source_status* s = &c->header->sources[index];
-    for (;;) {
+    for (int attempt = 0; attempt < RELIA_READ_RETRIES; ++attempt) {
         uint32_t before = __atomic_load_n(&s->sequence, __ATOMIC_ACQUIRE);
         if (before & 1u) continue;
         memcpy(out, (const void*)s, sizeof *out);
         __atomic_thread_fence(__ATOMIC_ACQUIRE);
-        if (__atomic_load_n(&s->sequence, __ATOMIC_RELAXED) == before) break;
+        if (__atomic_load_n(&s->sequence, __ATOMIC_RELAXED) != before) continue;
+        out->name[sizeof out->name - 1] = '\0';
+        out->message[sizeof out->message - 1] = '\0';
+        return RELIA_OK;
     }
-    out->name[sizeof out->name - 1] = '\0';
-    out->message[sizeof out->message - 1] = '\0';
-    return RELIA_OK;
+    return RELIA_NO_FRAME; /* stayed mid-write: ask again later */
 }
 
 #ifdef __cplusplus

@@ -50,6 +50,9 @@ private:
     std::size_t size_ = 0;
     std::string path_;  // "/name" as shm_open takes it
     relia_header* header_ = nullptr;
+    // The ring's size, kept here: never read back from the shared memory,
+    // which a group member with write access could change under us.
+    std::uint32_t slot_count_ = 0;
     std::uint64_t next_frame_ = 1;
 };
 

@@ -1,0 +1,247 @@
+// The consumer client against publishers that lie: hostile segments made by
+// a fake publisher process, and a real reliad that hangs (SIGSTOP). A reader
+// must never crash, hang, or take a frame from a dead or hung publisher.
+#include "child_process.hpp"
+#include "relia/relia_client.h"
+
+#include <gtest/gtest.h>
+
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <thread>
+
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr std::size_t kSlots = 4;
+constexpr std::size_t kSegmentSize = sizeof(relia_header) + kSlots * sizeof(relia_slot);
+
+// A well-formed segment header, as reliad writes it; tests then spoil it.
+relia_header good_header()
+{
+    relia_header h{};
+    h.magic = RELIA_MAGIC;
+    h.abi_major = RELIA_ABI_MAJOR;
+    h.abi_minor = RELIA_ABI_MINOR;
+    h.header_size = sizeof(relia_header);
+    h.frame_size = sizeof(relia_frame);
+    h.slot_size = sizeof(relia_slot);
+    h.slot_count = kSlots;
+    h.joint_count = RELIA_JOINT_COUNT;
+    h.tracker_count = RELIA_TRACKER_COUNT;
+    h.frame_rate = 60.0f;
+    h.clock_id = CLOCK_MONOTONIC;
+    h.epoch = 42;
+    return h;
+}
+
+// A process that publishes a hand-made segment and holds its lock, as a live
+// reliad does, until the test ends. `spoil` edits the mapped segment.
+class FakePublisher {
+public:
+    FakePublisher(const std::string& name, const std::function<void(unsigned char*)>& spoil,
+                  std::size_t size = kSegmentSize, mode_t mode = 0600)
+        : name_("/" + name)
+    {
+        int ready[2];
+        if (pipe(ready) != 0) return;
+        pid_ = fork();
+        if (pid_ == 0) {
+            shm_unlink(name_.c_str());
+            const int fd = shm_open(name_.c_str(), O_RDWR | O_CREAT | O_EXCL, mode);
+            if (fd < 0 || ftruncate(fd, static_cast<off_t>(kSegmentSize)) != 0) _exit(1);
+            fchmod(fd, mode);
+            auto* map =
+                static_cast<unsigned char*>(mmap(nullptr, kSegmentSize, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0));
+            relia_header header = good_header();
+            header.heartbeat_ns = relia_now_ns();
+            std::memcpy(map, &header, sizeof header);
+            spoil(map);
+            if (size != kSegmentSize && ftruncate(fd, static_cast<off_t>(size)) != 0) _exit(1);
+            struct flock lock {};
+            lock.l_type = F_WRLCK;
+            lock.l_whence = SEEK_SET;
+            if (fcntl(fd, F_SETLK, &lock) != 0) _exit(1);
+            for (;;) {  // a live publisher's heartbeat
+                if (size >= sizeof(relia_header))
+                    __atomic_store_n(&reinterpret_cast<relia_header*>(map)->heartbeat_ns, relia_now_ns(),
+                                     __ATOMIC_RELEASE);
+                if (ready[1] >= 0) {
+                    const char byte = 1;
+                    if (write(ready[1], &byte, 1) != 1) _exit(1);
+                    close(ready[1]);
+                    ready[1] = -1;
+                }
+                usleep(5000);
+            }
+        }
+        close(ready[1]);
+        char byte = 0;
+        started_ = read(ready[0], &byte, 1) == 1;
+        close(ready[0]);
+    }
+    ~FakePublisher()
+    {
+        if (pid_ > 0) {
+            kill(pid_, SIGKILL);
+            waitpid(pid_, nullptr, 0);
+        }
+        shm_unlink(name_.c_str());
+    }
+    bool started() const { return started_; }
+
+private:
+    std::string name_;
+    pid_t pid_ = -1;
+    bool started_ = false;
+};
+
+std::string segment_name(const char* what) { return "relia-client-test-" + std::to_string(getpid()) + "-" + what; }
+
+relia_header* header_of(unsigned char* map) { return reinterpret_cast<relia_header*>(map); }
+
+// Runs `read` on a thread and fails (instead of hanging the suite) if it
+// does not return within a second.
+int bounded(const std::function<int()>& read)
+{
+    std::atomic<int> result{-1};
+    std::atomic<bool> done{false};
+    std::thread reader([&] {
+        result = read();
+        done = true;
+    });
+    const auto until = std::chrono::steady_clock::now() + 1s;
+    while (!done && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+    if (!done) {
+        ADD_FAILURE() << "the read did not return within 1 s";
+        reader.detach();  // the process ends with the test binary
+        return -1;
+    }
+    reader.join();
+    return result;
+}
+
+TEST(HostileSegment, ASpinningSourceSequenceOrAWrongLatestFrameNeverHangsAReader)
+{
+    const std::string name = segment_name("spin");
+    FakePublisher publisher(name, [](unsigned char* map) {
+        relia_header* h = header_of(map);
+        h->source_count = 1;
+        h->sources[0].sequence = 1;  // odd forever: "being written"
+        h->latest_frame = 3;         // but slot 3 holds another frame number
+    });
+    ASSERT_TRUE(publisher.started());
+    relia_client client;
+    ASSERT_EQ(relia_open(&client, name.c_str()), RELIA_OK);
+    relia_source_status status;
+    EXPECT_NE(bounded([&] { return relia_read_source(&client, 0, &status); }), RELIA_OK);
+    relia_frame frame;
+    EXPECT_EQ(bounded([&] { return relia_read_latest(&client, &frame); }), RELIA_NO_FRAME);
+    relia_close(&client);
+}
+
+TEST(HostileSegment, SizesThatDoNotFitAreRefusedAtAttach)
+{
+    for (const auto& [what, spoil] : std::vector<std::pair<std::string, std::function<void(unsigned char*)>>>{
+             {"no-slots", [](unsigned char* map) { header_of(map)->slot_count = 0; }},
+             {"huge-header", [](unsigned char* map) { header_of(map)->header_size = 0x7fffffff; }},
+             {"huge-slots", [](unsigned char* map) { header_of(map)->slot_size = 0x7fffffff; }},
+             {"frame-rate", [](unsigned char* map) { header_of(map)->frame_rate = 0.0f; }},
+         }) {
+        const std::string name = segment_name(what.c_str());
+        FakePublisher publisher(name, spoil);
+        ASSERT_TRUE(publisher.started()) << what;
+        relia_client client;
+        EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_INCOMPATIBLE) << what;
+        relia_frame frame;
+        EXPECT_NE(relia_read_latest(&client, &frame), RELIA_OK) << what;
+        relia_close(&client);
+    }
+}
+
+TEST(HostileSegment, ATruncatedOrWritableSegmentIsRefused)
+{
+    {
+        const std::string name = segment_name("truncated");
+        FakePublisher publisher(
+            name, [](unsigned char*) {}, sizeof(relia_header) + 8);
+        ASSERT_TRUE(publisher.started());
+        relia_client client;
+        EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_INCOMPATIBLE);
+        relia_close(&client);
+    }
+    {
+        // Anyone may write it: anyone may forge poses in it.
+        const std::string name = segment_name("writable");
+        FakePublisher publisher(
+            name, [](unsigned char*) {}, kSegmentSize, 0666);
+        ASSERT_TRUE(publisher.started());
+        relia_client client;
+        EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_INCOMPATIBLE);
+        relia_close(&client);
+    }
+}
+
+TEST(HostileSegment, AFifoUnderTheNameDoesNotHangOpen)
+{
+    const std::string name = segment_name("fifo");
+    const std::string path = "/dev/shm/" + name;
+    ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+    relia_client client;
+    EXPECT_EQ(bounded([&] { return relia_open(&client, name.c_str()); }), RELIA_INCOMPATIBLE);
+    relia_close(&client);
+    unlink(path.c_str());
+}
+
+// A real reliad stopped for a second: no reader may get an OK frame that is
+// more than 200 ms old while it is stopped, however often it re-attaches.
+TEST(HungDaemon, NoStaleFrameIsEverOk)
+{
+    const std::string name = segment_name("hung");
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / name;
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir / "reliad.toml") << "[output]\nname = \"" << name
+                                       << "\"\n[realtime]\nenabled = false\n[sources.replay]\ndriver = \"replay\"\n"
+                                       << "[roles.head]\nsource = \"replay\"\n";
+    relia::test::ChildProcess daemon({RELIAD_PATH, "--config", (dir / "reliad.toml").string()}, {},
+                                     (dir / "reliad.log").string());
+    relia_client client;
+    relia_open(&client, name.c_str());
+    relia_frame frame;
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (relia_read_latest(&client, &frame) != RELIA_OK && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(1ms);
+    ASSERT_EQ(relia_read_latest(&client, &frame), RELIA_OK);
+
+    daemon.signal(SIGSTOP);
+    long stale_ok = 0, dead = 0;
+    const auto stopped_until = std::chrono::steady_clock::now() + 1s;
+    while (std::chrono::steady_clock::now() < stopped_until) {
+        const int state = relia_read_latest(&client, &frame);
+        if (state == RELIA_OK && relia_now_ns() - frame.publish_time_ns > 200'000'000) ++stale_ok;
+        dead += state == RELIA_DEAD;
+        std::this_thread::sleep_for(200us);
+    }
+    daemon.signal(SIGCONT);
+    EXPECT_EQ(stale_ok, 0) << "OK frames from a hung publisher";
+    EXPECT_GT(dead, 0);
+    // And it recovers once the daemon runs again.
+    const auto back = std::chrono::steady_clock::now() + 2s;
+    int state = RELIA_DEAD;
+    while ((state = relia_read_latest(&client, &frame)) != RELIA_OK && std::chrono::steady_clock::now() < back)
+        std::this_thread::sleep_for(1ms);
+    EXPECT_EQ(state, RELIA_OK);
+    relia_close(&client);
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
