@@ -40,10 +40,12 @@ Result<Recording> import_amass(const std::filesystem::path& npz, double frame_ra
         return Error{file + ": field poses: expected shape (N, >= 66), got " + std::to_string(poses->shape.size()) +
                      " dimensions"};
     const std::size_t n = poses->shape[0];
+    if (n == 0) return Error{file + ": field poses: no frames"};
     if (trans->shape.size() != 2 || trans->shape[0] != n || trans->shape[1] != 3)
         return Error{file + ": field trans: expected shape (" + std::to_string(n) + ", 3)"};
-    if (rate->values.size() != 1 || !(rate->values[0] > 0.0))
-        return Error{file + ": field mocap_framerate: expected one positive number"};
+    if (rate->values.size() != 1 || !replay::sane_frame_rate(rate->values[0]))
+        return Error{file + ": field mocap_framerate: expected a rate from 1 to 1000 Hz, got " +
+                     (rate->values.empty() ? std::string("nothing") : std::to_string(rate->values[0]))};
 
     const Eigen::Matrix3d to_project = amass_to_project_frame();
     const Eigen::Quaterniond to_project_q(to_project);

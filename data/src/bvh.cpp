@@ -1,5 +1,7 @@
 #include "relia/data/bvh.hpp"
 
+#include "relia/replay/recording.hpp"
+
 #include "relia/core/file_io.hpp"
 
 #include <cctype>
@@ -48,6 +50,8 @@ public:
         const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
         return ec == std::errc() && end == token.data() + token.size();
     }
+
+    std::size_t remaining() const { return text_.size() - pos_; }
 
 private:
     std::string_view text_;
@@ -179,10 +183,17 @@ Result<BvhMotion> parse_bvh(std::string_view text, std::string_view name)
 
     if (!in.next(token) || token != "Frames:" || !in.integer(motion.frame_count) || motion.frame_count < 0)
         return in.error("expected \"Frames: N\"");
+    if (motion.frame_count == 0) return in.error("no frames");
+    // Every value takes at least two characters ("0 "): a count the rest of
+    // the text cannot hold is refused before anything is allocated for it.
+    const std::uint64_t value_count = static_cast<std::uint64_t>(motion.frame_count) * motion.channel_count;
+    if (value_count > in.remaining() / 2 + 1)
+        return in.error("Frames: " + std::to_string(motion.frame_count) + " x " + std::to_string(motion.channel_count) +
+                        " channels is more values than the file holds");
     if (!in.next(token) || token != "Frame" || !in.next(token) || token != "Time:" || !in.number(motion.frame_time) ||
-        !(motion.frame_time > 0.0))
-        return in.error("expected \"Frame Time: SECONDS\" (positive)");
-    motion.values.resize(static_cast<std::size_t>(motion.frame_count) * motion.channel_count);
+        !replay::sane_frame_rate(1.0 / motion.frame_time))
+        return in.error("expected \"Frame Time: SECONDS\" for 1 to 1000 frames per second");
+    motion.values.resize(static_cast<std::size_t>(value_count));
     for (std::size_t i = 0; i < motion.values.size(); ++i)
         if (!in.number(motion.values[i]))
             return in.error("frame " + std::to_string(i / motion.channel_count) + ", channel " +

@@ -124,6 +124,10 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
         const auto [end, ec] = std::from_chars(shape.data(), shape.data() + shape.size(), dim);
         if (ec != std::errc()) return in.error_at(header_at, "unreadable shape in header: " + header);
         array.shape.push_back(dim);
+        // Bounded by the data actually present, so the product cannot overflow.
+        if (dim != 0 && count > in.remaining() / dim)
+            return in.error_at(header_at, "shape " + std::string(dict_value(header, "shape")) +
+                                              " needs more bytes than the array's " + std::to_string(in.remaining()));
         count *= dim;
         shape.remove_prefix(static_cast<std::size_t>(end - shape.data()));
     }
@@ -163,6 +167,14 @@ Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& pa
         std::unique_ptr<zip_file_t, ZipFileCloser> file(zip_fopen_index(archive.get(), i, 0));
         const std::string where = path.string() + ":" + member;
         if (!file) return Error{where + ": cannot read member: " + zip_strerror(archive.get())};
+        // Never allocate what a member merely claims: deflate expands at most
+        // about 1032:1, so a larger claim is a corrupt or hostile archive.
+        constexpr zip_uint64_t kMaxDeflateRatio = 1032;
+        if ((st.valid & ZIP_STAT_COMP_SIZE) && st.size > kMaxDeflateRatio * st.comp_size + 1024)
+            return Error{where + ": member claims " + std::to_string(st.size) + " bytes from " +
+                         std::to_string(st.comp_size) + " compressed: corrupt archive"};
+        if (st.size > kMaxFileBytes)
+            return Error{where + ": member of " + std::to_string(st.size) + " bytes is too large"};
         std::vector<std::byte> bytes(st.size);
         if (zip_fread(file.get(), bytes.data(), st.size) != static_cast<zip_int64_t>(st.size))
             return Error{where + ": member is truncated or corrupt"};

@@ -71,8 +71,10 @@ Result<Recording> parse_recording(std::span<const std::byte> bytes, std::string_
         !in.read(frame_count, "frame count", error) || !in.read(joint_count, "joint count", error) ||
         !in.read(frame_size, "frame size", error))
         return error;
-    if (!std::isfinite(rec.frame_rate) || rec.frame_rate <= 0.0 || rec.frame_rate > 10000.0)
-        return in.error_at(16, "frame rate " + std::to_string(rec.frame_rate) + " Hz is not a plausible rate");
+    if (!sane_frame_rate(rec.frame_rate))
+        return in.error_at(16, "frame rate " + std::to_string(rec.frame_rate) + " Hz is not a plausible rate (" +
+                                   std::to_string(static_cast<int>(kMinFrameRate)) + "-" +
+                                   std::to_string(static_cast<int>(kMaxFrameRate)) + " Hz)");
     if (joint_count != kJointCount)
         return in.error_at(28, "joint count " + std::to_string(joint_count) + ", expected " +
                                    std::to_string(kJointCount) + " (SMPL-22)");
@@ -135,7 +137,12 @@ Result<Recording> read_recording(const std::filesystem::path& path)
 
 Status write_recording(const Recording& recording, const std::filesystem::path& path)
 {
-    return write_file_atomically(path, serialize_recording(recording));
+    // The reader's checks are the one definition of a valid recording: what
+    // it would refuse is never written.
+    const std::vector<std::byte> bytes = serialize_recording(recording);
+    if (Result<Recording> check = parse_recording(bytes, "the recording"); !check)
+        return Error{path.string() + ": not written: " + check.error().message};
+    return write_file_atomically(path, bytes);
 }
 
 namespace {

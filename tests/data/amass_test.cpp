@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <zip.h>
 
 using namespace relia;
@@ -156,4 +157,40 @@ TEST(AmassImportErrors, NameTheFileAndTheField)
     r = import_amass(temp("not-a-zip.npz"));
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("not-a-zip.npz: cannot open as .npz"), std::string::npos) << r.error().message;
+}
+
+// A crafted shape whose element count overflows 64 bits to match the data
+// size must be refused before anything is indexed or allocated from it.
+TEST(Npy, RefusesAShapeWhoseProductOverflows)
+{
+    // 2^62 x 4 x 8 bytes wraps to 0 bytes in 64 bits; the data is empty.
+    const std::string huge = npy<double>("<f8", "(4611686018427387904, 4)", {});
+    const auto overflow = parse_npy(std::as_bytes(std::span(huge)), "poses.npy");
+    ASSERT_FALSE(overflow);
+    EXPECT_NE(overflow.error().message.find("shape (4611686018427387904, 4) needs more bytes than"), std::string::npos)
+        << overflow.error().message;
+    // (2^61, 8) of doubles wraps to 0 bytes too, with 16 bytes of data present.
+    const std::string wrapping = npy<double>("<f8", "(2305843009213693952, 8)", {1.0, 2.0});
+    const auto wrap = parse_npy(std::as_bytes(std::span(wrapping)), "poses.npy");
+    EXPECT_FALSE(wrap);
+}
+
+TEST(AmassImportErrors, RefusesAnEmptyMotionAndAnAbsurdFrameRate)
+{
+    const auto empty = temp("empty.npz");
+    write_npz(empty, amass_members<double>("<f8", 0), false);
+    auto r = import_amass(empty);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("empty.npz: field poses: no frames"), std::string::npos) << r.error().message;
+
+    for (const double rate : {1e-12, 5e-324, 1e9}) {
+        const auto odd = temp("rate.npz");
+        auto members = amass_members<double>("<f8");
+        members[2] = {"mocap_framerate.npy", npy("<f8", "()", std::vector<double>{rate})};
+        write_npz(odd, members, false);
+        r = import_amass(odd);
+        ASSERT_FALSE(r) << rate;
+        EXPECT_NE(r.error().message.find("field mocap_framerate: expected a rate from 1 to 1000 Hz"), std::string::npos)
+            << r.error().message;
+    }
 }

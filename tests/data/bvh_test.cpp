@@ -91,3 +91,32 @@ TEST(Bvh, ErrorsNameTheFileAndLine)
     nan.replace(nan.rfind("-90"), 3, "nan");
     EXPECT_FALSE(parse_bvh(nan, "nan.bvh"));
 }
+
+// An untrusted frame count never sizes a buffer beyond what the text can
+// hold, and frame times are bounded to the rates the project accepts.
+TEST(Bvh, AHugeFrameCountOrAnAbsurdFrameTimeIsAnErrorNotAnAbort)
+{
+    std::string huge = kTwoBones;
+    huge.replace(huge.find("Frames: 2"), 9, "Frames: 2000000000");
+    auto m = parse_bvh(huge, "huge.bvh");
+    ASSERT_FALSE(m);
+    EXPECT_NE(m.error().message.find("huge.bvh:17: Frames: 2000000000 x 9 channels is more values than the file holds"),
+              std::string::npos)
+        << m.error().message;
+
+    for (const char* time : {"1e-12", "100000", "0.0001"}) {
+        std::string odd = kTwoBones;
+        odd.replace(odd.find("0.0333333"), 9, time);
+        m = parse_bvh(odd, "odd.bvh");
+        ASSERT_FALSE(m) << time;
+        EXPECT_NE(m.error().message.find("expected \"Frame Time: SECONDS\" for 1 to 1000 frames per second"),
+                  std::string::npos)
+            << m.error().message;
+    }
+    std::string empty = kTwoBones;
+    empty.replace(empty.find("Frames: 2"), 9, "Frames: 0");
+    empty = empty.substr(0, empty.find("0 90 0"));
+    m = parse_bvh(empty, "empty.bvh");
+    ASSERT_FALSE(m);
+    EXPECT_NE(m.error().message.find("empty.bvh:17: no frames"), std::string::npos) << m.error().message;
+}

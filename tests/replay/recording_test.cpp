@@ -63,6 +63,30 @@ TEST(Recording, WriteReadRoundTrip)
     EXPECT_FALSE(std::filesystem::exists(path.string() + ".tmp"));
 }
 
+// Frame rates outside 1-1000 Hz are refused where they are read and where
+// they are written, so no tool writes a recording the reader rejects.
+TEST(Recording, RefusesAbsurdFrameRatesOnReadAndOnWrite)
+{
+    for (const double rate : {1e-12, 5e-324, 0.5, 1e6}) {
+        Recording rec = sample_recording(3);
+        rec.frame_rate = rate;
+        const auto parsed = parse_recording(serialize_recording(rec), "odd.rrec");
+        ASSERT_FALSE(parsed) << rate;
+        EXPECT_NE(parsed.error().message.find("odd.rrec: at byte offset 16: frame rate"), std::string::npos);
+        const auto path = temp_path("odd-rate.rrec");
+        std::filesystem::remove(path);
+        const Status written = write_recording(rec, path);
+        ASSERT_FALSE(written) << rate;
+        EXPECT_NE(written.error().message.find(path.string() + ": not written: "), std::string::npos)
+            << written.error().message;
+        EXPECT_FALSE(std::filesystem::exists(path));
+    }
+    // A NaN twist in a joint map ends as a NaN quaternion: refused on write too.
+    Recording nan = sample_recording(2);
+    nan.frames[1].rotations[3].x() = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_FALSE(write_recording(nan, temp_path("nan.rrec")));
+}
+
 TEST(Recording, RejectsWrongMagic)
 {
     auto bytes = serialize_recording(sample_recording(2));

@@ -129,9 +129,10 @@ int watch(const WatchOptions& options)
         const bool done = options.frames > 0 && frames_seen >= options.frames;
         if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
             if (state == RELIA_OK) {
-                const std::string text =
-                    describe(frame, *client.header, static_cast<double>(arrivals.size()), latency_ms) +
-                    describe_sources(client);
+                // A snapshot first: reading the sources may find the daemon gone and detach.
+                const relia_header header = *client.header;
+                const std::string text = describe(frame, header, static_cast<double>(arrivals.size()), latency_ms) +
+                                         describe_sources(client);
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
                 std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));
@@ -156,9 +157,7 @@ void add_watch_command(CLI::App& app)
     command->add_option("--name", options->name, "output name (/dev/shm/NAME)")->capture_default_str();
     command->add_option("--frames", options->frames, "stop after this many frames (default: never)");
     command->add_option("--seconds", options->seconds, "stop after this many seconds (default: never)");
-    command->callback([options] {
-        if (const int code = watch(*options)) throw CLI::RuntimeError(code);
-    });
+    command->callback([options] { finish(watch(*options)); });
 }
 
 }  // namespace relia::cli

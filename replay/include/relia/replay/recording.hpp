@@ -35,6 +35,11 @@ namespace relia::replay {
 inline constexpr std::uint32_t kRecordingVersion = 1;
 inline constexpr char kRecordingMagic[8] = {'R', 'E', 'L', 'I', 'A', 'R', 'E', 'C'};
 inline constexpr double kModelFrameRate = 60.0;
+// The frame rates any recording, importer, replay or daemon accepts: beyond
+// them a period overflows, a resample explodes or collapses to one frame.
+inline constexpr double kMinFrameRate = 1.0;
+inline constexpr double kMaxFrameRate = 1000.0;
+inline bool sane_frame_rate(double hz) { return hz >= kMinFrameRate && hz <= kMaxFrameRate; }  // false for NaN
 
 struct Recording {
     double frame_rate = kModelFrameRate;
