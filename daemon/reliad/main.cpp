@@ -55,30 +55,6 @@ sigset_t block_signals()
 }
 
 // SIGHUP: a new configuration replaces the running one, or the running one stays.
-// Whatever a reload throws (it should return errors, but it allocates and
-// calls libraries) is a failed reload, never the end of the daemon.
-relia::Status try_reload(const Options& options, Service& service, relia::Result<DaemonConfig>& next)
-{
-    try {
-        next = read_configuration(options);
-        return next ? service.reload(*next) : relia::Status(next.error());
-    } catch (const std::exception& e) {
-        return relia::Error{std::string("unexpected error: ") + e.what()};
-    }
-}
-
-void reload(const Options& options, Service& service, const Notifier& notifier)
-{
-    notifier.send("RELOADING=1");
-    relia::Result<DaemonConfig> next = relia::Error{"not read"};
-    relia::Status reloaded = try_reload(options, service, next);
-    if (reloaded)
-        log_info("reloaded the configuration: " + next->origin);
-    else
-        log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
-    notifier.send("READY=1\nSTATUS=" + service.status_line());
-}
-
 // Supervision between signals: the watchdog is fed only while the loop is
 // ticking, overruns are logged, the STATUS line is refreshed every 5 s.
 class Supervisor {
@@ -119,6 +95,32 @@ private:
     std::uint64_t ticks_seen_ = 0, overruns_logged_ = 0;
     int wakes_since_status_ = 0;
 };
+
+// Whatever a reload throws (it should return errors, but it allocates and
+// calls libraries) is a failed reload, never the end of the daemon.
+relia::Status try_reload(const Options& options, Service& service, Supervisor& supervisor,
+                         relia::Result<DaemonConfig>& next)
+{
+    try {
+        next = read_configuration(options);
+        // The running loop goes on while the new model loads: keep feeding the watchdog.
+        return next ? service.reload(*next, [&] { supervisor.check(service, false); }) : relia::Status(next.error());
+    } catch (const std::exception& e) {
+        return relia::Error{std::string("unexpected error: ") + e.what()};
+    }
+}
+
+void reload(const Options& options, Service& service, Supervisor& supervisor, const Notifier& notifier)
+{
+    notifier.send("RELOADING=1");
+    relia::Result<DaemonConfig> next = relia::Error{"not read"};
+    relia::Status reloaded = try_reload(options, service, supervisor, next);
+    if (reloaded)
+        log_info("reloaded the configuration: " + next->origin);
+    else
+        log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
+    notifier.send("READY=1\nSTATUS=" + service.status_line());
+}
 
 void announce(const DaemonConfig& config, const Service& service, const Notifier& notifier)
 {
@@ -164,7 +166,7 @@ int run(const Options& options)
             notifier.send("STOPPING=1");
             break;
         }
-        if (signal == SIGHUP) reload(options, **service, notifier);
+        if (signal == SIGHUP) reload(options, **service, supervisor, notifier);
         supervisor.check(**service, signal == SIGHUP);
     }
     service->reset();

@@ -22,11 +22,13 @@ namespace {
 
 // The loop's first tick: a quarter period after the first sample, so a source
 // running at the loop's rate lands well inside each period instead of racing
-// the tick; now, when no sample comes within half a second.
-std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& sources, std::int64_t period_ns)
+// the tick; now, when no sample comes within `max_wait_ns`. The heartbeat goes
+// on while it waits, so readers never take a waiting daemon for a dead one.
+std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& sources, std::int64_t period_ns,
+                        std::int64_t max_wait_ns, Publisher& publisher)
 {
-    const std::int64_t give_up = monotonic_now_ns() + 500'000'000;
-    while (monotonic_now_ns() < give_up) {
+    const std::int64_t give_up = monotonic_now_ns() + max_wait_ns;
+    for (std::int64_t now = monotonic_now_ns(); now < give_up; now = monotonic_now_ns()) {
         for (const auto& source : sources) {
             if (const std::int64_t first = source->first_sample_ns()) {
                 std::int64_t tick = first + period_ns / 4;
@@ -34,10 +36,16 @@ std::int64_t first_tick(const std::vector<std::unique_ptr<SourceThread>>& source
                 return tick;
             }
         }
+        publisher.heartbeat(now);
         std::this_thread::sleep_for(1ms);
     }
     return monotonic_now_ns();
 }
+
+// How long the first tick waits for a source: at start, half a second; on a
+// reload, one period, so the published frames are never more than a period
+// or two older than the heartbeat says.
+constexpr std::int64_t kStartWaitNs = 500'000'000;
 
 }  // namespace
 
@@ -49,7 +57,7 @@ Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
     Result<std::unique_ptr<Pipeline>> pipeline = service->prepare(config);
     if (!pipeline) return pipeline.error();
     service->pipeline_ = std::move(*pipeline);
-    service->launch(*service->pipeline_, config.realtime);
+    service->launch(*service->pipeline_, config.realtime, kStartWaitNs);
     return service;
 }
 
@@ -84,15 +92,16 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     return pipeline;
 }
 
-void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime)
+void Service::launch(Pipeline& pipeline, const RealtimeConfig& realtime, std::int64_t max_wait_ns)
 {
     publisher_.set_source_count(static_cast<std::uint32_t>(pipeline.sources.size()));
     // Drivers one step below the loop: a sample late by a quarter period misses its tick.
     for (auto& source : pipeline.sources) source->start(realtime, std::max(1, realtime.priority - 1));
-    pipeline.thread = std::thread([&pipeline, realtime] {
+    pipeline.thread = std::thread([this, &pipeline, realtime, max_wait_ns] {
         make_thread_realtime(realtime, realtime.priority, "loop");
         try {
-            pipeline.loop->run(first_tick(pipeline.sources, pipeline.loop->period_ns()), pipeline.stop);
+            const std::int64_t period = pipeline.loop->period_ns();
+            pipeline.loop->run(first_tick(pipeline.sources, period, max_wait_ns, publisher_), pipeline.stop);
         } catch (const std::exception& e) {
             // The heartbeat and the watchdog stop with the loop: readers see
             // the daemon as dead and systemd restarts it.
@@ -109,7 +118,16 @@ void Service::halt()
     pipeline_.reset();  // joins the source threads
 }
 
-Status Service::reload(const DaemonConfig& config)
+void Service::build(const DaemonConfig& config, std::unique_ptr<Pipeline>& pipeline, Status& outcome)
+{
+    Result<std::unique_ptr<Pipeline>> prepared = prepare(config);
+    if (prepared)
+        pipeline = std::move(*prepared);
+    else
+        outcome = prepared.error();
+}
+
+Status Service::reload(const DaemonConfig& config, const std::function<void()>& while_waiting)
 {
     if (config.output.name != config_.output.name || config.output.mode != config_.output.mode ||
         config.output.group != config_.output.group || config.output.slots != config_.output.slots ||
@@ -119,14 +137,28 @@ Status Service::reload(const DaemonConfig& config)
     DaemonConfig applied = config;
     applied.output = config_.output;
     applied.frame_rate = config_.frame_rate;
-    Result<std::unique_ptr<Pipeline>> next = prepare(applied);
-    if (!next) return next.error();
+    // The new pipeline (the model above all, seconds for a large one) is
+    // built off this thread while the running one keeps publishing and the
+    // caller keeps the watchdog fed.
+    Status outcome = Ok{};
+    std::unique_ptr<Pipeline> next;
+    std::atomic<bool> built{false};
+    std::thread builder([&] {
+        build(applied, next, outcome);
+        built.store(true, std::memory_order_release);
+    });
+    for (int waited_ms = 0; !built.load(std::memory_order_acquire); ++waited_ms) {
+        std::this_thread::sleep_for(1ms);
+        if (waited_ms % 100 == 99) while_waiting();
+    }
+    builder.join();
+    if (!outcome) return outcome.error();
     halt();
-    pipeline_ = std::move(*next);
+    pipeline_ = std::move(next);
     publisher_.set_configured_mask(applied.configured_mask());
     config_ = applied;
     set_log_level(config_.log_level);
-    launch(*pipeline_, config_.realtime);
+    launch(*pipeline_, config_.realtime, static_cast<std::int64_t>(1e9 / config_.frame_rate));
     return Ok{};
 }
 

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -260,6 +262,52 @@ TEST_F(DaemonProcess, ABadModelPathIsLoggedAndTheRunningConfigurationKept)
     std::ifstream in(start_log);
     const std::string text(std::istreambuf_iterator<char>(in), {});
     EXPECT_NE(text.find(fifo.string() + ": is not a regular file"), std::string::npos) << text;
+}
+
+// Reloads are seamless for readers: the heartbeat goes on while the new
+// configuration starts, even when its source delivers nothing (a CAN bus
+// with no trackers), so no reader ever sees RELIA_DEAD.
+TEST_F(DaemonProcess, ReadersNeverSeeADeadDaemonAcrossReloads)
+{
+    const auto write = [&](int base_id) {
+        std::ostringstream text;
+        text << "[output]\nname = \"" << name_ << "\"\n[realtime]\nenabled = false\n"
+             << "[sources.bus]\ndriver = \"can\"\ninterface = \"relia-none0\"\nbase_id = " << base_id << "\n"
+             << "[roles.head]\nsource = \"bus\"\nsensor = 0\n";
+        write_file(config_path(), text.str());
+    };
+    write(0x300);
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    relia_client client;
+    relia_open(&client, name_.c_str());
+    relia_frame frame;
+    ASSERT_TRUE(wait_for_frame(client, frame, 10s)) << log_text();
+
+    std::atomic<bool> done{false};
+    std::atomic<long> dead{0}, reads{0};
+    std::thread reader([&] {
+        relia_client mine;
+        relia_open(&mine, name_.c_str());
+        relia_frame latest;
+        while (!done) {
+            dead += relia_read_latest(&mine, &latest) == RELIA_DEAD;
+            ++reads;
+            std::this_thread::sleep_for(200us);
+        }
+        relia_close(&mine);
+    });
+    for (int reload = 0; reload < 3; ++reload) {
+        write(0x300 + 2 * 16 * (reload + 1));
+        daemon.signal(SIGHUP);
+        std::this_thread::sleep_for(900ms);
+    }
+    done = true;
+    reader.join();
+    EXPECT_GT(reads.load(), 1000);
+    EXPECT_EQ(dead.load(), 0) << "reads that found the daemon dead during a reload\n" << log_text();
+    const std::string log = log_text();
+    EXPECT_NE(log.find("reloaded the configuration"), std::string::npos) << log;
+    relia_close(&client);
 }
 
 TEST_F(DaemonProcess, WatchShowsTheLiveStream)

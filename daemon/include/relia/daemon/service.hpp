@@ -9,6 +9,7 @@
 #include "relia/daemon/tick_loop.hpp"
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -29,7 +30,10 @@ public:
     // Builds everything the new configuration needs first, and only then
     // swaps it in: on error the old configuration keeps running. The output
     // (its name, epoch and frame numbers) stays; output changes need a restart.
-    Status reload(const DaemonConfig& config);
+    // Builds the new configuration's pipeline while the running one goes
+    // on, calling `while_waiting` every 100 ms meanwhile (to feed a watchdog).
+    Status reload(
+        const DaemonConfig& config, const std::function<void()>& while_waiting = [] {});
 
     const LoopStats& stats() const { return stats_; }
     const Publisher& publisher() const { return publisher_; }
@@ -41,7 +45,10 @@ private:
     struct Pipeline;
 
     Result<std::unique_ptr<Pipeline>> prepare(const DaemonConfig& config);
-    void launch(Pipeline& pipeline, const RealtimeConfig& realtime);
+    // prepare() as out-parameters, for the thread that builds a reload's pipeline.
+    void build(const DaemonConfig& config, std::unique_ptr<Pipeline>& pipeline, Status& outcome);
+    // Starts the sources and the loop; the first tick waits at most `max_wait_ns` for a sample.
+    void launch(Pipeline& pipeline, const RealtimeConfig& realtime, std::int64_t max_wait_ns);
     void halt();
 
     DaemonConfig config_;
