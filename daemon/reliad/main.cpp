@@ -47,6 +47,9 @@ void lock_memory(const DaemonConfig& config)
 // thread started after this inherits the block.
 sigset_t block_signals()
 {
+    // A log on a pipe nobody reads (a stopped journal, `reliad | head`) must
+    // not end the daemon: a failed write is no reason to stop tracking.
+    std::signal(SIGPIPE, SIG_IGN);
     sigset_t signals;
     sigemptyset(&signals);
     for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals, s);

@@ -177,12 +177,13 @@ std::string role_list()
 Status read_output(TableReader& reader, OutputConfig& output)
 {
     if (Status s = reader.string("name", output.name); !s) return s;
-    const bool name_ok = !output.name.empty() && output.name.size() < 60 &&
+    const bool name_ok = !output.name.empty() && output.name.size() < 60 && output.name != "." && output.name != ".." &&
                          output.name.find_first_not_of(
                              "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") == std::string::npos;
     if (!name_ok)
-        return reader.error_at(reader.table().get("name")->source(), "name",
-                               "must be 1-59 letters, digits, '-', '_' or '.' (got \"" + output.name + "\")");
+        return reader.error_at(
+            reader.table().get("name")->source(), "name",
+            "must be 1-59 letters, digits, '-', '_' or '.', and not . or .. (got \"" + output.name + "\")");
     std::string mode;
     if (Status s = reader.string("mode", mode); !s) return s;
     if (!mode.empty()) {

@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kCompleteMarker = ".relia-unpacked";
+constexpr const char* kPartialMarker = ".relia-unpacking";  // marks the work folder while tar runs
 constexpr const char* kBandaiLicence =
     "CC BY-NC 4.0; Bandai Namco Research Motion dataset, (c) Bandai Namco Research Inc.";
 
@@ -45,16 +46,27 @@ Status run_tar(const fs::path& archive, const fs::path& into)
 
 Status unpack_archive(const fs::path& archive, const fs::path& cache)
 {
-    if (fs::exists(cache / kCompleteMarker)) return Ok{};
-    if (!fs::exists(archive)) return Error{archive.string() + ": no such archive"};
     std::error_code ec;
+    if (fs::exists(cache / kCompleteMarker, ec)) return Ok{};
+    if (!fs::is_regular_file(archive, ec)) return Error{archive.string() + ": no such archive"};
+    // Only ever delete what this tool made and marked: a --cache typo must
+    // not cost anyone a folder.
+    const auto refuse_foreign = [&](const fs::path& dir, std::string_view marker) -> Status {
+        if (!fs::exists(dir, ec) || fs::exists(dir / marker, ec) ||
+            (fs::is_directory(dir, ec) && fs::is_empty(dir, ec)))
+            return Ok{};
+        return Error{dir.string() + ": exists and was not made by relia dataset build; name another --cache folder"};
+    };
     const fs::path partial = cache.string() + ".partial";
+    if (Status s = refuse_foreign(cache, kCompleteMarker); !s) return s;
+    if (Status s = refuse_foreign(partial, kPartialMarker); !s) return s;
     fs::remove_all(partial, ec);
     fs::create_directories(partial, ec);
     if (ec) return Error{partial.string() + ": cannot create the cache folder: " + ec.message()};
+    std::ofstream(partial / kPartialMarker) << archive.string() << "\n";
     if (auto status = run_tar(archive, partial); !status) return status;
-    std::ofstream(partial / kCompleteMarker) << archive.string() << "\n";
-    fs::remove_all(cache, ec);
+    fs::rename(partial / kPartialMarker, partial / kCompleteMarker, ec);
+    fs::remove(cache, ec);  // an empty folder the user named
     fs::create_directories(cache.parent_path(), ec);
     fs::rename(partial, cache, ec);
     if (ec) return Error{cache.string() + ": cannot move the unpacked archive into place: " + ec.message()};

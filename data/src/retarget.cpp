@@ -163,7 +163,8 @@ Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
         }
         if (words.size() == 7) {
             const auto [end, ec] = std::from_chars(words[6].data(), words[6].data() + words[6].size(), entry.twist_deg);
-            if (words[5] != "twist" || ec != std::errc() || end != words[6].data() + words[6].size())
+            if (words[5] != "twist" || ec != std::errc() || end != words[6].data() + words[6].size() ||
+                !std::isfinite(entry.twist_deg))
                 return bad("expected \"twist DEGREES\" after the axes");
         }
         map.joints[*joint] = std::move(entry);

@@ -123,8 +123,14 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
               "test.toml:7: 'output.mode' must let only the daemon write: no group or other w (got \"0660\")");
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nslots = 2.5\n"),
               "test.toml:7: 'output.slots' must be a number from 4 to 4096 (got 2.5)");
-    EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nname = \"../etc\"\n"),
-              "test.toml:7: 'output.name' must be 1-59 letters, digits, '-', '_' or '.' (got \"../etc\")");
+    for (const char* dots : {".", ".."})
+        EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nname = \"" + dots + "\"\n"),
+                  std::string("test.toml:7: 'output.name' must be 1-59 letters, digits, '-', '_' or '.', and not . or "
+                              "..") +
+                      " (got \"" + dots + "\")");
+    EXPECT_EQ(
+        error_of(std::string(kMinimal) + "[output]\nname = \"../etc\"\n"),
+        "test.toml:7: 'output.name' must be 1-59 letters, digits, '-', '_' or '.', and not . or .. (got \"../etc\")");
     EXPECT_EQ(error_of(std::string(kMinimal) + "[realtime]\nenabled = 1\n"),
               "test.toml:7: 'realtime.enabled' must be true or false (got 1)");
     EXPECT_NE(error_of(std::string(kMinimal) + "offset_position = [0, 0]\n")

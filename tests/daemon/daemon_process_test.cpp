@@ -15,6 +15,7 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
+#include <sys/wait.h>
 
 namespace relia::daemon {
 namespace {
@@ -307,6 +308,39 @@ TEST_F(DaemonProcess, ReadersNeverSeeADeadDaemonAcrossReloads)
     EXPECT_EQ(dead.load(), 0) << "reads that found the daemon dead during a reload\n" << log_text();
     const std::string log = log_text();
     EXPECT_NE(log.find("reloaded the configuration"), std::string::npos) << log;
+    relia_close(&client);
+}
+
+// stderr on a pipe nobody reads (a closed journal, `reliad | head`): writing
+// the log must not kill the daemon with SIGPIPE.
+TEST_F(DaemonProcess, SurvivesAClosedStderr)
+{
+    const std::string config = write_config(60, 64);
+    int pipe_ends[2];
+    ASSERT_EQ(pipe(pipe_ends), 0);
+    const pid_t pid = fork();
+    if (pid == 0) {
+        dup2(pipe_ends[1], 1);
+        dup2(pipe_ends[1], 2);
+        close(pipe_ends[0]);
+        execl(RELIAD_PATH, RELIAD_PATH, "--config", config.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    close(pipe_ends[0]);  // nobody will ever read what reliad logs
+    close(pipe_ends[1]);
+    relia_client client;
+    relia_open(&client, name_.c_str());
+    relia_frame frame;
+    EXPECT_TRUE(wait_for_frame(client, frame, 10s));
+    std::this_thread::sleep_for(500ms);
+    int status = 0;
+    EXPECT_EQ(waitpid(pid, &status, WNOHANG), 0)
+        << "reliad ended, signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    const std::uint64_t before = frame.frame_number;
+    EXPECT_TRUE(wait_for_frame(client, frame, 1s));
+    EXPECT_GT(frame.frame_number, before);
+    kill(pid, SIGTERM);
+    waitpid(pid, &status, 0);
     relia_close(&client);
 }
 

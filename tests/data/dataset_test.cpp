@@ -84,3 +84,29 @@ TEST(Dataset, ASplitNamingFilesNotInTheArchiveIsAnError)
     EXPECT_NE(summary.error().message.find("1 test files are not in the archive"), std::string::npos)
         << summary.error().message;
 }
+
+// --cache naming a folder of the user's: refused, and nothing in it touched.
+// Only a folder this tool made and marked is ever replaced.
+TEST(Dataset, NeverDeletesAFolderItDidNotMake)
+{
+    const fs::path root = fs::path(::testing::TempDir()) / "relia-dataset-cache-test";
+    fs::remove_all(root);
+    const fs::path archive = make_archive(root, {"dataset-2_walk_normal_001.bvh"});
+    const fs::path mine = root / "my-thesis";
+    fs::create_directories(mine);
+    std::ofstream(mine / "chapter1.tex") << "months of work";
+    const Status status = unpack_archive(archive, mine);
+    ASSERT_FALSE(status);
+    EXPECT_NE(status.error().message.find(mine.string() + ": exists and was not made by relia dataset build"),
+              std::string::npos)
+        << status.error().message;
+    EXPECT_TRUE(fs::exists(mine / "chapter1.tex"));
+    // Nor a folder that happens to be called like the tool's work folder.
+    fs::create_directories(root / "cache.partial");
+    std::ofstream(root / "cache.partial" / "notes.txt") << "mine too";
+    EXPECT_FALSE(unpack_archive(archive, root / "cache"));
+    EXPECT_TRUE(fs::exists(root / "cache.partial" / "notes.txt"));
+    // An empty folder is fine to use.
+    fs::create_directories(root / "empty");
+    EXPECT_TRUE(unpack_archive(archive, root / "empty"));
+}

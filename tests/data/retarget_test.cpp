@@ -65,6 +65,9 @@ TEST(JointMap, ErrorsNameTheLine)
     expect_error("pelvis Hips W Y Z\n", "axis \"W\"");
     expect_error("units inches\npelvis Hips\n", "bad.map:1: unknown units");
     expect_error("head Head\n", "must map pelvis");
+    // from_chars reads "nan" and "inf": a twist must be a finite angle.
+    expect_error("pelvis Hips X Y Z twist nan\n", "bad.map:1: expected \"twist DEGREES\"");
+    expect_error("pelvis Hips X Y Z twist inf\n", "bad.map:1: expected \"twist DEGREES\"");
     ASSERT_TRUE(parse_joint_map(bandai_joint_map_text(), "bandai"));
 }
 
