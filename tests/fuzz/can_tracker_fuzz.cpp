@@ -1,5 +1,5 @@
 // Fuzz target: CAN tracker frames, 16 bytes (a struct can_frame) at a time.
-#include "fuzz_check.hpp"
+#include "device_check.hpp"
 
 #include "relia/drivers/can/can_tracker.hpp"
 

@@ -1,5 +1,5 @@
 // Fuzz target: Razer Hydra input reports.
-#include "fuzz_check.hpp"
+#include "device_check.hpp"
 
 #include "relia/drivers/hid/hydra.hpp"
 

@@ -1,6 +1,6 @@
 // Fuzz target: the Latus bulk byte stream, cut into reads of varying size
 // (the first byte picks the size).
-#include "fuzz_check.hpp"
+#include "device_check.hpp"
 
 #include "relia/drivers/usb/latus.hpp"
 

@@ -1,5 +1,5 @@
 // Fuzz target: WintrackerIII input reports.
-#include "fuzz_check.hpp"
+#include "device_check.hpp"
 
 #include "relia/drivers/hid/wintracker.hpp"
 
