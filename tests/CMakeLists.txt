@@ -170,6 +170,12 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service INPUT ${CMA
 add_test(NAME systemd.verify_unit
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze verify \"$1\"" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
 set_tests_properties(systemd.verify_unit PROPERTIES SKIP_RETURN_CODE 77)
+# The unit's exposure as systemd-analyze scores it: at most 2.0 (its scale
+# is 0-10; --threshold counts tenths).
+add_test(NAME systemd.security_score_at_most_2
+  COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze security --offline=yes --threshold=20 \"$1\" | tail -1" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
+set_tests_properties(systemd.security_score_at_most_2 PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "Overall exposure level for reliad.service: (0\\.[0-9]|1\\.[0-9]|2\\.0) ")
 add_test(NAME daemon.reliad_links_only_what_it_runs
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/reliad_links_test.sh $<TARGET_FILE:reliad>)
 set_tests_properties(daemon.reliad_links_only_what_it_runs PROPERTIES SKIP_RETURN_CODE 77
