@@ -103,6 +103,14 @@ target_link_libraries(relia_latency_bench PRIVATE relia_client)
 target_include_directories(relia_latency_bench PRIVATE support)
 target_compile_definitions(relia_latency_bench PRIVATE RELIAD_PATH="$<TARGET_FILE:reliad>")
 add_dependencies(relia_latency_bench reliad)
+add_executable(relia_torture bench/torture_bench.cpp)
+target_link_libraries(relia_torture PRIVATE relia_client)
+target_include_directories(relia_torture PRIVATE support)
+target_compile_definitions(relia_torture PRIVATE RELIAD_PATH="$<TARGET_FILE:reliad>" CHECK_READER_PATH="$<TARGET_FILE:check_reader>")
+add_dependencies(relia_torture reliad check_reader)
+# A short run of it in CTest, so the command itself cannot rot.
+add_test(NAME bench.torture_short COMMAND relia_torture --seconds 2 --readers 2 --cycles 2)
+set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "torture passed" TIMEOUT 120)
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
