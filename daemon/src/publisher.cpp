@@ -59,8 +59,14 @@ Result<int> create_segment(const std::string& path, std::uint32_t mode)
         }
         // Left behind by a daemon that died: readers still mapping it see it
         // dead (no lock) and re-attach to the new one by name.
-        if (shm_unlink(path.c_str()) != 0 && errno != ENOENT)
-            return Error{"cannot remove the stale /dev/shm" + path + ": " + errno_text()};
+        if (shm_unlink(path.c_str()) != 0 && errno != ENOENT) {
+            struct stat info {};
+            const std::string owner = stat(("/dev/shm" + path).c_str(), &info) == 0
+                                          ? " (owned by uid " + std::to_string(info.st_uid) + ")"
+                                          : std::string();
+            return Error{"cannot remove /dev/shm" + path + owner + ": " + errno_text() +
+                         "; another user may be squatting the name: remove it as root, or set output.name"};
+        }
     }
     return Error{"cannot create /dev/shm" + path + ": another process keeps creating it"};
 }

@@ -191,6 +191,22 @@ TEST(HostileSegment, ATruncatedOrWritableSegmentIsRefused)
     }
 }
 
+// Another local user's segment under the name: not believed. (Needs root to
+// give the segment to another user; skipped otherwise.)
+TEST(HostileSegment, ASegmentOfAnotherUserIsNotBelieved)
+{
+    if (geteuid() != 0) GTEST_SKIP() << "needs root to create a segment owned by another user";
+    const std::string name = segment_name("foreign");
+    FakePublisher publisher(name, [](unsigned char*) {});
+    ASSERT_TRUE(publisher.started());
+    ASSERT_EQ(chown(("/dev/shm/" + name).c_str(), 4242, 4242), 0);
+    relia_client client;
+    EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_UNTRUSTED);
+    relia_frame frame;
+    EXPECT_EQ(relia_read_latest(&client, &frame), RELIA_UNTRUSTED);
+    relia_close(&client);
+}
+
 TEST(HostileSegment, AFifoUnderTheNameDoesNotHangOpen)
 {
     const std::string name = segment_name("fifo");

@@ -28,7 +28,12 @@ const char* attach_problem(int state)
         case RELIA_DEAD: return "reliad died or hung; waiting for it to come back";
         case RELIA_PERMISSION:
             return "not allowed to read it: add yourself to the daemon's group (relia) and log in again";
-        case RELIA_INCOMPATIBLE: return "published by an incompatible reliad (another ABI major version)";
+        case RELIA_INCOMPATIBLE:
+            return "not a segment this relia can read (another ABI major version, a damaged layout, or writable by "
+                   "others)";
+        case RELIA_UNTRUSTED:
+            return "owned by a user other than root, you or relia: another user may be forging it; remove it as "
+                   "root";
         default: return "no frame yet";
     }
 }
@@ -108,7 +113,7 @@ int watch(const WatchOptions& options)
         const auto now = std::chrono::steady_clock::now();
         if (options.seconds > 0 && now - start >= std::chrono::duration<double>(options.seconds)) break;
         const int state = relia_read_latest(&client, &frame);
-        if (state == RELIA_INCOMPATIBLE) {
+        if (state == RELIA_INCOMPATIBLE || state == RELIA_UNTRUSTED) {
             std::fprintf(stderr, "relia watch: /dev/shm/%s is %s\n", options.name.c_str(), attach_problem(state));
             relia_close(&client);
             return 1;

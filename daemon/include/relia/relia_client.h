@@ -28,6 +28,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <pwd.h>
 #include <stdint.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -68,6 +69,13 @@ extern "C" {
 #define RELIA_INCOMPATIBLE \
     5 /* another ABI major version, sizes this header does not know or that do not
                               * fit the segment, not a shared-memory file, or one others may write */
+
+#define RELIA_UNTRUSTED \
+    6 /* the segment belongs to a user other than root, this one or RELIA_SERVICE_USER:
+                              * another local user may be forging it */
+
+/* The user the packaged service runs as (systemd/relia.sysusers). */
+#define RELIA_SERVICE_USER "relia"
 
 /* How often a read retries a slot the writer keeps lapping, or a source
  * status that stays mid-write, before it gives up with RELIA_NO_FRAME. */
@@ -192,6 +200,17 @@ static inline int relia_valid_layout_(const relia_header* h, size_t size)
     return RELIA_OK;
 }
 
+/* Whose segments a reader believes: root's, its own (a reliad started by
+ * hand), and the service user's. Looked up at attach only. */
+static inline int relia_trusted_owner_(uid_t owner)
+{
+    if (owner == 0 || owner == geteuid()) return 1;
+    struct passwd entry, *found = NULL;
+    char buffer[1024];
+    if (getpwnam_r(RELIA_SERVICE_USER, &entry, buffer, sizeof buffer, &found) != 0 || !found) return 0;
+    return owner == found->pw_uid;
+}
+
 static inline int relia_attach_(relia_client* c)
 {
     char path[80] = "/";
@@ -203,6 +222,10 @@ static inline int relia_attach_(relia_client* c)
     if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || (st.st_mode & (S_IWGRP | S_IWOTH))) {
         close(fd);
         return RELIA_INCOMPATIBLE; /* not a segment, or one others could forge */
+    }
+    if (!relia_trusted_owner_(st.st_uid)) {
+        close(fd);
+        return RELIA_UNTRUSTED;
     }
     if ((size_t)st.st_size < sizeof(relia_header)) {
         close(fd);
