@@ -131,6 +131,8 @@ set_tests_properties(cli.replay_sample_summary PROPERTIES
   PASS_REGULAR_EXPRESSION "frames replayed. lost: head (4[5-9]|5[0-5])\\.[0-9]% left_hand (4[5-9]|5[0-5])\\.[0-9]%")
 add_test(NAME cli.replay_rejects_bad_loss COMMAND relia replay ${sample} --loss sometimes)
 set_tests_properties(cli.replay_rejects_bad_loss PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.replay_rejects_absurd_rate COMMAND relia replay ${sample} --fast --summary --rate 1e-12)
+set_tests_properties(cli.replay_rejects_absurd_rate PROPERTIES PASS_REGULAR_EXPRESSION "--rate: Value 1e-12 not in range")
 add_test(NAME cli.replay_rejects_missing_file COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/no-such.rrec)
 set_tests_properties(cli.replay_rejects_missing_file PROPERTIES WILL_FAIL TRUE)
 add_executable(write_fixture support/write_fixture.cpp)

@@ -125,7 +125,9 @@ void add_convert_commands(CLI::App& app)
     for (CLI::App* sub : {amass, bvh}) {
         sub->add_option("input", options->input, "file or folder")->required()->check(CLI::ExistingPath);
         sub->add_option("-o,--output", options->output, "output file (or folder, for a folder input)")->required();
-        sub->add_option("--rate", options->rate, "output frame rate, Hz")->capture_default_str();
+        sub->add_option("--rate", options->rate, "output frame rate, Hz")
+            ->capture_default_str()
+            ->check(CLI::Range(replay::kMinFrameRate, replay::kMaxFrameRate));
     }
     bvh->add_option("--joint-map", options->joint_map, "joint map file (default: the built-in Bandai Namco map)")
         ->check(CLI::ExistingFile);

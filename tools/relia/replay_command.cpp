@@ -173,7 +173,9 @@ void add_replay_command(CLI::App& app)
     cmd->add_flag("--summary", o->summary, "print only the summary");
     cmd->add_flag("--pelvis", o->pelvis, "4-tracker setup: add the pelvis tracker");
     cmd->add_option("--every", o->every, "print every Nth frame")->capture_default_str()->check(CLI::PositiveNumber);
-    cmd->add_option("--rate", o->rate, "tracker rate, Hz (the recording is resampled)")->capture_default_str();
+    cmd->add_option("--rate", o->rate, "tracker rate, Hz (the recording is resampled)")
+        ->capture_default_str()
+        ->check(CLI::Range(rp::kMinFrameRate, rp::kMaxFrameRate));
     cmd->add_flag("--animate", o->animate, "run the animator on the stream and print the body and its error");
     cmd->add_option("--model", o->model, "weights file for --animate (default: the shipped model)");
     cmd->callback([o] { finish(run_replay(*o)); });
