@@ -41,6 +41,8 @@ Result<gid_t> group_id(const std::string& name)
     return found->gr_gid;
 }
 
+constexpr int kStartingDaemonLooks = 10;  // 10 x 10 ms
+
 // Opens the segment exclusively, replacing one that no live daemon holds.
 Result<int> create_segment(const std::string& path, std::uint32_t mode)
 {
@@ -48,9 +50,15 @@ Result<int> create_segment(const std::string& path, std::uint32_t mode)
         const int fd = shm_open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, mode);
         if (fd >= 0) return fd;
         if (errno != EEXIST) return Error{"cannot create /dev/shm" + path + ": " + errno_text()};
-        const int old = shm_open(path.c_str(), O_RDONLY | O_CLOEXEC, 0);
+        const int old = shm_open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0);
         if (old >= 0) {
-            const pid_t holder = lock_holder(old);
+            // A daemon starting at the same moment locks its segment right
+            // after creating it: give it that moment before calling it stale.
+            pid_t holder = 0;
+            for (int look = 0; look < kStartingDaemonLooks && holder == 0; ++look) {
+                holder = lock_holder(old);
+                if (holder == 0) usleep(10'000);
+            }
             close(old);
             if (holder != 0)
                 return Error{"/dev/shm" + path + " is published by a running reliad" +
@@ -76,7 +84,7 @@ Result<int> create_segment(const std::string& path, std::uint32_t mode)
 Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask)
 {
     const std::string path = "/" + output.name;
-    Result<int> fd = create_segment(path, output.mode);
+    Result<int> fd = create_segment(path, 0600);
     if (!fd) return fd.error();
     // From here on the publisher owns the fd and unlinks the segment on error.
     const std::size_t header_size = sizeof(relia_header);
@@ -87,8 +95,8 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     lock.l_type = F_WRLCK;
     lock.l_whence = SEEK_SET;
     if (fcntl(*fd, F_OFD_SETLK, &lock) != 0) return Error{"cannot lock /dev/shm" + path + ": " + errno_text()};
-    // shm_open's mode passes through the umask; set it exactly.
-    if (fchmod(*fd, output.mode) != 0) return Error{"cannot set the mode of /dev/shm" + path + ": " + errno_text()};
+    // Created owner-only; the group is set before the mode opens it to that
+    // group, so the creator's primary group never gets a window to open it.
     if (!output.group.empty()) {
         Result<gid_t> gid = group_id(output.group);
         if (!gid) return gid.error();
@@ -96,6 +104,8 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
             return Error{"cannot give /dev/shm" + path + " to group '" + output.group + "': " + errno_text() +
                          " (run as root or as a member of the group)"};
     }
+    // shm_open's mode passes through the umask; set it exactly.
+    if (fchmod(*fd, output.mode) != 0) return Error{"cannot set the mode of /dev/shm" + path + ": " + errno_text()};
     if (ftruncate(*fd, static_cast<off_t>(size)) != 0)
         return Error{"cannot size /dev/shm" + path + " to " + std::to_string(size) + " bytes: " + errno_text()};
     void* map = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, *fd, 0);
@@ -148,7 +158,13 @@ Publisher::Publisher(Publisher&& other) noexcept
 Publisher::~Publisher()
 {
     if (fd_ < 0) return;
-    shm_unlink(path_.c_str());  // before the lock goes, so no one replaces it meanwhile
+    // Before the lock goes, so no one replaces it meanwhile; and only if the
+    // name still is this segment (not one a newer daemon made after ours was removed).
+    struct stat mine {
+    }, named{};
+    if (fstat(fd_, &mine) == 0 && stat(("/dev/shm" + path_).c_str(), &named) == 0 && mine.st_ino == named.st_ino &&
+        mine.st_dev == named.st_dev)
+        shm_unlink(path_.c_str());
     if (map_) munmap(map_, size_);
     close(fd_);
 }

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -142,6 +144,21 @@ TEST(Publisher, AStaleSegmentIsReplaced)
     relia_frame out;
     EXPECT_EQ(relia_read_latest(&client, &out), RELIA_NO_FRAME);
     relia_close(&client);
+}
+
+// A publisher whose name now belongs to another segment (its own was removed
+// and a new daemon created one) must not unlink the newcomer's when it goes.
+TEST(Publisher, GoingAwayNeverRemovesSomeoneElsesSegment)
+{
+    const std::string name = unique_name();
+    auto first = std::make_unique<Result<Publisher>>(Publisher::create(output_named(name), 60.0, 0b111));
+    ASSERT_TRUE(*first);
+    ASSERT_EQ(shm_unlink(("/" + name).c_str()), 0);  // e.g. an administrator's cleanup
+    Result<Publisher> second = Publisher::create(output_named(name), 60.0, 0b111);
+    ASSERT_TRUE(second) << second.error().message;
+    first.reset();
+    struct stat info {};
+    EXPECT_EQ(stat(("/dev/shm/" + name).c_str(), &info), 0) << "the second publisher's segment was removed";
 }
 
 TEST(LatestValue, ReaderGetsOnlyNewValuesAndTheNewest)
