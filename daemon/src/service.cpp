@@ -173,6 +173,7 @@ std::string Service::status_line() const
         line += " " + std::string(kTrackerRoleNames[r]) + ((mask & (1u << r)) ? " ok" : " lost");
     }
     line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
+    if (const std::uint64_t held = stats_.held_frames.load()) line += ", held " + std::to_string(held);
     if (pipeline_)
         for (const auto& source : pipeline_->sources) {
             const drivers::DeviceStatus status = source->status();

@@ -86,6 +86,18 @@ void TickLoop::fill_trackers(std::int64_t& oldest_sample_ns)
     }
 }
 
+bool TickLoop::too_fast(const model::BodyPose& body, std::int64_t tick_time_ns) const
+{
+    const double seconds =
+        static_cast<double>(std::max<std::int64_t>(tick_time_ns - last_body_tick_ns_, period_ns_)) / 1e9;
+    const float reach = static_cast<float>(kMaxJointSpeed * seconds);
+    for (int j = 0; j < kJointCount; ++j) {
+        const Eigen::Vector3f published(frame_.positions[j][0], frame_.positions[j][1], frame_.positions[j][2]);
+        if ((body.positions[j] * scale_ - published).norm() > reach) return true;
+    }
+    return false;
+}
+
 void TickLoop::fill_body(const model::BodyPose& body)
 {
     for (int j = 0; j < kJointCount; ++j) {
@@ -104,12 +116,21 @@ void TickLoop::tick(std::int64_t tick_time_ns)
 
     const model::BodyPose& body = animator_.step(input_);
     frame_.flags = body.predicted ? RELIA_FRAME_PREDICTED : 0u;
-    if (finite_body(body)) {
+    const bool finite = finite_body(body);
+    // A real jump (the user recentred the play space) goes through after a few ticks.
+    const bool implausible = finite && have_body_ && held_jumps_ < kMaxHeldJumps && too_fast(body, tick_time_ns);
+    if (finite && !implausible) {
         fill_body(body);
         have_body_ = true;
+        held_jumps_ = 0;
+        last_body_tick_ns_ = tick_time_ns;
     } else {
-        // The animator already guards against this; the output never carries NaN either way.
+        // The animator already guards against NaN; the output never carries it either way.
         stats_.held_frames.fetch_add(1, std::memory_order_relaxed);
+        if (implausible) {
+            ++held_jumps_;
+            stats_.implausible_frames.fetch_add(1, std::memory_order_relaxed);
+        }
         if (!have_body_) {  // nothing to hold yet: identity rotations at the origin
             for (int j = 0; j < kJointCount; ++j) {
                 store(Eigen::Quaternionf::Identity(), frame_.local_rotations[j]);

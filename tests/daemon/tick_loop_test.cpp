@@ -199,6 +199,36 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     EXPECT_GT((streamed[0].poses[0].position - truth.positions[kTrackerJoint[0]]).norm(), 0.05f);
 }
 
+// A body that moves faster than a person can is held and counted, for a
+// few ticks at most: then a real jump (a recentred play space) goes through.
+TEST(TickLoop, AnImpossibleJumpIsHeldBrieflyAndCounted)
+{
+    LoopFixture f;
+    relia_frame frame{};
+    std::int64_t t = 0;
+    const std::int64_t period = f.loop_.period_ns();
+    for (int i = 0; i < 60; ++i) {
+        f.feed_recording_frame(0, t);
+        frame = f.tick(t += period);
+    }
+    ASSERT_EQ(frame.flags & RELIA_FRAME_HELD, 0u);
+    const float head_x = frame.positions[15][0];
+    // Every tracker 5 m to the side from one tick to the next: 300 m/s.
+    const GlobalPose truth = Skeleton().forward(LocalPose::rest(Eigen::Vector3f(5.0f, 0.95f, 0.0f)));
+    int held = 0;
+    for (int i = 0; i < 10; ++i) {
+        for (int r = 0; r < 3; ++r) f.inputs_[r].publish({{truth.joint(kTrackerJoint[r]), kTrackerValid}, t});
+        frame = f.tick(t += period);
+        if (frame.flags & RELIA_FRAME_HELD) {
+            ++held;
+            EXPECT_FLOAT_EQ(frame.positions[15][0], head_x) << "a held frame repeats the last body";
+        }
+    }
+    EXPECT_EQ(held, 3);
+    EXPECT_EQ(f.stats_.implausible_frames.load(), 3u);
+    EXPECT_GT(frame.positions[15][0], 4.0f) << "the jump went through after the hold";
+}
+
 TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
 {
     LoopFixture f;

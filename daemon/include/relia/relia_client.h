@@ -36,6 +36,14 @@
 #include <time.h>
 #include <unistd.h>
 
+/* The heartbeat, frame numbers and slot sequences are 64-bit values shared
+ * between processes: only on 64-bit targets are their atomic loads lock-free
+ * (a lock-based 64-bit atomic on a 32-bit target does not work across
+ * processes), so a 32-bit build is refused rather than allowed to tear. */
+#if defined(__SIZEOF_POINTER__) && __SIZEOF_POINTER__ < 8
+#error "relia_client.h needs a 64-bit target: its 64-bit atomics are not cross-process safe on 32-bit ones"
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif

@@ -27,7 +27,8 @@ using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>
 struct LoopStats {
     std::atomic<std::uint64_t> ticks{0};
     std::atomic<std::uint64_t> overruns{0};
-    std::atomic<std::uint64_t> held_frames{0};                             // the model's output was not finite
+    std::atomic<std::uint64_t> implausible_frames{0};  // of those, a joint moved faster than a person can
+    std::atomic<std::uint64_t> held_frames{0};         // the model's output was not finite, or implausible
     std::array<std::atomic<std::uint64_t>, kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
     std::atomic<std::uint32_t> last_mask{0};
 };
@@ -55,6 +56,14 @@ private:
     // The published tracker poses; `oldest_sample_ns` of the roles the model used.
     void fill_trackers(std::int64_t& oldest_sample_ns);
     void fill_body(const model::BodyPose& body);
+    // A joint of `body` moved faster than kMaxJointSpeed since the last published body.
+    bool too_fast(const model::BodyPose& body, std::int64_t tick_time_ns) const;
+
+    // Output plausibility beyond finiteness: no joint of a person moves faster
+    // than this (a fast punch's fist is about 10 m/s); such a body is held, at
+    // most kMaxHeldJumps ticks in a row.
+    static constexpr double kMaxJointSpeed = 30.0;  // m/s
+    static constexpr int kMaxHeldJumps = 3;
 
     model::Animator animator_;
     Publisher& publisher_;
@@ -71,6 +80,8 @@ private:
     model::PlacedTrackers placed_;
     relia_frame frame_{};
     bool have_body_ = false;  // frame_ holds a good body to fall back on
+    int held_jumps_ = 0;      // ticks in a row held as too fast
+    std::int64_t last_body_tick_ns_ = 0;
     LoopStats& stats_;
 };
 
