@@ -149,7 +149,7 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
     });
     for (int waited_ms = 0; !built.load(std::memory_order_acquire); ++waited_ms) {
         std::this_thread::sleep_for(1ms);
-        if (waited_ms % 100 == 99) while_waiting();
+        if (waited_ms % 20 == 19) while_waiting();
     }
     builder.join();
     if (!outcome) return outcome.error();

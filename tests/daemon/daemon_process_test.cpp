@@ -1,6 +1,8 @@
 // reliad as a real process: readers in other processes, kill -9 and restart,
 // the notify protocol on a socket this test listens on, configuration errors.
 #include "child_process.hpp"
+#include "random_weights.hpp"
+#include "relia/model/weights.hpp"
 #include "relia/relia_client.h"
 
 #include <gtest/gtest.h>
@@ -166,10 +168,61 @@ public:
         return messages;
     }
 
+    // Messages with the time each arrived, until one contains `wanted`.
+    std::vector<std::pair<std::chrono::steady_clock::time_point, std::string>> timed_until(const std::string& wanted,
+                                                                                           std::chrono::seconds timeout)
+    {
+        std::vector<std::pair<std::chrono::steady_clock::time_point, std::string>> messages;
+        const auto give_up = std::chrono::steady_clock::now() + timeout;
+        char buffer[4096];
+        while (std::chrono::steady_clock::now() < give_up) {
+            const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
+            if (n <= 0) continue;
+            messages.emplace_back(std::chrono::steady_clock::now(), std::string(buffer, static_cast<std::size_t>(n)));
+            if (messages.back().second.find(wanted) != std::string::npos) return messages;
+        }
+        ADD_FAILURE() << "no notify message with " << wanted;
+        return messages;
+    }
+
 private:
     std::filesystem::path path_;
     int fd_ = -1;
 };
+
+// A reload that loads a large model (the paper-size network, 72 MB) keeps
+// the systemd watchdog fed the whole time: the old configuration is still
+// ticking while the new one loads on another thread.
+TEST_F(DaemonProcess, TheWatchdogIsFedWhileALargeModelLoads)
+{
+    const std::filesystem::path paper = dir_ / "paper.rlw";
+    ASSERT_TRUE(model::write_weights(testing::random_weights(*model::find_config("paper"), 2, 0.02f), paper));
+    NotifySocket notify(dir_ / "notify.sock");
+    const std::string config = write_config(60, 64);
+    constexpr auto kWatchdog = std::chrono::milliseconds(100);
+    ChildProcess daemon({RELIAD_PATH, "--config", config},
+                        {"NOTIFY_SOCKET=" + (dir_ / "notify.sock").string(), "WATCHDOG_USEC=100000"}, log_path());
+    ASSERT_FALSE(notify.until("READY=1", 10s).empty()) << log_text();
+
+    write_config(60, 64, "none", "model = \"" + paper.string() + "\"\n");
+    daemon.signal(SIGHUP);
+    const auto messages = notify.timed_until("READY=1", 60s);
+    ASSERT_FALSE(messages.empty());
+    const auto started = messages.front().first;  // RELOADING=1
+    const auto ready = messages.back().first;
+    auto last_fed = started;
+    std::chrono::steady_clock::duration longest{};
+    for (const auto& [when, text] : messages)
+        if (text.find("WATCHDOG=1") != std::string::npos) {
+            longest = std::max(longest, when - last_fed);
+            last_fed = when;
+        }
+    longest = std::max(longest, ready - last_fed);
+    EXPECT_GT(ready - started, kWatchdog) << "the load was too quick to test anything";
+    EXPECT_LT(longest, kWatchdog) << "the watchdog went unfed for "
+                                  << std::chrono::duration_cast<std::chrono::milliseconds>(longest).count() << " ms";
+    EXPECT_NE(log_text().find("reloaded the configuration"), std::string::npos) << log_text();
+}
 
 TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
 {

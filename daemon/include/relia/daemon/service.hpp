@@ -31,7 +31,7 @@ public:
     // swaps it in: on error the old configuration keeps running. The output
     // (its name, epoch and frame numbers) stays; output changes need a restart.
     // Builds the new configuration's pipeline while the running one goes
-    // on, calling `while_waiting` every 100 ms meanwhile (to feed a watchdog).
+    // on, calling `while_waiting` every 20 ms meanwhile (to feed a watchdog).
     Status reload(
         const DaemonConfig& config, const std::function<void()>& while_waiting = [] {});
 
