@@ -155,13 +155,14 @@ add_executable(check_reader support/check_reader.c)
 target_link_libraries(check_reader PRIVATE relia_client m)
 target_compile_options(check_reader PRIVATE -Wall -Wextra -Wpedantic)
 add_executable(relia_daemon_tests
+  tools/watch_screen_test.cpp
   daemon/client_test.cpp
   daemon/config_test.cpp
   daemon/daemon_process_test.cpp
   daemon/publisher_test.cpp
   daemon/tick_loop_test.cpp
 )
-target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval GTest::gtest_main)
+target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval relia_watch_screen GTest::gtest_main)
 target_include_directories(relia_daemon_tests PRIVATE support)
 target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"

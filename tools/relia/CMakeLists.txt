@@ -1,5 +1,10 @@
 # relia: the command-line tool (convert, dataset, replay, eval, train, watch,
 # devices, record-device, play-device).
+# What relia watch draws, in a library of its own so a test can draw it.
+add_library(relia_watch_screen STATIC watch_screen.cpp)
+target_include_directories(relia_watch_screen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(relia_watch_screen PUBLIC relia_core relia_client)
+
 add_executable(relia
   main.cpp
   convert_command.cpp
@@ -8,7 +13,7 @@ add_executable(relia
   replay_command.cpp
   watch_command.cpp
 )
-target_link_libraries(relia PRIVATE relia_data relia_eval relia_model relia_replay relia_drivers relia_client CLI11::CLI11)
+target_link_libraries(relia PRIVATE relia_watch_screen relia_data relia_eval relia_model relia_replay relia_drivers relia_client CLI11::CLI11)
 if(TARGET relia_train)
   target_sources(relia PRIVATE train_command.cpp)
   target_link_libraries(relia PRIVATE relia_train)

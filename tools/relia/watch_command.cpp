@@ -1,5 +1,6 @@
 // relia watch: the live output of reliad for a person, updated in place.
 #include "commands.hpp"
+#include "watch_screen.hpp"
 
 #include "relia/core/skeleton.hpp"
 #include "relia/relia_client.h"
@@ -36,64 +37,6 @@ const char* attach_problem(int state)
                    "root";
         default: return "no frame yet";
     }
-}
-
-const char* source_state_name(std::uint32_t state)
-{
-    switch (state) {
-        case RELIA_SOURCE_CONNECTED: return "connected";
-        case RELIA_SOURCE_LOST: return "LOST";
-        case RELIA_SOURCE_ERROR: return "ERROR";
-        case RELIA_SOURCE_FINISHED: return "finished";
-        default: return "?";
-    }
-}
-
-// One line per tracker source: its state and what it says.
-std::string describe_sources(relia_client& client)
-{
-    std::string out;
-    relia_source_status status;
-    for (std::uint32_t i = 0; relia_read_source(&client, i, &status) == RELIA_OK; ++i) {
-        char line[400];
-        std::snprintf(line, sizeof line, "source %-10s %-9s %.*s\n", status.name, source_state_name(status.state), 100,
-                      status.message);
-        out += line;
-    }
-    return out;
-}
-
-std::string describe(const relia_frame& frame, const relia_header& header, double rate, double latency_ms)
-{
-    char line[256];
-    std::string out;
-    std::snprintf(line, sizeof line, "reliad pid %d  epoch %016llx  %.0f Hz  overruns %llu\n", header.publisher_pid,
-                  static_cast<unsigned long long>(header.epoch), header.frame_rate,
-                  static_cast<unsigned long long>(header.overruns));
-    out += line;
-    std::snprintf(line, sizeof line,
-                  "frame %-9llu rate %5.1f Hz  latency %5.2f ms (sample to read)  %5.2f ms (tick to publish)\n",
-                  static_cast<unsigned long long>(frame.frame_number), rate, latency_ms,
-                  static_cast<double>(frame.publish_time_ns - frame.tick_time_ns) / 1e6);
-    out += line;
-    out += "trackers:";
-    for (int r = 0; r < kTrackerRoleCount; ++r) {
-        const bool configured = header.configured_mask & (1u << r);
-        const bool valid = frame.validity_mask & (1u << r);
-        out += "  " + std::string(kTrackerRoleNames[r]) + (configured ? (valid ? " ok" : " LOST") : " -");
-    }
-    std::snprintf(line, sizeof line, "   confidence %.2f%s%s\n", frame.confidence,
-                  (frame.flags & RELIA_FRAME_PREDICTED) ? "  PREDICTED" : "",
-                  (frame.flags & RELIA_FRAME_HELD) ? "  HELD" : "");
-    out += line;
-    out += "joint              x       y       z\n";
-    for (const char* joint : {"head", "left_wrist", "right_wrist", "pelvis", "left_ankle", "right_ankle"}) {
-        const int j = *joint_index(joint);
-        std::snprintf(line, sizeof line, "%-13s %7.3f %7.3f %7.3f\n", joint, frame.positions[j][0],
-                      frame.positions[j][1], frame.positions[j][2]);
-        out += line;
-    }
-    return out;
 }
 
 int watch(const WatchOptions& options)
@@ -134,10 +77,7 @@ int watch(const WatchOptions& options)
         const bool done = options.frames > 0 && frames_seen >= options.frames;
         if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
             if (state == RELIA_OK) {
-                // A snapshot first: reading the sources may find the daemon gone and detach.
-                const relia_header header = *client.header;
-                const std::string text = describe(frame, header, static_cast<double>(arrivals.size()), latency_ms) +
-                                         describe_sources(client);
+                const std::string text = watch_screen(client, frame, static_cast<double>(arrivals.size()), latency_ms);
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
                 std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));
