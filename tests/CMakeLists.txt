@@ -110,7 +110,7 @@ target_compile_definitions(relia_torture PRIVATE RELIAD_PATH="$<TARGET_FILE:reli
 add_dependencies(relia_torture reliad check_reader)
 # A short run of it in CTest, so the command itself cannot rot.
 add_test(NAME bench.torture_short COMMAND relia_torture --seconds 2 --readers 2 --cycles 2)
-set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "torture passed" TIMEOUT 120)
+set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "torture passed" TIMEOUT 120 RUN_SERIAL TRUE)
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
@@ -171,7 +171,9 @@ target_compile_definitions(relia_daemon_tests PRIVATE
   RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml"
   RELIA_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 add_dependencies(relia_daemon_tests reliad relia check_reader)
-gtest_discover_tests(relia_daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+# Real processes with real-time deadlines: one at a time, so that the other
+# suites running beside them (ctest -j2) cannot starve their threads.
+gtest_discover_tests(relia_daemon_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
 # The service file as systemd reads it, pointing at the reliad built here.
 set(RELIA_RELIAD_PATH "$<TARGET_FILE:reliad>")
