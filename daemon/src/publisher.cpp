@@ -43,11 +43,11 @@ Result<gid_t> group_id(const std::string& name)
 
 constexpr int kStartingDaemonLooks = 10;  // 10 x 10 ms
 
-// Opens the segment exclusively, replacing one that no live daemon holds.
-Result<int> create_segment(const std::string& path, std::uint32_t mode)
+// Opens the segment exclusively, owner-only, replacing one that no live daemon holds.
+Result<int> create_segment(const std::string& path)
 {
     for (int attempt = 0; attempt < 2; ++attempt) {
-        const int fd = shm_open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+        const int fd = shm_open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
         if (fd >= 0) return fd;
         if (errno != EEXIST) return Error{"cannot create /dev/shm" + path + ": " + errno_text()};
         const int old = shm_open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0);
@@ -84,7 +84,7 @@ Result<int> create_segment(const std::string& path, std::uint32_t mode)
 Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask)
 {
     const std::string path = "/" + output.name;
-    Result<int> fd = create_segment(path, 0600);
+    Result<int> fd = create_segment(path);
     if (!fd) return fd.error();
     // From here on the publisher owns the fd and unlinks the segment on error.
     const std::size_t header_size = sizeof(relia_header);

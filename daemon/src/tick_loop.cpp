@@ -48,7 +48,6 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       publisher_(publisher),
       inputs_(inputs),
       stage_(config.input_calibration()),
-      configured_mask_(config.configured_mask()),
       scale_(stage_.calibration().scale()),
       period_(1e9 / config.frame_rate),
       period_ns_(static_cast<std::int64_t>(std::llround(period_))),
@@ -141,10 +140,10 @@ void TickLoop::tick(std::int64_t tick_time_ns)
         frame_.flags |= RELIA_FRAME_HELD;
     }
     frame_.validity_mask = input_.valid_mask;
-    frame_.confidence = configured_mask_
-                            ? static_cast<float>(std::popcount(static_cast<std::uint32_t>(input_.valid_mask))) /
-                                  static_cast<float>(std::popcount(configured_mask_))
-                            : 0.0f;
+    const std::uint32_t configured = stage_.calibration().configured_mask;
+    frame_.confidence = configured ? static_cast<float>(std::popcount(static_cast<std::uint32_t>(input_.valid_mask))) /
+                                         static_cast<float>(std::popcount(configured))
+                                   : 0.0f;
     frame_.tick_time_ns = tick_time_ns;
     frame_.sample_time_ns = oldest_sample_ns == INT64_MAX ? tick_time_ns : oldest_sample_ns;
     frame_.publish_time_ns = monotonic_now_ns();

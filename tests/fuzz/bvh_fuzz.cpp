@@ -12,10 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     using namespace relia;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     const Result<data::BvhMotion> motion = data::parse_bvh(text, "fuzz.bvh");
-    if (!motion) {
-        fuzz::check(motion.error().message.starts_with("fuzz.bvh"));
-        return 0;
-    }
+    if (fuzz::refused(motion, "fuzz.bvh")) return 0;
     fuzz::check(motion->frame_count > 0 && !motion->joints.empty());
     fuzz::check(replay::sane_frame_rate(motion->frame_rate()));
     const Result<data::JointMap> map = data::parse_joint_map("pelvis " + motion->joints[0].name + "\n", "root.map");

@@ -11,10 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     using namespace relia;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     const Result<daemon::DaemonConfig> config = daemon::parse_config(text, "fuzz.toml");
-    if (!config) {
-        fuzz::check(config.error().message.starts_with("fuzz.toml"));
-        return 0;
-    }
+    if (fuzz::refused(config, "fuzz.toml")) return 0;
     fuzz::check(config->frame_rate >= 1.0 && config->frame_rate <= 1000.0);
     fuzz::check(std::isfinite(config->height) && config->height > 0.0f);
     fuzz::check((config->output.mode & 0022) == 0 && (config->output.mode & 0200) != 0);

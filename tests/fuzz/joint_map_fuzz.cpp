@@ -9,10 +9,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     using namespace relia;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     const Result<data::JointMap> map = data::parse_joint_map(text, "fuzz.map");
-    if (!map) {
-        fuzz::check(map.error().message.starts_with("fuzz.map"));
-        return 0;
-    }
+    if (fuzz::refused(map, "fuzz.map")) return 0;
     fuzz::check(map->joints[0].has_value());
     for (const auto& entry : map->joints) {
         if (!entry) continue;

@@ -9,10 +9,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     using namespace relia;
     const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
     const Result<data::NpyArray> array = data::parse_npy(bytes, "fuzz.npy");
-    if (!array) {
-        fuzz::check(array.error().message.starts_with("fuzz.npy"));
-        return 0;
-    }
+    if (fuzz::refused(array, "fuzz.npy")) return 0;
     std::size_t count = 1;
     for (std::size_t dim : array->shape) count *= dim;
     fuzz::check(count == array->values.size());

@@ -10,10 +10,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     using namespace relia;
     const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
     const Result<replay::Recording> recording = replay::parse_recording(bytes, "fuzz.rrec");
-    if (!recording) {
-        fuzz::check(recording.error().message.starts_with("fuzz.rrec"));
-        return 0;
-    }
+    if (fuzz::refused(recording, "fuzz.rrec")) return 0;
     fuzz::check(replay::sane_frame_rate(recording->frame_rate));
     for (const LocalPose& pose : recording->frames) {
         fuzz::check(pose.root_position.allFinite());

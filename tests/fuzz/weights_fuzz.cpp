@@ -22,10 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
     }
     const Result<model::Weights> weights = model::parse_weights(bytes, "fuzz.rlw");
-    if (!weights) {
-        fuzz::check(weights.error().message.starts_with("fuzz.rlw"));
-        return 0;
-    }
+    if (fuzz::refused(weights, "fuzz.rlw")) return 0;
     const std::vector<model::TensorSpec> layout = model::weight_layout(weights->config);
     fuzz::check(layout.size() == weights->tensors.size());
     for (std::size_t i = 0; i < layout.size(); ++i) {

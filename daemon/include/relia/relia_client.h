@@ -155,6 +155,8 @@ typedef struct relia_client {
     /* The ring's layout, validated against the segment's size once at attach
      * and kept: sizes are never re-read from shared memory. */
     uint32_t header_size, slot_size, slot_count;
+    uid_t service_uid; /* RELIA_SERVICE_USER's, when has_service_uid */
+    int has_service_uid;
     uint64_t epoch;         /* of the attached publisher */
     uint64_t attaches;      /* how many times it attached: > 1 after a daemon restart */
     int64_t stale_after_ns; /* heartbeat age that counts as hung */
@@ -209,14 +211,10 @@ static inline int relia_valid_layout_(const relia_header* h, size_t size)
 }
 
 /* Whose segments a reader believes: root's, its own (a reliad started by
- * hand), and the service user's. Looked up at attach only. */
-static inline int relia_trusted_owner_(uid_t owner)
+ * hand), and the service user's (looked up once, in relia_open). */
+static inline int relia_trusted_owner_(const relia_client* c, uid_t owner)
 {
-    if (owner == 0 || owner == geteuid()) return 1;
-    struct passwd entry, *found = NULL;
-    char buffer[1024];
-    if (getpwnam_r(RELIA_SERVICE_USER, &entry, buffer, sizeof buffer, &found) != 0 || !found) return 0;
-    return owner == found->pw_uid;
+    return owner == 0 || owner == geteuid() || (c->has_service_uid && owner == c->service_uid);
 }
 
 static inline int relia_attach_(relia_client* c)
@@ -231,7 +229,7 @@ static inline int relia_attach_(relia_client* c)
         close(fd);
         return RELIA_INCOMPATIBLE; /* not a segment, or one others could forge */
     }
-    if (!relia_trusted_owner_(st.st_uid)) {
+    if (!relia_trusted_owner_(c, st.st_uid)) {
         close(fd);
         return RELIA_UNTRUSTED;
     }
@@ -286,10 +284,13 @@ static inline int relia_check(relia_client* c)
     struct stat st;
     /* A segment cut shorter than mapped would fault (SIGBUS) on the next copy. */
     int shrunk = fstat(c->fd, &st) != 0 || (size_t)st.st_size < c->size;
-    if (shrunk || !relia_publisher_alive_(c->fd) || (started && relia_now_ns() - heartbeat > c->stale_after_ns)) {
-        relia_detach_(c);
+    if (shrunk || !relia_publisher_alive_(c->fd)) {
+        relia_detach_(c); /* gone: the next call looks for a new one */
         return RELIA_DEAD;
     }
+    /* Hung but holding its lock: stay attached, it may resume (SIGCONT), or
+     * die and release the lock, and then the call above detaches. */
+    if (started && relia_now_ns() - heartbeat > c->stale_after_ns) return RELIA_DEAD;
     return RELIA_OK;
 }
 
@@ -300,6 +301,12 @@ static inline int relia_open(relia_client* c, const char* name)
     memset(c, 0, sizeof *c);
     c->fd = -1;
     strncpy(c->name, name ? name : RELIA_DEFAULT_NAME, sizeof c->name - 1);
+    struct passwd entry, *found = NULL;
+    char buffer[1024];
+    if (getpwnam_r(RELIA_SERVICE_USER, &entry, buffer, sizeof buffer, &found) == 0 && found) {
+        c->service_uid = found->pw_uid;
+        c->has_service_uid = 1;
+    }
     return relia_attach_(c);
 }
 

@@ -69,7 +69,6 @@ private:
     Publisher& publisher_;
     TrackerInputs& inputs_;
     model::InputStage stage_;
-    std::uint32_t configured_mask_;
     float scale_;  // user height / the model's mean-shape height
     double period_;
     std::int64_t period_ns_;
