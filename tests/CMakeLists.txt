@@ -19,6 +19,7 @@ add_executable(relia_tests
   data/amass_test.cpp
   data/bvh_test.cpp
   data/dataset_test.cpp
+  data/joint_map_test.cpp
   data/retarget_test.cpp
   eval/evaluation_test.cpp
 )
@@ -143,7 +144,11 @@ set_tests_properties(cli.write_fixture PROPERTIES FIXTURES_SETUP bandai_bvh)
 add_test(NAME cli.convert_bvh_builtin_map
   COMMAND relia convert bvh ${fixture_bvh} -o ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.rrec)
 set_tests_properties(cli.convert_bvh_builtin_map PROPERTIES FIXTURES_REQUIRED bandai_bvh
-  PASS_REGULAR_EXPRESSION "59 frames at 60 Hz.*mean bone error 0\\.0[0-9] deg, worst tracker orientation 0\\.0[0-9] deg")
+  PASS_REGULAR_EXPRESSION "59 frames at 60 Hz.*mean bone error 0\\.0[0-9] deg, 0 of 16 checks failed")
+add_test(NAME cli.convert_folders_maps_and_describe
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_test.sh $<TARGET_FILE:relia> $<TARGET_FILE:write_fixture>
+    ${CMAKE_CURRENT_BINARY_DIR}/convert-test)
+set_tests_properties(cli.convert_folders_maps_and_describe PROPERTIES PASS_REGULAR_EXPRESSION "convert: all checks passed")
 add_test(NAME cli.replay_converted
   COMMAND relia replay ${CMAKE_CURRENT_BINARY_DIR}/bandai-skeleton.rrec --fast --every 1)
 set_tests_properties(cli.replay_converted PROPERTIES DEPENDS cli.convert_bvh_builtin_map
@@ -205,10 +210,12 @@ file(MAKE_DIRECTORY ${eval_data})
 add_test(NAME cli.eval_prepare
   COMMAND relia convert bvh ${fixture_bvh} -o ${eval_data}/bandai-skeleton.rrec)
 set_tests_properties(cli.eval_prepare PROPERTIES FIXTURES_REQUIRED bandai_bvh FIXTURES_SETUP eval_data)
+# An unreadable recording among them is skipped and reported, not fatal.
+file(WRITE ${eval_data}/unreadable.rrec "not a recording")
 add_test(NAME cli.eval_report
   COMMAND relia eval default --data ${eval_data} --report ${CMAKE_CURRENT_BINARY_DIR}/eval-report)
 set_tests_properties(cli.eval_report PROPERTIES FIXTURES_REQUIRED eval_data
-  PASS_REGULAR_EXPRESSION "prolonged M=60.*evaluated in [0-9]+ s.*report: .*eval-report/report.md")
+  PASS_REGULAR_EXPRESSION "skipping .*unreadable.rrec.*prolonged M=60.*evaluated in [0-9]+ s.*report: .*eval-report/report.md.*skipped 1 unreadable file")
 
 # The source layout of .clang-format holds for every file.
 add_test(NAME format.clang_format_clean COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/format_test.sh ${PROJECT_SOURCE_DIR})

@@ -54,8 +54,11 @@ Status write_file_atomically(const std::filesystem::path& path, std::span<const 
     std::error_code ec;
     std::filesystem::rename(tmp, path, ec);
     if (ec) {
-        std::filesystem::remove(tmp, ec);
-        return Error{path.string() + ": cannot move the written file into place: " + ec.message()};
+        std::error_code ignored;  // keep the rename's reason, not the clean-up's
+        std::filesystem::remove(tmp, ignored);
+        const bool folder = std::filesystem::is_directory(path, ignored);
+        return Error{path.string() + ": cannot move the written file into place: " + ec.message() +
+                     (folder ? " (it is a folder: name a file)" : "")};
     }
     return Ok{};
 }

@@ -11,6 +11,17 @@ using replay::kModelFrameRate;
 using replay::Recording;
 using replay::resample;
 
+namespace {
+
+std::string shape_text(const std::vector<std::size_t>& shape)
+{
+    std::string text = "(";
+    for (std::size_t i = 0; i < shape.size(); ++i) text += (i ? ", " : "") + std::to_string(shape[i]);
+    return text + (shape.size() == 1 ? ",)" : ")");
+}
+
+}  // namespace
+
 Eigen::Matrix3d amass_to_project_frame()
 {
     Eigen::Matrix3d m;
@@ -26,9 +37,12 @@ Result<Recording> import_amass(const std::filesystem::path& npz, double frame_ra
     if (!arrays) return arrays.error();
     const std::string file = npz.string();
     const auto find = [&](std::string_view key) -> const NpyArray* {
-        const auto it = arrays->find(std::string(key));
-        return it == arrays->end() ? nullptr : &it->second;
+        const auto it = arrays->arrays.find(std::string(key));
+        return it == arrays->arrays.end() ? nullptr : &it->second;
     };
+    for (const char* key : {"poses", "trans", "mocap_framerate"})
+        if (const auto it = arrays->set_aside.find(key); it != arrays->set_aside.end())
+            return Error{file + ": field " + key + " cannot be read: " + it->second};
     const NpyArray* poses = find("poses");
     const NpyArray* trans = find("trans");
     const NpyArray* rate = find("mocap_framerate");
@@ -37,12 +51,13 @@ Result<Recording> import_amass(const std::filesystem::path& npz, double frame_ra
         return Error{file + ": not an AMASS motion file: needs the arrays poses, trans and mocap_framerate"};
     constexpr std::size_t kBodyValues = 3 * kJointCount;
     if (poses->shape.size() != 2 || poses->shape[1] < kBodyValues)
-        return Error{file + ": field poses: expected shape (N, >= 66), got " + std::to_string(poses->shape.size()) +
-                     " dimensions"};
+        return Error{file + ": field poses: expected shape (N, >= 66) (22 joints x axis-angle), got " +
+                     shape_text(poses->shape)};
     const std::size_t n = poses->shape[0];
     if (n == 0) return Error{file + ": field poses: no frames"};
     if (trans->shape.size() != 2 || trans->shape[0] != n || trans->shape[1] != 3)
-        return Error{file + ": field trans: expected shape (" + std::to_string(n) + ", 3)"};
+        return Error{file + ": field trans: expected shape (" + std::to_string(n) + ", 3), got " +
+                     shape_text(trans->shape)};
     if (rate->values.size() != 1 || !replay::sane_frame_rate(rate->values[0]))
         return Error{file + ": field mocap_framerate: expected a rate from 1 to 1000 Hz, got " +
                      (rate->values.empty() ? std::string("nothing") : std::to_string(rate->values[0]))};

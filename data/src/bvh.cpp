@@ -98,13 +98,14 @@ void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations,
     for (std::size_t i = 0; i < joints.size(); ++i) {
         const BvhJoint& joint = joints[i];
         Eigen::Vector3d translation = joint.offset;
+        const Eigen::Vector3d base = positions_add_to_offset ? joint.offset : Eigen::Vector3d::Zero();
         Eigen::Quaterniond local = Eigen::Quaterniond::Identity();
         for (std::size_t c = 0; c < joint.channels.size(); ++c) {
             const double x = v[joint.first_channel + c];
             switch (joint.channels[c]) {
-                case BvhChannel::Xposition: translation.x() = x; break;
-                case BvhChannel::Yposition: translation.y() = x; break;
-                case BvhChannel::Zposition: translation.z() = x; break;
+                case BvhChannel::Xposition: translation.x() = base.x() + x; break;
+                case BvhChannel::Yposition: translation.y() = base.y() + x; break;
+                case BvhChannel::Zposition: translation.z() = base.z() + x; break;
                 case BvhChannel::Xrotation:
                     local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitX());
                     break;
@@ -128,6 +129,7 @@ void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations,
 
 Result<BvhMotion> parse_bvh(std::string_view text, std::string_view name)
 {
+    if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // a UTF-8 byte-order mark
     Tokenizer in(text, name);
     BvhMotion motion;
     std::string_view token;

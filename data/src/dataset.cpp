@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <set>
 #include <spawn.h>
@@ -108,7 +109,9 @@ Result<DatasetSummary> build_bandai_dataset(const DatasetOptions& options)
     struct FileResult {
         bool test = false;
         std::size_t frames = 0;
-        double bone_error = 0.0, orientation_error = 0.0;
+        double bone_error = 0.0;
+        std::vector<RetargetReport::Check> checks;
+        bool suspicious = false;
     };
     std::vector<FileResult> results(files.size());
     std::atomic<std::size_t> next{0}, done{0};
@@ -124,14 +127,16 @@ Result<DatasetSummary> build_bandai_dataset(const DatasetOptions& options)
             FileResult& r = results[i];
             r.test = test_set.count(relative) != 0;
             auto motion = read_bvh(files[i]);
-            auto converted = motion ? retarget(*motion, *map, options.frame_rate) : Result<Retargeted>(motion.error());
+            auto converted =
+                motion ? retarget(std::move(*motion), *map, options.frame_rate) : Result<Retargeted>(motion.error());
             Status written = converted ? Status(Ok{}) : Status(Error{relative + ": " + converted.error().message});
             if (converted) {
                 converted->recording.provenance = "Bandai Namco Research Motion dataset: " + relative;
                 converted->recording.licence = kBandaiLicence;
                 r.frames = converted->recording.frames.size();
                 r.bone_error = converted->report.mean_bone_error_deg();
-                r.orientation_error = converted->report.max_orientation_error_deg();
+                r.checks = converted->report.checks;
+                r.suspicious = converted->report.suspicious();
                 const fs::path out =
                     options.output / (r.test ? "test" : "train") / files[i].filename().replace_extension(".rrec");
                 written = write_recording(converted->recording, out);
@@ -151,8 +156,30 @@ Result<DatasetSummary> build_bandai_dataset(const DatasetOptions& options)
         (r.test ? summary.test_files : summary.train_files) += 1;
         (r.test ? summary.test_frames : summary.train_frames) += r.frames;
         summary.mean_bone_error_deg += r.bone_error / results.size();
-        summary.max_orientation_error_deg = std::max(summary.max_orientation_error_deg, r.orientation_error);
     }
+    // Each check over the files that measured it (checks come in a fixed order per map).
+    std::map<std::string, std::pair<CheckSummary, std::vector<double>>> checks;
+    std::vector<std::string> order;
+    for (const FileResult& r : results)
+        for (const RetargetReport::Check& c : r.checks) {
+            if (c.frames == 0) continue;
+            auto [it, added] = checks.try_emplace(c.what);
+            if (added) order.push_back(c.what);
+            CheckSummary& s = it->second.first;
+            s.what = c.what;
+            s.limit = c.limit;
+            s.worst = std::max(s.worst, c.value);
+            s.files_failed += c.failed() ? 1 : 0;
+            it->second.second.push_back(c.value);
+        }
+    for (const std::string& what : order) {
+        auto& [s, medians] = checks[what];
+        std::nth_element(medians.begin(), medians.begin() + medians.size() / 2, medians.end());
+        s.median = medians[medians.size() / 2];
+        summary.checks.push_back(s);
+    }
+    for (std::size_t i = 0; i < files.size(); ++i)
+        if (results[i].suspicious) summary.suspicious_files.push_back(fs::relative(files[i], options.cache).string());
     return summary;
 }
 

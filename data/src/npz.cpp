@@ -4,6 +4,7 @@
 
 #include "relia/core/bytes.hpp"
 
+#include <Eigen/Core>
 #include <charconv>
 #include <cstring>
 #include <memory>
@@ -34,7 +35,8 @@ std::string_view dict_value(std::string_view header, std::string_view key)
     return header.substr(at, end - at);
 }
 
-// Part of the error for non-numeric members (strings, objects), which read_npz skips.
+// Part of the error for members of a dtype relia does not read (strings,
+// objects, booleans, complex), which read_npz sets aside.
 constexpr std::string_view kNotNumeric = "is not a numeric dtype";
 
 struct Dtype {
@@ -53,7 +55,13 @@ double load(const std::byte* p)
 double load_value(const Dtype& t, const std::byte* p)
 {
     switch (t.kind) {
-        case 'f': return t.size == 4 ? load<float>(p) : load<double>(p);
+        case 'f':
+            if (t.size == 2) {  // IEEE half precision, through Eigen's conversion
+                std::uint16_t bits;
+                std::memcpy(&bits, p, sizeof bits);
+                return static_cast<double>(static_cast<float>(Eigen::numext::bit_cast<Eigen::half>(bits)));
+            }
+            return t.size == 4 ? load<float>(p) : load<double>(p);
         case 'i':
             return t.size == 1   ? load<std::int8_t>(p)
                    : t.size == 2 ? load<std::int16_t>(p)
@@ -105,10 +113,12 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
     const char order = descr[1];
     Dtype type{descr[2], static_cast<std::size_t>(descr[3] - '0')};
     if (order == '>') return in.error_at(header_at, "big-endian dtype " + std::string(descr) + " is not supported");
-    const bool known = (type.kind == 'f' && (type.size == 4 || type.size == 8)) ||
+    const bool known = (type.kind == 'f' && (type.size == 2 || type.size == 4 || type.size == 8)) ||
                        ((type.kind == 'i' || type.kind == 'u') &&
                         (type.size == 1 || type.size == 2 || type.size == 4 || type.size == 8));
-    if (!known) return in.error_at(header_at, "dtype " + std::string(descr) + " " + std::string(kNotNumeric));
+    if (!known)
+        return in.error_at(header_at, "dtype " + std::string(descr) + " " + std::string(kNotNumeric) +
+                                          " relia reads (float16/32/64 and integers are)");
     if (dict_value(header, "fortran_order") != "False")
         return in.error_at(header_at, "Fortran-order arrays are not supported (save with C order)");
 
@@ -141,7 +151,7 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
     return array;
 }
 
-Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& path)
+Result<NpzArchive> read_npz(const std::filesystem::path& path)
 {
     // Read through read_file (regular files only, bounded size), then unzipped from memory.
     Result<std::vector<std::byte>> bytes = read_file(path);
@@ -157,7 +167,7 @@ Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& pa
         return e;
     }
     zip_error_fini(&ze);
-    std::map<std::string, NpyArray> arrays;
+    NpzArchive archive_arrays;
     const zip_int64_t n = zip_get_num_entries(archive.get(), 0);
     for (zip_int64_t i = 0; i < n; ++i) {
         zip_stat_t st;
@@ -181,12 +191,13 @@ Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& pa
         auto array = parse_npy(bytes, where);
         if (!array) {
             // AMASS also stores strings (gender) as npy; they are not needed here.
-            if (array.error().message.find(kNotNumeric) != std::string::npos) continue;
-            return array.error();
+            if (array.error().message.find(kNotNumeric) == std::string::npos) return array.error();
+            archive_arrays.set_aside.emplace(member.substr(0, member.size() - 4), array.error().message);
+            continue;
         }
-        arrays.emplace(member.substr(0, member.size() - 4), std::move(array).value());
+        archive_arrays.arrays.emplace(member.substr(0, member.size() - 4), std::move(array).value());
     }
-    return arrays;
+    return archive_arrays;
 }
 
 }  // namespace relia::data

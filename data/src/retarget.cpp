@@ -1,11 +1,13 @@
 #include "relia/data/retarget.hpp"
 
 #include "relia/core/rotations.hpp"
+#include "retarget_checks.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -17,38 +19,9 @@ using replay::resample;
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-constexpr int kTrackerJoints[] = {joints::kHead, joints::kLeftWrist, joints::kRightWrist};
 // The two legs, hip to knee to ankle: their length sets the root translation scale.
 constexpr int kLegs[2][3] = {{joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle},
                              {joints::kRightHip, joints::kRightKnee, joints::kRightAnkle}};
-
-bool parse_axis(std::string_view token, Eigen::Vector3d& axis)
-{
-    double sign = 1.0;
-    if (token.size() == 2 && (token[0] == '-' || token[0] == '+')) {
-        sign = token[0] == '-' ? -1.0 : 1.0;
-        token.remove_prefix(1);
-    }
-    if (token.size() != 1) return false;
-    const int index = token[0] == 'X' ? 0 : token[0] == 'Y' ? 1 : token[0] == 'Z' ? 2 : -1;
-    if (index < 0) return false;
-    axis = sign * Eigen::Vector3d::Unit(index);
-    return true;
-}
-
-std::vector<std::string_view> split_words(std::string_view line)
-{
-    std::vector<std::string_view> words;
-    std::size_t i = 0;
-    while (i < line.size()) {
-        while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-        std::size_t j = i;
-        while (j < line.size() && !std::isspace(static_cast<unsigned char>(line[j]))) ++j;
-        if (j > i) words.push_back(line.substr(i, j - i));
-        i = j;
-    }
-    return words;
-}
 
 // The rotation that turns `primary_from` exactly onto `primary_to` and then,
 // about that axis, turns `side_from` as close to `side_to` as it can.
@@ -116,115 +89,42 @@ std::optional<Eigen::Vector3d> zero_pose_bone(const BvhMotion& motion, int from,
 
 }  // namespace
 
-Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
-{
-    JointMap map;
-    int line_number = 0;
-    while (!text.empty()) {
-        ++line_number;
-        const auto nl = text.find('\n');
-        std::string_view line = text.substr(0, nl);
-        text = nl == std::string_view::npos ? std::string_view() : text.substr(nl + 1);
-        if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-        const auto words = split_words(line);
-        if (words.empty()) continue;
-        const auto bad = [&](const std::string& why) {
-            return Error{std::string(name) + ":" + std::to_string(line_number) + ": " + why};
-        };
-        if (words[0] == "units") {
-            if (words.size() != 2) return bad("expected \"units cm|m|auto\"");
-            if (words[1] == "cm")
-                map.units = JointMap::Units::Centimetres;
-            else if (words[1] == "m")
-                map.units = JointMap::Units::Metres;
-            else if (words[1] == "auto")
-                map.units = JointMap::Units::Auto;
-            else
-                return bad("unknown units \"" + std::string(words[1]) + "\" (cm, m or auto)");
-            continue;
-        }
-        const auto joint = joint_index(words[0]);
-        if (!joint)
-            return bad("\"" + std::string(words[0]) + "\" is not an SMPL-22 joint name (e.g. pelvis, left_wrist)");
-        if (map.joints[*joint]) return bad("SMPL joint " + std::string(words[0]) + " is mapped twice");
-        if (words.size() != 2 && words.size() != 5 && words.size() != 7)
-            return bad("expected \"SMPL-JOINT SOURCE-JOINT [X-AXIS Y-AXIS Z-AXIS [twist DEGREES]]\"");
-        JointMapEntry entry{std::string(words[1]), Eigen::Matrix3d::Identity(), 0.0};
-        if (words.size() >= 5) {
-            for (int k = 0; k < 3; ++k) {
-                Eigen::Vector3d axis;
-                if (!parse_axis(words[2 + k], axis))
-                    return bad("axis \"" + std::string(words[2 + k]) + "\" is not one of X Y Z -X -Y -Z");
-                entry.axes.col(k) = axis;
-            }
-            if (std::abs(entry.axes.determinant() - 1.0) > 1e-9)
-                return bad("axes " + std::string(words[2]) + " " + std::string(words[3]) + " " + std::string(words[4]) +
-                           " do not form a rotation (repeated axis or a mirror)");
-        }
-        if (words.size() == 7) {
-            const auto [end, ec] = std::from_chars(words[6].data(), words[6].data() + words[6].size(), entry.twist_deg);
-            if (words[5] != "twist" || ec != std::errc() || end != words[6].data() + words[6].size() ||
-                !std::isfinite(entry.twist_deg))
-                return bad("expected \"twist DEGREES\" after the axes");
-        }
-        map.joints[*joint] = std::move(entry);
-    }
-    if (!map.joints[0]) return Error{std::string(name) + ": the joint map must map pelvis (the root)"};
-    return map;
-}
-
-std::string_view bandai_joint_map_text()
-{
-    // Axes from ../shared/data/README.md ("Bandai joint axes, measured"). The
-    // hands take the forearm's axes: on frame 0 of
-    // dataset-2_raise-up-both-hands_normal_010.bvh (standing, arms hanging) a
-    // hand is within 9 degrees of its forearm, palm toward the thigh, and the
-    // elbows of the punch, bow and raise-up files hinge about SMPL's -y/+y axes
-    // as they must, so the arm chain's twist carries over as it is.
-    return R"(# Bandai Namco Research Motion dataset -> SMPL-22 (built into relia)
-units cm
-pelvis          Hips        -Y  X  Z
-spine1          Spine        Z  X  Y
-spine3          Chest        Z  X  Y
-neck            Neck         Z  X  Y
-head            Head         Z  X  Y
-left_collar     Shoulder_L   X  Y  Z
-left_shoulder   UpperArm_L   X  Y  Z
-left_elbow      LowerArm_L   X  Y  Z
-left_wrist      Hand_L       X  Y  Z
-right_collar    Shoulder_R   X -Y -Z
-right_shoulder  UpperArm_R   X -Y -Z
-right_elbow     LowerArm_R   X -Y -Z
-right_wrist     Hand_R       X -Y -Z
-left_hip        UpperLeg_L   Y -X  Z
-left_knee       LowerLeg_L   Y -X  Z
-left_ankle      Foot_L       Y  Z  X
-left_foot       Toes_L       Y  Z  X
-right_hip       UpperLeg_R   Y  X -Z
-right_knee      LowerLeg_R   Y  X -Z
-right_ankle     Foot_R       Y -Z -X
-right_foot      Toes_R       Y -Z -X
-)";
-}
-
 double RetargetReport::mean_bone_error_deg() const
 {
     double sum = 0.0;
-    for (const Bone& b : bones) sum += b.mean_deg;
-    return bones.empty() ? 0.0 : sum / bones.size();
+    int measured = 0;
+    for (const Bone& b : bones)
+        if (b.frames > 0) {
+            sum += b.mean_deg;
+            ++measured;
+        }
+    return measured == 0 ? 0.0 : sum / measured;
 }
 
-double RetargetReport::max_orientation_error_deg() const
+int RetargetReport::failed_checks() const
 {
-    double worst = 0.0;
-    for (const Orientation& o : orientations) worst = std::max(worst, o.max_deg);
-    return worst;
+    return static_cast<int>(std::count_if(checks.begin(), checks.end(), [](const Check& c) { return c.failed(); }));
+}
+
+bool RetargetReport::suspicious() const
+{
+    return failed_checks() > 0 || !warnings.empty() ||
+           std::any_of(bones.begin(), bones.end(), [](const Bone& b) { return b.flagged(); });
 }
 
 namespace {
 
-using SourceJoints = std::array<int, kJointCount>;  // the BVH joint of each SMPL joint; -1 unmapped
 using Alignment = std::array<Eigen::Quaterniond, kJointCount>;
+
+// SMPL's mean-shape leg, hip to ankle (about 0.77 m): what `units auto` aims for.
+double smpl_leg_length(const Skeleton& smpl)
+{
+    double length = 0.0;
+    for (const auto& leg : kLegs)
+        for (int k = 0; k < 2; ++k)
+            length += 0.5 * (smpl.rest_joints()[leg[k + 1]] - smpl.rest_joints()[leg[k]]).norm();
+    return length;
+}
 
 Result<SourceJoints> find_source_joints(const BvhMotion& motion, const JointMap& map)
 {
@@ -234,37 +134,105 @@ Result<SourceJoints> find_source_joints(const BvhMotion& motion, const JointMap&
         if (!map.joints[j]) continue;
         source[j] = motion.find(map.joints[j]->source);
         if (source[j] < 0 || motion.joints[source[j]].end_site)
-            return Error{"joint map: source joint \"" + map.joints[j]->source + "\" (for " +
-                         std::string(kJointNames[j]) + ") is not in the BVH hierarchy"};
+            return Error{map.name + ":" + std::to_string(map.joints[j]->line) + ": source joint \"" +
+                         map.joints[j]->source + "\" (for " + std::string(kJointNames[j]) +
+                         ") is not in the BVH hierarchy"};
     }
     return source;
 }
 
-// Units: explicit, or centimetres when the skeleton is taller than 3 units.
-double units_to_metres(const BvhMotion& motion, const JointMap& map)
+// Mean source leg length (hip to ankle, file units) in the zero pose; nullopt
+// when a leg is not mapped.
+std::optional<double> source_leg_length(const BvhMotion& motion, const SourceJoints& source)
 {
-    if (map.units != JointMap::Units::Auto) return map.units == JointMap::Units::Centimetres ? 0.01 : 1.0;
+    double length = 0.0;
+    for (const auto& leg : kLegs)
+        for (int k = 0; k < 2; ++k) {
+            if (source[leg[k]] < 0 || source[leg[k + 1]] < 0) return std::nullopt;
+            const auto bone = zero_pose_bone(motion, source[leg[k]], source[leg[k + 1]]);
+            if (!bone) return std::nullopt;
+            length += 0.5 * bone->norm();
+        }
+    return length;
+}
+
+// Units as the map says, or the decade (m, cm, mm) that makes the legs
+// nearest SMPL's; without legs, centimetres when the skeleton spans more
+// than 3 units.
+double units_to_metres(const BvhMotion& motion, const JointMap& map, const SourceJoints& source, const Skeleton& smpl)
+{
+    if (map.metres_per_unit) return *map.metres_per_unit;
+    if (const auto leg = source_leg_length(motion, source); leg && *leg > 0.0) {
+        double best = 1.0;
+        for (double units : {1.0, 0.01, 0.001})
+            if (std::abs(std::log(*leg * units / smpl_leg_length(smpl))) <
+                std::abs(std::log(*leg * best / smpl_leg_length(smpl))))
+                best = units;
+        return best;
+    }
     double max_offset = 0.0;
     for (const BvhJoint& joint : motion.joints) max_offset = std::max(max_offset, joint.offset.norm());
     return max_offset > 3.0 ? 0.01 : 1.0;
 }
 
-// The map's axes for joint `j`, turned by its twist about the SMPL bone.
+// Median over (up to 64) frames of the lowest mapped foot joint's height, metres.
+std::optional<double> source_foot_height(const BvhMotion& motion, const SourceJoints& source, double units)
+{
+    std::vector<double> heights;
+    std::vector<Eigen::Quaterniond> rot;
+    std::vector<Eigen::Vector3d> pos;
+    const int step = std::max(1, motion.frame_count / 64);
+    for (int f = 0; f < motion.frame_count; f += step) {
+        motion.forward(f, rot, pos);
+        double lowest = std::numeric_limits<double>::infinity();
+        for (int j : {joints::kLeftAnkle, joints::kRightAnkle, joints::kLeftFoot, joints::kRightFoot})
+            if (source[j] >= 0) lowest = std::min(lowest, units * pos[source[j]].y());
+        if (std::isfinite(lowest)) heights.push_back(lowest);
+    }
+    if (heights.empty()) return std::nullopt;
+    return median(std::move(heights));
+}
+
+// root-offset auto: position channels replace offsets unless that leaves the
+// feet far below the floor and adding them puts the feet on it.
+bool positions_add_to_offset(const BvhMotion& motion, const JointMap& map, const SourceJoints& source, double units)
+{
+    if (map.root_offset != RootOffset::Auto) return map.root_offset == RootOffset::Add;
+    constexpr double kFarBelowFloorM = -0.25;
+    const bool offsets_matter = std::any_of(motion.joints.begin(), motion.joints.end(), [](const BvhJoint& j) {
+        const bool positions =
+            std::any_of(j.channels.begin(), j.channels.end(), [](BvhChannel c) { return c <= BvhChannel::Zposition; });
+        return positions && j.offset.norm() > 0.0;
+    });
+    if (!offsets_matter) return false;
+    BvhMotion probe = motion;
+    probe.positions_add_to_offset = false;
+    const auto replaced = source_foot_height(probe, source, units);
+    probe.positions_add_to_offset = true;
+    const auto added = source_foot_height(probe, source, units);
+    return replaced && added && *replaced < kFarBelowFloorM && std::abs(*added) < std::abs(kFarBelowFloorM);
+}
+
+// The map's frame for joint `j`: its axes, turned by `rotate` and then by the
+// twist about the SMPL bone.
 Eigen::Matrix3d mapped_axes(const JointMapEntry& entry, int j, const Skeleton& smpl)
 {
-    if (entry.twist_deg == 0.0) return entry.axes;
+    Eigen::Matrix3d axes = entry.axes * entry.rotate;
+    if (entry.twist_deg == 0.0) return axes;
     int child = -1;
     for (int c = 0; c < kJointCount && child < 0; ++c)
         if (kParents[c] == j) child = c;
     const Eigen::Vector3d bone =
         child >= 0 ? smpl.bone_offset(child).cast<double>() : smpl.bone_offset(j).cast<double>();
-    return entry.axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
+    return axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
 }
+
+bool both_hips_mapped(const JointMap& map) { return map.joints[joints::kLeftHip] && map.joints[joints::kRightHip]; }
 
 // Rest alignment A_j (SMPL joint frame in the source joint's frame) of one joint.
 Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointMap& map, const SourceJoints& source,
                                            const std::array<int, kJointCount>& mapped_parent, const Skeleton& smpl,
-                                           int j)
+                                           int j, RetargetReport& report)
 {
     const JointMapEntry& entry = *map.joints[j];
     const Eigen::Matrix3d axes = mapped_axes(entry, j, smpl);
@@ -272,9 +240,9 @@ Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointM
     const auto bones = [&](int c) -> Result<std::pair<Eigen::Vector3d, Eigen::Vector3d>> {
         const auto bone = zero_pose_bone(motion, source[j], source[c]);
         if (!bone)
-            return Error{"joint map: " + map.joints[c]->source + " (" + std::string(kJointNames[c]) +
-                         ") does not descend from " + entry.source + " (" + std::string(kJointNames[j]) +
-                         ") in the BVH hierarchy"};
+            return Error{map.name + ":" + std::to_string(map.joints[c]->line) + ": " + map.joints[c]->source + " (" +
+                         std::string(kJointNames[c]) + ") does not descend from " + entry.source + " (" +
+                         std::string(kJointNames[j]) + ") in the BVH hierarchy"};
         return std::pair{Eigen::Vector3d(axes * (smpl.rest_joints()[c] - smpl.rest_joints()[j]).cast<double>()), *bone};
     };
     const int primary = primary_child(j, mapped_parent, map);
@@ -291,54 +259,54 @@ Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointM
             side_to.push_back(bone->second);
         }
     }
+    if (entry.exact) return Eigen::Quaterniond(axes).normalized();
+    Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+    if (j == joints::kPelvis && both_hips_mapped(map) && side_from.size() >= 2) {
+        // The hip line exactly, then the map's up as closely as it allows:
+        // how far the lumbar bone leans is body shape, not pelvis pose.
+        const Eigen::Vector3d up = axes.col(1);
+        correction = align_bones(side_from[0] - side_from[1], side_to[0] - side_to[1], {up}, {up});
+        return Eigen::Quaterniond(correction * axes).normalized();
+    }
     // Two side branches (hips, collars): their joining line sets the twist,
     // since where each sits relative to the joint is body shape, not motion.
     if (side_from.size() == 2) {
         side_from = {side_from[0] - side_from[1]};
         side_to = {side_to[0] - side_to[1]};
     }
-    Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
     if (primary >= 0 && primary_bone.second.norm() > 1e-9)
         correction = align_bones(primary_bone.first, primary_bone.second, side_from, side_to);
+    else if (primary >= 0)
+        report.warnings.push_back(std::string(kJointNames[j]) + " -> " + std::string(kJointNames[primary]) +
+                                  ": the source bone " + entry.source + " -> " + map.joints[primary]->source +
+                                  " has no length, so " + std::string(kJointNames[j]) +
+                                  " keeps the map's axes uncorrected");
     return Eigen::Quaterniond(correction * axes).normalized();
 }
 
-// Root translation scale: SMPL leg length over source leg length (1 when a leg is unmapped).
-double leg_scale(const SourceJoints& source, const std::vector<Eigen::Vector3d>& rest_positions, double units,
-                 const Skeleton& smpl)
-{
-    double smpl_length = 0.0, source_length = 0.0;
-    for (const auto& leg : kLegs)
-        for (int k = 0; k < 2; ++k) {
-            smpl_length += (smpl.rest_joints()[leg[k + 1]] - smpl.rest_joints()[leg[k]]).norm();
-            if (source[leg[k]] < 0 || source[leg[k + 1]] < 0) return 1.0;
-            source_length += units * (rest_positions[source[leg[k + 1]]] - rest_positions[source[leg[k]]]).norm();
-        }
-    return source_length > 0.0 ? smpl_length / source_length : 1.0;
-}
-
 // The bones compared: each link into a mapped joint, except that the two
-// side branches of a joint (hips, collars) are compared as the line joining them.
+// side branches of a joint (hips, collars) are compared as the line joining
+// them, and the pelvis (aligned by its hips) only by that line.
 void add_compared_bones(const JointMap& map, const std::array<int, kJointCount>& mapped_parent, RetargetReport& report)
 {
     for (int j = 0; j < kJointCount; ++j) {
         if (!map.joints[j]) continue;
-        const int primary = primary_child(j, mapped_parent, map);
+        const bool by_hips = j == joints::kPelvis && both_hips_mapped(map) && !map.joints[j]->exact;
+        const int primary = by_hips ? -1 : primary_child(j, mapped_parent, map);
         std::vector<int> sides;
         for (int c = 0; c < kJointCount; ++c) {
-            if (mapped_parent[c] != j || !map.joints[c]) continue;
+            if (mapped_parent[c] != j || !map.joints[c] || (by_hips && c != joints::kLeftHip && c != joints::kRightHip))
+                continue;
             if (c == primary)
-                report.bones.push_back({j, c, 0.0, 0.0});
+                report.bones.push_back({j, c});
             else
                 sides.push_back(c);
         }
         if (sides.size() == 2)
-            report.bones.push_back({sides[1], sides[0], 0.0, 0.0});
+            report.bones.push_back({sides[1], sides[0]});
         else
-            for (int c : sides) report.bones.push_back({j, c, 0.0, 0.0});
+            for (int c : sides) report.bones.push_back({j, c});
     }
-    for (int j : kTrackerJoints)
-        if (map.joints[j]) report.orientations.push_back({j, 0.0, 0.0});
 }
 
 // One BVH frame as an SMPL pose: mapped joints take the source's global
@@ -366,9 +334,9 @@ void retarget_frame(const std::vector<Eigen::Quaterniond>& rot, const std::vecto
     pose.root_position = (scale * anchor - anchor_offset).cast<float>();
 }
 
-// Adds one frame's bone and orientation errors to the report's sums.
-void score_frame(const GlobalPose& fk, const std::vector<Eigen::Vector3d>& pos, const SourceJoints& source,
-                 const std::array<Eigen::Quaterniond, kJointCount>& global, RetargetReport& report)
+// Adds one frame's bone direction errors to the report's sums.
+void score_bones(const GlobalPose& fk, const std::vector<Eigen::Vector3d>& pos, const SourceJoints& source,
+                 RetargetReport& report)
 {
     for (RetargetReport::Bone& bone : report.bones) {
         const Eigen::Vector3d smpl_bone = (fk.positions[bone.to] - fk.positions[bone.from]).cast<double>();
@@ -377,59 +345,91 @@ void score_frame(const GlobalPose& fk, const std::vector<Eigen::Vector3d>& pos, 
         const double angle = angle_between(smpl_bone, source_bone) * kRadToDeg;
         bone.mean_deg += angle;
         bone.max_deg = std::max(bone.max_deg, angle);
+        ++bone.frames;
     }
-    for (RetargetReport::Orientation& o : report.orientations) {
-        const double angle = rotation_angle_between(fk.rotations[o.joint].cast<double>(), global[o.joint]) * kRadToDeg;
-        o.mean_deg += angle;
-        o.max_deg = std::max(o.max_deg, angle);
+}
+
+// What converts but should not be trusted without a look.
+void add_warnings(const JointMap& map, const SourceJoints& source, std::optional<double> leg_m, RetargetReport& report)
+{
+    std::string unmapped;
+    for (const auto& leg : kLegs)
+        for (int j : leg)
+            if (!map.joints[j]) unmapped += (unmapped.empty() ? "" : ", ") + std::string(kJointNames[j]);
+    if (!unmapped.empty())
+        report.warnings.push_back("legs not mapped (" + unmapped +
+                                  "): they keep SMPL's rest pose and the root translation is not scaled");
+    constexpr double kShortestLegM = 0.4, kLongestLegM = 1.3;
+    if (leg_m && (*leg_m < kShortestLegM || *leg_m > kLongestLegM)) {
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "the legs measure %.3f m (units x%g), no person's do: set \"units\" in the joint map "
+                      "(m, cm, mm, in, asf or metres per unit)",
+                      *leg_m, report.units_to_metres);
+        report.warnings.push_back(text);
+    }
+    constexpr double kFeetOffFloorM = 0.15;
+    if (source[joints::kLeftFoot] >= 0 && std::abs(report.foot_height_m) > kFeetOffFloorM) {
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "the feet are %.2f m %s the floor (median): check \"units\" and \"root-offset\" (now %s)",
+                      std::abs(report.foot_height_m), report.foot_height_m < 0 ? "below" : "above",
+                      report.positions_add_to_offset ? "add" : "replace");
+        report.warnings.push_back(text);
     }
 }
 
 }  // namespace
 
-Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double frame_rate)
+Result<Retargeted> retarget(BvhMotion motion, const JointMap& map, double frame_rate)
 {
     if (motion.frame_count == 0) return Error{"the BVH file has no frames"};
     const Result<SourceJoints> source = find_source_joints(motion, map);
     if (!source) return source.error();
     const auto mapped_parent = mapped_parents(map);
-    std::vector<Eigen::Quaterniond> rot;
-    std::vector<Eigen::Vector3d> pos;
-    motion.forward(0, rot, pos);
-    const double units = units_to_metres(motion, map);
     const Skeleton smpl;
+    Retargeted out;
+    RetargetReport& report = out.report;
+    const double units = units_to_metres(motion, map, *source, smpl);
+    motion.positions_add_to_offset = positions_add_to_offset(motion, map, *source, units);
+    report.positions_add_to_offset = motion.positions_add_to_offset;
+    report.units_to_metres = units;
     Alignment alignment;
     for (int j = 0; j < kJointCount; ++j) {
         if (!map.joints[j]) continue;
-        Result<Eigen::Quaterniond> a = joint_alignment(motion, map, *source, mapped_parent, smpl, j);
+        Result<Eigen::Quaterniond> a = joint_alignment(motion, map, *source, mapped_parent, smpl, j, report);
         if (!a) return a.error();
         alignment[j] = *a;
     }
-
-    Retargeted out;
-    Recording& rec = out.recording;
-    rec.frame_rate = motion.frame_rate();
-    rec.frames.resize(motion.frame_count);
-    RetargetReport& report = out.report;
-    report.units_to_metres = units;
-    report.leg_scale = leg_scale(*source, pos, units, smpl);
+    const std::optional<double> leg = source_leg_length(motion, *source);
+    if (leg && *leg > 0.0) report.leg_scale = smpl_leg_length(smpl) / (units * *leg);
     report.frames = motion.frame_count;
     add_compared_bones(map, mapped_parent, report);
 
+    Recording& rec = out.recording;
+    rec.frame_rate = motion.frame_rate();
+    rec.frames.resize(motion.frame_count);
     std::vector<double> foot_heights;
     foot_heights.reserve(motion.frame_count);
+    RetargetChecks checks(*source, smpl);
+    std::vector<Eigen::Quaterniond> rot;
+    std::vector<Eigen::Vector3d> pos;
     GlobalPose fk;
     std::array<Eigen::Quaterniond, kJointCount> global;
+    const double scale = report.leg_scale * units;
     for (int f = 0; f < motion.frame_count; ++f) {
         motion.forward(f, rot, pos);
-        retarget_frame(rot, pos, map, *source, alignment, report.leg_scale * units, smpl, global, rec.frames[f]);
+        retarget_frame(rot, pos, map, *source, alignment, scale, smpl, global, rec.frames[f]);
         smpl.forward(rec.frames[f], fk);
-        score_frame(fk, pos, *source, global, report);
+        score_bones(fk, pos, *source, report);
+        checks.add_frame(pos, global, fk);
         foot_heights.push_back(std::min(fk.positions[joints::kLeftFoot].y(), fk.positions[joints::kRightFoot].y()));
     }
-    for (RetargetReport::Bone& bone : report.bones) bone.mean_deg /= motion.frame_count;
-    for (RetargetReport::Orientation& o : report.orientations) o.mean_deg /= motion.frame_count;
+    for (RetargetReport::Bone& bone : report.bones)
+        if (bone.frames > 0) bone.mean_deg /= bone.frames;
+    report.checks = checks.results();
     report.foot_height_m = median(std::move(foot_heights));
+    add_warnings(map, *source, leg ? std::optional(units * *leg) : std::nullopt, report);
     if (std::abs(rec.frame_rate - frame_rate) > 1e-9) rec = resample(rec, frame_rate);
     return out;
 }
@@ -437,24 +437,34 @@ Result<Retargeted> retarget(const BvhMotion& motion, const JointMap& map, double
 std::string format_report(const RetargetReport& report)
 {
     std::ostringstream out;
-    char line[160];
+    char line[240];
     std::snprintf(line, sizeof line,
-                  "retargeting error over %d frames (units x%g, leg scale %.3f, feet %.3f m above floor)\n",
-                  report.frames, report.units_to_metres, report.leg_scale, report.foot_height_m);
-    out << line << "  bone direction (degrees)            mean     max\n";
+                  "retargeting over %d frames (units x%g, leg scale %.3f, position channels %s offsets, feet %.3f m "
+                  "above floor)\n",
+                  report.frames, report.units_to_metres, report.leg_scale,
+                  report.positions_add_to_offset ? "added to" : "replace", report.foot_height_m);
+    out << line << "  bone direction (degrees)                      mean     max\n";
     for (const auto& b : report.bones) {
         const std::string name = std::string(kJointNames[b.from]) + " -> " + std::string(kJointNames[b.to]);
-        std::snprintf(line, sizeof line, "    %-32s %6.2f  %6.2f%s\n", name.c_str(), b.mean_deg, b.max_deg,
-                      b.mean_deg > 10.0 ? "   <- check the joint map" : "");
+        if (b.frames == 0)
+            std::snprintf(line, sizeof line, "    %-42s   not measured: the source bone has no length\n", name.c_str());
+        else
+            std::snprintf(line, sizeof line, "    %-42s %6.2f  %6.2f%s\n", name.c_str(), b.mean_deg, b.max_deg,
+                          b.flagged() ? "   <- check the joint map" : "");
         out << line;
     }
-    std::snprintf(line, sizeof line, "    %-32s %6.2f\n", "all bones", report.mean_bone_error_deg());
-    out << line << "  tracker orientation (degrees)\n";
-    for (const auto& o : report.orientations) {
-        std::snprintf(line, sizeof line, "    %-32s %6.2f  %6.2f\n", std::string(kJointNames[o.joint]).c_str(),
-                      o.mean_deg, o.max_deg);
+    std::snprintf(line, sizeof line, "    %-42s %6.2f\n", "all bones", report.mean_bone_error_deg());
+    out << line << "  checks a wrong map fails (10th percentile)    degrees limit  frames\n";
+    for (const auto& c : report.checks) {
+        if (c.frames == 0)
+            std::snprintf(line, sizeof line, "    %-42s    n/a %6.0f       0   (no frame to measure)\n", c.what.c_str(),
+                          c.limit);
+        else
+            std::snprintf(line, sizeof line, "    %-42s %6.1f %6.0f %7d%s\n", c.what.c_str(), c.value, c.limit,
+                          c.frames, c.failed() ? "   <- check the joint map" : "");
         out << line;
     }
+    for (const std::string& w : report.warnings) out << "  warning: " << w << "\n";
     return out.str();
 }
 

@@ -216,6 +216,11 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
           fixed(static_cast<double>(t.frames) / 60.0 / 60.0, 1) +
           " min at 60 Hz) per scenario and seed. Every model streams frame by frame through the replay driver with "
           "loss injection, as in the daemon. Instantaneous rows average 5 seeds.\n\n";
+    if (!t.skipped.empty()) {
+        md += "**" + std::to_string(t.skipped.size()) + " file(s) could not be read and are left out:**\n\n";
+        for (const std::string& why : t.skipped) md += "- " + why + "\n";
+        md += "\n";
+    }
     md +=
         "MPJRE: degrees, geodesic (the angle of R_pred^-1 R_true) over the 22 local rotations. MPJPE, hand (H-PE), "
         "upper-body (U-PE) and lower-body (L-PE, pelvis included) position errors: cm. MPJVE: cm/s. Jitter: mean "

@@ -194,3 +194,50 @@ TEST(AmassImportErrors, RefusesAnEmptyMotionAndAnAbsurdFrameRate)
             << r.error().message;
     }
 }
+
+TEST(AmassFloat16, ReadsHalfPrecisionArrays)
+{
+    // float16 is how some exports save space; it used to read as "arrays missing".
+    const auto half = temp("half.npz");
+    std::vector<std::uint16_t> poses(2 * 156, 0), trans;
+    // 0x3E48 is pi/2 in half precision (1.5703); 0xB800 is -0.5.
+    for (int f = 0; f < 2; ++f) {
+        poses[f * 156] = 0x3E48;
+        poses[f * 156 + 3 * 18 + 1] = 0xB800;
+        trans.insert(trans.end(), {0x3C00, 0x4000, 0x3B33});  // 1.0, 2.0, 0.9
+    }
+    auto members = amass_members<double>("<f8");
+    members[0] = {"poses.npy", npy("<f2", "(2, 156)", poses)};
+    members[1] = {"trans.npy", npy("<f2", "(2, 3)", trans)};
+    write_npz(half, members, true);
+    auto r = import_amass(half, 120.0);
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->frames.size(), 2u);
+    EXPECT_NEAR(r->frames[0].root_position.x(), 1.0 - 0.001795, 1e-3);
+    EXPECT_NEAR(r->frames[0].rotations[18].norm(), 1.0f, 1e-5f);
+}
+
+TEST(AmassImportErrors, MessagesSayWhatIsWrongWithAField)
+{
+    // 60 values a frame (20 joints): the shape, not "2 dimensions".
+    const auto narrow = temp("narrow.npz");
+    auto members = amass_members<double>("<f8");
+    members[0] = {"poses.npy", npy("<f8", "(2, 60)", std::vector<double>(120, 0.0))};
+    write_npz(narrow, members, false);
+    auto r = import_amass(narrow);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("field poses: expected shape (N, >= 66) (22 joints x axis-angle), got (2, 60)"),
+              std::string::npos)
+        << r.error().message;
+
+    // A dtype relia cannot read: the field is named with the reason, not "missing".
+    const auto complex = temp("complex.npz");
+    members = amass_members<double>("<f8");
+    members[1] = {"trans.npy", npy("<c8", "(2, 3)", std::vector<double>(6, 0.0))};
+    write_npz(complex, members, false);
+    r = import_amass(complex);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("field trans cannot be read:"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("dtype '<c8' is not a numeric dtype relia reads"), std::string::npos)
+        << r.error().message;
+}

@@ -1,6 +1,6 @@
 #include "synthetic_bvh.hpp"
 
-#include "relia/data/retarget.hpp"
+#include "relia/data/joint_map.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -20,18 +20,25 @@ std::string axis_name(const Eigen::Vector3d& v)
 
 }  // namespace
 
-SyntheticRig SyntheticRig::bandai()
+SyntheticRig SyntheticRig::from_map(std::string_view map_text)
 {
     SyntheticRig rig;
-    const auto map = data::parse_joint_map(data::bandai_joint_map_text(), "bandai");
+    const auto map = data::parse_joint_map(map_text, "rig map");
     for (int j = 0; j < kJointCount; ++j) {
         rig.axes[j] = Eigen::Matrix3d::Identity();
         rig.rotation_order[j] = "ZXY";
         if (map->joints[j]) {
             rig.names[j] = map->joints[j]->source;
-            rig.axes[j] = map->joints[j]->axes;
+            rig.axes[j] = map->joints[j]->axes * map->joints[j]->rotate;
         }
     }
+    rig.units_per_metre = map->metres_per_unit ? 1.0 / *map->metres_per_unit : 100.0;
+    return rig;
+}
+
+SyntheticRig SyntheticRig::bandai()
+{
+    SyntheticRig rig = from_map(data::bandai_joint_map_text());
     rig.ground_root = true;
     return rig;
 }
@@ -61,7 +68,7 @@ SyntheticRig SyntheticRig::random(std::mt19937& rng)
 std::string SyntheticRig::joint_map() const
 {
     std::ostringstream out;
-    out << "# synthetic rig\nunits " << (units_per_metre == 1.0 ? "m" : "cm") << "\n";
+    out << "# synthetic rig\nunits " << 1.0 / units_per_metre << "\n";
     for (int j = 0; j < kJointCount; ++j) {
         if (names[j].empty()) continue;
         out << kJointNames[j] << " " << names[j];
@@ -90,7 +97,11 @@ std::string SyntheticRig::bvh(const std::vector<LocalPose>& poses, double frame_
         const bool is_root = p < 0 && !ground_root;
         out << indent << (is_root ? "ROOT " : "JOINT ") << names[j] << "\n" << indent << "{\n";
         Eigen::Vector3d offset = Eigen::Vector3d::Zero();
-        if (p >= 0) offset = units_per_metre * axes[p] * (smpl.rest_joints()[j] - smpl.rest_joints()[p]).cast<double>();
+        if (p >= 0)
+            offset = units_per_metre * axes[p] *
+                     bone_override[j].value_or((smpl.rest_joints()[j] - smpl.rest_joints()[p]).cast<double>());
+        else if (root_offset_added)
+            offset = units_per_metre * *root_offset_added;
         out << indent << "\tOFFSET " << offset.x() << " " << offset.y() << " " << offset.z() << "\n";
         out << indent << "\tCHANNELS " << (p < 0 ? 6 : 3) << (p < 0 ? " Xposition Yposition Zposition" : "");
         for (char c : rotation_order[j]) out << " " << c << "rotation";
@@ -125,7 +136,9 @@ std::string SyntheticRig::bvh(const std::vector<LocalPose>& poses, double frame_
             if (p >= 0)
                 local = axes[p] * global.rotations[p].cast<double>().toRotationMatrix().transpose() * b;
             else {
-                const Eigen::Vector3d position = units_per_metre * pose.root_position.cast<double>();
+                const Eigen::Vector3d position =
+                    units_per_metre *
+                    (pose.root_position.cast<double>() - root_offset_added.value_or(Eigen::Vector3d::Zero()));
                 out << position.x() << " " << position.y() << " " << position.z() << " ";
             }
             const std::string& o = rotation_order[j];
@@ -152,6 +165,23 @@ std::vector<LocalPose> random_poses(const SyntheticRig& rig, int count, double m
         }
         poses.push_back(pose);
     }
+    return poses;
+}
+
+std::vector<LocalPose> anatomical_poses(const SyntheticRig& rig, int count, std::mt19937& rng)
+{
+    std::uniform_real_distribution<double> u(-1.0, 1.0), bend(0.0, 100.0 * std::numbers::pi / 180.0);
+    const std::pair<int, Eigen::Vector3d> hinges[] = {{joints::kLeftElbow, -Eigen::Vector3d::UnitY()},
+                                                      {joints::kRightElbow, Eigen::Vector3d::UnitY()},
+                                                      {joints::kLeftKnee, Eigen::Vector3d::UnitX()},
+                                                      {joints::kRightKnee, Eigen::Vector3d::UnitX()}};
+    std::vector<LocalPose> poses = random_poses(rig, count, 0.2, rng);
+    for (LocalPose& pose : poses)
+        for (const auto& [joint, axis] : hinges)
+            if (!rig.names[joint].empty())
+                pose.rotations[joint] =
+                    Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(bend(rng)), axis.cast<float>())) *
+                    pose.rotations[joint];
     return poses;
 }
 

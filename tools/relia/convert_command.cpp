@@ -2,6 +2,7 @@
 
 #include "relia/core/file_io.hpp"
 #include "relia/data/amass.hpp"
+#include "relia/data/bvh_describe.hpp"
 #include "relia/data/dataset.hpp"
 #include "relia/data/retarget.hpp"
 
@@ -10,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <unistd.h>
 
 namespace relia::cli {
@@ -42,50 +44,156 @@ fs::path output_for(const fs::path& file, const fs::path& input, const fs::path&
 
 struct ConvertOptions {
     fs::path input, output, joint_map;
+    std::string rig;
     double rate = rp::kModelFrameRate;
     bool quiet = false;
+    bool describe = false;
+    int frame = 0;
 };
+
+// A folder conversion goes on past a bad file and ends with this summary.
+class ConversionSummary {
+public:
+    void converted(const fs::path& file, bool suspicious)
+    {
+        ++converted_;
+        if (suspicious) suspicious_.push_back(file.string());
+    }
+    void failed(const std::string& why)
+    {
+        std::fprintf(stderr, "relia: %s\n", why.c_str());
+        failed_.push_back(why);
+    }
+    // Prints the summary for a folder; exits non-zero if any file failed.
+    void finish_folder(bool folder) const
+    {
+        if (folder) {
+            std::printf("\nsummary: %d converted, %zu failed, %zu to look at (retargeting checks or warnings)\n",
+                        converted_, failed_.size(), suspicious_.size());
+            for (const std::string& why : failed_) std::printf("  failed: %s\n", why.c_str());
+            for (const std::string& file : suspicious_) std::printf("  look at: %s\n", file.c_str());
+        }
+        if (!failed_.empty()) finish(1);
+    }
+
+private:
+    int converted_ = 0;
+    std::vector<std::string> failed_, suspicious_;
+};
+
+// Writes `rec` to `out`; false (and the reason in the summary) when it cannot.
+bool write(const rp::Recording& rec, const fs::path& out, ConversionSummary& summary)
+{
+    if (fs::is_directory(out)) {
+        summary.failed(out.string() + ": is a folder; -o names the output file for a single input");
+        return false;
+    }
+    if (auto written = rp::write_recording(rec, out); !written) {
+        summary.failed(written.error().message);
+        return false;
+    }
+    return true;
+}
 
 void convert_amass(const ConvertOptions& o)
 {
+    ConversionSummary summary;
     for (const fs::path& file : inputs(o.input, ".npz")) {
         auto rec = data::import_amass(file, o.rate);
-        if (!rec) fail(rec.error().message);
+        if (!rec) {
+            summary.failed(rec.error().message);
+            continue;
+        }
         const fs::path out = output_for(file, o.input, o.output);
-        if (auto written = rp::write_recording(*rec, out); !written) fail(written.error().message);
+        if (!write(*rec, out, summary)) continue;
+        summary.converted(file, false);
         std::printf("%s -> %s: %zu frames at %g Hz (%.1f s)\n", file.c_str(), out.c_str(), rec->frames.size(),
                     rec->frame_rate, rec->duration_s());
     }
+    summary.finish_folder(fs::is_directory(o.input));
+}
+
+// The joint map the options name: a file, a built-in rig, or Bandai's.
+data::JointMap load_joint_map(const ConvertOptions& o)
+{
+    if (!o.joint_map.empty() && !o.rig.empty()) fail("--joint-map and --rig name two maps; pass one");
+    std::string text;
+    std::string name;
+    if (!o.joint_map.empty()) {
+        auto bytes = relia::read_file(o.joint_map);
+        if (!bytes) fail(bytes.error().message);
+        text.assign(reinterpret_cast<const char*>(bytes->data()), bytes->size());
+        name = o.joint_map.string();
+    } else {
+        const std::string rig = o.rig.empty() ? "bandai" : o.rig;
+        const auto builtin = data::builtin_joint_map_text(rig);
+        if (!builtin)
+            fail("--rig " + rig + ": no such built-in map (" + std::string(data::builtin_rig_names()) +
+                 "); for another skeleton write a map and pass --joint-map FILE (docs/joint-maps.md)");
+        text = *builtin;
+        name = "built-in " + rig + " joint map";
+    }
+    auto map = data::parse_joint_map(text, name);
+    if (!map) fail(map.error().message);
+    return std::move(map).value();
+}
+
+// Why a map may not fit this file, for the error: which map it was, and what to do.
+std::string map_hint(const ConvertOptions& o)
+{
+    if (!o.joint_map.empty()) return "";
+    const std::string rig = o.rig.empty() ? "bandai" : o.rig;
+    return " (the built-in " + rig + " map" +
+           (o.rig.empty() ? " is for the Bandai Namco skeleton and is the default" : "") +
+           "; for other skeletons pass --rig NAME (" + std::string(data::builtin_rig_names()) +
+           ") or --joint-map FILE, and see `relia convert bvh --describe FILE` and docs/joint-maps.md)";
+}
+
+void describe_bvh_file(const ConvertOptions& o)
+{
+    if (fs::is_directory(o.input)) fail("--describe takes one BVH file, not a folder");
+    auto motion = data::read_bvh(o.input);
+    if (!motion) fail(motion.error().message);
+    std::optional<data::JointMap> map;
+    if (!o.joint_map.empty() || !o.rig.empty()) map = load_joint_map(o);
+    auto text = data::describe_bvh(*motion, o.frame, map ? &*map : nullptr);
+    if (!text) fail(o.input.string() + ": " + text.error().message);
+    std::fputs(text->c_str(), stdout);
 }
 
 void convert_bvh(const ConvertOptions& o)
 {
-    std::string map_text(data::bandai_joint_map_text());
-    std::string map_name = "built-in Bandai joint map";
-    if (!o.joint_map.empty()) {
-        auto bytes = relia::read_file(o.joint_map);
-        if (!bytes) fail(bytes.error().message);
-        map_text.assign(reinterpret_cast<const char*>(bytes->data()), bytes->size());
-        map_name = o.joint_map.string();
-    }
-    auto map = data::parse_joint_map(map_text, map_name);
-    if (!map) fail(map.error().message);
+    if (o.describe) return describe_bvh_file(o);
+    if (o.output.empty()) fail("convert bvh: -o,--output is required (unless --describe)");
+    const data::JointMap map = load_joint_map(o);
+    ConversionSummary summary;
     for (const fs::path& file : inputs(o.input, ".bvh")) {
         auto motion = data::read_bvh(file);
-        if (!motion) fail(motion.error().message);
-        auto result = data::retarget(*motion, *map, o.rate);
-        if (!result) fail(file.string() + ": " + result.error().message);
+        if (!motion) {
+            summary.failed(motion.error().message);
+            continue;
+        }
+        auto result = data::retarget(std::move(*motion), map, o.rate);
+        if (!result) {
+            summary.failed(file.string() + ": " + result.error().message + map_hint(o));
+            continue;
+        }
         result->recording.provenance = "BVH " + file.filename().string();
         result->recording.licence = "as the source BVH file";
         const fs::path out = output_for(file, o.input, o.output);
-        if (auto written = rp::write_recording(result->recording, out); !written) fail(written.error().message);
-        std::printf(
-            "%s -> %s: %zu frames at %g Hz (%.1f s); mean bone error %.2f deg, worst tracker orientation %.2f deg\n",
-            file.c_str(), out.c_str(), result->recording.frames.size(), result->recording.frame_rate,
-            result->recording.duration_s(), result->report.mean_bone_error_deg(),
-            result->report.max_orientation_error_deg());
-        if (!o.quiet) std::fputs(data::format_report(result->report).c_str(), stdout);
+        if (!write(result->recording, out, summary)) continue;
+        const data::RetargetReport& report = result->report;
+        summary.converted(file, report.suspicious());
+        std::printf("%s -> %s: %zu frames at %g Hz (%.1f s); mean bone error %.2f deg, %d of %zu checks failed\n",
+                    file.c_str(), out.c_str(), result->recording.frames.size(), result->recording.frame_rate,
+                    result->recording.duration_s(), report.mean_bone_error_deg(), report.failed_checks(),
+                    report.checks.size());
+        if (!o.quiet)
+            std::fputs(data::format_report(report).c_str(), stdout);
+        else
+            for (const std::string& w : report.warnings) std::printf("  warning: %s\n", w.c_str());
     }
+    summary.finish_folder(fs::is_directory(o.input));
 }
 
 // A progress bar redrawn in place on a terminal; elsewhere (logs, CI) a line
@@ -124,13 +232,20 @@ void add_convert_commands(CLI::App& app)
         convert->add_subcommand("bvh", "BVH file or folder -> SMPL-22 recording(s), with the retargeting error");
     for (CLI::App* sub : {amass, bvh}) {
         sub->add_option("input", options->input, "file or folder")->required()->check(CLI::ExistingPath);
-        sub->add_option("-o,--output", options->output, "output file (or folder, for a folder input)")->required();
+        CLI::Option* output =
+            sub->add_option("-o,--output", options->output, "output file (or folder, for a folder input)");
+        if (sub == amass) output->required();
         sub->add_option("--rate", options->rate, "output frame rate, Hz")
             ->capture_default_str()
             ->check(CLI::Range(replay::kMinFrameRate, replay::kMaxFrameRate));
     }
-    bvh->add_option("--joint-map", options->joint_map, "joint map file (default: the built-in Bandai Namco map)")
-        ->check(CLI::ExistingFile);
+    bvh->add_option("--joint-map", options->joint_map, "joint map file (docs/joint-maps.md)")->check(CLI::ExistingFile);
+    bvh->add_option("--rig", options->rig,
+                    "built-in joint map: " + std::string(data::builtin_rig_names()) + " (default: bandai)");
+    bvh->add_flag("--describe", options->describe,
+                  "print the hierarchy and each joint's axes in body directions (for writing a map), convert nothing");
+    bvh->add_option("--frame", options->frame, "the frame --describe reads (the actor standing, arms hanging)")
+        ->capture_default_str();
     bvh->add_flag("-q,--quiet", options->quiet, "print one line per file, not the per-bone table");
     amass->callback([options] { convert_amass(*options); });
     bvh->callback([options] { convert_bvh(*options); });
@@ -162,8 +277,11 @@ void add_convert_commands(CLI::App& app)
                     summary->train_frames / o.frame_rate / 60.0, o.frame_rate);
         std::printf("test:  %zu files, %zu frames (%.1f min)\n", summary->test_files, summary->test_frames,
                     summary->test_frames / o.frame_rate / 60.0);
-        std::printf("retargeting: mean bone-direction error %.2f deg, worst head/hand orientation error %.2f deg\n",
-                    summary->mean_bone_error_deg, summary->max_orientation_error_deg);
+        std::printf("retargeting: mean bone-direction error %.2f deg; %zu files fail a check or warn\n",
+                    summary->mean_bone_error_deg, summary->suspicious_files.size());
+        for (const data::CheckSummary& c : summary->checks)
+            std::printf("  %-42s median %5.1f, worst %5.1f (limit %.0f), %d files fail\n", c.what.c_str(), c.median,
+                        c.worst, c.limit, c.files_failed);
         std::printf("done in %.1f s -> %s\n", seconds, o.output.c_str());
     });
 }

@@ -30,7 +30,9 @@ struct EvalOptions {
     std::string command;
 };
 
-std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every)
+// The readable recordings of `dir`; each unreadable one is reported and left
+// out (`skipped`), so one bad file does not cost the whole run.
+std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every, std::vector<std::string>& skipped)
 {
     const std::vector<fs::path> files = replay::recording_files(dir);
     if (files.empty()) fail_eval(dir.string() + ": no .rrec recordings (build them with `relia dataset build`)");
@@ -38,10 +40,17 @@ std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every)
     std::vector<std::string> names;
     for (std::size_t i = 0; i < files.size(); i += static_cast<std::size_t>(std::max(every, 1))) {
         auto rec = replay::read_recording(files[i]);
-        if (!rec) fail_eval(rec.error().message);
+        if (!rec) {
+            std::fprintf(stderr, "relia eval: skipping %s\n", rec.error().message.c_str());
+            skipped.push_back(rec.error().message);
+            continue;
+        }
         recordings.push_back(std::move(*rec));
         names.push_back(files[i].stem().string());
     }
+    if (recordings.empty())
+        fail_eval(dir.string() + ": none of its " + std::to_string(files.size()) +
+                  " recordings could be read (see above)");
     return eval::prepare_recordings(std::move(recordings), std::move(names));
 }
 
@@ -115,8 +124,8 @@ int run_eval(const EvalOptions& o)
     models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
 
     const auto begin = std::chrono::steady_clock::now();
-    const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every);
     eval::EvaluationTable table;
+    const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every, table.skipped);
     table.scenarios = eval::paper_scenarios();
     table.recordings = recordings.size();
     table.command = o.command;
@@ -143,6 +152,12 @@ int run_eval(const EvalOptions& o)
         if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s)
             fail_eval(s.error().message);
         std::printf("report: %s\n", (o.report / "report.md").c_str());
+    }
+    if (!table.skipped.empty()) {
+        std::fflush(stdout);
+        std::fprintf(stderr, "relia eval: skipped %zu unreadable file(s); the figures leave them out\n",
+                     table.skipped.size());
+        return 1;
     }
     return 0;
 }

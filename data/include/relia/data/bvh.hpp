@@ -1,7 +1,9 @@
 // A general BVH (Biovision hierarchy) parser: any hierarchy, any channel set
 // and order per joint, End Sites. A node's rotation is the product of its
-// rotation channels in the listed order; position channels, where present,
-// replace the node's offset.
+// rotation channels in the listed order. Readers disagree on position
+// channels: most take them as the node's translation in place of its OFFSET,
+// some add them to it; `positions_add_to_offset` says which this file means
+// (the retargeter decides, from the joint map or from where the feet land).
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -32,6 +34,7 @@ struct BvhMotion {
     int frame_count = 0;
     double frame_time = 0.0;     // seconds
     std::vector<double> values;  // frame_count x channel_count, rotations in degrees
+    bool positions_add_to_offset = false;
 
     int find(std::string_view name) const;  // -1 when absent
     // 1 / frame_time, snapped to a whole number of Hz when within 0.01 % of

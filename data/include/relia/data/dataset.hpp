@@ -8,6 +8,8 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace relia::data {
 
@@ -21,11 +23,19 @@ struct DatasetOptions {
     std::function<void(std::size_t done, std::size_t total)> progress;  // called from worker threads, serialised
 };
 
+// One retargeting check (RetargetReport::Check) over the files that measured it.
+struct CheckSummary {
+    std::string what;
+    double median = 0.0, worst = 0.0, limit = 0.0;  // of the per-file medians
+    int files_failed = 0;
+};
+
 struct DatasetSummary {
     std::size_t train_files = 0, test_files = 0;
     std::size_t train_frames = 0, test_frames = 0;  // at the output frame rate
     double mean_bone_error_deg = 0.0;               // mean over files of the per-file mean
-    double max_orientation_error_deg = 0.0;
+    std::vector<CheckSummary> checks;               // each retargeting check over the files
+    std::vector<std::string> suspicious_files;      // a failed check, a flagged bone or a warning
 };
 
 Result<DatasetSummary> build_bandai_dataset(const DatasetOptions& options);

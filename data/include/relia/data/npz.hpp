@@ -1,5 +1,5 @@
 // NumPy .npy arrays and .npz archives (a zip of .npy members, stored or
-// deflated), read with libzip. Little-endian float32/float64 (and integer)
+// deflated), read with libzip. Little-endian float16/32/64 (and integer)
 // arrays in C order; values are widened to double.
 #pragma once
 
@@ -24,7 +24,12 @@ struct NpyArray {
 Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view name);
 
 // Every .npy member of the archive, keyed by its name without ".npy".
-// Members whose dtype is not numeric (strings, objects) are skipped.
-Result<std::map<std::string, NpyArray>> read_npz(const std::filesystem::path& path);
+// Members of a dtype relia does not read (strings, objects, booleans) are set
+// aside with the reason, so a caller that needs one can say why it is unusable.
+struct NpzArchive {
+    std::map<std::string, NpyArray> arrays;
+    std::map<std::string, std::string> set_aside;
+};
+Result<NpzArchive> read_npz(const std::filesystem::path& path);
 
 }  // namespace relia::data

@@ -18,7 +18,8 @@ struct EvaluationTable {
     std::size_t recordings = 0;
     long frames = 0;  // per scenario and seed
     double seconds = 0;
-    std::string command;  // what produced it, for the report
+    std::string command;               // what produced it, for the report
+    std::vector<std::string> skipped;  // files left out, each "FILE: why"
 };
 
 // Ground truth and each model's body at chosen frames of one recording under
