@@ -56,7 +56,7 @@ std::vector<std::string_view> split_words(std::string_view line)
     return words;
 }
 
-// The options after the source joint: [axes] [twist D] [rotate X Y Z] [exact].
+// The options after the source joint: [axes] [twist D] [rotate X Y Z] [exact] [by-spine].
 std::optional<std::string> parse_joint_options(std::span<const std::string_view> words, JointMapEntry& entry)
 {
     std::size_t i = 0;
@@ -92,10 +92,12 @@ std::optional<std::string> parse_joint_options(std::span<const std::string_view>
                                .toRotationMatrix();
         } else if (option == "exact") {
             entry.exact = true;
+        } else if (option == "by-spine") {
+            entry.pelvis_by_spine = true;
         } else if (parse_axis(option, axis)) {
             return "the axes come right after the source joint, before any option";
         } else {
-            return "unknown option \"" + std::string(option) + "\" (expected axes, twist, rotate or exact)";
+            return "unknown option \"" + std::string(option) + "\" (expected axes, twist, rotate, exact or by-spine)";
         }
     }
     return std::nullopt;
@@ -159,6 +161,7 @@ Result<JointMap> parse_joint_map(std::string_view text, std::string_view name)
                            " (line " + std::to_string(map.joints[other]->line) +
                            "); one source joint can drive one SMPL joint (leave the other out)");
         if (auto why = parse_joint_options(std::span(words).subspan(2), entry)) return bad(*why);
+        if (entry.pelvis_by_spine && *joint != joints::kPelvis) return bad("by-spine is for the pelvis only");
         map.joints[*joint] = std::move(entry);
     }
     for (int required : kRequiredJoints)

@@ -227,7 +227,13 @@ Eigen::Matrix3d mapped_axes(const JointMapEntry& entry, int j, const Skeleton& s
     return axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
 }
 
-bool both_hips_mapped(const JointMap& map) { return map.joints[joints::kLeftHip] && map.joints[joints::kRightHip]; }
+// The pelvis is aligned by its hip line (and its up axis) unless the map says
+// `exact` or `by-spine`, or a hip is unmapped.
+bool pelvis_by_hips(const JointMap& map)
+{
+    const auto& pelvis = map.joints[joints::kPelvis];
+    return map.joints[joints::kLeftHip] && map.joints[joints::kRightHip] && !pelvis->exact && !pelvis->pelvis_by_spine;
+}
 
 // Rest alignment A_j (SMPL joint frame in the source joint's frame) of one joint.
 Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointMap& map, const SourceJoints& source,
@@ -261,11 +267,14 @@ Result<Eigen::Quaterniond> joint_alignment(const BvhMotion& motion, const JointM
     }
     if (entry.exact) return Eigen::Quaterniond(axes).normalized();
     Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
-    if (j == joints::kPelvis && both_hips_mapped(map) && side_from.size() >= 2) {
+    if (j == joints::kPelvis && pelvis_by_hips(map)) {
         // The hip line exactly, then the map's up as closely as it allows:
         // how far the lumbar bone leans is body shape, not pelvis pose.
+        auto left = bones(joints::kLeftHip), right = bones(joints::kRightHip);
+        if (!left) return left.error();
+        if (!right) return right.error();
         const Eigen::Vector3d up = axes.col(1);
-        correction = align_bones(side_from[0] - side_from[1], side_to[0] - side_to[1], {up}, {up});
+        correction = align_bones(left->first - right->first, left->second - right->second, {up}, {up});
         return Eigen::Quaterniond(correction * axes).normalized();
     }
     // Two side branches (hips, collars): their joining line sets the twist,
@@ -291,7 +300,7 @@ void add_compared_bones(const JointMap& map, const std::array<int, kJointCount>&
 {
     for (int j = 0; j < kJointCount; ++j) {
         if (!map.joints[j]) continue;
-        const bool by_hips = j == joints::kPelvis && both_hips_mapped(map) && !map.joints[j]->exact;
+        const bool by_hips = j == joints::kPelvis && pelvis_by_hips(map);
         const int primary = by_hips ? -1 : primary_child(j, mapped_parent, map);
         std::vector<int> sides;
         for (int c = 0; c < kJointCount; ++c) {

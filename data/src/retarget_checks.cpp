@@ -45,7 +45,7 @@ using namespace joints;
 // The limits leave room for real motion (a head turned to look about, a
 // wrist held bent through a stylised walk, forearm roll in the elbow joint)
 // and none for a map off by a quarter turn. On the 3,076 Bandai files each
-// check passes in at least 98 % of the files (docs/measured.md).
+// check passes in at least 95 % of the files (docs/measured.md).
 constexpr CheckSpec kChecks[kCheckCount] = {
     {"body up (hips to neck) vs the file's +Y", 45.0, {kLeftHip, kRightHip, kNeck, -1}},
     {"pelvis frame vs hip line and spine", 25.0, {kLeftHip, kRightHip, kNeck, -1}},

@@ -75,6 +75,7 @@ TEST(JointMap, ErrorsNameTheLine)
     expect_error("pelvis Hips X Y Z twist nan\n", "bad.map:1: expected \"twist DEGREES\"");
     expect_error("pelvis Hips X Y Z twist inf\n", "bad.map:1: expected \"twist DEGREES\"");
     expect_error("pelvis Hips rotate 0 nan 0\n", "bad.map:1: expected \"rotate");
+    expect_error("pelvis Hips\nhead Head by-spine\n", "bad.map:2: by-spine is for the pelvis only");
 }
 
 TEST(JointMap, TheTrackedJointsAndTheRootMustBeMapped)

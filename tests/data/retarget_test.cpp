@@ -149,13 +149,17 @@ TEST(Retarget, ResamplesToTheModelRate)
 
 namespace {
 
-// The Bandai map with `joint`'s line given `extra` options.
+// The Bandai map with `joint`'s line given `extra` options, and the pelvis
+// aligned by its hips (the default), not by-spine.
 std::string bandai_map_with(std::string_view source_joint, const std::string& extra)
 {
     std::string map(bandai_joint_map_text());
-    const auto at = map.find(" " + std::string(source_joint) + " ");
-    const auto end = map.find('\n', at);
-    map.insert(end, " " + extra);
+    map.erase(map.find("  by-spine"), 10);
+    // The line (not a comment) whose source joint it is.
+    std::size_t at = 0;
+    while ((at = map.find(" " + std::string(source_joint) + " ", at + 1)) != std::string::npos)
+        if (map[map.rfind('\n', at) + 1] != '#') break;
+    map.insert(map.find('\n', at), " " + extra);
     return map;
 }
 
@@ -219,6 +223,14 @@ TEST(Retarget, ThePelvisFollowsTheHipLineNotALeaningLumbarBone)
                   0.05)
             << "frame " << f;
     expect_same_motion(poses, result.recording);
+
+    // by-spine aligns it by that bone instead: the pelvis pitches with it.
+    std::string by_spine = rig.joint_map();
+    by_spine.insert(by_spine.find('\n', by_spine.find("pelvis ")), " by-spine");
+    const Retargeted leaning = run(rig, poses, by_spine);
+    EXPECT_GT(degrees(rotation_angle_between(leaning.recording.frames[0].rotations[joints::kPelvis],
+                                             poses[0].rotations[joints::kPelvis])),
+              20.0);
 }
 
 TEST(Retarget, RotateMapsAJointThatSitsOffEveryAxis)

@@ -2,7 +2,7 @@
 // source joint's axes sit relative to the SMPL joint's. docs/joint-maps.md
 // is the guide; in short, one SMPL joint a line:
 //
-//     # smpl-joint  source-joint  [X-AXIS Y-AXIS Z-AXIS] [twist DEG] [rotate RX RY RZ] [exact]
+//     # smpl-joint  source-joint  [X-AXIS Y-AXIS Z-AXIS] [twist DEG] [rotate RX RY RZ] [exact] [by-spine]
 //     units cm                    # m, cm, mm, in, asf, a number of metres, or auto (the default)
 //     root-offset auto            # add, replace or auto (the default): see BvhMotion
 //     pelvis        Hips          -Y X Z
@@ -16,7 +16,10 @@
 // world-aligned frames). `twist` turns the SMPL frame about its bone,
 // `rotate` by any rotation (degrees about the SMPL joint's x, then y, then z
 // axes), for joints that sit off every axis. `exact` keeps the joint's
-// frame as written instead of correcting it onto the source bones.
+// frame as written instead of correcting it onto the source bones. The
+// pelvis is aligned by the hip line and its up axis; `by-spine` aligns it by
+// the first spine bone and the hip line instead (how the shipped model's
+// Bandai data was converted).
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -36,7 +39,8 @@ struct JointMapEntry {
     double twist_deg = 0.0;
     Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();  // the `rotate` option, in the SMPL joint's frame
     bool exact = false;
-    int line = 0;  // where it was written, for messages
+    bool pelvis_by_spine = false;  // the `by-spine` option
+    int line = 0;                  // where it was written, for messages
 };
 
 // How a joint's position channels combine with its OFFSET: readers disagree.
