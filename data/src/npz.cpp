@@ -151,18 +151,16 @@ Result<NpyArray> parse_npy(std::span<const std::byte> bytes, std::string_view na
     return array;
 }
 
-Result<NpzArchive> read_npz(const std::filesystem::path& path)
+Result<NpzArchive> parse_npz(std::span<const std::byte> bytes, std::string_view name)
 {
-    // Read through read_file (regular files only, bounded size), then unzipped from memory.
-    Result<std::vector<std::byte>> bytes = read_file(path);
-    if (!bytes) return bytes.error();
+    const std::string path(name);
     zip_error_t ze;
     zip_error_init(&ze);
-    zip_source_t* source = zip_source_buffer_create(bytes->data(), bytes->size(), 0, &ze);
+    zip_source_t* source = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &ze);
     std::unique_ptr<zip_t, ZipCloser> archive(source ? zip_open_from_source(source, ZIP_RDONLY, &ze) : nullptr);
     if (!archive) {
         if (source) zip_source_free(source);
-        Error e{path.string() + ": cannot open as .npz (zip): " + zip_error_strerror(&ze)};
+        Error e{path + ": cannot open as .npz (zip): " + zip_error_strerror(&ze)};
         zip_error_fini(&ze);
         return e;
     }
@@ -175,7 +173,7 @@ Result<NpzArchive> read_npz(const std::filesystem::path& path)
         std::string member = st.name;
         if (member.size() < 4 || member.compare(member.size() - 4, 4, ".npy") != 0) continue;
         std::unique_ptr<zip_file_t, ZipFileCloser> file(zip_fopen_index(archive.get(), i, 0));
-        const std::string where = path.string() + ":" + member;
+        const std::string where = path + ":" + member;
         if (!file) return Error{where + ": cannot read member: " + zip_strerror(archive.get())};
         // Never allocate what a member merely claims: deflate expands at most
         // about 1032:1, so a larger claim is a corrupt or hostile archive.
@@ -185,10 +183,10 @@ Result<NpzArchive> read_npz(const std::filesystem::path& path)
                          std::to_string(st.comp_size) + " compressed: corrupt archive"};
         if (st.size > kMaxFileBytes)
             return Error{where + ": member of " + std::to_string(st.size) + " bytes is too large"};
-        std::vector<std::byte> bytes(st.size);
-        if (zip_fread(file.get(), bytes.data(), st.size) != static_cast<zip_int64_t>(st.size))
+        std::vector<std::byte> member_bytes(st.size);
+        if (zip_fread(file.get(), member_bytes.data(), st.size) != static_cast<zip_int64_t>(st.size))
             return Error{where + ": member is truncated or corrupt"};
-        auto array = parse_npy(bytes, where);
+        auto array = parse_npy(member_bytes, where);
         if (!array) {
             // AMASS also stores strings (gender) as npy; they are not needed here.
             if (array.error().message.find(kNotNumeric) == std::string::npos) return array.error();
@@ -198,6 +196,14 @@ Result<NpzArchive> read_npz(const std::filesystem::path& path)
         archive_arrays.arrays.emplace(member.substr(0, member.size() - 4), std::move(array).value());
     }
     return archive_arrays;
+}
+
+Result<NpzArchive> read_npz(const std::filesystem::path& path)
+{
+    // Read through read_file (regular files only, bounded size), then unzipped from memory.
+    Result<std::vector<std::byte>> bytes = read_file(path);
+    if (!bytes) return bytes.error();
+    return parse_npz(*bytes, path.string());
 }
 
 }  // namespace relia::data

@@ -54,6 +54,21 @@ TEST_F(FileIo, RefusesADirectoryAFifoAndAMissingFile)
     EXPECT_EQ(missing.error().message, (dir_ / "missing").string() + ": cannot open: No such file or directory");
 }
 
+TEST_F(FileIo, WritingOntoAFolderSaysWhyAndLeavesNoTemporaryFile)
+{
+    // It used to say "cannot move the written file into place: Success":
+    // the clean-up's error code overwrote the rename's.
+    fs::create_directories(dir_ / "out");
+    const std::byte data[3]{};
+    const Status written = write_file_atomically(dir_ / "out", data);
+    ASSERT_FALSE(written);
+    EXPECT_NE(written.error().message.find("cannot move the written file into place: Is a directory"),
+              std::string::npos)
+        << written.error().message;
+    EXPECT_NE(written.error().message.find("(it is a folder: name a file)"), std::string::npos);
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);  // only out/
+}
+
 TEST_F(FileIo, InstalledOrSourceNeverThrows)
 {
     // A path whose parent cannot be searched makes std::filesystem::exists throw.

@@ -31,5 +31,7 @@ struct NpzArchive {
     std::map<std::string, std::string> set_aside;
 };
 Result<NpzArchive> read_npz(const std::filesystem::path& path);
+// The same from bytes in memory; `name` appears in error messages.
+Result<NpzArchive> parse_npz(std::span<const std::byte> bytes, std::string_view name);
 
 }  // namespace relia::data
