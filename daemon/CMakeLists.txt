@@ -2,18 +2,20 @@
 # publisher, the notify protocol. reliad: the daemon. It links only what it
 # runs: the drivers, the replay driver and the animator (tests/daemon checks).
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET GLOBAL liblo)  # the OSC outputs (VMC, VRChat)
 
 relia_add_library(relia_daemon
   src/config.cpp
   src/log.cpp
   src/notify.cpp
+  src/osc_output.cpp
   src/publisher.cpp
   src/realtime.cpp
   src/service.cpp
   src/source_thread.cpp
   src/tick_loop.cpp
 )
-target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS Threads::Threads)
+target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS PkgConfig::LIBLO Threads::Threads)
 set(RELIA_CONFIG_FILE "/etc/relia/reliad.toml" CACHE FILEPATH "where reliad reads its configuration by default")
 target_compile_definitions(relia_daemon PRIVATE RELIA_DEFAULT_CONFIG="${RELIA_CONFIG_FILE}")
 

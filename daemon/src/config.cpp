@@ -314,6 +314,49 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
     return reader.finish();
 }
 
+// [outputs.vmc] or [outputs.vrchat]; `enabled` false (the default) adds nothing.
+Status read_osc_output(TableReader& reader, OscOutputConfig::Protocol protocol, std::vector<OscOutputConfig>& out)
+{
+    OscOutputConfig output;
+    output.protocol = protocol;
+    output.port = protocol == OscOutputConfig::Protocol::Vmc ? 39539 : 9000;
+    bool enabled = false;
+    if (Status s = reader.boolean("enabled", enabled); !s) return s;
+    if (Status s = reader.string("host", output.host); !s) return s;
+    if (output.host.empty() || output.host.size() > 253 ||
+        output.host.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-.:") !=
+            std::string::npos)
+        return reader.error_at(reader.table().get("host")->source(), "host",
+                               "must be a host name or an IP address (got \"" + output.host + "\")");
+    if (Status s = reader.number("port", output.port, 1, 65535); !s) return s;
+    if (Status s = reader.number("every", output.every, 1, 1000, " frames"); !s) return s;
+    if (protocol == OscOutputConfig::Protocol::Vrchat) {
+        if (const toml::node* node = reader.find("trackers")) {
+            const toml::array* array = node->as_array();
+            std::string listed;
+            for (std::string_view n : kVrchatTrackerNames) listed += (listed.empty() ? "" : ", ") + std::string(n);
+            if (!array)
+                return reader.error_at(node->source(), "trackers", "must be a list of tracker names (" + listed + ")");
+            output.vrchat_trackers = 0;
+            for (const toml::node& item : *array) {
+                const std::optional<std::string> name = item.value<std::string>();
+                int slot = -1;
+                for (int i = 0; name && i < static_cast<int>(kVrchatTrackerNames.size()); ++i)
+                    if (kVrchatTrackerNames[i] == *name) slot = i;
+                if (slot < 0)
+                    return reader.error_at(item.source(), "trackers",
+                                           "names an unknown tracker (the trackers are " + listed + ")");
+                output.vrchat_trackers |= 1u << slot;
+            }
+        }
+        if (Status s = reader.boolean("head_position", output.head_position); !s) return s;
+        if (Status s = reader.boolean("head_yaw", output.head_yaw); !s) return s;
+    }
+    if (Status s = reader.finish(); !s) return s;
+    if (enabled) out.push_back(std::move(output));
+    return Ok{};
+}
+
 Status read_top(TableReader& top, DaemonConfig& config)
 {
     int level = 2;
@@ -330,6 +373,19 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (const toml::table* t = top.subtable("output", status)) {
         TableReader reader(*t, top.file(), "output");
         if (Status s = read_output(reader, config.output); !s) return s;
+    }
+    if (!status) return status;
+    if (const toml::table* t = top.subtable("outputs", status)) {
+        TableReader outputs(*t, top.file(), "outputs");
+        for (const auto& [name, protocol] : {std::pair{"vmc", OscOutputConfig::Protocol::Vmc},
+                                             std::pair{"vrchat", OscOutputConfig::Protocol::Vrchat}}) {
+            const toml::table* table = outputs.subtable(name, status);
+            if (!status) return status;
+            if (!table) continue;
+            TableReader reader(*table, top.file(), std::string("outputs.") + name);
+            if (Status s = read_osc_output(reader, protocol, config.osc_outputs); !s) return s;
+        }
+        if (Status s = outputs.finish(); !s) return s;
     }
     if (!status) return status;
     if (const toml::table* t = top.subtable("realtime", status)) {

@@ -12,6 +12,7 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 struct Service::Pipeline {
+    std::vector<std::unique_ptr<OscOutput>> outputs;  // before the loop: it holds pointers to them
     std::unique_ptr<TickLoop> loop;
     std::vector<std::unique_ptr<SourceThread>> sources;
     std::atomic<bool> stop{false};
@@ -88,7 +89,15 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
                                            static_cast<std::uint32_t>(pipeline->sources.size())));
     }
-    pipeline->loop = std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_);
+    std::vector<OscOutput*> outputs;
+    for (const OscOutputConfig& output_config : config.osc_outputs) {
+        Result<std::unique_ptr<OscOutput>> output = OscOutput::open(output_config, config.height);
+        if (!output) return output.error();
+        outputs.push_back(output->get());
+        pipeline->outputs.push_back(std::move(*output));
+    }
+    pipeline->loop =
+        std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
     return pipeline;
 }
 
@@ -174,13 +183,15 @@ std::string Service::status_line() const
     }
     line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
     if (const std::uint64_t held = stats_.held_frames.load()) line += ", held " + std::to_string(held);
-    if (pipeline_)
+    if (pipeline_) {
+        for (const auto& output : pipeline_->outputs) line += "; " + output->describe();
         for (const auto& source : pipeline_->sources) {
             const drivers::DeviceStatus status = source->status();
             line += "; " + source->name() + " " + std::string(drivers::device_state_name(status.state));
             if (status.state != drivers::DeviceState::Connected && !status.message.empty())
                 line += " (" + status.message + ")";
         }
+    }
     return line;
 }
 

@@ -43,7 +43,7 @@ bool finite_body(const model::BodyPose& body)
 }  // namespace
 
 TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-                   LoopStats& stats)
+                   LoopStats& stats, std::vector<OscOutput*> outputs)
     : animator_(std::move(animator)),
       publisher_(publisher),
       inputs_(inputs),
@@ -51,7 +51,8 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       scale_(stage_.calibration().scale()),
       period_(1e9 / config.frame_rate),
       period_ns_(static_cast<std::int64_t>(std::llround(period_))),
-      stats_(stats)
+      stats_(stats),
+      outputs_(std::move(outputs))
 {
     for (int r = 0; r < kTrackerRoleCount; ++r) store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
 }
@@ -149,6 +150,7 @@ void TickLoop::tick(std::int64_t tick_time_ns)
     frame_.publish_time_ns = monotonic_now_ns();
     publisher_.publish(frame_);
     publisher_.heartbeat(frame_.publish_time_ns);
+    for (OscOutput* output : outputs_) output->offer(frame_);
     stats_.last_mask.store(input_.valid_mask, std::memory_order_relaxed);
     stats_.ticks.fetch_add(1, std::memory_order_release);
 }

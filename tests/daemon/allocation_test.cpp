@@ -17,13 +17,14 @@
 extern "C" void* __libc_malloc(std::size_t size);
 
 namespace {
-std::atomic<bool> counting{false};
+// Per thread: the output threads beside the loop allocate as they please.
+thread_local bool counting = false;
 std::atomic<long> allocations{0};
 }  // namespace
 
 extern "C" void* malloc(std::size_t size)
 {
-    if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+    if (counting) allocations.fetch_add(1, std::memory_order_relaxed);
     return __libc_malloc(size);
 }
 
@@ -56,7 +57,8 @@ TEST(Animator, StepAllocatesNothing)
     }
 }
 
-// The daemon's tick: inputs taken, checked, animated and published.
+// The daemon's tick: inputs taken, checked, animated, published and offered
+// to both OSC outputs (whose threads encode and send meanwhile).
 TEST(TickLoop, TickAllocatesNothing)
 {
     relia::daemon::DaemonConfig config = relia::daemon::default_config();
@@ -66,8 +68,18 @@ TEST(TickLoop, TickAllocatesNothing)
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
     relia::daemon::TrackerInputs inputs;
     relia::daemon::LoopStats stats;
+    std::vector<std::unique_ptr<relia::daemon::OscOutput>> outputs;
+    for (auto protocol :
+         {relia::daemon::OscOutputConfig::Protocol::Vmc, relia::daemon::OscOutputConfig::Protocol::Vrchat}) {
+        relia::daemon::OscOutputConfig osc;
+        osc.protocol = protocol;
+        osc.port = 9;  // discard: nobody listens, the sends may fail
+        auto output = relia::daemon::OscOutput::open(osc, 1.7f);
+        ASSERT_TRUE(output.ok()) << output.error().message;
+        outputs.push_back(std::move(*output));
+    }
     relia::daemon::TickLoop loop(Animator(relia::testing::random_weights(*find_config("default"), 3)), config,
-                                 *publisher, inputs, stats);
+                                 *publisher, inputs, stats, {outputs[0].get(), outputs[1].get()});
     for (int f = 0; f < 200; ++f) {
         for (int r = 0; r < 3; ++r) {
             RigidPose pose;
@@ -83,6 +95,8 @@ TEST(TickLoop, TickAllocatesNothing)
     }
     EXPECT_EQ(publisher->frames_published(), 200u);
     EXPECT_GT(stats.rejected[0].load(), 0u);
+    const auto counts = outputs[0]->counts();
+    EXPECT_GT(counts.sent + counts.failed, 0u);  // the output thread did its work beside the loop
 }
 
 // A hardware driver while streaming: read, parse, place. CAN frames over a

@@ -97,7 +97,7 @@ TEST(Config, UnknownKeysNameTheKeyAndLine)
 {
     EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
               "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, height, model, "
-              "max_tracker_distance, output, realtime, sources, roles)");
+              "max_tracker_distance, output, outputs, realtime, sources, roles)");
     EXPECT_NE(
         error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
         std::string::npos);

@@ -1,6 +1,7 @@
 // reliad as a real process: readers in other processes, kill -9 and restart,
 // the notify protocol on a socket this test listens on, configuration errors.
 #include "child_process.hpp"
+#include "osc_receiver.hpp"
 #include "random_weights.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/relia_client.h"
@@ -486,6 +487,61 @@ TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
     ChildProcess example({RELIAD_PATH, "--check", "--config", RELIA_EXAMPLE_CONFIG}, {}, log_path());
     EXPECT_EQ(example.wait(10s), std::optional<int>(0)) << log_text();
     EXPECT_NE(log_text().find("configuration is valid"), std::string::npos);
+}
+
+// reliad as configured by a user: the body goes out over VMC and VRChat OSC
+// to real receivers while it is published, and a reload removes an output.
+TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
+{
+    relia::testing::OscReceiver vmc, vrchat;
+    std::ifstream in(write_config(60, 64));
+    const std::string base(std::istreambuf_iterator<char>(in), {});
+    const auto outputs = [&](bool with_vrchat) {
+        std::string text = base;
+        text += "[outputs.vmc]\nenabled = true\nport = " + std::to_string(vmc.port()) + "\n";
+        if (with_vrchat) text += "[outputs.vrchat]\nenabled = true\nport = " + std::to_string(vrchat.port()) + "\n";
+        return text;
+    };
+    const std::string config_text = outputs(true);
+    write_file(config_path(), config_text);
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    relia_client client;
+    relia_frame frame;
+    const auto until = std::chrono::steady_clock::now() + 5s;
+    while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(5ms);
+    ASSERT_TRUE(wait_for_frame(client, frame, 5s)) << log_text();
+
+    // The hips VMC sends are a published frame's pelvis, z flipped.
+    std::vector<std::array<float, 3>> roots;
+    for (int i = 0;
+         i < 500 && (vmc.count("/VMC/Ext/Bone/Pos Hips") < 30 || vrchat.count("/tracking/trackers/1/position") < 30);
+         ++i) {
+        vmc.wait_for("/VMC/Ext/Bone/Pos Hips", vmc.count("/VMC/Ext/Bone/Pos Hips") + 1, 2ms);
+        vrchat.wait_for("/tracking/trackers/1/position", vrchat.count("/tracking/trackers/1/position") + 1, 2ms);
+        if (relia_read_latest(&client, &frame) == RELIA_OK)
+            roots.push_back({frame.root_translation[0], frame.root_translation[1], frame.root_translation[2]});
+    }
+    ASSERT_GE(vmc.count("/VMC/Ext/Bone/Pos Hips"), 30u) << log_text();
+    ASSERT_GE(vrchat.count("/tracking/trackers/1/position"), 30u) << log_text();
+    const auto& hips = vmc.floats("/VMC/Ext/Bone/Pos Hips");
+    bool matched = false;
+    for (const auto& r : roots) matched = matched || (r[0] == hips[0] && r[1] == hips[1] && -r[2] == hips[2]);
+    EXPECT_TRUE(matched) << "hips " << hips[0] << " " << hips[1] << " " << hips[2];
+
+    // Reload without the VRChat output: it stops, VMC goes on.
+    write_file(config_path(), outputs(false));
+    kill(daemon.pid(), SIGHUP);
+    const auto reloaded = std::chrono::steady_clock::now() + 5s;
+    while (log_text().find("reloaded") == std::string::npos && std::chrono::steady_clock::now() < reloaded)
+        std::this_thread::sleep_for(10ms);
+    ASSERT_NE(log_text().find("reloaded"), std::string::npos) << log_text();
+    vrchat.wait_for("/tracking/trackers/1/position", 1000000, 200ms);  // drain what was in flight
+    const std::size_t before = vrchat.count("/tracking/trackers/1/position");
+    const std::size_t vmc_before = vmc.count("/VMC/Ext/Bone/Pos Hips");
+    EXPECT_TRUE(vmc.wait_for("/VMC/Ext/Bone/Pos Hips", vmc_before + 20));
+    EXPECT_EQ(vrchat.count("/tracking/trackers/1/position"), before);
+    relia_close(&client);
 }
 
 }  // namespace

@@ -26,6 +26,26 @@ struct OutputConfig {
     std::uint32_t slots = 64;
 };
 
+// The VRChat OSC tracker slots, in slot order (slot = index + 1), as SlimeVR
+// numbers them (third-party tools rely on it).
+inline constexpr std::array<std::string_view, 8> kVrchatTrackerNames = {
+    "hip", "left_foot", "right_foot", "left_knee", "right_knee", "chest", "left_elbow", "right_elbow"};
+
+// An OSC output over UDP: [outputs.vmc] (VMC protocol, performer side) or
+// [outputs.vrchat] (VRChat's OSC trackers). Off unless the table says enabled.
+struct OscOutputConfig {
+    enum class Protocol : std::uint8_t { Vmc, Vrchat };
+    Protocol protocol = Protocol::Vmc;
+    std::string host = "127.0.0.1";
+    int port = 39539;
+    int every = 1;  // send every Nth frame
+    // VRChat only: bit i sends tracker slot i + 1; hip and feet by default,
+    // as VRChat advises for trackers that are not drift-free.
+    std::uint32_t vrchat_trackers = 0b111;
+    bool head_position = true;  // /tracking/trackers/head/position, for VRChat's alignment
+    bool head_yaw = false;      // /tracking/trackers/head/rotation (yaw only)
+};
+
 struct RealtimeConfig {
     bool enabled = true;  // SCHED_FIFO on the loop thread; a warning when not permitted
     int priority = 20;
@@ -63,6 +83,7 @@ struct DaemonConfig {
     std::filesystem::path model;                // empty: the shipped default
     float max_tracker_distance = 10.0f;         // metres from the origin; farther is a bad sample
     OutputConfig output;
+    std::vector<OscOutputConfig> osc_outputs;  // the enabled ones
     RealtimeConfig realtime;
     std::vector<SourceConfig> sources;
     std::array<std::optional<RoleBinding>, kTrackerRoleCount> roles;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "relia/daemon/config.hpp"
+#include "relia/daemon/osc_output.hpp"
 #include "relia/daemon/publisher.hpp"
 #include "relia/daemon/source_thread.hpp"
 #include "relia/daemon/tick_loop.hpp"
@@ -29,7 +30,8 @@ public:
 
     // Builds everything the new configuration needs first, and only then
     // swaps it in: on error the old configuration keeps running. The output
-    // (its name, epoch and frame numbers) stays; output changes need a restart.
+    // (its name, epoch and frame numbers) stays; output changes need a
+    // restart. The OSC outputs are rebuilt: a reload adds or removes them.
     // Builds the new configuration's pipeline while the running one goes
     // on, calling `while_waiting` every 20 ms meanwhile (to feed a watchdog).
     Status reload(

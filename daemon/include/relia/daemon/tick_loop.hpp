@@ -5,6 +5,7 @@
 
 #include "relia/daemon/config.hpp"
 #include "relia/daemon/latest_value.hpp"
+#include "relia/daemon/osc_output.hpp"
 #include "relia/daemon/publisher.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/tracker_input.hpp"
@@ -12,6 +13,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <vector>
 
 namespace relia::daemon {
 
@@ -35,9 +37,10 @@ struct LoopStats {
 
 class TickLoop {
 public:
-    // `stats` outlives the loop, so counts carry over a configuration reload.
+    // `stats` outlives the loop, so counts carry over a configuration reload;
+    // each frame published is also offered to `outputs` (which outlive it).
     TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-             LoopStats& stats);
+             LoopStats& stats, std::vector<OscOutput*> outputs = {});
 
     // One tick scheduled at `tick_time_ns`.
     void tick(std::int64_t tick_time_ns);
@@ -82,6 +85,7 @@ private:
     int held_jumps_ = 0;      // ticks in a row held as too fast
     std::int64_t last_body_tick_ns_ = 0;
     LoopStats& stats_;
+    std::vector<OscOutput*> outputs_;
 };
 
 }  // namespace relia::daemon
