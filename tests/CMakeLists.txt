@@ -166,9 +166,11 @@ add_executable(relia_daemon_tests
   daemon/daemon_process_test.cpp
   daemon/osc_output_test.cpp
   daemon/publisher_test.cpp
+  daemon/solarxr_test.cpp
   daemon/tick_loop_test.cpp
 )
-target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval relia_watch_screen PkgConfig::LIBLO GTest::gtest_main)
+target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval relia_watch_screen PkgConfig::LIBLO
+  relia_solarxr_schema GTest::gtest_main)
 target_include_directories(relia_daemon_tests PRIVATE support)
 target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"

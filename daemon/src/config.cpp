@@ -385,6 +385,17 @@ Status read_top(TableReader& top, DaemonConfig& config)
             TableReader reader(*table, top.file(), std::string("outputs.") + name);
             if (Status s = read_osc_output(reader, protocol, config.osc_outputs); !s) return s;
         }
+        const toml::table* table = outputs.subtable("solarxr", status);
+        if (!status) return status;
+        if (table) {
+            TableReader reader(*table, top.file(), "outputs.solarxr");
+            bool enabled = false;
+            std::string dir;
+            if (Status s = reader.boolean("enabled", enabled); !s) return s;
+            if (Status s = reader.string("socket_dir", dir); !s) return s;
+            if (Status s = reader.finish(); !s) return s;
+            if (enabled) config.solarxr = SolarxrConfig{dir};
+        }
         if (Status s = outputs.finish(); !s) return s;
     }
     if (!status) return status;

@@ -12,7 +12,7 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 struct Service::Pipeline {
-    std::vector<std::unique_ptr<OscOutput>> outputs;  // before the loop: it holds pointers to them
+    std::vector<std::unique_ptr<FrameOutput>> outputs;  // before the loop: it holds pointers to them
     std::unique_ptr<TickLoop> loop;
     std::vector<std::unique_ptr<SourceThread>> sources;
     std::atomic<bool> stop{false};
@@ -89,13 +89,17 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
                                            static_cast<std::uint32_t>(pipeline->sources.size())));
     }
-    std::vector<OscOutput*> outputs;
-    for (const OscOutputConfig& output_config : config.osc_outputs) {
-        Result<std::unique_ptr<OscOutput>> output = OscOutput::open(output_config, config.height);
-        if (!output) return output.error();
-        outputs.push_back(output->get());
-        pipeline->outputs.push_back(std::move(*output));
-    }
+    std::vector<FrameOutput*> outputs;
+    const auto add = [&](auto opened) -> Status {
+        if (!opened) return opened.error();
+        outputs.push_back(opened->get());
+        pipeline->outputs.push_back(std::move(*opened));
+        return Ok{};
+    };
+    for (const OscOutputConfig& output_config : config.osc_outputs)
+        if (Status s = add(OscOutput::open(output_config, config.height)); !s) return s.error();
+    if (config.solarxr)
+        if (Status s = add(SolarxrServer::open(*config.solarxr, config.height)); !s) return s.error();
     pipeline->loop =
         std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
     return pipeline;

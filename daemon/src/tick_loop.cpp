@@ -43,7 +43,7 @@ bool finite_body(const model::BodyPose& body)
 }  // namespace
 
 TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-                   LoopStats& stats, std::vector<OscOutput*> outputs)
+                   LoopStats& stats, std::vector<FrameOutput*> outputs)
     : animator_(std::move(animator)),
       publisher_(publisher),
       inputs_(inputs),
@@ -150,7 +150,7 @@ void TickLoop::tick(std::int64_t tick_time_ns)
     frame_.publish_time_ns = monotonic_now_ns();
     publisher_.publish(frame_);
     publisher_.heartbeat(frame_.publish_time_ns);
-    for (OscOutput* output : outputs_) output->offer(frame_);
+    for (FrameOutput* output : outputs_) output->offer(frame_);
     stats_.last_mask.store(input_.valid_mask, std::memory_order_relaxed);
     stats_.ticks.fetch_add(1, std::memory_order_release);
 }

@@ -1,6 +1,8 @@
 // The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
 // counts every malloc (operator new and Eigen both end there) while they run.
 #include "random_weights.hpp"
+#include "relia/daemon/osc_output.hpp"
+#include "relia/daemon/solarxr_server.hpp"
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/can/can_link.hpp"
 #include "relia/drivers/can/can_tracker.hpp"
@@ -9,6 +11,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <filesystem>
 #include <gtest/gtest.h>
 #include <limits>
 #include <sys/socket.h>
@@ -58,7 +61,7 @@ TEST(Animator, StepAllocatesNothing)
 }
 
 // The daemon's tick: inputs taken, checked, animated, published and offered
-// to both OSC outputs (whose threads encode and send meanwhile).
+// to both OSC outputs and the SolarXR server (whose threads encode and send meanwhile).
 TEST(TickLoop, TickAllocatesNothing)
 {
     relia::daemon::DaemonConfig config = relia::daemon::default_config();
@@ -78,8 +81,13 @@ TEST(TickLoop, TickAllocatesNothing)
         ASSERT_TRUE(output.ok()) << output.error().message;
         outputs.push_back(std::move(*output));
     }
+    const std::filesystem::path sockets =
+        std::filesystem::temp_directory_path() / ("relia-alloc-" + std::to_string(getpid()));
+    std::filesystem::create_directories(sockets);
+    auto solarxr = relia::daemon::SolarxrServer::open({sockets}, 1.7f);
+    ASSERT_TRUE(solarxr.ok()) << solarxr.error().message;
     relia::daemon::TickLoop loop(Animator(relia::testing::random_weights(*find_config("default"), 3)), config,
-                                 *publisher, inputs, stats, {outputs[0].get(), outputs[1].get()});
+                                 *publisher, inputs, stats, {outputs[0].get(), outputs[1].get(), solarxr->get()});
     for (int f = 0; f < 200; ++f) {
         for (int r = 0; r < 3; ++r) {
             RigidPose pose;
@@ -97,6 +105,8 @@ TEST(TickLoop, TickAllocatesNothing)
     EXPECT_GT(stats.rejected[0].load(), 0u);
     const auto counts = outputs[0]->counts();
     EXPECT_GT(counts.sent + counts.failed, 0u);  // the output thread did its work beside the loop
+    solarxr->reset();
+    std::filesystem::remove_all(sockets);
 }
 
 // A hardware driver while streaming: read, parse, place. CAN frames over a

@@ -5,6 +5,7 @@
 #include "random_weights.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/relia_client.h"
+#include "solarxr_runtime.hpp"
 
 #include <gtest/gtest.h>
 
@@ -541,6 +542,50 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
     const std::size_t vmc_before = vmc.count("/VMC/Ext/Bone/Pos Hips");
     EXPECT_TRUE(vmc.wait_for("/VMC/Ext/Bone/Pos Hips", vmc_before + 20));
     EXPECT_EQ(vrchat.count("/tracking/trackers/1/position"), before);
+    relia_close(&client);
+}
+
+// reliad serving an OpenXR runtime's solarxr driver: the handshake, then a
+// stream whose hips are a published frame's pelvis.
+TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
+{
+    std::ifstream in(write_config(60, 64));
+    std::string text(std::istreambuf_iterator<char>(in), {});
+    text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
+    write_file(config_path(), text);
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    relia_client client;
+    relia_frame frame;
+    const auto until = std::chrono::steady_clock::now() + 5s;
+    while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(5ms);
+    ASSERT_TRUE(wait_for_frame(client, frame, 5s)) << log_text();
+    // The driver's handshake, then what it reads: one DataFeedUpdate (and the
+    // settings), then a stream whose hips are published frames' pelvis.
+    namespace sx = relia::testing::solarxr;
+    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+    sx::Runtime runtime;
+    ASSERT_TRUE(runtime.connected()) << log_text();
+    runtime.send_bytes(sx::kHandshake);
+    auto first = runtime.receive();
+    ASSERT_TRUE(first) << log_text();
+    ASSERT_NE(sx::update_of(sx::verified(*first)), nullptr);
+    std::vector<std::array<float, 3>> pelvis;
+    std::optional<Eigen::Vector3f> hips;
+    for (int received = 0; received < 30; ++received) {
+        auto message = runtime.receive();
+        ASSERT_TRUE(message) << log_text();
+        while (relia_read_latest(&client, &frame) == RELIA_OK &&
+               (pelvis.empty() || pelvis.back()[0] != frame.positions[0][0]))
+            pelvis.push_back({frame.positions[0][0], frame.positions[0][1], frame.positions[0][2]});
+        if (const auto* update = sx::update_of(sx::verified(*message)))
+            hips = sx::vec(sx::bone(update, sx::BodyPart::HIP)->head_position_g());
+    }
+    ASSERT_TRUE(hips);
+    bool matched = false;
+    for (const auto& p : pelvis) matched = matched || Eigen::Vector3f(p[0], p[1], p[2]) == *hips;
+    EXPECT_TRUE(matched) << hips->transpose();
+    EXPECT_NE(log_text().find("solarxr: a runtime connected on SlimeVRRpc"), std::string::npos) << log_text();
     relia_close(&client);
 }
 

@@ -226,5 +226,5 @@ TEST(OscOutputConfig, TablesAreOffUnlessEnabledAndCheckedLikeTheRest)
     expect_error("[outputs.vrchat]\ntrackers = [\"tail\"]\n", "'outputs.vrchat.trackers' names an unknown tracker");
     expect_error("[outputs.vmc]\ntrackers = [\"hip\"]\n", "unknown key 'outputs.vmc.trackers'");
     expect_error("[outputs.vmc]\nhost = \"a b\"\n", "'outputs.vmc.host' must be a host name or an IP address");
-    expect_error("[outputs.solar]\nenabled = true\n", "unknown key 'outputs.solar' (known here: vmc, vrchat)");
+    expect_error("[outputs.solar]\nenabled = true\n", "unknown key 'outputs.solar' (known here: vmc, vrchat, solarxr)");
 }

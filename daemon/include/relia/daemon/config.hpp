@@ -46,6 +46,12 @@ struct OscOutputConfig {
     bool head_yaw = false;      // /tracking/trackers/head/rotation (yaw only)
 };
 
+// [outputs.solarxr]: a SolarXR server for Monado's and WiVRn's solarxr
+// driver (OpenXR body tracking), listening where the driver looks.
+struct SolarxrConfig {
+    std::filesystem::path socket_dir;  // empty: $XDG_RUNTIME_DIR
+};
+
 struct RealtimeConfig {
     bool enabled = true;  // SCHED_FIFO on the loop thread; a warning when not permitted
     int priority = 20;
@@ -84,6 +90,7 @@ struct DaemonConfig {
     float max_tracker_distance = 10.0f;         // metres from the origin; farther is a bad sample
     OutputConfig output;
     std::vector<OscOutputConfig> osc_outputs;  // the enabled ones
+    std::optional<SolarxrConfig> solarxr;      // when enabled
     RealtimeConfig realtime;
     std::vector<SourceConfig> sources;
     std::array<std::optional<RoleBinding>, kTrackerRoleCount> roles;

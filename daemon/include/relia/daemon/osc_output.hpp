@@ -6,6 +6,7 @@
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
 #include "relia/daemon/config.hpp"
+#include "relia/daemon/frame_output.hpp"
 #include "relia/daemon/latest_value.hpp"
 #include "relia/relia_client.h"
 
@@ -17,17 +18,17 @@
 
 namespace relia::daemon {
 
-class OscOutput {
+class OscOutput final : public FrameOutput {
 public:
     // Resolves the address; `height` scales the bone offsets VMC sends.
     static Result<std::unique_ptr<OscOutput>> open(const OscOutputConfig& config, float height);
-    ~OscOutput();  // stops and joins the sending thread
+    ~OscOutput() override;  // stops and joins the sending thread
     OscOutput(const OscOutput&) = delete;
     OscOutput& operator=(const OscOutput&) = delete;
 
     // The loop's side, every tick: no allocation, no blocking (a copy into
     // the slot and a futex wake when the frame is one to send).
-    void offer(const relia_frame& frame);
+    void offer(const relia_frame& frame) override;
 
     struct Counts {
         std::uint64_t sent = 0;     // frames sent
@@ -36,7 +37,7 @@ public:
     };
     Counts counts() const;
     // For the log and the STATUS line, e.g. "vmc to 127.0.0.1:39539: 1200 sent, 0 skipped, 0 failed".
-    std::string describe() const;
+    std::string describe() const override;
 
 private:
     struct Impl;

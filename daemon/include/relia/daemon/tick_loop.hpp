@@ -4,8 +4,8 @@
 #pragma once
 
 #include "relia/daemon/config.hpp"
+#include "relia/daemon/frame_output.hpp"
 #include "relia/daemon/latest_value.hpp"
-#include "relia/daemon/osc_output.hpp"
 #include "relia/daemon/publisher.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/tracker_input.hpp"
@@ -40,7 +40,7 @@ public:
     // `stats` outlives the loop, so counts carry over a configuration reload;
     // each frame published is also offered to `outputs` (which outlive it).
     TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-             LoopStats& stats, std::vector<OscOutput*> outputs = {});
+             LoopStats& stats, std::vector<FrameOutput*> outputs = {});
 
     // One tick scheduled at `tick_time_ns`.
     void tick(std::int64_t tick_time_ns);
@@ -85,7 +85,7 @@ private:
     int held_jumps_ = 0;      // ticks in a row held as too fast
     std::int64_t last_body_tick_ns_ = 0;
     LoopStats& stats_;
-    std::vector<OscOutput*> outputs_;
+    std::vector<FrameOutput*> outputs_;
 };
 
 }  // namespace relia::daemon

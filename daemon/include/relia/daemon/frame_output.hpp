@@ -1,0 +1,20 @@
+// What the loop hands each published frame to besides the shared memory: an
+// output with a thread of its own (OSC, SolarXR). offer() runs on the loop
+// thread and must neither allocate nor block.
+#pragma once
+
+#include "relia/relia_client.h"
+
+#include <string>
+
+namespace relia::daemon {
+
+class FrameOutput {
+public:
+    virtual ~FrameOutput() = default;
+    virtual void offer(const relia_frame& frame) = 0;
+    // For the log and the STATUS line: where it sends, and its counts.
+    virtual std::string describe() const = 0;
+};
+
+}  // namespace relia::daemon

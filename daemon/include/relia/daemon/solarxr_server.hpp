@@ -1,0 +1,54 @@
+// A SolarXR server for Monado's and WiVRn's `solarxr` driver: with it every
+// OpenXR app on those runtimes gets Relia's body (XR_FB_body_tracking,
+// XR_META_body_tracking_full_body) and generic trackers.
+//
+// It listens on <runtime dir>/SlimeVRRpc, where the driver looks first
+// (SlimeVR Server's name, so the two cannot run at once), answers the
+// driver's handshake with one DataFeedUpdate and a SettingsResponse, answers
+// every PollDataFeed and streams each new frame. It also listens on
+// SlimeVRInput, where newer drivers write the headset and controller poses,
+// and drains it (an unread socket would block the runtime's writer).
+// Everything runs on its own thread; a client that sends garbage or stops
+// reading is dropped or skipped, never waited for.
+#pragma once
+
+#include "relia/core/result.hpp"
+#include "relia/daemon/config.hpp"
+#include "relia/daemon/frame_output.hpp"
+#include "relia/daemon/latest_value.hpp"
+
+#include <atomic>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+namespace relia::daemon {
+
+class SolarxrServer final : public FrameOutput {
+public:
+    // Binds both sockets (replacing stale ones; refusing when another server
+    // answers on them) and starts serving.
+    static Result<std::unique_ptr<SolarxrServer>> open(const SolarxrConfig& config, float height);
+    ~SolarxrServer() override;  // stops, closes, removes its socket files
+    SolarxrServer(const SolarxrServer&) = delete;
+    SolarxrServer& operator=(const SolarxrServer&) = delete;
+
+    void offer(const relia_frame& frame) override;  // a copy and an eventfd write
+    std::string describe() const override;
+    const std::filesystem::path& rpc_path() const;
+
+    struct Counts {
+        std::uint64_t updates = 0;  // DataFeedUpdates sent
+        std::uint64_t skipped = 0;  // not sent: the client had not taken the previous one yet
+        std::uint64_t dropped = 0;  // clients dropped for a bad message or a closed socket
+        std::uint32_t clients = 0;  // runtimes connected now
+    };
+    Counts counts() const;
+
+private:
+    struct Impl;
+    explicit SolarxrServer(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace relia::daemon

@@ -1,0 +1,212 @@
+#include "solarxr_protocol.hpp"
+
+#include "all_generated.h"
+
+#include <cmath>
+#include <cstring>
+
+namespace relia::daemon::solarxr {
+namespace {
+
+namespace fb = solarxr_protocol;
+using fb::datatypes::BodyPart;
+
+// A bone end: an SMPL joint, or one of these.
+constexpr int kHipsMidpoint = -2;      // between the hip joints
+constexpr int kBeyondWrist = -3;       // the hand's tip: the wrist plus a hand length along the forearm
+constexpr float kHandLengthM = 0.09f;  // SMPL-22 ends at the wrist; a mean hand, scaled with the body
+
+struct BoneSpec {
+    BodyPart part;
+    int head, tail, rotation_joint;
+    bool axial;  // identity when standing: its tail hangs straight down (-y)
+};
+
+using namespace joints;
+// NOTES.md section 14: each bone's head sits at the SMPL joint of the OpenXR
+// joint the driver maps it to, and turns with that joint.
+constexpr std::array<BoneSpec, kBoneCount> kBones = {{
+    {BodyPart::HEAD, kHead, kNeck, kHead, true},
+    {BodyPart::NECK, kNeck, kSpine3, kNeck, true},
+    {BodyPart::UPPER_CHEST, kSpine3, kSpine2, kSpine3, true},
+    {BodyPart::CHEST, kSpine2, kSpine1, kSpine2, true},
+    {BodyPart::WAIST, kSpine1, kPelvis, kSpine1, true},
+    {BodyPart::HIP, kPelvis, kHipsMidpoint, kPelvis, true},
+    {BodyPart::LEFT_HIP, kHipsMidpoint, kLeftHip, kPelvis, false},
+    {BodyPart::RIGHT_HIP, kHipsMidpoint, kRightHip, kPelvis, false},
+    {BodyPart::LEFT_UPPER_LEG, kLeftHip, kLeftKnee, kLeftHip, true},
+    {BodyPart::RIGHT_UPPER_LEG, kRightHip, kRightKnee, kRightHip, true},
+    {BodyPart::LEFT_LOWER_LEG, kLeftKnee, kLeftAnkle, kLeftKnee, true},
+    {BodyPart::RIGHT_LOWER_LEG, kRightKnee, kRightAnkle, kRightKnee, true},
+    {BodyPart::LEFT_FOOT, kLeftAnkle, kLeftFoot, kLeftAnkle, false},
+    {BodyPart::RIGHT_FOOT, kRightAnkle, kRightFoot, kRightAnkle, false},
+    {BodyPart::LEFT_SHOULDER, kLeftCollar, kLeftShoulder, kLeftCollar, false},
+    {BodyPart::RIGHT_SHOULDER, kRightCollar, kRightShoulder, kRightCollar, false},
+    {BodyPart::LEFT_UPPER_ARM, kLeftShoulder, kLeftElbow, kLeftShoulder, false},
+    {BodyPart::RIGHT_UPPER_ARM, kRightShoulder, kRightElbow, kRightShoulder, false},
+    {BodyPart::LEFT_LOWER_ARM, kLeftElbow, kLeftWrist, kLeftElbow, false},
+    {BodyPart::RIGHT_LOWER_ARM, kRightElbow, kRightWrist, kRightElbow, false},
+    {BodyPart::LEFT_HAND, kLeftWrist, kBeyondWrist, kLeftWrist, false},
+    {BodyPart::RIGHT_HAND, kRightWrist, kBeyondWrist, kRightWrist, false},
+}};
+
+struct TrackerSpec {
+    BodyPart part;
+    const char* name;
+    int position_joint, rotation_joint;
+};
+// The body parts the driver's enable mask can switch on (its settings
+// toggles waist, chest, feet, knees, elbows); knees and elbows carry the
+// rotation of the thigh and upper arm they end, as SlimeVR's do.
+constexpr std::array<TrackerSpec, kTrackerCount> kTrackers = {{
+    {BodyPart::HIP, "Relia hip", kPelvis, kPelvis},
+    {BodyPart::UPPER_CHEST, "Relia chest", kSpine3, kSpine3},
+    {BodyPart::LEFT_FOOT, "Relia left foot", kLeftAnkle, kLeftAnkle},
+    {BodyPart::RIGHT_FOOT, "Relia right foot", kRightAnkle, kRightAnkle},
+    {BodyPart::LEFT_UPPER_LEG, "Relia left knee", kLeftKnee, kLeftHip},
+    {BodyPart::RIGHT_UPPER_LEG, "Relia right knee", kRightKnee, kRightHip},
+    {BodyPart::LEFT_UPPER_ARM, "Relia left elbow", kLeftElbow, kLeftShoulder},
+    {BodyPart::RIGHT_UPPER_ARM, "Relia right elbow", kRightElbow, kRightShoulder},
+}};
+
+// SMPL's body frame faces +z, SolarXR's identity faces -z: a half turn about y.
+const Eigen::Quaternionf kFaceMinusZ(0.0f, 0.0f, 1.0f, 0.0f);
+
+Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, int which, int forearm_from)
+{
+    if (which == kHipsMidpoint) return 0.5f * (joints[kLeftHip] + joints[kRightHip]);
+    if (which == kBeyondWrist) {
+        const Eigen::Vector3f forearm = joints[forearm_from] - joints[kParents[forearm_from]];
+        return joints[forearm_from] + kHandLengthM * forearm.normalized();
+    }
+    return joints[which];
+}
+
+}  // namespace
+
+BodyMapper::BodyMapper(float height)
+{
+    const Skeleton rest = Skeleton::for_height(height);
+    std::array<Eigen::Vector3f, kJointCount> joints;
+    for (int j = 0; j < kJointCount; ++j) joints[j] = rest.rest_joints()[j];
+    const float scale = rest.scale();
+    for (int b = 0; b < kBoneCount; ++b) {
+        const BoneSpec& spec = kBones[b];
+        Eigen::Vector3f tail = point(joints, spec.tail, spec.head);
+        if (spec.tail == kBeyondWrist)  // scale the hand with the body
+            tail = joints[spec.head] + scale * (tail - joints[spec.head]);
+        const Eigen::Vector3f bone = tail - point(joints, spec.head, spec.head);
+        lengths_[b] = bone.norm();
+        // A_bone turns SolarXR's "tail toward -y" onto the bone's rest
+        // direction, so rotation_g * (0, -length, 0) reaches the tail.
+        rest_alignment_[b] =
+            spec.axial ? Eigen::Quaternionf::Identity()
+                       : Eigen::Quaternionf::FromTwoVectors(-Eigen::Vector3f::UnitY(), kFaceMinusZ * bone.normalized());
+    }
+}
+
+void BodyMapper::map(const relia_frame& frame, Body& out) const
+{
+    std::array<Eigen::Vector3f, kJointCount> joints;
+    std::array<Eigen::Quaternionf, kJointCount> global;
+    for (int j = 0; j < kJointCount; ++j) {
+        joints[j] = Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
+        const float* q = frame.local_rotations[j];
+        const Eigen::Quaternionf local = Eigen::Quaternionf(q[3], q[0], q[1], q[2]).normalized();
+        global[j] = kParents[j] < 0 ? local : (global[kParents[j]] * local).normalized();
+    }
+    for (int b = 0; b < kBoneCount; ++b) {
+        const BoneSpec& spec = kBones[b];
+        out.bones[b] = {static_cast<std::uint8_t>(spec.part),
+                        (global[spec.rotation_joint] * kFaceMinusZ * rest_alignment_[b]).normalized(),
+                        point(joints, spec.head, spec.head), lengths_[b]};
+    }
+    for (int t = 0; t < kTrackerCount; ++t) {
+        const TrackerSpec& spec = kTrackers[t];
+        out.trackers[t] = {static_cast<std::uint8_t>(spec.part), spec.name,
+                           (global[spec.rotation_joint] * kFaceMinusZ).normalized(), joints[spec.position_joint]};
+    }
+}
+
+namespace {
+
+fb::datatypes::math::Quat quat(const Eigen::Quaternionf& q) { return {q.x(), q.y(), q.z(), q.w()}; }
+fb::datatypes::math::Vec3f vec(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
+
+// The length (counting itself), then the finished buffer.
+std::vector<std::uint8_t> framed(const flatbuffers::FlatBufferBuilder& builder)
+{
+    const std::uint32_t length = static_cast<std::uint32_t>(builder.GetSize() + kLengthBytes);
+    std::vector<std::uint8_t> out(kLengthBytes + builder.GetSize());
+    for (std::size_t k = 0; k < kLengthBytes; ++k) out[k] = static_cast<std::uint8_t>(length >> (8 * k));
+    std::memcpy(out.data() + kLengthBytes, builder.GetBufferPointer(), builder.GetSize());
+    return out;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_update(const Body& body)
+{
+    flatbuffers::FlatBufferBuilder builder(4096);
+    std::vector<flatbuffers::Offset<fb::data_feed::Bone>> bones;
+    for (const Bone& bone : body.bones) {
+        const auto rotation = quat(bone.rotation);
+        const auto head = vec(bone.head);
+        bones.push_back(
+            fb::data_feed::CreateBone(builder, static_cast<BodyPart>(bone.body_part), &rotation, bone.length, &head));
+    }
+    std::vector<flatbuffers::Offset<fb::data_feed::tracker::TrackerData>> trackers;
+    for (int t = 0; t < kTrackerCount; ++t) {
+        const Tracker& tracker = body.trackers[t];
+        const auto id = fb::datatypes::CreateTrackerId(builder, nullptr, static_cast<std::uint8_t>(t));
+        const auto info = fb::data_feed::tracker::CreateTrackerInfo(
+            builder, fb::datatypes::hardware_info::ImuType::Other, static_cast<BodyPart>(tracker.body_part), nullptr,
+            nullptr, false, true, false, builder.CreateString(tracker.name));
+        const auto rotation = quat(tracker.rotation);
+        const auto position = vec(tracker.position);
+        trackers.push_back(fb::data_feed::tracker::CreateTrackerData(
+            builder, id, info, fb::datatypes::TrackerStatus::OK, &rotation, &position));
+    }
+    const auto update =
+        fb::data_feed::CreateDataFeedUpdate(builder, 0, builder.CreateVector(trackers), builder.CreateVector(bones));
+    const auto header = fb::data_feed::CreateDataFeedMessageHeader(
+        builder, fb::data_feed::DataFeedMessage::DataFeedUpdate, update.Union());
+    builder.Finish(fb::CreateMessageBundle(builder, builder.CreateVector(&header, 1)));
+    return framed(builder);
+}
+
+std::vector<std::uint8_t> encode_settings_response()
+{
+    flatbuffers::FlatBufferBuilder builder(256);
+    // Every tracker Relia sends is on (the driver gates its generic trackers by these).
+    const auto toggles =
+        fb::rpc::CreateSteamVRTrackersSetting(builder, true, true, false, true, true, true, true, true, true);
+    const auto settings = fb::rpc::CreateSettingsResponse(builder, toggles);
+    const auto header =
+        fb::rpc::CreateRpcMessageHeader(builder, nullptr, fb::rpc::RpcMessage::SettingsResponse, settings.Union());
+    builder.Finish(fb::CreateMessageBundle(builder, 0, builder.CreateVector(&header, 1)));
+    return framed(builder);
+}
+
+Result<Requests> parse_bundle(std::span<const std::uint8_t> body)
+{
+    flatbuffers::Verifier verifier(body.data(), body.size());
+    if (!verifier.VerifyBuffer<fb::MessageBundle>(nullptr)) return Error{"not a SolarXR MessageBundle"};
+    const fb::MessageBundle* bundle = flatbuffers::GetRoot<fb::MessageBundle>(body.data());
+    Requests requests;
+    if (const auto* feeds = bundle->data_feed_msgs())
+        for (const auto* header : *feeds) {
+            if (header->message_as_PollDataFeed()) requests.poll = true;
+            if (const auto* start = header->message_as_StartDataFeed()) {
+                requests.start = true;
+                if (const auto* configs = start->data_feeds(); configs && configs->size() > 0)
+                    requests.min_interval_ms = configs->Get(0)->minimum_time_since_last();
+            }
+        }
+    if (const auto* rpcs = bundle->rpc_msgs())
+        for (const auto* header : *rpcs)
+            if (header->message_as_SettingsRequest()) requests.settings = true;
+    return requests;
+}
+
+}  // namespace relia::daemon::solarxr

@@ -1,0 +1,254 @@
+// The SolarXR server against a stand-in for Monado's solarxr driver that
+// does what the driver's code does: the same socket lookup, the exact bytes
+// it sends (../shared/reference/solarxr/NOTES.md sections 4 and 5), the same framing, and
+// flatc-generated readers (with the Verifier) to decode what comes back.
+#include "relia/daemon/solarxr_server.hpp"
+
+#include "solarxr_runtime.hpp"
+
+#include <gtest/gtest.h>
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <numbers>
+#include <optional>
+#include <thread>
+#include <vector>
+
+using namespace relia;
+using namespace relia::daemon;
+using namespace relia::testing::solarxr;
+using solarxr_protocol::datatypes::BodyPart;
+
+namespace {
+
+void set(float (&out)[4], const Eigen::Quaternionf& q)
+{
+    out[0] = q.x(), out[1] = q.y(), out[2] = q.z(), out[3] = q.w();
+}
+
+// A user facing the runtime's -z (the SMPL root turned a half turn about y),
+// left arm raised 50 degrees forward and up, at (0.5, 0, -1).
+relia_frame facing_forward()
+{
+    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.5f, 0.95f, -1.0f));
+    pose.rotations[joints::kPelvis] =
+        Eigen::Quaternionf(Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitY()));
+    pose.rotations[joints::kLeftShoulder] =
+        Eigen::Quaternionf(Eigen::AngleAxisf(0.9f, Eigen::Vector3f(0.2f, 1.0f, 0.3f).normalized()));
+    const GlobalPose global = Skeleton().forward(pose);
+    relia_frame f{};
+    for (int j = 0; j < kJointCount; ++j) {
+        set(f.local_rotations[j], pose.rotations[j]);
+        for (int k = 0; k < 3; ++k) f.positions[j][k] = global.positions[j][k];
+    }
+    return f;
+}
+
+class Solarxr : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        dir_ = std::filesystem::temp_directory_path() / ("relia-solarxr-" + std::to_string(getpid()));
+        std::filesystem::remove_all(dir_);
+        std::filesystem::create_directories(dir_);
+        setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+    }
+    void TearDown() override { std::filesystem::remove_all(dir_); }
+    std::unique_ptr<SolarxrServer> start()
+    {
+        auto server = SolarxrServer::open({}, Skeleton::kMeanShapeHeight);
+        EXPECT_TRUE(server.ok()) << server.error().message;
+        return std::move(server).value();
+    }
+    std::filesystem::path dir_;
+};
+
+}  // namespace
+
+TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
+{
+    const auto server = start();
+    EXPECT_EQ(server->rpc_path(), dir_ / "SlimeVRRpc");
+    server->offer(facing_forward());
+    Runtime runtime;
+    ASSERT_TRUE(runtime.connected());
+    runtime.send_bytes(kHandshake);
+
+    // First: exactly one DataFeedUpdate, with every bone and the synthetic trackers.
+    auto first = runtime.receive();
+    ASSERT_TRUE(first);
+    const auto* update = update_of(verified(*first));
+    ASSERT_NE(update, nullptr);
+    ASSERT_NE(update->bones(), nullptr);
+    EXPECT_EQ(update->bones()->size(), 22u);
+    ASSERT_NE(update->synthetic_trackers(), nullptr);
+    EXPECT_EQ(update->synthetic_trackers()->size(), 8u);
+    for (const auto* tracker : *update->synthetic_trackers()) {
+        EXPECT_EQ(tracker->tracker_id()->device_id(), nullptr);  // the driver skips trackers with a device id
+        EXPECT_NE(tracker->info()->display_name(), nullptr);
+    }
+    // Then the SettingsResponse that switches the generic trackers on.
+    auto second = runtime.receive();
+    ASSERT_TRUE(second);
+    const auto* rpc = verified(*second)->rpc_msgs();
+    ASSERT_TRUE(rpc && rpc->size() == 1);
+    const auto* settings = rpc->Get(0)->message_as_SettingsResponse();
+    ASSERT_NE(settings, nullptr);
+    EXPECT_TRUE(settings->steam_vr_trackers()->waist());
+    EXPECT_TRUE(settings->steam_vr_trackers()->left_foot());
+    EXPECT_TRUE(settings->steam_vr_trackers()->right_elbow());
+
+    // The pose: heads at the SMPL joints, global rotations in the runtime's
+    // frame (identity: standing, facing -z, tail down), tails where the next joint is.
+    const relia_frame frame = facing_forward();
+    const auto joint = [&](int j) {
+        return Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
+    };
+    const auto* hip = bone(update, BodyPart::HIP);
+    EXPECT_TRUE(vec(hip->head_position_g()).isApprox(joint(joints::kPelvis), 1e-5f));
+    for (BodyPart part : {BodyPart::HIP, BodyPart::WAIST, BodyPart::CHEST, BodyPart::NECK, BodyPart::LEFT_UPPER_LEG})
+        EXPECT_LT(quat(bone(update, part)->rotation_g()).angularDistance(Eigen::Quaternionf::Identity()), 1e-4f)
+            << static_cast<int>(part);
+    const auto* upper_arm = bone(update, BodyPart::LEFT_UPPER_ARM);
+    const Eigen::Vector3f tail = vec(upper_arm->head_position_g()) +
+                                 quat(upper_arm->rotation_g()) * Eigen::Vector3f(0, -upper_arm->bone_length(), 0);
+    EXPECT_TRUE(tail.isApprox(joint(joints::kLeftElbow), 1e-4f)) << tail.transpose();
+    EXPECT_NEAR(upper_arm->bone_length(), 0.261f, 0.002f);  // the mean shape's, NOTES.md section 14
+    // SMPL's left is SolarXR's LEFT_*: facing -z, the body's left is -x.
+    EXPECT_LT(vec(upper_arm->head_position_g()).x(), vec(hip->head_position_g()).x());
+
+    // Streamed: each new frame, with the same length bits.
+    server->offer(frame);
+    auto streamed = runtime.receive();
+    ASSERT_TRUE(streamed);
+    const auto* next = update_of(verified(*streamed));
+    ASSERT_NE(next, nullptr);
+    const float a = bone(next, BodyPart::LEFT_UPPER_ARM)->bone_length(), b = upper_arm->bone_length();
+    EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0);
+    // And polled (driver A).
+    runtime.send_bytes(kPoll);
+    auto polled = runtime.receive();
+    ASSERT_TRUE(polled);
+    EXPECT_NE(update_of(verified(*polled)), nullptr);
+    EXPECT_GE(server->counts().updates, 3u);
+    EXPECT_EQ(server->counts().clients, 1u);
+}
+
+TEST_F(Solarxr, ABadClientIsDroppedAndNothingElseDisturbed)
+{
+    const auto server = start();
+    Runtime good;
+    good.send_bytes(kHandshake);
+    ASSERT_TRUE(good.receive());
+    ASSERT_TRUE(good.receive());
+    const auto expect_dropped = [&](const std::vector<std::uint8_t>& bytes, const char* what) {
+        Runtime bad;
+        ASSERT_TRUE(bad.connected());
+        bad.send_bytes(bytes);
+        EXPECT_TRUE(bad.closed_by_server()) << what;
+    };
+    expect_dropped({2, 0, 0, 0}, "a length under 4");
+    expect_dropped({0x08, 0x00, 0x20, 0x00}, "a length over 1 MiB");
+    expect_dropped({12, 0, 0, 0, 0xde, 0xad, 0xbe, 0xef, 0xff, 0xff, 0xff, 0x7f}, "not a MessageBundle");
+    EXPECT_EQ(server->counts().dropped, 3u);
+    // The good client is still served.
+    server->offer(facing_forward());
+    auto update = good.receive();
+    ASSERT_TRUE(update);
+    EXPECT_NE(update_of(verified(*update)), nullptr);
+}
+
+TEST_F(Solarxr, AMessageInPiecesIsReassembled)
+{
+    const auto server = start();
+    Runtime runtime;
+    for (std::size_t at = 0; at < kHandshake.size(); at += 7) {
+        const std::vector<std::uint8_t> piece(kHandshake.begin() + at,
+                                              kHandshake.begin() + std::min(at + 7, kHandshake.size()));
+        runtime.send_bytes(piece);
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    auto first = runtime.receive();
+    ASSERT_TRUE(first);
+    EXPECT_NE(update_of(verified(*first)), nullptr);
+}
+
+TEST_F(Solarxr, ARuntimeThatReconnectsIsServedAgain)
+{
+    const auto server = start();
+    for (int session = 0; session < 3; ++session) {
+        Runtime runtime;
+        runtime.send_bytes(kHandshake);
+        auto first = runtime.receive();
+        ASSERT_TRUE(first) << "session " << session;
+        EXPECT_NE(update_of(verified(*first)), nullptr);
+    }
+}
+
+TEST_F(Solarxr, AStaleSocketIsReplacedAndALiveServerRefused)
+{
+    // A socket file left by a server that died: nobody answers on it.
+    {
+        const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+        sockaddr_un address{};
+        address.sun_family = AF_UNIX;
+        std::strncpy(address.sun_path, (dir_ / "SlimeVRRpc").c_str(), sizeof address.sun_path - 1);
+        ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+        close(fd);
+    }
+    const auto server = start();
+    Runtime runtime;
+    EXPECT_TRUE(runtime.connected());
+    // A second server while the first listens: refused, the first untouched.
+    auto second = SolarxrServer::open({}, Skeleton::kMeanShapeHeight);
+    ASSERT_FALSE(second);
+    EXPECT_NE(second.error().message.find("another SolarXR server (SlimeVR Server?) is listening there"),
+              std::string::npos)
+        << second.error().message;
+    runtime.send_bytes(kHandshake);
+    EXPECT_TRUE(runtime.receive());
+}
+
+TEST_F(Solarxr, TheFeederSocketIsAlwaysDrained)
+{
+    // Newer drivers write the headset's poses to SlimeVRInput with blocking
+    // sends: 4 MB must go through (a socket buffer holds a few hundred kB).
+    const auto server = start();
+    Runtime feeder("SlimeVRInput");
+    ASSERT_TRUE(feeder.connected());
+    const std::vector<std::uint8_t> chunk(64 * 1024, 0x42);
+    std::size_t sent = 0;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (sent < (4u << 20) && std::chrono::steady_clock::now() < give_up) {
+        const ssize_t n = send(feeder.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (n > 0)
+            sent += static_cast<std::size_t>(n);
+        else
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    EXPECT_GE(sent, 4u << 20);
+}
+
+TEST_F(Solarxr, TheSocketFilesGoWithTheServer)
+{
+    {
+        const auto server = start();
+        EXPECT_TRUE(std::filesystem::exists(dir_ / "SlimeVRRpc"));
+        EXPECT_TRUE(std::filesystem::exists(dir_ / "SlimeVRInput"));
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "SlimeVRRpc"));
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "SlimeVRInput"));
+    // Without XDG_RUNTIME_DIR or socket_dir it says what to do.
+    unsetenv("XDG_RUNTIME_DIR");
+    auto server = SolarxrServer::open({}, Skeleton::kMeanShapeHeight);
+    ASSERT_FALSE(server);
+    EXPECT_NE(server.error().message.find("set outputs.solarxr.socket_dir"), std::string::npos);
+}
