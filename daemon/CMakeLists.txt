@@ -23,6 +23,10 @@ add_library(relia_solarxr_schema INTERFACE)
 target_include_directories(relia_solarxr_schema SYSTEM INTERFACE ${solarxr_generated} ${FLATBUFFERS_INCLUDE_DIR})
 add_dependencies(relia_solarxr_schema relia_solarxr_generated)
 
+# The SlimeVR bridge messages the newer driver writes to SlimeVRInput.
+find_package(Protobuf REQUIRED)
+protobuf_generate_cpp(slimevr_bridge_sources slimevr_bridge_headers solarxr/slimevr_bridge.proto)
+
 relia_add_library(relia_daemon
   src/config.cpp
   src/log.cpp
@@ -30,13 +34,16 @@ relia_add_library(relia_daemon
   src/osc_output.cpp
   src/publisher.cpp
   src/realtime.cpp
+  src/runtime_devices.cpp
+  ${slimevr_bridge_sources}
   src/service.cpp
   src/solarxr_protocol.cpp
   src/solarxr_server.cpp
   src/source_thread.cpp
   src/tick_loop.cpp
 )
-target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS PkgConfig::LIBLO relia_solarxr_schema Threads::Threads)
+target_link_libraries(relia_daemon PUBLIC relia_model relia_replay relia_drivers relia_core PRIVATE PkgConfig::TOMLPLUSPLUS PkgConfig::LIBLO relia_solarxr_schema protobuf::libprotobuf Threads::Threads)
+target_include_directories(relia_daemon PRIVATE ${CMAKE_CURRENT_BINARY_DIR})  # slimevr_bridge.pb.h
 add_dependencies(relia_daemon relia_solarxr_generated)
 set(RELIA_CONFIG_FILE "/etc/relia/reliad.toml" CACHE FILEPATH "where reliad reads its configuration by default")
 target_compile_definitions(relia_daemon PRIVATE RELIA_DEFAULT_CONFIG="${RELIA_CONFIG_FILE}")

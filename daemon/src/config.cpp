@@ -248,7 +248,7 @@ std::string driver_list()
 {
     std::string out = "replay";
     for (drivers::DeviceKind kind : drivers::kDeviceKinds) out += ", " + std::string(drivers::device_kind_name(kind));
-    return out;
+    return out + ", solarxr";
 }
 
 Status read_source(TableReader& reader, SourceConfig& source)
@@ -260,6 +260,7 @@ Status read_source(TableReader& reader, SourceConfig& source)
         source.device.emplace().kind = *kind;
         return read_device(reader, *source.device);
     }
+    if (source.driver == "solarxr") return reader.finish();  // the runtime's devices: no keys of its own
     if (source.driver != "replay")
         return reader.error_at(reader.table().get("driver")->source(), "driver",
                                "must be one of " + driver_list() + " (got \"" + source.driver + "\")");
@@ -308,6 +309,14 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
             return reader.error_at(reader.table().get("sensor")->source(), "sensor",
                                    "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
         binding.sensor = static_cast<TrackerRole>(*sensor_role);
+        if (sources[binding.source].driver == "solarxr" && binding.sensor == TrackerRole::Pelvis) {
+            const std::string what =
+                "is head, left_hand or right_hand for a solarxr source (the runtime reports a "
+                "headset and two controllers)";
+            const toml::node* node = reader.table().get("sensor");
+            if (!node) return Error{reader.file() + ": [" + reader.path() + "] 'sensor' " + what};
+            return reader.error_at(node->source(), "sensor", what);
+        }
     }
     if (Status s = reader.vector3("offset_position", binding.offset.position, 1.0); !s) return s;
     if (Status s = rotation(reader, "offset_rotation", binding.offset.orientation); !s) return s;
@@ -433,6 +442,11 @@ Status read_top(TableReader& top, DaemonConfig& config)
     }
     if (!status) return status;
     if (Status s = top.finish(); !s) return s;
+    for (const SourceConfig& source : config.sources)
+        if (source.driver == "solarxr" && !config.solarxr)
+            return Error{top.file() + ": [sources." + source.name +
+                         "] reads the runtime's headset and controllers through the SolarXR server: add "
+                         "[outputs.solarxr] with enabled = true"};
     if (config.configured_mask() == 0)
         return Error{top.file() + ": no tracker role is fed: add a [roles.head] table (and others) naming a source"};
     return Ok{};

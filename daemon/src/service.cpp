@@ -76,6 +76,8 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
                     " Hz, but the model was trained at 60 Hz: expect worse motion");
 
     auto pipeline = std::make_unique<Pipeline>();
+    // The runtime's headset and controllers, from the SolarXR server to a solarxr source.
+    const auto runtime = config.solarxr ? std::make_shared<RuntimeDevices>() : nullptr;
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
         const int index = static_cast<int>(s);
         const std::uint8_t roles = roles_fed_by(config, index);
@@ -83,7 +85,7 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
             log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
             continue;
         }
-        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config, index);
+        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config, index, runtime);
         if (!source) return source.error();
         pipeline->sources.push_back(
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
@@ -99,7 +101,7 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     for (const OscOutputConfig& output_config : config.osc_outputs)
         if (Status s = add(OscOutput::open(output_config, config.height)); !s) return s.error();
     if (config.solarxr)
-        if (Status s = add(SolarxrServer::open(*config.solarxr, config.height)); !s) return s.error();
+        if (Status s = add(SolarxrServer::open(*config.solarxr, config.height, runtime)); !s) return s.error();
     pipeline->loop =
         std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
     return pipeline;

@@ -64,10 +64,11 @@ Result<UniqueFd> listen_at(const std::filesystem::path& path)
 
 struct Client {
     UniqueFd fd;
-    bool rpc = true;                // false: a SlimeVRInput feeder, only drained
-    bool greeted = false;           // its first bundle was answered: it gets every frame from now on
-    std::vector<std::uint8_t> in;   // a message being reassembled
-    std::vector<std::uint8_t> out;  // bytes the socket has not taken yet
+    bool rpc = true;                             // false: a SlimeVRInput feeder
+    std::unique_ptr<RuntimeDevices::Feed> feed;  // its poses, for a solarxr source; null: drained
+    bool greeted = false;                        // its first bundle was answered: it gets every frame from now on
+    std::vector<std::uint8_t> in;                // a message being reassembled
+    std::vector<std::uint8_t> out;               // bytes the socket has not taken yet
 };
 
 }  // namespace
@@ -77,6 +78,7 @@ struct SolarxrServer::Impl {
     ino_t rpc_inode = 0, input_inode = 0;
     UniqueFd rpc_listener, input_listener, wake;
     solarxr::BodyMapper mapper;
+    std::shared_ptr<RuntimeDevices> runtime;
     LatestValue<relia_frame> latest;
     relia_frame frame{};
     bool have_frame = false;
@@ -129,7 +131,14 @@ struct SolarxrServer::Impl {
             const ssize_t n = recv(client.fd.get(), buffer, sizeof buffer, MSG_DONTWAIT);
             if (n == 0) return false;
             if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK;
-            if (!client.rpc) continue;  // SlimeVRInput: drained (its poses are not used yet)
+            if (!client.rpc) {
+                std::string error;
+                if (client.feed && !client.feed->consume(std::span(buffer, static_cast<std::size_t>(n)), error)) {
+                    log_warning("solarxr: the runtime sent " + error + "; dropped that connection");
+                    return false;
+                }
+                continue;  // without a solarxr source: drained
+            }
             client.in.insert(client.in.end(), buffer, buffer + n);
             if (!handle_messages(client)) return false;
         }
@@ -176,7 +185,9 @@ struct SolarxrServer::Impl {
                 continue;
             }
             log_info(std::string("solarxr: a runtime connected on ") + (rpc ? kRpcSocket : kInputSocket));
-            clients.push_back(Client{std::move(fd), rpc, false, {}, {}});
+            std::unique_ptr<RuntimeDevices::Feed> feed;
+            if (!rpc && runtime) feed = std::make_unique<RuntimeDevices::Feed>(*runtime);
+            clients.push_back(Client{std::move(fd), rpc, std::move(feed), false, {}, {}});
         }
     }
 
@@ -253,7 +264,8 @@ ino_t inode_of(const std::filesystem::path& path)
 
 }  // namespace
 
-Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& config, float height)
+Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& config, float height,
+                                                           std::shared_ptr<RuntimeDevices> runtime)
 {
     std::filesystem::path dir = config.socket_dir;
     if (dir.empty()) {
@@ -265,6 +277,7 @@ Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& 
         dir = runtime_dir;
     }
     auto impl = std::make_unique<Impl>(height);
+    impl->runtime = std::move(runtime);
     impl->rpc_path = dir / kRpcSocket;
     impl->input_path = dir / kInputSocket;
     Result<UniqueFd> rpc = listen_at(impl->rpc_path);

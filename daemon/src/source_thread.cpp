@@ -108,9 +108,18 @@ std::uint8_t roles_fed_by(const DaemonConfig& config, int index)
     return roles;
 }
 
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index)
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index,
+                                                            std::shared_ptr<RuntimeDevices> runtime)
 {
     const SourceConfig& source = config.sources[static_cast<std::size_t>(index)];
+    if (source.driver == "solarxr") {
+        if (!runtime) return Error{"[sources." + source.name + "] needs [outputs.solarxr] enabled"};
+        RuntimeSource::DeviceOfRole device_of_role{};
+        for (int r = 0; r < kTrackerRoleCount; ++r)
+            if (roles_fed_by(config, index) & role_bit(r)) device_of_role[r] = config.roles[r]->sensor;
+        return std::unique_ptr<drivers::TrackerSource>(
+            std::make_unique<RuntimeSource>(std::move(runtime), device_of_role, source.name));
+    }
     const std::uint8_t roles = roles_fed_by(config, index);
     if (source.device) {
         drivers::DeviceOptions options = *source.device;

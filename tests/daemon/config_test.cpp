@@ -141,8 +141,16 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
             .find("test.toml:3: 'sources.replay.loss' "),
         std::string::npos);
     EXPECT_EQ(error_of("[sources.kinect]\ndriver = \"kinect\"\n[roles.head]\nsource = \"kinect\"\n"),
-              "test.toml:2: 'sources.kinect.driver' must be one of replay, hydra, wintracker, latus, can (got "
-              "\"kinect\")");
+              "test.toml:2: 'sources.kinect.driver' must be one of replay, hydra, wintracker, latus, can, solarxr "
+              "(got \"kinect\")");
+    // The runtime's devices come through the SolarXR server, and there is no pelvis among them.
+    EXPECT_EQ(error_of("[sources.runtime]\ndriver = \"solarxr\"\n[roles.head]\nsource = \"runtime\"\n"),
+              "test.toml: [sources.runtime] reads the runtime's headset and controllers through the SolarXR "
+              "server: add [outputs.solarxr] with enabled = true");
+    EXPECT_EQ(error_of("[outputs.solarxr]\nenabled = true\n[sources.runtime]\ndriver = \"solarxr\"\n"
+                       "[roles.pelvis]\nsource = \"runtime\"\n"),
+              "test.toml: [roles.pelvis] 'sensor' is head, left_hand or right_hand for a solarxr source (the "
+              "runtime reports a headset and two controllers)");
 }
 
 TEST(Config, HardwareSourcesAndTheirSensors)

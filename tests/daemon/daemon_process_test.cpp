@@ -14,6 +14,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <optional>
 #include <sstream>
 #include <sys/mman.h>
 #include <sys/socket.h>
@@ -586,6 +588,61 @@ TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
     for (const auto& p : pelvis) matched = matched || Eigen::Vector3f(p[0], p[1], p[2]) == *hips;
     EXPECT_TRUE(matched) << hips->transpose();
     EXPECT_NE(log_text().find("solarxr: a runtime connected on SlimeVRRpc"), std::string::npos) << log_text();
+    relia_close(&client);
+}
+
+// A Monado/WiVRn user with no other hardware: the runtime's headset and
+// controllers come in on SlimeVRInput, the body goes back out on SlimeVRRpc.
+TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
+{
+    namespace sx = relia::testing::solarxr;
+    std::ostringstream config;
+    config << "log_level = \"debug\"\n[output]\nname = \"" << name_ << "\"\n[realtime]\nenabled = false\n"
+           << "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" << dir_.string() << "\"\n"
+           << "[sources.runtime]\ndriver = \"solarxr\"\n"
+           << "[roles.head]\nsource = \"runtime\"\n[roles.left_hand]\nsource = \"runtime\"\n"
+           << "[roles.right_hand]\nsource = \"runtime\"\n";
+    write_file(config_path(), config.str());
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+    const auto until = std::chrono::steady_clock::now() + 5s;
+    while (!std::filesystem::exists(dir_ / "SlimeVRInput") && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(5ms);
+    // The runtime session starts: the body socket first, then the feeder.
+    sx::Runtime runtime;
+    ASSERT_TRUE(runtime.connected()) << log_text();
+    runtime.send_bytes(sx::kHandshake);
+    ASSERT_TRUE(runtime.receive()) << log_text();
+    sx::Runtime feeder("SlimeVRInput");
+    ASSERT_TRUE(feeder.connected());
+    sx::FeederStream stream;
+    feeder.send_bytes(stream.tracker_added(0, sx::FeederStream::kHmd, "HMD", "WiVRn HMD"));
+    feeder.send_bytes(stream.tracker_added(1, sx::FeederStream::kLeftController, "L", "Left"));
+    feeder.send_bytes(stream.tracker_added(2, sx::FeederStream::kRightController, "R", "Right"));
+    // A user standing, facing -z: headset 1.65 m up, controllers hanging at the sides.
+    const Eigen::Quaternionf facing(Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitY()));
+    const Eigen::Vector3f head(0.2f, 1.65f, -0.5f);
+    relia_client client;
+    relia_frame frame{};
+    bool all_valid = false;
+    std::optional<Eigen::Vector3f> streamed_head;
+    for (int tick = 0; tick < 120 && !(all_valid && streamed_head); ++tick) {
+        feeder.send_bytes(stream.position(0, facing, head));
+        feeder.send_bytes(stream.position(1, facing, head + Eigen::Vector3f(-0.2f, -0.8f, 0.0f)));
+        feeder.send_bytes(stream.position(2, facing, head + Eigen::Vector3f(0.2f, -0.8f, 0.0f)));
+        std::this_thread::sleep_for(16ms);
+        if (relia_open(&client, name_.c_str()) == RELIA_OK && relia_read_latest(&client, &frame) == RELIA_OK)
+            all_valid = frame.validity_mask == 0b111;
+        if (all_valid)
+            if (auto message = runtime.receive())
+                if (const auto* update = sx::update_of(sx::verified(*message)))
+                    streamed_head = sx::vec(sx::bone(update, sx::BodyPart::HEAD)->head_position_g());
+    }
+    EXPECT_TRUE(all_valid) << "validity " << frame.validity_mask << "\n" << log_text();
+    ASSERT_TRUE(streamed_head) << log_text();
+    // The body the runtime gets back has its head where the headset is (the model's head joint, not the
+    // eyes: within 15 cm).
+    EXPECT_LT((*streamed_head - head).norm(), 0.15f) << streamed_head->transpose();
     relia_close(&client);
 }
 

@@ -2,6 +2,7 @@
 // does what the driver's code does: the same socket lookup, the exact bytes
 // it sends (../shared/reference/solarxr/NOTES.md sections 4 and 5), the same framing, and
 // flatc-generated readers (with the Verifier) to decode what comes back.
+#include "relia/daemon/runtime_devices.hpp"
 #include "relia/daemon/solarxr_server.hpp"
 
 #include "solarxr_runtime.hpp"
@@ -251,4 +252,68 @@ TEST_F(Solarxr, TheSocketFilesGoWithTheServer)
     auto server = SolarxrServer::open({}, Skeleton::kMeanShapeHeight);
     ASSERT_FALSE(server);
     EXPECT_NE(server.error().message.find("set outputs.solarxr.socket_dir"), std::string::npos);
+}
+
+TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
+{
+    FeederStream feeder;
+    auto devices = std::make_shared<RuntimeDevices>();
+    RuntimeSource::DeviceOfRole device_of_role{};
+    device_of_role[0] = TrackerRole::Head;
+    device_of_role[1] = TrackerRole::LeftHand;
+    device_of_role[2] = TrackerRole::RightHand;
+    RuntimeSource source(devices, device_of_role, "runtime");
+    EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
+
+    std::vector<std::uint8_t> stream;
+    const auto append = [&](const std::vector<std::uint8_t>& bytes) {
+        stream.insert(stream.end(), bytes.begin(), bytes.end());
+    };
+    append(feeder.tracker_added(0, FeederStream::kHmd, "WiVRn-HMD", "WiVRn HMD"));
+    append(feeder.tracker_added(1, FeederStream::kLeftController, "WiVRn-L", "Left controller"));
+    append(feeder.tracker_added(2, FeederStream::kRightController, "WiVRn-R", "Right controller"));
+    append(feeder.tracker_added(3, 21, "puck", "A generic controller"));  // not a role Relia uses
+    const Eigen::Quaternionf turned(Eigen::AngleAxisf(0.4f, Eigen::Vector3f::UnitY()));
+    append(feeder.position(0, turned, Eigen::Vector3f(0.1f, 1.6f, -0.2f)));
+    append(feeder.position(1, Eigen::Quaternionf::Identity(), Eigen::Vector3f(0.3f, 1.0f, -0.1f)));
+    append(feeder.position(2, Eigen::Quaternionf::Identity(), std::nullopt));  // its position not valid
+    append(feeder.position(3, Eigen::Quaternionf::Identity(), Eigen::Vector3f(9, 9, 9)));
+
+    {
+        RuntimeDevices::Feed feed(*devices);
+        std::string error;
+        // As the socket delivers it: in pieces of any size.
+        for (std::size_t at = 0; at < stream.size(); at += 13)
+            ASSERT_TRUE(
+                feed.consume(std::span(stream).subspan(at, std::min<std::size_t>(13, stream.size() - at)), error))
+                << error;
+        EXPECT_EQ(source.status().state, drivers::DeviceState::Connected);
+        TrackerFrame frame;
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        EXPECT_TRUE(frame[TrackerRole::Head].valid());
+        EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(Eigen::Vector3f(0.1f, 1.6f, -0.2f)));
+        EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(turned), 1e-5f);
+        EXPECT_TRUE(frame[TrackerRole::LeftHand].valid());
+        EXPECT_FALSE(frame[TrackerRole::RightHand].valid());
+        EXPECT_FALSE(frame[TrackerRole::Pelvis].valid());
+        EXPECT_EQ(source.poll(frame, std::chrono::milliseconds(10)), drivers::PollResult::Timeout);
+
+        // The runtime says the left controller is gone.
+        const auto gone = feeder.status(1, false);
+        ASSERT_TRUE(feed.consume(gone, error));
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        EXPECT_FALSE(frame[TrackerRole::LeftHand].valid());
+        EXPECT_TRUE(frame[TrackerRole::Head].valid());
+
+        // Not the driver's framing: refused.
+        RuntimeDevices::Feed bad(*devices);
+        const std::vector<std::uint8_t> junk{0xff, 0xff, 0xff, 0x7f};
+        EXPECT_FALSE(bad.consume(junk, error));
+        EXPECT_NE(error.find("a message length of 2147483647 on SlimeVRInput"), std::string::npos) << error;
+    }
+    // The connection gone: its devices are lost, and so is the source.
+    TrackerFrame frame;
+    ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+    EXPECT_FALSE(frame[TrackerRole::Head].valid());
+    EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
 }

@@ -148,4 +148,84 @@ inline const fb::data_feed::Bone* bone(const fb::data_feed::DataFeedUpdate* upda
 inline Eigen::Quaternionf quat(const fb::datatypes::math::Quat* q) { return {q->w(), q->x(), q->y(), q->z()}; }
 inline Eigen::Vector3f vec(const fb::datatypes::math::Vec3f* v) { return {v->x(), v->y(), v->z()}; }
 
+// The byte stream the newer driver's feeder writes to SlimeVRInput
+// (feeder.c, NOTES.md section 10): SlimeVR bridge protobuf messages encoded
+// by hand, varints as fixed 5-byte (non-minimal) encodings, each message in
+// its own frame whose u32 length counts itself.
+class FeederStream {
+public:
+    static constexpr int kHmd = 19, kLeftController = 13, kRightController = 14;
+
+    std::vector<std::uint8_t> tracker_added(int id, int role, std::string_view serial, std::string_view name) const
+    {
+        std::vector<std::uint8_t> inner;
+        varint_field(inner, 1, static_cast<std::uint32_t>(id));
+        varint_field(inner, 4, static_cast<std::uint32_t>(role));
+        string_field(inner, 2, serial);
+        string_field(inner, 5, "Monado");
+        string_field(inner, 3, name);
+        return framed(3, inner);
+    }
+    // Without `position`, as the feeder sends a device whose position is not valid.
+    std::vector<std::uint8_t> position(int id, const Eigen::Quaternionf& q,
+                                       const std::optional<Eigen::Vector3f>& p) const
+    {
+        std::vector<std::uint8_t> inner;
+        varint_field(inner, 1, static_cast<std::uint32_t>(id));
+        if (p)
+            for (int k = 0; k < 3; ++k) float_field(inner, 2 + k, (*p)[k]);
+        float_field(inner, 5, q.x());
+        float_field(inner, 6, q.y());
+        float_field(inner, 7, q.z());
+        float_field(inner, 8, q.w());
+        varint_field(inner, 9, 3);  // FULL
+        return framed(1, inner);
+    }
+    std::vector<std::uint8_t> status(int id, bool ok) const
+    {
+        std::vector<std::uint8_t> inner;
+        varint_field(inner, 1, static_cast<std::uint32_t>(id));
+        varint_field(inner, 2, ok ? 1 : 0);
+        return framed(4, inner);
+    }
+
+private:
+    static void varint5(std::vector<std::uint8_t>& out, std::uint32_t v)
+    {
+        for (int k = 0; k < 4; ++k) out.push_back(static_cast<std::uint8_t>((v >> (7 * k)) & 0x7f) | 0x80);
+        out.push_back(static_cast<std::uint8_t>(v >> 28));
+    }
+    static void varint_field(std::vector<std::uint8_t>& out, int field, std::uint32_t v)
+    {
+        out.push_back(static_cast<std::uint8_t>(field << 3));
+        varint5(out, v);
+    }
+    static void float_field(std::vector<std::uint8_t>& out, int field, float v)
+    {
+        out.push_back(static_cast<std::uint8_t>(field << 3 | 5));
+        std::uint32_t bits;
+        std::memcpy(&bits, &v, 4);
+        for (int k = 0; k < 4; ++k) out.push_back(static_cast<std::uint8_t>(bits >> (8 * k)));
+    }
+    static void string_field(std::vector<std::uint8_t>& out, int field, std::string_view text)
+    {
+        out.push_back(static_cast<std::uint8_t>(field << 3 | 2));
+        varint5(out, static_cast<std::uint32_t>(text.size()));
+        out.insert(out.end(), text.begin(), text.end());
+    }
+    // ProtobufMessage { field: inner }, framed.
+    static std::vector<std::uint8_t> framed(int field, const std::vector<std::uint8_t>& inner)
+    {
+        std::vector<std::uint8_t> message;
+        message.push_back(static_cast<std::uint8_t>(field << 3 | 2));
+        varint5(message, static_cast<std::uint32_t>(inner.size()));
+        message.insert(message.end(), inner.begin(), inner.end());
+        const std::uint32_t length = static_cast<std::uint32_t>(message.size() + 4);
+        std::vector<std::uint8_t> out(length);
+        for (int k = 0; k < 4; ++k) out[k] = static_cast<std::uint8_t>(length >> (8 * k));
+        std::copy(message.begin(), message.end(), out.begin() + 4);
+        return out;
+    }
+};
+
 }  // namespace relia::testing::solarxr

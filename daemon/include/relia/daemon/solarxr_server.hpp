@@ -7,7 +7,8 @@
 // driver's handshake with one DataFeedUpdate and a SettingsResponse, answers
 // every PollDataFeed and streams each new frame. It also listens on
 // SlimeVRInput, where newer drivers write the headset and controller poses,
-// and drains it (an unread socket would block the runtime's writer).
+// and always reads it (an unread socket would block the runtime's writer),
+// feeding them to a `solarxr` tracker source when one is configured.
 // Everything runs on its own thread; a client that sends garbage or stops
 // reading is dropped or skipped, never waited for.
 #pragma once
@@ -16,6 +17,7 @@
 #include "relia/daemon/config.hpp"
 #include "relia/daemon/frame_output.hpp"
 #include "relia/daemon/latest_value.hpp"
+#include "relia/daemon/runtime_devices.hpp"
 
 #include <atomic>
 #include <filesystem>
@@ -27,8 +29,10 @@ namespace relia::daemon {
 class SolarxrServer final : public FrameOutput {
 public:
     // Binds both sockets (replacing stale ones; refusing when another server
-    // answers on them) and starts serving.
-    static Result<std::unique_ptr<SolarxrServer>> open(const SolarxrConfig& config, float height);
+    // answers on them) and starts serving. With `runtime`, what arrives on
+    // SlimeVRInput (the headset and controllers) is decoded into it.
+    static Result<std::unique_ptr<SolarxrServer>> open(const SolarxrConfig& config, float height,
+                                                       std::shared_ptr<RuntimeDevices> runtime = nullptr);
     ~SolarxrServer() override;  // stops, closes, removes its socket files
     SolarxrServer(const SolarxrServer&) = delete;
     SolarxrServer& operator=(const SolarxrServer&) = delete;

@@ -4,6 +4,7 @@
 
 #include "relia/daemon/config.hpp"
 #include "relia/daemon/publisher.hpp"
+#include "relia/daemon/runtime_devices.hpp"
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/tracker_source.hpp"
 
@@ -58,6 +59,8 @@ std::uint8_t roles_fed_by(const DaemonConfig& config, int index);
 // The source `config.sources[index]` describes, placing its sensors into the
 // role slots of its frames once, for the roles bound to it: a device's sensor
 // `device_sensor` (through its Placement), a replay's recorded tracker `sensor`.
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index);
+// `runtime`: the SolarXR server's record of the runtime's devices, for a solarxr source.
+Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index,
+                                                            std::shared_ptr<RuntimeDevices> runtime = nullptr);
 
 }  // namespace relia::daemon

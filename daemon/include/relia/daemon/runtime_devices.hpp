@@ -1,0 +1,78 @@
+// The OpenXR runtime's own headset and controllers as a tracker source
+// (`driver = "solarxr"`). Monado's newer solarxr driver (the one current
+// WiVRn needs) writes their poses to the SolarXR server's SlimeVRInput
+// socket, in the same tracking space it reads the body in; the server feeds
+// them here, and the source hands them to the loop like any driver's.
+#pragma once
+
+#include "relia/core/tracker_frame.hpp"
+#include "relia/drivers/tracker_source.hpp"
+
+#include <array>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace relia::daemon {
+
+// What the runtime reported, shared by the server (writer) and the source.
+class RuntimeDevices {
+public:
+    // One SlimeVRInput byte stream's messages (each a u32 length counting
+    // itself, then a ProtobufMessage); false on a malformed one (the
+    // connection should go), with the reason in `error`.
+    class Feed {
+    public:
+        explicit Feed(RuntimeDevices& devices) : devices_(devices) { devices_.feed_count(1); }
+        ~Feed();  // the runtime's devices go lost with its connection
+        bool consume(std::span<const std::uint8_t> bytes, std::string& error);
+
+    private:
+        RuntimeDevices& devices_;
+        std::vector<std::uint8_t> pending_;
+        std::array<int, 64> role_of_id_{};  // tracker id -> TrackerRole + 1; 0: not one Relia uses
+    };
+
+    // The newest frame after `sequence`, waiting at most `timeout`.
+    std::optional<TrackerFrame> wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout);
+    bool connected() const;
+
+private:
+    void set(TrackerRole role, const std::optional<RigidPose>& pose);
+    void feed_count(int delta);
+
+    mutable std::mutex mutex_;
+    std::condition_variable changed_;
+    TrackerFrame frame_;
+    int feeds_ = 0;
+};
+
+class RuntimeSource final : public drivers::TrackerSource {
+public:
+    // `device_of_role[r]`: which of the runtime's devices (head, left_hand,
+    // right_hand) feeds role r; none: the role is not fed by this source.
+    using DeviceOfRole = std::array<std::optional<TrackerRole>, kTrackerRoleCount>;
+    RuntimeSource(std::shared_ptr<RuntimeDevices> devices, DeviceOfRole device_of_role, std::string name)
+        : devices_(std::move(devices)),
+          device_of_role_(device_of_role),
+          name_(std::move(name))
+    {
+    }
+    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
+    drivers::DeviceStatus status() const override;
+    std::string_view name() const override { return name_; }
+
+private:
+    std::shared_ptr<RuntimeDevices> devices_;
+    DeviceOfRole device_of_role_;
+    std::string name_;
+    std::uint64_t sequence_ = 0;
+};
+
+}  // namespace relia::daemon

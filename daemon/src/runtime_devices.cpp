@@ -1,0 +1,133 @@
+#include "relia/daemon/runtime_devices.hpp"
+
+#include "slimevr_bridge.pb.h"
+
+namespace relia::daemon {
+namespace {
+
+// The driver's tracker_role values (feeder.c) for the devices Relia uses.
+constexpr int kHmd = 19, kLeftController = 13, kRightController = 14;
+// The runtime's messages are small; a larger one is not the driver's.
+constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
+
+std::optional<TrackerRole> role_of(int tracker_role)
+{
+    switch (tracker_role) {
+        case kHmd: return TrackerRole::Head;
+        case kLeftController: return TrackerRole::LeftHand;
+        case kRightController: return TrackerRole::RightHand;
+        default: return std::nullopt;
+    }
+}
+
+}  // namespace
+
+RuntimeDevices::Feed::~Feed()
+{
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        for (int role : role_of_id_)
+            if (role == r + 1) devices_.set(static_cast<TrackerRole>(r), std::nullopt);
+    devices_.feed_count(-1);
+}
+
+bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::string& error)
+{
+    pending_.insert(pending_.end(), bytes.begin(), bytes.end());
+    std::size_t at = 0;
+    while (pending_.size() - at >= 4) {
+        const std::uint32_t length =
+            pending_[at] | pending_[at + 1] << 8 | pending_[at + 2] << 16 | std::uint32_t(pending_[at + 3]) << 24;
+        if (length < 4 || length > kMaxMessageBytes) {
+            error = "a message length of " + std::to_string(length) + " on SlimeVRInput";
+            return false;
+        }
+        if (pending_.size() - at < length) break;
+        relia::slimevr_bridge::ProtobufMessage message;
+        if (!message.ParseFromArray(pending_.data() + at + 4, static_cast<int>(length - 4))) {
+            error = std::to_string(length) + " bytes on SlimeVRInput that are not a SlimeVR bridge message";
+            return false;
+        }
+        at += length;
+        if (message.has_tracker_added()) {
+            const auto& added = message.tracker_added();
+            const int id = added.tracker_id();
+            if (id < 0 || id >= static_cast<int>(role_of_id_.size())) continue;
+            const std::optional<TrackerRole> role = role_of(added.tracker_role());
+            role_of_id_[id] = role ? static_cast<int>(*role) + 1 : 0;
+        } else if (message.has_position()) {
+            const auto& p = message.position();
+            const int id = p.tracker_id();
+            if (id < 0 || id >= static_cast<int>(role_of_id_.size()) || role_of_id_[id] == 0) continue;
+            const auto role = static_cast<TrackerRole>(role_of_id_[id] - 1);
+            // Without a position (the runtime lost it) the sample is not a pose Relia can use.
+            if (!p.has_x() || !p.has_y() || !p.has_z()) {
+                devices_.set(role, std::nullopt);
+                continue;
+            }
+            RigidPose pose;
+            pose.position = Eigen::Vector3f(p.x(), p.y(), p.z());
+            pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
+            devices_.set(role, pose);  // the loop's one plausibility rule judges it
+        } else if (message.has_tracker_status()) {
+            const auto& s = message.tracker_status();
+            const int id = s.tracker_id();
+            if (id >= 0 && id < static_cast<int>(role_of_id_.size()) && role_of_id_[id] != 0 && s.status() == 0)
+                devices_.set(static_cast<TrackerRole>(role_of_id_[id] - 1), std::nullopt);
+        }
+    }
+    pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(at));
+    return true;
+}
+
+void RuntimeDevices::set(TrackerRole role, const std::optional<RigidPose>& pose)
+{
+    {
+        std::lock_guard lock(mutex_);
+        TrackerSample& sample = frame_[role];
+        sample.flags = pose ? kTrackerValid : 0u;
+        if (pose) sample.pose = *pose;
+        frame_.timestamp_ns = monotonic_now_ns();
+        ++frame_.sequence;
+    }
+    changed_.notify_all();
+}
+
+void RuntimeDevices::feed_count(int delta)
+{
+    std::lock_guard lock(mutex_);
+    feeds_ += delta;
+}
+
+bool RuntimeDevices::connected() const
+{
+    std::lock_guard lock(mutex_);
+    return feeds_ > 0;
+}
+
+std::optional<TrackerFrame> RuntimeDevices::wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout)
+{
+    std::unique_lock lock(mutex_);
+    if (!changed_.wait_for(lock, timeout, [&] { return frame_.sequence > sequence; })) return std::nullopt;
+    return frame_;
+}
+
+drivers::PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
+{
+    const std::optional<TrackerFrame> newer = devices_->wait_newer(sequence_, timeout);
+    if (!newer) return drivers::PollResult::Timeout;
+    sequence_ = newer->sequence;
+    frame.timestamp_ns = newer->timestamp_ns;
+    frame.sequence = newer->sequence;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        frame.trackers[r] = device_of_role_[r] ? (*newer)[*device_of_role_[r]] : TrackerSample{};
+    return drivers::PollResult::Frame;
+}
+
+drivers::DeviceStatus RuntimeSource::status() const
+{
+    if (devices_->connected()) return {drivers::DeviceState::Connected, ""};
+    return {drivers::DeviceState::Lost,
+            "waiting for Monado/WiVRn's solarxr driver to connect to SlimeVRInput (start a headset session)"};
+}
+
+}  // namespace relia::daemon
