@@ -9,6 +9,9 @@ namespace {
 constexpr int kHmd = 19, kLeftController = 13, kRightController = 14;
 // The runtime's messages are small; a larger one is not the driver's.
 constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
+// Beyond any play space: the rule for a pose that is garbage (the loop's
+// max_tracker_distance then applies the user's own limit).
+constexpr float kMaxRuntimeDistanceM = 100.0f;
 
 std::optional<TrackerRole> role_of(int tracker_role)
 {
@@ -67,7 +70,8 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             RigidPose pose;
             pose.position = Eigen::Vector3f(p.x(), p.y(), p.z());
             pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
-            devices_.set(role, pose);  // the loop's one plausibility rule judges it
+            // The one plausibility rule, as every driver applies it.
+            devices_.set(role, make_plausible(pose, kMaxRuntimeDistanceM) ? std::optional(pose) : std::nullopt);
         } else if (message.has_tracker_status()) {
             const auto& s = message.tracker_status();
             const int id = s.tracker_id();

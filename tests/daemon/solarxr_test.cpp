@@ -305,6 +305,12 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
         EXPECT_FALSE(frame[TrackerRole::LeftHand].valid());
         EXPECT_TRUE(frame[TrackerRole::Head].valid());
 
+        // A pose no runtime reports (not a rotation): invalid, by the one plausibility rule.
+        ASSERT_TRUE(
+            feed.consume(feeder.position(0, Eigen::Quaternionf(0, 0, 0, 0), Eigen::Vector3f(0, 1.6f, 0)), error));
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        EXPECT_FALSE(frame[TrackerRole::Head].valid());
+
         // Not the driver's framing: refused.
         RuntimeDevices::Feed bad(*devices);
         const std::vector<std::uint8_t> junk{0xff, 0xff, 0xff, 0x7f};
