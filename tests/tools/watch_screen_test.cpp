@@ -3,10 +3,14 @@
 // be drawn from what was read (it dereferenced the detached header before).
 #include "watch_screen.hpp"
 #include "fake_publisher.hpp"
+#include "relia/core/skeleton.hpp"
+#include "skeleton_view.hpp"
 
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+
+#include <algorithm>
 
 namespace {
 
@@ -30,3 +34,42 @@ TEST(WatchScreen, ADaemonThatDiesMidScreenDoesNotCrashIt)
 }
 
 }  // namespace
+
+TEST(SkeletonView, DrawsAStandingBodyFromTheFrontAndTheSide)
+{
+    using namespace relia;
+    // A T-pose standing at (0.3, 0, -0.5): from the front the arms span
+    // the view; from the side the body is a narrow column.
+    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.3f, 0.95f, -0.5f));
+    const GlobalPose global = Skeleton().forward(pose);
+    relia_frame frame{};
+    for (int j = 0; j < kJointCount; ++j)
+        for (int k = 0; k < 3; ++k) frame.positions[j][k] = global.positions[j][k];
+    const std::vector<std::string> rows = relia::cli::skeleton_view(frame, 16, 12);
+    ASSERT_EQ(rows.size(), 13u);  // a label and 12 rows
+    EXPECT_NE(rows[0].find("front"), std::string::npos);
+    // Each row: 16 cells, " | ", 16 cells; a cell is a space or a 3-byte braille character.
+    const auto cells = [](const std::string& half) {
+        std::vector<bool> inked;
+        for (std::size_t i = 0; i < half.size();) {
+            inked.push_back(half[i] != ' ');
+            i += half[i] == ' ' ? 1 : 3;
+        }
+        return inked;
+    };
+    int front_widest = 0, side_widest = 0, inked_rows = 0;
+    for (std::size_t r = 1; r < rows.size(); ++r) {
+        const auto bar = rows[r].find(" | ");
+        ASSERT_NE(bar, std::string::npos);
+        const auto front = cells(rows[r].substr(0, bar)), side = cells(rows[r].substr(bar + 3));
+        ASSERT_EQ(front.size(), 16u);
+        ASSERT_EQ(side.size(), 16u);
+        front_widest = std::max(front_widest, static_cast<int>(std::count(front.begin(), front.end(), true)));
+        side_widest = std::max(side_widest, static_cast<int>(std::count(side.begin(), side.end(), true)));
+        inked_rows += std::count(front.begin(), front.end(), true) > 0;
+    }
+    EXPECT_GE(front_widest, 12);  // the arms, 1.6 m of view across 16 cells
+    EXPECT_LE(side_widest, 4);
+    EXPECT_GE(inked_rows, 9);                                              // feet to head: about 1.5 m of the 2 m
+    for (const std::string& row : rows) std::printf("%s\n", row.c_str());  // what a person sees, in the log
+}

@@ -1,7 +1,7 @@
 # relia: the command-line tool (convert, dataset, replay, eval, train, watch,
 # devices, record-device, play-device).
 # What relia watch draws, in a library of its own so a test can draw it.
-add_library(relia_watch_screen STATIC watch_screen.cpp)
+add_library(relia_watch_screen STATIC watch_screen.cpp skeleton_view.cpp)
 target_include_directories(relia_watch_screen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relia_watch_screen PUBLIC relia_core relia_client)
 

@@ -1,5 +1,6 @@
 // relia watch: the live output of reliad for a person, updated in place.
 #include "commands.hpp"
+#include "skeleton_view.hpp"
 #include "watch_screen.hpp"
 
 #include "relia/core/skeleton.hpp"
@@ -20,6 +21,7 @@ struct WatchOptions {
     std::string name = RELIA_DEFAULT_NAME;
     long frames = 0;     // stop after this many frames; 0 = never
     double seconds = 0;  // stop after this long; 0 = never
+    bool view = false;   // draw the skeleton too
 };
 
 const char* attach_problem(int state)
@@ -77,7 +79,9 @@ int watch(const WatchOptions& options)
         const bool done = options.frames > 0 && frames_seen >= options.frames;
         if (now >= next_display || done || (state != RELIA_OK && state != last_state)) {
             if (state == RELIA_OK) {
-                const std::string text = watch_screen(client, frame, static_cast<double>(arrivals.size()), latency_ms);
+                std::string text = watch_screen(client, frame, static_cast<double>(arrivals.size()), latency_ms);
+                if (options.view)
+                    for (const std::string& row : skeleton_view(frame)) text += row + "\n";
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
                 std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));
@@ -102,6 +106,7 @@ void add_watch_command(CLI::App& app)
     command->add_option("--name", options->name, "output name (/dev/shm/NAME)")->capture_default_str();
     command->add_option("--frames", options->frames, "stop after this many frames (default: never)");
     command->add_option("--seconds", options->seconds, "stop after this many seconds (default: never)");
+    command->add_flag("--view", options->view, "draw the body, from the front and the side");
     command->callback([options] { finish(watch(*options)); });
 }
 
