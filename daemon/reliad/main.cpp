@@ -73,7 +73,7 @@ public:
         return {static_cast<time_t>(wake_.count() / 1'000'000'000), static_cast<long>(wake_.count() % 1'000'000'000)};
     }
 
-    void check(const Service& service, bool reloaded)
+    void check(Service& service, bool reloaded)
     {
         const LoopStats& stats = service.stats();
         const std::uint64_t ticks = stats.ticks.load(std::memory_order_acquire);
@@ -84,6 +84,10 @@ public:
             log_warning(std::to_string(overruns - overruns_logged_) + " ticks overran their period (" +
                         std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
             overruns_logged_ = overruns;
+        }
+        if (++wakes_since_outputs_ * wake_ >= 250ms || reloaded) {
+            service.publish_output_status();
+            wakes_since_outputs_ = 0;
         }
         if (++wakes_since_status_ * wake_ >= 5s || reloaded) {
             notifier_.send("STATUS=" + service.status_line());
@@ -97,6 +101,7 @@ private:
     std::chrono::nanoseconds wake_;
     std::uint64_t ticks_seen_ = 0, overruns_logged_ = 0;
     int wakes_since_status_ = 0;
+    int wakes_since_outputs_ = 0;
 };
 
 // Whatever a reload throws (it should return errors, but it allocates and

@@ -218,6 +218,11 @@ OscOutput::Counts OscOutput::counts() const
             failed_.load(std::memory_order_relaxed)};
 }
 
+std::string_view OscOutput::name() const
+{
+    return impl_->config.protocol == OscOutputConfig::Protocol::Vmc ? "vmc" : "vrchat";
+}
+
 std::string OscOutput::describe() const
 {
     const Counts c = counts();

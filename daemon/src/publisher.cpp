@@ -211,26 +211,47 @@ static_assert(RELIA_SOURCE_CONNECTED == static_cast<int>(drivers::DeviceState::C
               RELIA_SOURCE_ERROR == static_cast<int>(drivers::DeviceState::Error) &&
               RELIA_SOURCE_FINISHED == static_cast<int>(drivers::DeviceState::Finished));
 
-void Publisher::set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status)
+namespace {
+
+// Writes one status entry under its sequence (odd while being written).
+void write_status(relia_source_status& target, std::string_view name, std::uint32_t state, std::string_view message)
 {
-    if (index >= RELIA_MAX_SOURCES) return;
-    relia_source_status& target = header_->sources[index];
     std::atomic_ref sequence(target.sequence);
     const std::uint32_t s = sequence.load(std::memory_order_relaxed);
-    sequence.store(s + 1, std::memory_order_relaxed);  // odd: being written
+    sequence.store(s + 1, std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_release);
-    target.state = static_cast<std::uint32_t>(status.state);
+    target.state = state;
     std::memset(target.name, 0, sizeof target.name);
     std::memset(target.message, 0, sizeof target.message);
     std::memcpy(target.name, name.data(), std::min(name.size(), sizeof target.name - 1));
-    std::memcpy(target.message, status.message.data(), std::min(status.message.size(), sizeof target.message - 1));
+    std::memcpy(target.message, message.data(), std::min(message.size(), sizeof target.message - 1));
     sequence.store(s + 2, std::memory_order_release);
+}
+
+}  // namespace
+
+void Publisher::set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status)
+{
+    if (index >= RELIA_MAX_SOURCES) return;
+    write_status(header_->sources[index], name, static_cast<std::uint32_t>(status.state), status.message);
 }
 
 void Publisher::set_source_count(std::uint32_t count)
 {
     std::atomic_ref(header_->source_count)
         .store(std::min<std::uint32_t>(count, RELIA_MAX_SOURCES), std::memory_order_release);
+}
+
+void Publisher::set_output_status(std::uint32_t index, std::string_view name, bool connected, std::string_view message)
+{
+    if (index >= RELIA_MAX_OUTPUTS) return;
+    write_status(header_->outputs[index], name, connected ? RELIA_SOURCE_CONNECTED : RELIA_SOURCE_LOST, message);
+}
+
+void Publisher::set_output_count(std::uint32_t count)
+{
+    std::atomic_ref(header_->output_count)
+        .store(std::min<std::uint32_t>(count, RELIA_MAX_OUTPUTS), std::memory_order_release);
 }
 
 }  // namespace relia::daemon

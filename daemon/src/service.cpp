@@ -177,6 +177,16 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
     return Ok{};
 }
 
+void Service::publish_output_status()
+{
+    const std::uint32_t count = pipeline_ ? static_cast<std::uint32_t>(pipeline_->outputs.size()) : 0;
+    for (std::uint32_t i = 0; i < count; ++i) {
+        const FrameOutput& output = *pipeline_->outputs[i];
+        publisher_.set_output_status(i, output.name(), output.connected(), output.describe());
+    }
+    publisher_.set_output_count(count);
+}
+
 std::string Service::status_line() const
 {
     std::string line =

@@ -532,6 +532,29 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
     for (const auto& r : roots) matched = matched || (r[0] == hips[0] && r[1] == hips[1] && -r[2] == hips[2]);
     EXPECT_TRUE(matched) << "hips " << hips[0] << " " << hips[1] << " " << hips[2];
 
+    // Each output's state is in the segment (ABI 1.2) for consumers and relia watch.
+    const auto output_named = [&](const std::string& name) -> std::optional<relia_source_status> {
+        relia_source_status status;
+        for (std::uint32_t i = 0; relia_read_output(&client, i, &status) == RELIA_OK; ++i)
+            if (status.name == name) return status;
+        return std::nullopt;
+    };
+    const auto outputs_seen = std::chrono::steady_clock::now() + 2s;
+    while (!output_named("vrchat") && std::chrono::steady_clock::now() < outputs_seen)
+        std::this_thread::sleep_for(10ms);
+    ASSERT_TRUE(output_named("vmc"));
+    ASSERT_TRUE(output_named("vrchat"));
+    EXPECT_EQ(output_named("vmc")->state, RELIA_SOURCE_CONNECTED);
+    EXPECT_NE(std::string(output_named("vmc")->message).find(" sent, "), std::string::npos)
+        << output_named("vmc")->message;
+    const std::string watch_log = (dir_ / "watch.txt").string();
+    ChildProcess watch({RELIA_PATH, "watch", "--name", name_, "--frames", "5"}, {}, watch_log);
+    ASSERT_EQ(watch.wait(10s), std::optional<int>(0));
+    std::ifstream watched(watch_log);
+    const std::string screen(std::istreambuf_iterator<char>(watched), {});
+    EXPECT_NE(screen.find("output vmc       sending"), std::string::npos) << screen;
+    EXPECT_NE(screen.find("output vrchat    sending   vrchat to 127.0.0.1:"), std::string::npos) << screen;
+
     // Reload without the VRChat output: it stops, VMC goes on.
     write_file(config_path(), outputs(false));
     kill(daemon.pid(), SIGHUP);
@@ -544,6 +567,10 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
     const std::size_t vmc_before = vmc.count("/VMC/Ext/Bone/Pos Hips");
     EXPECT_TRUE(vmc.wait_for("/VMC/Ext/Bone/Pos Hips", vmc_before + 20));
     EXPECT_EQ(vrchat.count("/tracking/trackers/1/position"), before);
+    const auto dropped = std::chrono::steady_clock::now() + 2s;
+    while (output_named("vrchat") && std::chrono::steady_clock::now() < dropped) std::this_thread::sleep_for(10ms);
+    EXPECT_FALSE(output_named("vrchat"));
+    EXPECT_TRUE(output_named("vmc"));
     relia_close(&client);
 }
 

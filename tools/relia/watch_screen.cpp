@@ -65,13 +65,30 @@ std::string describe(const relia_frame& frame, const relia_header& header, doubl
     return out;
 }
 
+// One line per output besides the segment (VMC, VRChat, SolarXR): its state and counts.
+std::string describe_outputs(relia_client& client)
+{
+    std::string out;
+    relia_source_status status;
+    for (std::uint32_t i = 0; relia_read_output(&client, i, &status) == RELIA_OK; ++i) {
+        char line[400];
+        std::snprintf(line, sizeof line, "output %-9s %-9s %.*s\n", status.name,
+                      status.state == RELIA_SOURCE_CONNECTED ? "sending" : "waiting", 120, status.message);
+        out += line;
+    }
+    return out;
+}
+
 }  // namespace
 
 std::string watch_screen(relia_client& client, const relia_frame& frame, double rate, double latency_ms)
 {
     // A snapshot first: reading the sources may find the daemon gone and detach.
     const relia_header header = *client.header;
-    return describe(frame, header, rate, latency_ms) + describe_sources(client);
+    std::string screen = describe(frame, header, rate, latency_ms);
+    screen += describe_sources(client);
+    screen += describe_outputs(client);
+    return screen;
 }
 
 }  // namespace relia::cli

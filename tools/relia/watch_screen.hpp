@@ -1,5 +1,5 @@
 // What `relia watch` shows of one frame: the publisher, the frame's rate and
-// latency, the trackers, a few joints and every source's state.
+// latency, the trackers, a few joints, every source's state and every output's.
 #pragma once
 
 #include "relia/relia_client.h"

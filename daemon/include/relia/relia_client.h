@@ -29,6 +29,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <pwd.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 #include <sys/mman.h>
@@ -50,13 +51,14 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-#define RELIA_ABI_MINOR 1                 /* bumped when fields are appended (1.1: source status) */
+#define RELIA_ABI_MINOR 2                 /* bumped when fields are appended (1.1: source status, 1.2: outputs) */
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
 #define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
 
 #define RELIA_MAX_SOURCES 8
+#define RELIA_MAX_OUTPUTS 8 /* VMC, VRChat, SolarXR... */
 
 /* relia_source_status.state */
 #define RELIA_SOURCE_CONNECTED 0u /* delivering samples */
@@ -145,6 +147,13 @@ typedef struct relia_header {
     uint32_t source_count;
     uint32_t reserved_;
     relia_source_status sources[RELIA_MAX_SOURCES];
+    /* ABI 1.2: the state of every output besides this segment (VMC, VRChat,
+     * SolarXR), in the same form: state RELIA_SOURCE_CONNECTED while it has
+     * somewhere to send, RELIA_SOURCE_LOST while it waits for a receiver;
+     * the message says where it sends and how many frames went or were skipped. */
+    uint32_t output_count;
+    uint32_t reserved2_;
+    relia_source_status outputs[RELIA_MAX_OUTPUTS];
 } __attribute__((aligned(64))) relia_header;
 
 typedef struct relia_client {
@@ -199,12 +208,20 @@ static inline int relia_publisher_alive_(int fd)
     return lock.l_type != F_UNLCK;
 }
 
+/* The header a publisher of ABI 1.`minor` writes at least: 1.1 publishers
+ * (without the outputs table) are still read. */
+static inline size_t relia_header_size_(uint16_t minor)
+{
+    return minor >= 2 ? sizeof(relia_header) : offsetof(relia_header, output_count);
+}
+
 /* RELIA_OK when the header describes a ring that fits `size` bytes. */
 static inline int relia_valid_layout_(const relia_header* h, size_t size)
 {
     if (h->abi_major != RELIA_ABI_MAJOR || h->frame_size < sizeof(relia_frame) || h->slot_size < sizeof(relia_slot) ||
-        h->slot_count == 0 || h->header_size < sizeof(relia_header) || h->joint_count != RELIA_JOINT_COUNT ||
-        h->tracker_count != RELIA_TRACKER_COUNT || !(h->frame_rate >= 1.0f && h->frame_rate <= 1000.0f) ||
+        h->slot_count == 0 || h->header_size < relia_header_size_(h->abi_minor) ||
+        h->joint_count != RELIA_JOINT_COUNT || h->tracker_count != RELIA_TRACKER_COUNT ||
+        !(h->frame_rate >= 1.0f && h->frame_rate <= 1000.0f) ||
         (uint64_t)h->header_size + (uint64_t)h->slot_size * h->slot_count > (uint64_t)size)
         return RELIA_INCOMPATIBLE;
     return RELIA_OK;
@@ -364,15 +381,9 @@ static inline int relia_read_at_or_before(relia_client* c, int64_t sample_time_n
     return RELIA_NO_FRAME;
 }
 
-/* The state of tracker source `index` (0 .. header->source_count - 1).
- * RELIA_NO_FRAME when there is no such source or the publisher is ABI 1.0. */
-static inline int relia_read_source(relia_client* c, uint32_t index, relia_source_status* out)
+/* A consistent copy of a status entry, or RELIA_NO_FRAME while it stays mid-write. */
+static inline int relia_copy_status_(const relia_source_status* s, relia_source_status* out)
 {
-    int state = relia_check(c);
-    if (state != RELIA_OK) return state;
-    if (c->header->abi_minor < 1 || index >= c->header->source_count || index >= RELIA_MAX_SOURCES)
-        return RELIA_NO_FRAME;
-    const relia_source_status* s = &c->header->sources[index];
     for (int attempt = 0; attempt < RELIA_READ_RETRIES; ++attempt) {
         uint32_t before = __atomic_load_n(&s->sequence, __ATOMIC_ACQUIRE);
         if (before & 1u) continue;
@@ -384,6 +395,30 @@ static inline int relia_read_source(relia_client* c, uint32_t index, relia_sourc
         return RELIA_OK;
     }
     return RELIA_NO_FRAME; /* stayed mid-write: ask again later */
+}
+
+/* The state of tracker source `index` (0 .. header->source_count - 1).
+ * RELIA_NO_FRAME when there is no such source or the publisher is ABI 1.0. */
+static inline int relia_read_source(relia_client* c, uint32_t index, relia_source_status* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    if (c->header->abi_minor < 1 || index >= c->header->source_count || index >= RELIA_MAX_SOURCES)
+        return RELIA_NO_FRAME;
+    return relia_copy_status_(&c->header->sources[index], out);
+}
+
+/* The state of output `index` (0 .. header->output_count - 1): its name
+ * ("vmc", "vrchat", "solarxr"), state and message. RELIA_NO_FRAME when there
+ * is no such output or the publisher is older than ABI 1.2. */
+static inline int relia_read_output(relia_client* c, uint32_t index, relia_source_status* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    if (c->header->abi_minor < 2 || c->header_size < sizeof(relia_header) || index >= c->header->output_count ||
+        index >= RELIA_MAX_OUTPUTS)
+        return RELIA_NO_FRAME;
+    return relia_copy_status_(&c->header->outputs[index], out);
 }
 
 #ifdef __cplusplus

@@ -6,6 +6,7 @@
 #include "relia/relia_client.h"
 
 #include <string>
+#include <string_view>
 
 namespace relia::daemon {
 
@@ -15,6 +16,9 @@ public:
     virtual void offer(const relia_frame& frame) = 0;
     // For the log and the STATUS line: where it sends, and its counts.
     virtual std::string describe() const = 0;
+    virtual std::string_view name() const = 0;  // "vmc", "vrchat", "solarxr"
+    // Has somewhere to send: always for UDP; a connected runtime for SolarXR.
+    virtual bool connected() const = 0;
 };
 
 }  // namespace relia::daemon

@@ -38,6 +38,8 @@ public:
     Counts counts() const;
     // For the log and the STATUS line, e.g. "vmc to 127.0.0.1:39539: 1200 sent, 0 skipped, 0 failed".
     std::string describe() const override;
+    std::string_view name() const override;
+    bool connected() const override { return true; }  // UDP: nothing to connect to
 
 private:
     struct Impl;

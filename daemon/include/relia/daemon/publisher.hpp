@@ -36,6 +36,9 @@ public:
     // index. Names and messages are cut to fit. Sources from `count` on are dropped.
     void set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status);
     void set_source_count(std::uint32_t count);
+    // The outputs besides the segment (ABI 1.2), for `relia watch` and consumers.
+    void set_output_status(std::uint32_t index, std::string_view name, bool connected, std::string_view message);
+    void set_output_count(std::uint32_t count);
 
     const std::string& path() const { return path_; }
     std::uint64_t epoch() const { return header_->epoch; }

@@ -43,6 +43,8 @@ public:
     const DaemonConfig& config() const { return config_; }
     // For people and the systemd STATUS line: rate, output, each tracker, sources.
     std::string status_line() const;
+    // Each output's state and counts into the segment (for `relia watch`); from the supervisor, not the loop.
+    void publish_output_status();
 
 private:
     struct Pipeline;

@@ -39,6 +39,8 @@ public:
 
     void offer(const relia_frame& frame) override;  // a copy and an eventfd write
     std::string describe() const override;
+    std::string_view name() const override { return "solarxr"; }
+    bool connected() const override { return counts().clients > 0; }
     const std::filesystem::path& rpc_path() const;
 
     struct Counts {
