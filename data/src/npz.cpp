@@ -178,6 +178,9 @@ Result<NpzArchive> parse_npz(std::span<const std::byte> bytes, std::string_view 
         // Never allocate what a member merely claims: deflate expands at most
         // about 1032:1, so a larger claim is a corrupt or hostile archive.
         constexpr zip_uint64_t kMaxDeflateRatio = 1032;
+        if ((st.valid & ZIP_STAT_COMP_SIZE) && st.comp_size > bytes.size())
+            return Error{where + ": member claims " + std::to_string(st.comp_size) +
+                         " compressed bytes in an archive of " + std::to_string(bytes.size()) + ": corrupt archive"};
         if ((st.valid & ZIP_STAT_COMP_SIZE) && st.size > kMaxDeflateRatio * st.comp_size + 1024)
             return Error{where + ": member claims " + std::to_string(st.size) + " bytes from " +
                          std::to_string(st.comp_size) + " compressed: corrupt archive"};

@@ -3,6 +3,7 @@
 
 #include "relia/core/rotations.hpp"
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -239,5 +240,34 @@ TEST(AmassImportErrors, MessagesSayWhatIsWrongWithAField)
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("field trans cannot be read:"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find("dtype '<c8' is not a numeric dtype relia reads"), std::string::npos)
+        << r.error().message;
+}
+
+// A member whose zip headers claim 1.9 GB (compressed 1.88 GB, so within
+// deflate's ratio) in a 1 kB archive: refused before anything is allocated
+// for it (found by fuzz_npz, which ran out of memory on it).
+TEST(AmassImportErrors, AMemberClaimingMoreThanTheArchiveHoldsIsRefused)
+{
+    const auto path = temp("claims.npz");
+    write_npz(path, amass_members<double>("<f8"), false);
+    std::string bytes;
+    {
+        std::ifstream in(path, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    // The first member's sizes, in its local header and its central directory entry.
+    const auto patch = [&](std::size_t at) {
+        const std::uint32_t compressed = 1879048281u, size = 1936028527u;
+        std::memcpy(&bytes[at], &compressed, 4);
+        std::memcpy(&bytes[at + 4], &size, 4);
+    };
+    patch(bytes.find(std::string("PK\x03\x04", 4)) + 18);
+    patch(bytes.find(std::string("PK\x01\x02", 4)) + 20);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    const auto r = import_amass(path);
+    ASSERT_FALSE(r);
+    EXPECT_NE(
+        r.error().message.find("claims.npz:poses.npy: member claims 1879048281 compressed bytes in an archive of"),
+        std::string::npos)
         << r.error().message;
 }
