@@ -673,5 +673,36 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
     relia_close(&client);
 }
 
+// The example configuration as a user copies it serves all three outputs at
+// once from the replay demo (only the names and ports changed, to the test's).
+TEST_F(DaemonProcess, TheExampleConfigurationServesAllThreeOutputsAtOnce)
+{
+    namespace sx = relia::testing::solarxr;
+    relia::testing::OscReceiver vmc, vrchat;
+    std::ifstream in(RELIA_EXAMPLE_CONFIG);
+    std::string text(std::istreambuf_iterator<char>(in), {});
+    const auto replace = [&](const std::string& from, const std::string& to) {
+        const auto at = text.find(from);
+        ASSERT_NE(at, std::string::npos) << from;
+        text.replace(at, from.size(), to);
+    };
+    replace("name = \"relia\"", "name = \"" + name_ + "\"");
+    replace("port = 39539", "port = " + std::to_string(vmc.port()));
+    replace("port = 9000", "port = " + std::to_string(vrchat.port()));
+    replace("socket_dir = \"\"", "socket_dir = \"" + dir_.string() + "\"");
+    replace("[realtime]\nenabled = true", "[realtime]\nenabled = false");
+    write_file(config_path(), text);
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    EXPECT_TRUE(vmc.wait_for("/VMC/Ext/Bone/Pos Hips", 10, 10s)) << log_text();
+    EXPECT_TRUE(vrchat.wait_for("/tracking/trackers/1/position", 10, 10s)) << log_text();
+    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+    sx::Runtime runtime;
+    ASSERT_TRUE(runtime.connected()) << log_text();
+    runtime.send_bytes(sx::kHandshake);
+    auto first = runtime.receive();
+    ASSERT_TRUE(first) << log_text();
+    EXPECT_NE(sx::update_of(sx::verified(*first)), nullptr);
+}
+
 }  // namespace
 }  // namespace relia::daemon
