@@ -77,6 +77,15 @@ protected:
         return false;
     }
 
+    // Opens the daemon's segment and waits for its first frame (5 s for each).
+    bool attach_and_wait(relia_client& client, relia_frame& frame) const
+    {
+        const auto until = std::chrono::steady_clock::now() + 5s;
+        while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
+            std::this_thread::sleep_for(5ms);
+        return wait_for_frame(client, frame, 5s);
+    }
+
     std::string name_;
     std::filesystem::path dir_;
 };
@@ -510,10 +519,7 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
     ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
     relia_client client;
     relia_frame frame;
-    const auto until = std::chrono::steady_clock::now() + 5s;
-    while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
-        std::this_thread::sleep_for(5ms);
-    ASSERT_TRUE(wait_for_frame(client, frame, 5s)) << log_text();
+    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
 
     // The hips VMC sends are a published frame's pelvis, z flipped.
     std::vector<std::array<float, 3>> roots;
@@ -585,20 +591,13 @@ TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
     ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
     relia_client client;
     relia_frame frame;
-    const auto until = std::chrono::steady_clock::now() + 5s;
-    while (relia_open(&client, name_.c_str()) != RELIA_OK && std::chrono::steady_clock::now() < until)
-        std::this_thread::sleep_for(5ms);
-    ASSERT_TRUE(wait_for_frame(client, frame, 5s)) << log_text();
+    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
     // The driver's handshake, then what it reads: one DataFeedUpdate (and the
     // settings), then a stream whose hips are published frames' pelvis.
     namespace sx = relia::testing::solarxr;
     setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
     sx::Runtime runtime;
-    ASSERT_TRUE(runtime.connected()) << log_text();
-    runtime.send_bytes(sx::kHandshake);
-    auto first = runtime.receive();
-    ASSERT_TRUE(first) << log_text();
-    ASSERT_NE(sx::update_of(sx::verified(*first)), nullptr);
+    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
     std::vector<std::array<float, 3>> pelvis;
     std::optional<Eigen::Vector3f> hips;
     for (int received = 0; received < 30; ++received) {
@@ -637,9 +636,7 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
         std::this_thread::sleep_for(5ms);
     // The runtime session starts: the body socket first, then the feeder.
     sx::Runtime runtime;
-    ASSERT_TRUE(runtime.connected()) << log_text();
-    runtime.send_bytes(sx::kHandshake);
-    ASSERT_TRUE(runtime.receive()) << log_text();
+    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
     sx::Runtime feeder("SlimeVRInput");
     ASSERT_TRUE(feeder.connected());
     sx::FeederStream stream;
@@ -697,11 +694,7 @@ TEST_F(DaemonProcess, TheExampleConfigurationServesAllThreeOutputsAtOnce)
     EXPECT_TRUE(vrchat.wait_for("/tracking/trackers/1/position", 10, 10s)) << log_text();
     setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
     sx::Runtime runtime;
-    ASSERT_TRUE(runtime.connected()) << log_text();
-    runtime.send_bytes(sx::kHandshake);
-    auto first = runtime.receive();
-    ASSERT_TRUE(first) << log_text();
-    EXPECT_NE(sx::update_of(sx::verified(*first)), nullptr);
+    EXPECT_TRUE(sx::handshake(runtime)) << log_text();
 }
 
 }  // namespace

@@ -40,21 +40,6 @@ void expect_same_motion(const std::vector<LocalPose>& expected, const Recording&
 
 }  // namespace
 
-TEST(Retarget, RecoversAKnownPoseThroughTheBandaiRig)
-{
-    // The Bandai rig: MotionBuilder-style axes, a ground-level joint_Root, two
-    // spine joints (spine2 absent), centimetres, read through the built-in map.
-    std::mt19937 rng(1);
-    const SyntheticRig rig = SyntheticRig::bandai();
-    const auto poses = relia::testing::anatomical_poses(rig, 40, rng);
-    const Retargeted result = run(rig, poses, std::string(bandai_joint_map_text()));
-    expect_same_motion(poses, result.recording);
-    EXPECT_NEAR(result.report.units_to_metres, 0.01, 1e-12);
-    EXPECT_NEAR(result.report.leg_scale, 1.0, 1e-6);
-    EXPECT_LT(result.report.mean_bone_error_deg(), 0.01);
-    EXPECT_EQ(result.report.failed_checks(), 0) << format_report(result.report);
-}
-
 TEST(Retarget, TwistTurnsAJointFrameAboutItsBone)
 {
     // A rig whose left hand frame is turned 30 degrees about the forearm; the
@@ -172,19 +157,32 @@ const RetargetReport::Check* find_check(const RetargetReport& report, std::strin
 
 double degrees(float radians) { return radians * 180.0 / std::numbers::pi; }
 
+// How far joint `j`'s rotation in frame `f` is from the pose it came from, degrees.
+double joint_error_deg(const Retargeted& result, const std::vector<LocalPose>& poses, int j, std::size_t f = 0)
+{
+    return degrees(rotation_angle_between(result.recording.frames[f].rotations[j], poses[f].rotations[j]));
+}
+
 }  // namespace
 
-TEST(Retarget, ChecksPassForACorrectMapAndFailForAWrongHeadOrHand)
+TEST(Retarget, RecoversAKnownPoseThroughTheBandaiRigAndFailsTheChecksForAWrongHeadOrHand)
 {
-    // The checks compare the mapped frames with the source's own geometry,
-    // so a map whose axes are wrong fails them (the old orientation error
-    // compared a frame with itself and read 0.00 for any map).
+    // The Bandai rig: MotionBuilder-style axes, a ground-level joint_Root, two
+    // spine joints (spine2 absent), centimetres, read through the built-in map.
     std::mt19937 rng(11);
     const SyntheticRig rig = SyntheticRig::bandai();
     const auto poses = relia::testing::anatomical_poses(rig, 60, rng);
     const Retargeted good = run(rig, poses, std::string(bandai_joint_map_text()));
+    expect_same_motion(poses, good.recording);
+    EXPECT_NEAR(good.report.units_to_metres, 0.01, 1e-12);
+    EXPECT_NEAR(good.report.leg_scale, 1.0, 1e-6);
+    EXPECT_LT(good.report.mean_bone_error_deg(), 0.01);
     EXPECT_EQ(good.report.failed_checks(), 0) << format_report(good.report);
     EXPECT_FALSE(good.report.suspicious()) << format_report(good.report);
+
+    // The checks compare the mapped frames with the source's own geometry,
+    // so a map whose axes are wrong fails them (the old orientation error
+    // compared a frame with itself and read 0.00 for any map).
 
     struct Case {
         std::string_view source, options, check;
@@ -218,19 +216,14 @@ TEST(Retarget, ThePelvisFollowsTheHipLineNotALeaningLumbarBone)
     const auto poses = relia::testing::anatomical_poses(rig, 20, rng);
     const Retargeted result = run(rig, poses, rig.joint_map());
     for (std::size_t f = 0; f < poses.size(); ++f)
-        EXPECT_LT(degrees(rotation_angle_between(result.recording.frames[f].rotations[joints::kPelvis],
-                                                 poses[f].rotations[joints::kPelvis])),
-                  0.05)
-            << "frame " << f;
+        EXPECT_LT(joint_error_deg(result, poses, joints::kPelvis, f), 0.05) << "frame " << f;
     expect_same_motion(poses, result.recording);
 
     // by-spine aligns it by that bone instead: the pelvis pitches with it.
     std::string by_spine = rig.joint_map();
     by_spine.insert(by_spine.find('\n', by_spine.find("pelvis ")), " by-spine");
     const Retargeted leaning = run(rig, poses, by_spine);
-    EXPECT_GT(degrees(rotation_angle_between(leaning.recording.frames[0].rotations[joints::kPelvis],
-                                             poses[0].rotations[joints::kPelvis])),
-              20.0);
+    EXPECT_GT(joint_error_deg(leaning, poses, joints::kPelvis), 20.0);
 }
 
 TEST(Retarget, RotateMapsAJointThatSitsOffEveryAxis)
@@ -248,9 +241,7 @@ TEST(Retarget, RotateMapsAJointThatSitsOffEveryAxis)
     const auto poses = relia::testing::anatomical_poses(rig, 20, rng);
     expect_same_motion(poses, run(rig, poses, bandai_map_with("Hand_R", "rotate 21 -12 25")).recording);
     const Retargeted plain = run(rig, poses, std::string(bandai_joint_map_text()));
-    EXPECT_GT(degrees(rotation_angle_between(plain.recording.frames[0].rotations[joints::kRightWrist],
-                                             poses[0].rotations[joints::kRightWrist])),
-              20.0);
+    EXPECT_GT(joint_error_deg(plain, poses, joints::kRightWrist), 20.0);
 }
 
 TEST(Retarget, ExactKeepsAJointsAxesAsWritten)
@@ -268,13 +259,9 @@ TEST(Retarget, ExactKeepsAJointsAxesAsWritten)
     const std::string line = "left_elbow " + rig.names[joints::kLeftElbow];
     map.insert(map.find('\n', map.find(line)), " exact");
     const Retargeted exact = run(rig, poses, map);
-    EXPECT_LT(degrees(rotation_angle_between(exact.recording.frames[0].rotations[joints::kLeftElbow],
-                                             poses[0].rotations[joints::kLeftElbow])),
-              0.05);
+    EXPECT_LT(joint_error_deg(exact, poses, joints::kLeftElbow), 0.05);
     const Retargeted corrected = run(rig, poses, rig.joint_map());
-    EXPECT_GT(degrees(rotation_angle_between(corrected.recording.frames[0].rotations[joints::kLeftElbow],
-                                             poses[0].rotations[joints::kLeftElbow])),
-              10.0);
+    EXPECT_GT(joint_error_deg(corrected, poses, joints::kLeftElbow), 10.0);
 }
 
 TEST(Retarget, APositionChannelAddedToTheRootOffsetIsDetected)

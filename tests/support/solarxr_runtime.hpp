@@ -228,4 +228,14 @@ private:
     }
 };
 
+// Sends the driver's handshake: true when the answer is the one
+// DataFeedUpdate the driver requires.
+inline bool handshake(Runtime& runtime)
+{
+    if (!runtime.connected()) return false;
+    runtime.send_bytes(kHandshake);
+    const auto first = runtime.receive();
+    return first && update_of(verified(*first)) != nullptr;
+}
+
 }  // namespace relia::testing::solarxr
