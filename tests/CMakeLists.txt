@@ -115,13 +115,22 @@ set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "tor
 
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
-  add_executable(relia_torch_tests train/layer_parity_test.cpp train/parity_test.cpp train/trainer_test.cpp)
+  add_executable(relia_torch_tests train/layer_parity_test.cpp train/parity_test.cpp train/trainer_test.cpp
+    train/distributed_test.cpp)
   target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
   target_include_directories(relia_torch_tests PRIVATE support)
   target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)
   target_compile_definitions(relia_torch_tests PRIVATE
     RELIA_SAMPLE_RECORDING="${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec")
   gtest_discover_tests(relia_torch_tests DISCOVERY_TIMEOUT 120)
+  # Two ranks as real processes over loopback: a killed rank, a restart that resumes.
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/ddp-data)
+  file(COPY ${PROJECT_SOURCE_DIR}/replay/recordings/bandai-sample.rrec DESTINATION ${CMAKE_CURRENT_BINARY_DIR}/ddp-data)
+  add_test(NAME cli.train_two_ranks_kill_and_resume
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/train/distributed_cli_test.sh $<TARGET_FILE:relia>
+      ${CMAKE_CURRENT_BINARY_DIR}/ddp-data ${CMAKE_CURRENT_BINARY_DIR}/ddp-test)
+  set_tests_properties(cli.train_two_ranks_kill_and_resume PROPERTIES
+    PASS_REGULAR_EXPRESSION "distributed training: all checks passed" TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
 
 # The relia tool as a person runs it: real processes, real files.

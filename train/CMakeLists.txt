@@ -1,6 +1,12 @@
 # relia_train: the libtorch trainer, the torch twin of the network and the
 # windowed baseline. Built only when Torch is found (Debian: libtorch-dev).
+# c10d's Gloo process group: its headers need Debian's libgloo-dev (the code is in libtorch_cpu).
+find_path(GLOO_INCLUDE_DIR gloo/config.h)
+if(NOT GLOO_INCLUDE_DIR)
+  message(FATAL_ERROR "libtorch found but not gloo's headers: install libgloo-dev (for data-parallel training)")
+endif()
 relia_add_library(relia_train
+  src/distributed.cpp
   src/torch_network.cpp
   src/trainer.cpp
   src/windowed_network.cpp
@@ -9,3 +15,4 @@ target_link_libraries(relia_train PUBLIC relia_model relia_eval relia_replay ${T
 # libtorch's headers are not -Wpedantic clean.
 target_compile_options(relia_train PRIVATE -Wno-pedantic)
 target_compile_definitions(relia_train PUBLIC RELIA_HAVE_TORCH=1)
+set_source_files_properties(src/distributed.cpp PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)

@@ -3,10 +3,16 @@
 #include "relia/replay/recording.hpp"
 #include "relia/train/trainer.hpp"
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 namespace relia::cli {
 namespace fs = std::filesystem;
@@ -28,11 +34,84 @@ std::vector<train::Clip> load_clips(const fs::path& dir)
     return clips;
 }
 
+// The distributed flags: as given, else torchrun's environment variables.
+struct RankFlags {
+    int world_size = 0, rank = -1, processes = 0;
+    std::string master;
+    int timeout_s = 60;
+};
+
+// This command's own arguments (after the program), less --processes N.
+std::vector<std::string> own_arguments_without_processes()
+{
+    std::ifstream in("/proc/self/cmdline", std::ios::binary);
+    std::vector<std::string> args;
+    for (std::string a; std::getline(in, a, '\0');) args.push_back(a);
+    std::vector<std::string> out;
+    for (std::size_t i = 1; i < args.size(); ++i) {
+        if (args[i] == "--processes") {
+            ++i;
+            continue;
+        }
+        if (args[i].starts_with("--processes=")) continue;
+        out.push_back(args[i]);
+    }
+    return out;
+}
+
+// `relia train --processes N`: this same command N times, as ranks 0..N-1 on
+// this machine over loopback; the first to fail stops the others.
+int launch_ranks(const RankFlags& flags, const std::vector<std::string>& args)
+{
+    // A free port for the store: bound, read, released (rank 0 binds it again at once).
+    const int probe = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t length = sizeof address;
+    bind(probe, reinterpret_cast<sockaddr*>(&address), sizeof address);
+    getsockname(probe, reinterpret_cast<sockaddr*>(&address), &length);
+    const int port = ntohs(address.sin_port);
+    close(probe);
+    std::vector<pid_t> ranks;
+    for (int r = 0; r < flags.processes; ++r) {
+        std::vector<std::string> argv{"/proc/self/exe"};
+        for (const std::string& a : args) argv.push_back(a);
+        for (const std::string& a :
+             {std::string("--world-size"), std::to_string(flags.processes), std::string("--rank"), std::to_string(r),
+              std::string("--master"), "127.0.0.1:" + std::to_string(port)})
+            argv.push_back(a);
+        std::vector<char*> c_argv;
+        for (std::string& a : argv) c_argv.push_back(a.data());
+        c_argv.push_back(nullptr);
+        const pid_t pid = fork();
+        if (pid == 0) {
+            if (r > 0) std::freopen("/dev/null", "w", stdout);  // rank 0 reports
+            execv("/proc/self/exe", c_argv.data());
+            _exit(127);
+        }
+        ranks.push_back(pid);
+    }
+    int failure = 0;
+    for (std::size_t left = ranks.size(); left > 0; --left) {
+        int status = 0;
+        const pid_t done = wait(&status);
+        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        if (code != 0 && failure == 0) {
+            failure = code;
+            for (pid_t pid : ranks)
+                if (pid != done) kill(pid, SIGTERM);
+        }
+    }
+    return failure;
+}
+
 }  // namespace
 
 void add_train_commands(CLI::App& app)
 {
     auto o = std::make_shared<train::TrainOptions>();
+    auto flags = std::make_shared<RankFlags>();
     auto config = std::make_shared<std::string>("default");
     auto data = std::make_shared<fs::path>();
     CLI::App* cmd = app.add_subcommand("train", "train the animator network on recordings (libtorch, CPU)");
@@ -55,7 +134,24 @@ void add_train_commands(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--loss-p-max", o->instantaneous_p_max,
                     "draw each sequence's probability uniformly from [--loss-p, this] (0: always --loss-p)");
-    cmd->callback([o, config, data] {
+    cmd->add_option("--world-size", flags->world_size, "ranks of a data-parallel run (default: $WORLD_SIZE, or 1)");
+    cmd->add_option("--rank", flags->rank, "this process's rank, 0 to world size - 1 (default: $RANK)");
+    cmd->add_option(
+        "--master", flags->master,
+        "HOST:PORT of rank 0, where the ranks meet (default: $MASTER_ADDR:$MASTER_PORT, or 127.0.0.1:29500)");
+    cmd->add_option("--rank-timeout", flags->timeout_s, "seconds to wait for every rank to join, and for any exchange")
+        ->capture_default_str();
+    cmd->add_option("--processes", flags->processes, "run N ranks on this machine (one command, loopback)");
+    cmd->callback([o, config, data, flags] {
+        if (flags->processes > 1) finish(launch_ranks(*flags, own_arguments_without_processes()));
+        train::DistributedOptions distributed;
+        if (Status s = train::options_from_environment(distributed); !s) fail(s.error().message);
+        if (!flags->master.empty())
+            if (Status s = train::parse_master(flags->master, distributed); !s) fail(s.error().message);
+        if (flags->world_size > 0) distributed.world_size = flags->world_size;
+        if (flags->rank >= 0) distributed.rank = flags->rank;
+        distributed.timeout = std::chrono::seconds(flags->timeout_s);
+        if (distributed.world_size > 1) o->distributed = distributed;
         std::size_t weights = 0;
         if (*config == "window") {
             o->windowed = train::WindowedConfig{};

@@ -169,6 +169,18 @@ private:
     WindowedNetwork net_;
 };
 
+// Sequences [from, from + count) of a batch: one rank's share of the global batch.
+Batch slice(const Batch& b, std::int64_t from, std::int64_t count)
+{
+    // (A batch's input carries no features: an empty tensor stays empty.)
+    const auto part = [&](const torch::Tensor& t) { return t.numel() == 0 ? t : t.narrow(0, from, count); };
+    return {{part(b.features.features), part(b.features.rotation), part(b.features.origin)},
+            {part(b.input.features), part(b.input.rotation), part(b.input.origin)},
+            part(b.truth_sixd),
+            part(b.truth_canonical),
+            part(b.truth_world)};
+}
+
 LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
 {
     const SequenceOutput out = net.forward(batch.features);
@@ -470,6 +482,19 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     for (const PreparedClip& c : training)
         cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
 
+    // Data-parallel: join the other ranks first (bounded by the timeout).
+    std::unique_ptr<ProcessGroup> group;
+    std::int64_t share = o.batch;
+    if (o.distributed && o.distributed->world_size > 1) {
+        if (o.batch % o.distributed->world_size != 0)
+            return Error{"--batch " + std::to_string(o.batch) + " must divide evenly over " +
+                         std::to_string(o.distributed->world_size) + " ranks"};
+        Result<std::unique_ptr<ProcessGroup>> joined = ProcessGroup::join(*o.distributed);
+        if (!joined) return joined.error();
+        group = std::move(*joined);
+        share = o.batch / o.distributed->world_size;
+    }
+    const bool lead = !group || group->rank() == 0;  // logs, validates, checkpoints
     torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
     int start = 0;
     const Checkpoint checkpoint(o.run_dir);
@@ -480,8 +505,23 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         if (!restored) return restored.error();
         start = *restored;
         log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
-    } else if (Status s = write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n"); !s) {
+    } else if (Status s =
+                   lead ? write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n") : Status(Ok{});
+               !s) {
         return s.error();
+    }
+    if (group) {
+        // The same network, data and resume point everywhere, and rank 0's weights to start from.
+        std::string data = std::to_string(training.size());
+        for (const PreparedClip& c : training) data += " " + std::to_string(c.global.size());
+        for (const auto& [what, text] :
+             {std::pair<std::string, std::string>{"config", net->config_line()},
+              {"training data", data},
+              {"resume point (copy rank 0's run folder to every machine)", std::to_string(start)}})
+            if (Status s = group->agree(what, text); !s) return s.error();
+        if (Status s = group->broadcast(net->parameters()); !s) return s.error();
+        log(std::to_string(group->world_size()) + " ranks joined; each trains " + std::to_string(share) + " of the " +
+            std::to_string(o.batch) + " sequences of an iteration");
     }
 
     const Skeleton skeleton;
@@ -491,9 +531,12 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
 
     const int halve_every = o.halve_every > 0 ? o.halve_every : std::max(1, o.iterations / 6);
     const fs::path history_file = o.run_dir / "log.tsv";
-    std::ofstream history(history_file, std::ios::app);
-    if (!history) return Error{history_file.string() + ": cannot open for writing"};
-    if (start == 0) history << kLogHeader;
+    std::ofstream history;
+    if (lead) {
+        history.open(history_file, std::ios::app);
+        if (!history) return Error{history_file.string() + ": cannot open for writing"};
+        if (start == 0) history << kLogHeader;
+    }
     TrainResult result;
     result.iterations_done = start;
     LossWindow window;
@@ -502,27 +545,40 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         const double lr = o.learning_rate * std::pow(0.5, it / halve_every);
         for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
-        const Batch batch = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
-                                       o.instantaneous_p, o.instantaneous_p_max, rng);
+        // Every rank draws the same global batch and trains its slice of it.
+        const Batch global = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
+                                        o.instantaneous_p, o.instantaneous_p_max, rng);
+        const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();
-        window.add(compute_losses(*net, batch, offsets, total));
+        LossTerms terms = compute_losses(*net, batch, offsets, total);
         total.backward();
+        if (group) {
+            if (Status s = group->average_gradients(net->parameters()); !s) return s.error();
+            std::vector<double> values{terms.orientation,      terms.rotation, terms.fk_position,
+                                       terms.decoded_position, terms.velocity, terms.total};
+            if (Status s = group->average(values); !s) return s.error();
+            terms = {values[0], values[1], values[2], values[3], values[4], values[5]};
+        }
+        window.add(terms);
         optimizer.step();
 
         const int done = it + 1;
-        const bool validate = !split.validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
+        const bool validate =
+            lead && !split.validation.empty() && (done % o.validate_every == 0 || done == o.iterations);
         if (validate) result.validation_mpjpe_cm = streaming_mpjpe_cm(*net->frame_model(), split.validation);
         if (done % o.log_every == 0 || validate || done == o.iterations) {
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             const LossTerms mean = window.take();
             const double* validation = validate ? &result.validation_mpjpe_cm : nullptr;
-            log(progress_line(done, o.iterations, mean, lr, (done - start) / seconds, validation));
-            append_history(history, done, mean, validation);
+            if (lead) {
+                log(progress_line(done, o.iterations, mean, lr, (done - start) / seconds, validation));
+                append_history(history, done, mean, validation);
+            }
             if (result.iterations_done < start + o.log_every) result.first = mean;
             result.last = mean;
         }
-        if (done % o.checkpoint_every == 0 || done == o.iterations)
+        if (lead && (done % o.checkpoint_every == 0 || done == o.iterations))
             if (Status s = checkpoint.save(net->parameters(), optimizer, done); !s) return s.error();
         result.iterations_done = done;
     }

@@ -7,6 +7,7 @@
 #include "relia/core/skeleton.hpp"
 #include "relia/model/network_config.hpp"
 #include "relia/model/weights.hpp"
+#include "relia/train/distributed.hpp"
 #include "relia/train/torch_network.hpp"
 #include "relia/train/windowed_network.hpp"
 
@@ -41,6 +42,10 @@ struct TrainOptions {
     int validation_share = 20;  // every 20th clip is held out
     int validation_clips = 24;  // of which this many are streamed each validation
     std::uint64_t seed = 1;
+    // Set with world_size > 1: this process is one rank of a data-parallel
+    // run (relia/train/distributed.hpp); `batch` is the global batch, split
+    // evenly over the ranks. Rank 0 alone logs, validates and checkpoints.
+    std::optional<DistributedOptions> distributed;
     std::function<void(const std::string&)> log;
 };
 
