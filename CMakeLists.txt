@@ -34,8 +34,13 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
-# The trainer (train/) is optional: built when libtorch is installed.
+# The trainer (train/) is optional: built when libtorch is installed, with
+# gloo's headers for c10d's data-parallel training (Debian: libgloo-dev).
 find_package(Torch QUIET)
+find_path(GLOO_INCLUDE_DIR gloo/config.h)
+if(Torch_FOUND AND NOT GLOO_INCLUDE_DIR)
+  message(WARNING "libtorch is installed but not libgloo-dev: the trainer (relia train) is not built")
+endif()
 
 # One library per folder: its sources, and its include/ as the public headers.
 function(relia_add_library name)
@@ -53,7 +58,7 @@ add_subdirectory(drivers)
 add_subdirectory(replay)
 add_subdirectory(data)
 add_subdirectory(eval)
-if(Torch_FOUND)
+if(Torch_FOUND AND GLOO_INCLUDE_DIR)
   add_subdirectory(train)
 endif()
 add_subdirectory(daemon)

@@ -1,10 +1,6 @@
 # relia_train: the libtorch trainer, the torch twin of the network and the
 # windowed baseline. Built only when Torch is found (Debian: libtorch-dev).
-# c10d's Gloo process group: its headers need Debian's libgloo-dev (the code is in libtorch_cpu).
-find_path(GLOO_INCLUDE_DIR gloo/config.h)
-if(NOT GLOO_INCLUDE_DIR)
-  message(FATAL_ERROR "libtorch found but not gloo's headers: install libgloo-dev (for data-parallel training)")
-endif()
+# c10d's Gloo process group: headers from libgloo-dev (found at the top), code in libtorch_cpu.
 relia_add_library(relia_train
   src/distributed.cpp
   src/torch_network.cpp
