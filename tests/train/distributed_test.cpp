@@ -3,6 +3,7 @@
 // never joins is a clear error in bounded time, never a hang.
 #include "relia/replay/recording.hpp"
 #include "relia/train/trainer.hpp"
+#include "sample_clips.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,20 +16,10 @@
 #include <filesystem>
 
 using namespace relia;
+using relia::testing::sample_clips;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<train::Clip> sample_clips()
-{
-    auto rec = replay::read_recording(RELIA_SAMPLE_RECORDING);
-    EXPECT_TRUE(rec) << rec.error().message;
-    std::vector<train::Clip> clips;
-    for (std::size_t start = 0; start + 400 <= rec->frames.size(); start += 400)
-        clips.push_back({"sample" + std::to_string(start),
-                         std::vector<LocalPose>(rec->frames.begin() + start, rec->frames.begin() + start + 400)});
-    return clips;
-}
 
 train::TrainOptions options(const fs::path& dir)
 {

@@ -1,6 +1,7 @@
 #include "relia/train/trainer.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/replay/recording.hpp"
+#include "sample_clips.hpp"
 
 #include <filesystem>
 #include <gtest/gtest.h>
@@ -9,21 +10,10 @@
 #include <unistd.h>
 
 using namespace relia;
+using relia::testing::sample_clips;
 namespace fs = std::filesystem;
 
 namespace {
-
-// The bundled recording cut into clips of 400 frames.
-std::vector<train::Clip> sample_clips()
-{
-    auto rec = replay::read_recording(RELIA_SAMPLE_RECORDING);
-    EXPECT_TRUE(rec) << rec.error().message;
-    std::vector<train::Clip> clips;
-    for (std::size_t start = 0; start + 400 <= rec->frames.size(); start += 400)
-        clips.push_back({"sample" + std::to_string(start),
-                         std::vector<LocalPose>(rec->frames.begin() + start, rec->frames.begin() + start + 400)});
-    return clips;
-}
 
 train::TrainOptions tiny_options(const fs::path& dir, int iterations)
 {
