@@ -27,9 +27,8 @@ std::optional<TrackerRole> role_of(int tracker_role)
 
 RuntimeDevices::Feed::~Feed()
 {
-    for (int r = 0; r < kTrackerRoleCount; ++r)
-        for (int role : role_of_id_)
-            if (role == r + 1) devices_.set(static_cast<TrackerRole>(r), std::nullopt);
+    for (int role : role_of_id_)
+        if (role != 0) devices_.set(static_cast<TrackerRole>(role - 1), std::nullopt);
     devices_.feed_count(-1);
 }
 

@@ -81,24 +81,25 @@ struct SolarxrServer::Impl {
     std::shared_ptr<RuntimeDevices> runtime;
     LatestValue<relia_frame> latest;
     relia_frame frame{};
-    bool have_frame = false;
     std::vector<Client> clients;
     std::atomic<bool> stop{false};
     std::atomic<std::uint64_t> updates{0}, skipped{0}, dropped{0};
     std::atomic<std::uint32_t> connected{0};
     std::thread thread;
 
-    explicit Impl(float height) : mapper(height) {}
+    // Until the first tick, the rest pose at the origin: a runtime may connect before it.
+    explicit Impl(float height) : mapper(height)
+    {
+        const Skeleton rest;
+        for (int j = 0; j < kJointCount; ++j) {
+            frame.local_rotations[j][3] = 1.0f;
+            for (int k = 0; k < 3; ++k) frame.positions[j][k] = rest.rest_joints()[j][k];
+        }
+    }
 
     std::vector<std::uint8_t> update_bytes()
     {
         solarxr::Body body;
-        if (!have_frame) {  // a runtime may connect before the first tick: the rest pose at the origin
-            for (int j = 0; j < kJointCount; ++j) {
-                frame.local_rotations[j][3] = 1.0f;
-                for (int k = 0; k < 3; ++k) frame.positions[j][k] = Skeleton().rest_joints()[j][k];
-            }
-        }
         mapper.map(frame, body);
         return solarxr::encode_update(body);
     }
@@ -220,10 +221,7 @@ struct SolarxrServer::Impl {
             if (fds[0].revents & POLLIN) {
                 std::uint64_t count;
                 if (read(wake.get(), &count, sizeof count) < 0) {}
-                if (latest.take(frame)) {
-                    have_frame = true;
-                    stream_frame();
-                }
+                if (latest.take(frame)) stream_frame();
             }
             for (std::size_t i = 0; i < clients.size(); ++i) {
                 const short events = fds[3 + i].revents;

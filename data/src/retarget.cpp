@@ -194,8 +194,9 @@ std::optional<double> source_foot_height(const BvhMotion& motion, const SourceJo
 }
 
 // root-offset auto: position channels replace offsets unless that leaves the
-// feet far below the floor and adding them puts the feet on it.
-bool positions_add_to_offset(const BvhMotion& motion, const JointMap& map, const SourceJoints& source, double units)
+// feet far below the floor and adding them puts the feet on it. Both
+// conventions are tried on `motion` itself (no copy of its frames).
+bool positions_add_to_offset(BvhMotion& motion, const JointMap& map, const SourceJoints& source, double units)
 {
     if (map.root_offset != RootOffset::Auto) return map.root_offset == RootOffset::Add;
     constexpr double kFarBelowFloorM = -0.25;
@@ -205,11 +206,10 @@ bool positions_add_to_offset(const BvhMotion& motion, const JointMap& map, const
         return positions && j.offset.norm() > 0.0;
     });
     if (!offsets_matter) return false;
-    BvhMotion probe = motion;
-    probe.positions_add_to_offset = false;
-    const auto replaced = source_foot_height(probe, source, units);
-    probe.positions_add_to_offset = true;
-    const auto added = source_foot_height(probe, source, units);
+    motion.positions_add_to_offset = false;
+    const auto replaced = source_foot_height(motion, source, units);
+    motion.positions_add_to_offset = true;
+    const auto added = source_foot_height(motion, source, units);
     return replaced && added && *replaced < kFarBelowFloorM && std::abs(*added) < std::abs(kFarBelowFloorM);
 }
 

@@ -119,6 +119,11 @@ RetargetChecks::RetargetChecks(const SourceJoints& source, const Skeleton& smpl)
       smpl_(smpl),
       samples_(kCheckCount)
 {
+    // SMPL's own body frames in its rest pose, where every global frame is the identity.
+    const auto rest = [&](int j) { return Eigen::Vector3d(smpl.rest_joints()[j].cast<double>()); };
+    const Eigen::Vector3d hips_mid = 0.5 * (rest(kLeftHip) + rest(kRightHip));
+    rest_hips_ = body_frame(rest(kLeftHip), rest(kRightHip), hips_mid, rest(kNeck));
+    rest_shoulders_ = body_frame(rest(kLeftShoulder), rest(kRightShoulder), hips_mid, rest(kNeck));
 }
 
 std::optional<Eigen::Vector3d> RetargetChecks::source(const std::vector<Eigen::Vector3d>& positions, int joint) const
@@ -135,27 +140,21 @@ void RetargetChecks::add_frame(const std::vector<Eigen::Vector3d>& p,
     const auto frame = [&](int j) { return global[j].toRotationMatrix(); };
     const auto s = [&](int j) { return source(p, j); };
 
-    // The body frames, from the source alone and from SMPL's rest pose (where
-    // every global frame is the identity).
-    std::optional<Eigen::Matrix3d> hips, shoulders, rest_hips, rest_shoulders;
+    // The body frames from the source alone.
+    std::optional<Eigen::Matrix3d> hips, shoulders;
     if (s(kLeftHip) && s(kRightHip) && s(kNeck)) {
         const Eigen::Vector3d mid = 0.5 * (*s(kLeftHip) + *s(kRightHip));
         hips = body_frame(*s(kLeftHip), *s(kRightHip), mid, *s(kNeck));
-        rest_hips = body_frame(rest_point(kLeftHip), rest_point(kRightHip),
-                               0.5 * (rest_point(kLeftHip) + rest_point(kRightHip)), rest_point(kNeck));
-        if (s(kLeftShoulder) && s(kRightShoulder)) {
+        if (s(kLeftShoulder) && s(kRightShoulder))
             shoulders = body_frame(*s(kLeftShoulder), *s(kRightShoulder), mid, *s(kNeck));
-            rest_shoulders = body_frame(rest_point(kLeftShoulder), rest_point(kRightShoulder),
-                                        0.5 * (rest_point(kLeftHip) + rest_point(kRightHip)), rest_point(kNeck));
-        }
     }
-    if (hips && rest_hips) {
+    if (hips && rest_hips_) {
         const double lean_deg = angle_between(Eigen::Vector3d(hips->col(1)), Eigen::Vector3d(0, 1, 0)) * kRadToDeg;
         add_sample(kUpright, lean_deg);
         if (lean_deg < kStandingDeg) {
-            add_sample(kPelvisFrame, frame_angle_deg(frame(kPelvis) * *rest_hips, *hips));
-            if (shoulders && rest_shoulders && source_[kHead] >= 0)
-                add_sample(kHeadFrame, frame_angle_deg(frame(kHead) * *rest_shoulders, *shoulders));
+            add_sample(kPelvisFrame, frame_angle_deg(frame(kPelvis) * *rest_hips_, *hips));
+            if (shoulders && rest_shoulders_ && source_[kHead] >= 0)
+                add_sample(kHeadFrame, frame_angle_deg(frame(kHead) * *rest_shoulders_, *shoulders));
         }
     }
     // Where the head sits over the hips (a zig-zag spine moves it); not how

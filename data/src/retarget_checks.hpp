@@ -36,7 +36,8 @@ private:
 
     SourceJoints source_;
     Skeleton smpl_;
-    std::vector<std::vector<double>> samples_;  // per check
+    std::optional<Eigen::Matrix3d> rest_hips_, rest_shoulders_;  // SMPL's body frames at rest
+    std::vector<std::vector<double>> samples_;                   // per check
 };
 
 }  // namespace relia::data
