@@ -116,7 +116,8 @@ set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "tor
 # The tests that need libtorch: the trainer, and parity of Eigen and torch.
 if(TARGET relia_train)
   add_executable(relia_torch_tests train/layer_parity_test.cpp train/parity_test.cpp train/trainer_test.cpp
-    train/distributed_test.cpp)
+    train/distributed_test.cpp
+    train/augmentation_test.cpp)
   target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
   target_include_directories(relia_torch_tests PRIVATE support)
   target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)

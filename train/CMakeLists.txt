@@ -2,6 +2,7 @@
 # windowed baseline. Built only when Torch is found (Debian: libtorch-dev).
 # c10d's Gloo process group: headers from libgloo-dev (found at the top), code in libtorch_cpu.
 relia_add_library(relia_train
+  src/augmentation.cpp
   src/distributed.cpp
   src/torch_network.cpp
   src/trainer.cpp

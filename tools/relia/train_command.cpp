@@ -114,6 +114,8 @@ void add_train_commands(CLI::App& app)
     auto flags = std::make_shared<RankFlags>();
     auto config = std::make_shared<std::string>("default");
     auto data = std::make_shared<fs::path>();
+    auto augment = std::make_shared<std::string>("none");
+    auto init = std::make_shared<fs::path>();
     CLI::App* cmd = app.add_subcommand("train", "train the animator network on recordings (libtorch, CPU)");
     cmd->add_option("--config", *config,
                     "network config: paper, default or tiny; or window, the windowed AvatarPoser-style baseline")
@@ -134,6 +136,12 @@ void add_train_commands(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--loss-p-max", o->instantaneous_p_max,
                     "draw each sequence's probability uniformly from [--loss-p, this] (0: always --loss-p)");
+    cmd->add_option("--augment", *augment,
+                    "augmentations drawn per sequence: none, all, or a comma-separated list of " +
+                        std::string(train::Augmentation::kNames))
+        ->capture_default_str();
+    cmd->add_option("--init", *init, "a new run starts from these weights (.rlw of the same config), to fine-tune")
+        ->check(CLI::ExistingFile);
     cmd->add_option("--world-size", flags->world_size, "ranks of a data-parallel run (default: $WORLD_SIZE, or 1)");
     cmd->add_option("--rank", flags->rank, "this process's rank, 0 to world size - 1 (default: $RANK)");
     cmd->add_option(
@@ -142,7 +150,7 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--rank-timeout", flags->timeout_s, "seconds to wait for every rank to join, and for any exchange")
         ->capture_default_str();
     cmd->add_option("--processes", flags->processes, "run N ranks on this machine (one command, loopback)");
-    cmd->callback([o, config, data, flags] {
+    cmd->callback([o, config, data, flags, augment, init] {
         if (flags->processes > 1) finish(launch_ranks(*flags, own_arguments_without_processes()));
         train::DistributedOptions distributed;
         if (Status s = train::options_from_environment(distributed); !s) fail(s.error().message);
@@ -152,6 +160,10 @@ void add_train_commands(CLI::App& app)
         if (flags->rank >= 0) distributed.rank = flags->rank;
         distributed.timeout = std::chrono::seconds(flags->timeout_s);
         if (distributed.world_size > 1) o->distributed = distributed;
+        Result<train::Augmentation> augmentation = train::Augmentation::parse(*augment);
+        if (!augmentation) fail("--augment: " + augmentation.error().message);
+        o->augmentation = *augmentation;
+        if (!init->empty()) o->initial_weights = *init;
         std::size_t weights = 0;
         if (*config == "window") {
             o->windowed = train::WindowedConfig{};
@@ -167,8 +179,8 @@ void add_train_commands(CLI::App& app)
             std::fflush(stdout);
         };
         const auto clips = load_clips(*data);
-        std::printf("training config %s (%zu weights) on %zu recordings from %s\n", config->c_str(), weights,
-                    clips.size(), data->c_str());
+        std::printf("training config %s (%zu weights) on %zu recordings from %s, augmentation %s\n", config->c_str(),
+                    weights, clips.size(), data->c_str(), o->augmentation.to_string().c_str());
         auto result = train::train(clips, *o);
         if (!result) fail(result.error().message);
         std::printf("done: %d iterations in %.0f s, final loss %.4f, validation MPJPE %.2f cm\n",

@@ -5,6 +5,7 @@
 #include "relia/eval/metrics.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/features.hpp"
+#include "relia/model/weights.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -19,13 +20,6 @@ namespace {
 
 constexpr double kLossWeights[5] = {0.02, 1.0, 1.0, 1.0, 0.5};  // ori, rot, SMPL pos, decoded pos, velocity
 
-// Ground truth of one clip, computed once: tracker poses and joint positions by
-// forward kinematics.
-struct PreparedClip {
-    const Clip* clip;
-    std::vector<GlobalPose> global;
-};
-
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 struct Batch {
@@ -34,32 +28,42 @@ struct Batch {
     torch::Tensor truth_sixd;       // [B, L, 22, 6] local 6D, root in the canonical frame
     torch::Tensor truth_canonical;  // [B, L, 22, 3]
     torch::Tensor truth_world;      // [B, L, 22, 3]
+    torch::Tensor scale;            // [B, 1, 1]: each sequence's body size against the mean shape
 };
 
-// Sequences of `length` frames; the truth (and the canonical frames) are of
-// the last length - context, the ones the network predicts.
-Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int context, int trackers, double p, double p_max, std::mt19937_64& rng)
+// Sequences of `length` frames, each augmented as drawn; the truth (and the
+// canonical frames) are of the last length - context, the ones the network
+// predicts. Forward kinematics runs here, per sequence, on the augmented pose.
+Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double>& cumulative, int batch, int length,
+                 int context, int trackers, double p, double p_max, const Augmentation& augmentation,
+                 std::mt19937_64& rng)
 {
     const int features = model::feature_count(trackers);
     std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
         origin(batch * length * 3), sixd(batch * length * 22 * 6), canonical(batch * length * 22 * 3),
-        world(batch * length * 22 * 3);
+        world(batch * length * 22 * 3), scales(batch);
+    std::vector<LocalPose> resampled(length);
+    GlobalPose g;
     for (int b = 0; b < batch; ++b) {
         const double u = uniform(rng) * cumulative.back();
         const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
-        const PreparedClip& clip = clips[std::min(c, clips.size() - 1)];
-        const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.global.size() - length + 1));
+        const Clip& clip = *clips[std::min(c, clips.size() - 1)];
+        const SequenceAugmentation a = SequenceAugmentation::draw(augmentation, rng);
+        const int needed = source_frames_for(length, a.speed);
+        const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.frames.size() - needed + 1));
+        change_speed(std::span(clip.frames).subspan(start, needed), a.speed, resampled);
+        const Skeleton skeleton(a.scale);
+        scales[b] = a.scale;
         const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
         const std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
         model::FeatureBuilder builder(trackers);
         for (int t = 0; t < length; ++t) {
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
-            const GlobalPose& g = clip.global[start + t];
-            const LocalPose& local = clip.clip->frames[start + t];
+            const LocalPose local = a.apply(resampled[t]);
+            skeleton.forward(local, g);
             model::TrackerInput in;
             for (int r = 0; r < trackers; ++r) {
-                in.poses[r] = g.joint(kTrackerJoint[r]);
+                in.poses[r] = a.tracker(r, g.joint(kTrackerJoint[r]));
                 if (!(lost[t] & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
             }
             model::CanonicalFrame frame;
@@ -88,12 +92,14 @@ Batch make_batch(const std::vector<PreparedClip>& clips, const std::vector<doubl
             {torch::Tensor(), last(rotation), last(frame_origin)},
             last(tensor(sixd, {batch, length, 22, 6})),
             last(tensor(canonical, {batch, length, 22, 3})),
-            last(tensor(world, {batch, length, 22, 3}))};
+            last(tensor(world, {batch, length, 22, 3})),
+            tensor(scales, {batch, 1, 1})};
 }
 
-// Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3].
+// Joint positions from local rotations [B, L, 22, 3, 3] with the root at `root` [B, L, 3], the
+// mean shape's bone offsets scaled by each sequence's `scale` [B, 1, 1].
 torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Tensor& root,
-                                 const torch::Tensor& offsets)
+                                 const torch::Tensor& offsets, const torch::Tensor& scale)
 {
     std::vector<torch::Tensor> global(kJointCount), position(kJointCount);
     global[0] = rotations.select(2, 0);
@@ -101,7 +107,7 @@ torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Te
     for (int j = 1; j < kJointCount; ++j) {
         const int parent = kParents[j];
         global[j] = torch::matmul(global[parent], rotations.select(2, j));
-        position[j] = position[parent] + torch::matmul(global[parent], offsets[j]);
+        position[j] = position[parent] + scale * torch::matmul(global[parent], offsets[j]);
     }
     return torch::stack(position, 2);
 }
@@ -178,7 +184,8 @@ Batch slice(const Batch& b, std::int64_t from, std::int64_t count)
             {part(b.input.features), part(b.input.rotation), part(b.input.origin)},
             part(b.truth_sixd),
             part(b.truth_canonical),
-            part(b.truth_world)};
+            part(b.truth_world),
+            part(b.scale)};
 }
 
 LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
@@ -188,7 +195,8 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     const torch::Tensor orientation = torch::l1_loss(sixd.select(2, 0), batch.truth_sixd.select(2, 0));
     const torch::Tensor rotation = torch::l1_loss(sixd, batch.truth_sixd);
     // SMPL positions: forward kinematics of the predicted rotations from the true pelvis.
-    const torch::Tensor fk = forward_kinematics(out.rotations, batch.truth_canonical.select(2, 0), offsets);
+    const torch::Tensor fk =
+        forward_kinematics(out.rotations, batch.truth_canonical.select(2, 0), offsets, batch.scale);
     const torch::Tensor fk_position = torch::l1_loss(fk, batch.truth_canonical);
     const torch::Tensor decoded_position = torch::l1_loss(out.positions, batch.truth_canonical);
     const torch::Tensor fk_world =
@@ -323,25 +331,22 @@ struct Checkpoint {
 };
 
 struct ClipSplit {
-    std::vector<PreparedClip> training;
+    std::vector<const Clip*> training;
     std::vector<const Clip*> validation;
 };
 
 // Every validation_share-th clip is held out for validation (up to
-// validation_clips of them); the rest train, with their forward kinematics.
+// validation_clips of them); the rest train.
 ClipSplit split_clips(const std::vector<Clip>& clips, const TrainOptions& o)
 {
     ClipSplit split;
-    const Skeleton skeleton;
     const auto share = static_cast<std::size_t>(std::max(o.validation_share, 0));
     for (std::size_t i = 0; i < clips.size(); ++i) {
         if (share > 0 && i % share == share - 1) {
             if (static_cast<int>(split.validation.size()) < o.validation_clips) split.validation.push_back(&clips[i]);
             continue;
         }
-        PreparedClip p{&clips[i], {}};
-        for (const LocalPose& f : clips[i].frames) p.global.push_back(skeleton.forward(f));
-        split.training.push_back(std::move(p));
+        split.training.push_back(&clips[i]);
     }
     return split;
 }
@@ -467,20 +472,20 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     if (ec) return Error{o.run_dir.string() + ": cannot create the run folder: " + ec.message()};
 
     ClipSplit split = split_clips(clips, o);
-    std::vector<PreparedClip>& training = split.training;
+    std::vector<const Clip*>& training = split.training;
     std::unique_ptr<Trainable> net;
     if (o.windowed)
         net = std::make_unique<WindowedTrainable>(*o.windowed);
     else
         net = std::make_unique<ReliaTrainable>(o.config);
-    const int frames = net->context() + o.length;  // per sequence
-    std::erase_if(training, [&](const PreparedClip& c) { return static_cast<int>(c.global.size()) < frames; });
+    const int frames = net->context() + o.length;                                     // per sequence
+    const int source_frames = source_frames_for(frames, o.augmentation.max_speed());  // at the fastest
+    std::erase_if(training, [&](const Clip* c) { return static_cast<int>(c->frames.size()) < source_frames; });
     if (training.empty())
-        return Error{"no training clip has the " + std::to_string(frames) + " frames a sequence needs"};
+        return Error{"no training clip has the " + std::to_string(source_frames) + " frames a sequence needs"};
     std::vector<double> cumulative;
     double sum = 0;
-    for (const PreparedClip& c : training)
-        cumulative.push_back(sum += static_cast<double>(c.global.size() - frames + 1));
+    for (const Clip* c : training) cumulative.push_back(sum += static_cast<double>(c->frames.size() - frames + 1));
 
     // Data-parallel: join the other ranks first (bounded by the timeout).
     std::unique_ptr<ProcessGroup> group;
@@ -505,15 +510,28 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         if (!restored) return restored.error();
         start = *restored;
         log("resuming " + o.run_dir.string() + " at iteration " + std::to_string(start));
-    } else if (Status s =
-                   lead ? write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n") : Status(Ok{});
-               !s) {
-        return s.error();
+    } else {
+        if (o.initial_weights) {
+            if (o.windowed) return Error{"--init takes ReliaAvatar weights; the windowed baseline starts afresh"};
+            Result<model::Weights> weights = model::read_weights(*o.initial_weights);
+            if (!weights) return weights.error();
+            if (config_line(weights->config) != net->config_line())
+                return Error{o.initial_weights->string() + ": holds the config \"" + config_line(weights->config) +
+                             "\", this run trains \"" + net->config_line() + "\""};
+            TorchNetwork initial(*weights);
+            torch::NoGradGuard no_grad;
+            for (std::size_t i = 0; i < net->parameters().size(); ++i)
+                net->parameters()[i].copy_(initial.parameters()[i]);
+            log("starting from " + o.initial_weights->string());
+        }
+        if (Status s = lead ? write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n") : Status(Ok{});
+            !s)
+            return s.error();
     }
     if (group) {
         // The same network, data and resume point everywhere, and rank 0's weights to start from.
         std::string data = std::to_string(training.size());
-        for (const PreparedClip& c : training) data += " " + std::to_string(c.global.size());
+        for (const Clip* c : training) data += " " + std::to_string(c->frames.size());
         for (const auto& [what, text] :
              {std::pair<std::string, std::string>{"config", net->config_line()},
               {"training data", data},
@@ -547,7 +565,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
         // Every rank draws the same global batch and trains its slice of it.
         const Batch global = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
-                                        o.instantaneous_p, o.instantaneous_p_max, rng);
+                                        o.instantaneous_p, o.instantaneous_p_max, o.augmentation, rng);
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();

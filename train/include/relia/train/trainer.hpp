@@ -7,6 +7,7 @@
 #include "relia/core/skeleton.hpp"
 #include "relia/model/network_config.hpp"
 #include "relia/model/weights.hpp"
+#include "relia/train/augmentation.hpp"
 #include "relia/train/distributed.hpp"
 #include "relia/train/torch_network.hpp"
 #include "relia/train/windowed_network.hpp"
@@ -42,6 +43,10 @@ struct TrainOptions {
     int validation_share = 20;  // every 20th clip is held out
     int validation_clips = 24;  // of which this many are streamed each validation
     std::uint64_t seed = 1;
+    Augmentation augmentation;  // none unless asked for
+    // Set: a new run starts from these weights (of the same config) instead of
+    // a random initialisation, e.g. to fine-tune the shipped model.
+    std::optional<std::filesystem::path> initial_weights;
     // Set with world_size > 1: this process is one rank of a data-parallel
     // run (relia/train/distributed.hpp); `batch` is the global batch, split
     // evenly over the ranks. Rank 0 alone logs, validates and checkpoints.
