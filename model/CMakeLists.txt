@@ -1,9 +1,11 @@
 # relia_model: the animator runtime only (the ReliaAvatar network in Eigen,
 # its input stage and its weights file).
 relia_add_library(relia_model
+  src/anchoring.cpp
   src/animator.cpp
   src/features.cpp
   src/frame_model.cpp
+  src/transition_blend.cpp
   src/layers/encoder_layer.cpp
   src/layers/gru.cpp
   src/layers/joint_decoder.cpp

@@ -12,6 +12,7 @@ add_executable(relia_tests
   core/rotations_test.cpp
   core/skeleton_test.cpp
   core/tracker_frame_test.cpp
+  model/anchoring_test.cpp
   model/animator_test.cpp
   replay/loss_test.cpp
   replay/recording_test.cpp

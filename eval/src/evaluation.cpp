@@ -41,6 +41,15 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
         peak[i] = result.totals.last_peak_jerk();
         truth_peak[i] = result.totals.last_truth_peak_jerk();
 
+        for (int r = 0; r < ScenarioResult::kTrackedJoints; ++r) {
+            if (!input.valid(r)) continue;
+            const int joint = kTrackerJoint[r];
+            result.tracked_position_sum[r] += 100.0 * (pose.positions[joint] - truth.positions[joint]).norm();
+            result.tracked_rotation_sum[r] +=
+                180.0 / 3.14159265358979 * pose.global_rotations[joint].angularDistance(truth.rotations[joint]);
+            ++result.tracked_frames[r];
+        }
+
         const bool all_lost = (input.valid_mask & kHeadAndHands) == 0;
         all_lost_for = all_lost ? all_lost_for + 1 : 0;
         if (all_lost && all_lost_for <= kAfterLossFrames) {
@@ -116,8 +125,27 @@ double ScenarioResult::after_loss_cm(int k) const
     return after_loss_sum[k - 1] / static_cast<double>(after_loss_count[k - 1]);
 }
 
+double ScenarioResult::tracked_position_cm(TrackerRole role) const
+{
+    const auto r = static_cast<std::size_t>(role);
+    return tracked_frames[r] ? tracked_position_sum[r] / static_cast<double>(tracked_frames[r])
+                             : std::numeric_limits<double>::quiet_NaN();
+}
+
+double ScenarioResult::tracked_rotation_deg(TrackerRole role) const
+{
+    const auto r = static_cast<std::size_t>(role);
+    return tracked_frames[r] ? tracked_rotation_sum[r] / static_cast<double>(tracked_frames[r])
+                             : std::numeric_limits<double>::quiet_NaN();
+}
+
 void ScenarioResult::merge(const ScenarioResult& other)
 {
+    for (int r = 0; r < kTrackedJoints; ++r) {
+        tracked_position_sum[r] += other.tracked_position_sum[r];
+        tracked_rotation_sum[r] += other.tracked_rotation_sum[r];
+        tracked_frames[r] += other.tracked_frames[r];
+    }
     totals.merge(other.totals);
     for (int k = 0; k < kAfterLossFrames; ++k) {
         after_loss_sum[k] += other.after_loss_sum[k];

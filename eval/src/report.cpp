@@ -154,9 +154,12 @@ std::string line_plot_svg(const std::string& title, const std::string& x_label, 
         svg += "<text x=\"" + fixed(left - 6, 1) + "\" y=\"" + fixed(y + 4, 1) + "\" text-anchor=\"end\">" +
                fixed(v, y_top < 5 ? 1 : 0) + "</text>\n";
     }
+    // Many points (the 60 frames after a loss): a label every 10.
+    const bool sparse_labels = x.size() > 12;
     for (double v : x)
-        svg += "<text x=\"" + fixed(px(v), 1) + "\" y=\"" + fixed(top + plot_h + 16, 1) + "\" text-anchor=\"middle\">" +
-               fixed(v, v == std::floor(v) ? 0 : 1) + "</text>\n";
+        if (!sparse_labels || v == x.front() || std::fmod(v, 10.0) == 0.0)
+            svg += "<text x=\"" + fixed(px(v), 1) + "\" y=\"" + fixed(top + plot_h + 16, 1) +
+                   "\" text-anchor=\"middle\">" + fixed(v, v == std::floor(v) ? 0 : 1) + "</text>\n";
     svg += "<line x1=\"" + fixed(left, 1) + "\" y1=\"" + fixed(top + plot_h, 1) + "\" x2=\"" + fixed(left + plot_w, 1) +
            "\" y2=\"" + fixed(top + plot_h, 1) + "\" stroke=\"#000\"/>\n";
     svg += "<text x=\"" + fixed(left + plot_w / 2, 1) + "\" y=\"" + fixed(height - 12, 1) +
@@ -199,6 +202,29 @@ std::string format_table(const EvaluationTable& t)
                           r.totals.jitter(), r.totals.hand_cm(), r.totals.upper_body_cm(), r.totals.lower_body_cm(),
                           r.recoveries ? fixed(r.recovery_peak_jerk(), 0).c_str() : "-");
             out += line;
+        }
+        std::snprintf(line, sizeof line, "%-22s", "with trackers valid");
+        out += line;
+        out += " head, left wrist, right wrist: position cm / orientation deg (" + t.scenarios[0].name + "): ";
+        const ScenarioResult& standard = t.results[m][0];
+        for (TrackerRole role : kHeadAndHandRoles)
+            out += fixed(standard.tracked_position_cm(role)) + " / " + fixed(standard.tracked_rotation_deg(role), 1) +
+                   (role == TrackerRole::RightHand ? "\n" : ", ");
+    }
+    if (t.held_out) {
+        std::snprintf(line, sizeof line, "\nheld out (%s) against %s: MPJPE cm\n%-22s", t.held_out->data.c_str(),
+                      t.data.c_str(), "scenario");
+        out += line;
+        for (const std::string& name : t.models) out += " | " + name + ": in / held out / ratio";
+        out += "\n";
+        for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+            std::snprintf(line, sizeof line, "%-22s", t.scenarios[s].name.c_str());
+            out += line;
+            for (std::size_t m = 0; m < t.models.size(); ++m) {
+                const double in = t.results[m][s].totals.mpjpe_cm(), held = t.held_out->results[m][s].totals.mpjpe_cm();
+                out += " | " + fixed(in) + " / " + fixed(held) + " / " + fixed(held / in) + "x";
+            }
+            out += "\n";
         }
     }
     return out;
@@ -260,6 +286,37 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
                        : std::string("-")) +
                   " |\n";
         }
+
+    // Anchoring: the joints the trackers measure, while they are valid.
+    md +=
+        "\n## Head and wrists while their trackers are valid\n\nPosition error (cm) and orientation error (degrees, "
+        "world) of the joints the trackers measure, over the frames their tracker is valid.\n\n"
+        "| model | scenario | head cm | head deg | left wrist cm | left wrist deg | right wrist cm | right wrist deg "
+        "|\n|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t m = 0; m < t.models.size(); ++m)
+        for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+            const ScenarioResult& r = t.results[m][s];
+            md += "| " + t.models[m] + " | " + t.scenarios[s].name + " |";
+            for (TrackerRole role : kHeadAndHandRoles)
+                md += " " + fixed(r.tracked_position_cm(role)) + " | " + fixed(r.tracked_rotation_deg(role), 1) + " |";
+            md += "\n";
+        }
+
+    if (t.held_out) {
+        md += "\n## Held out: " + t.held_out->data + " against " + t.data + "\n\n" +
+              std::to_string(t.held_out->recordings) + " held-out recordings, " +
+              fixed(static_cast<double>(t.held_out->frames) / 3600.0, 1) +
+              " min at 60 Hz. Ratio: held-out MPJPE over in-distribution MPJPE.\n\n| model | scenario | MPJPE | "
+              "held-out MPJPE | ratio | MPJRE | held-out MPJRE | ratio |\n|---|---|---|---|---|---|---|---|\n";
+        for (std::size_t m = 0; m < t.models.size(); ++m)
+            for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+                const ErrorTotals &in = t.results[m][s].totals, &held = t.held_out->results[m][s].totals;
+                md += "| " + t.models[m] + " | " + t.scenarios[s].name + " | " + fixed(in.mpjpe_cm()) + " | " +
+                      fixed(held.mpjpe_cm()) + " | " + fixed(held.mpjpe_cm() / in.mpjpe_cm()) + "x | " +
+                      fixed(in.mpjre_deg()) + " | " + fixed(held.mpjre_deg()) + " | " +
+                      fixed(held.mpjre_deg() / in.mpjre_deg()) + "x |\n";
+            }
+    }
 
     // Error after loss (paper Table 10), from the longest prolonged scenario.
     const std::vector<std::size_t> prolonged = group(t, "prolonged");

@@ -54,10 +54,12 @@ Animator::Animator(const Weights& w)
 void Animator::reset()
 {
     features_.reset();
+    transition_blend_.reset();
+    anchoring_.reset();
     tracker_hidden_.setZero(config_.trackers, config_.width);
     prediction_hidden_.setZero(config_.width);
     history_ = 0;
-    pose_ = BodyPose::rest();
+    pose_ = rest_pose_;
 }
 
 void Animator::encode_regression(const float* features)
@@ -134,12 +136,24 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
 const BodyPose& Animator::step(const TrackerInput& input)
 {
     CanonicalFrame frame;
-    const int valid = std::popcount(static_cast<unsigned>(features_.push(input, input_features_.data(), frame)));
+    const std::uint8_t usable = features_.push(input, input_features_.data(), frame);
+    if (!features_.has_frame()) {
+        // No head pose yet: nothing places the body, so the network waits
+        // (its state stays as reset) and the rest pose stands at the origin.
+        pose_ = rest_pose_;
+        pose_.predicted = true;
+        return pose_;
+    }
     encode_regression(input_features_.data());
     build_feedback(frame);
     encode_prediction();
     run_transformer();
-    decode(frame, valid);
+    decode(frame, std::popcount(static_cast<unsigned>(usable)));
+    // After the network and outside its recurrence: the feedback stays the network's own output.
+    if (corrections_on_) {
+        transition_blend_.apply(usable, pose_);
+        anchoring_.apply(input, usable, pose_);
+    }
     return pose_;
 }
 

@@ -29,6 +29,7 @@ void FeatureBuilder::reset()
 {
     previous_valid_ = 0;
     frame_ = CanonicalFrame{};
+    has_frame_ = false;
 }
 
 std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, CanonicalFrame& frame)
@@ -40,7 +41,11 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
         if (input.valid(r) && pose.position.allFinite() && is_unit_quaternion(pose.orientation))
             usable |= static_cast<std::uint8_t>(1u << r);
     }
-    if (usable & (1u << kHead)) frame_ = CanonicalFrame::from_head(input.poses[kHead]);
+    if (usable & (1u << kHead)) {
+        frame_ = CanonicalFrame::from_head(input.poses[kHead]);
+        has_frame_ = true;
+    }
+    if (!has_frame_) usable = 0;
     frame = frame_;
     const Eigen::Matrix3f to_canonical = frame_.rotation().transpose();
     for (int r = 0; r < trackers_; ++r) {

@@ -103,27 +103,72 @@ TEST(Features, HeldFrameWhileTheHeadIsLost)
 TEST(Animator, OutputFollowsTheUserAroundTheRoom)
 {
     // Invariance: the same motion shifted and turned about +y gives the same
-    // body, shifted and turned.
-    const Animator reference(random_weights(*find_config("tiny")));
-    Animator a = reference, b = reference;
-    const Eigen::Vector3f shift(3.0f, 0.0f, -2.0f);
-    const float yaw = 2.1f;
-    const Eigen::Quaternionf turn(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()));
-    const auto plain = body_stream(120, Eigen::Vector3f::Zero(), 0.0f);
-    const auto moved = body_stream(120, shift, yaw);
-    double worst_position = 0, worst_rotation = 0;
-    for (std::size_t t = 0; t < plain.size(); ++t) {
-        const BodyPose& p = a.step(plain[t]);
-        const BodyPose& q = b.step(moved[t]);
-        for (int j = 0; j < kJointCount; ++j) {
-            worst_position = std::max(worst_position, double((turn * p.positions[j] + shift - q.positions[j]).norm()));
-            const Eigen::Matrix3f expected = (turn * p.global_rotations[j]).toRotationMatrix();
-            worst_rotation = std::max(
-                worst_rotation, double((expected - q.global_rotations[j].toRotationMatrix()).cwiseAbs().maxCoeff()));
+    // body, shifted and turned: the network's own output, and what the
+    // corrections after it make of it.
+    for (const bool corrections : {false, true}) {
+        Animator a(random_weights(*find_config("tiny")));
+        a.set_corrections(corrections);
+        Animator b = a;
+        const Eigen::Vector3f shift(3.0f, 0.0f, -2.0f);
+        const float yaw = 2.1f;
+        const Eigen::Quaternionf turn(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()));
+        const auto plain = body_stream(120, Eigen::Vector3f::Zero(), 0.0f);
+        const auto moved = body_stream(120, shift, yaw);
+        double worst_position = 0, worst_rotation = 0;
+        for (std::size_t t = 0; t < plain.size(); ++t) {
+            const BodyPose& p = a.step(plain[t]);
+            const BodyPose& q = b.step(moved[t]);
+            for (int j = 0; j < kJointCount; ++j) {
+                worst_position =
+                    std::max(worst_position, double((turn * p.positions[j] + shift - q.positions[j]).norm()));
+                const Eigen::Matrix3f expected = (turn * p.global_rotations[j]).toRotationMatrix();
+                worst_rotation =
+                    std::max(worst_rotation,
+                             double((expected - q.global_rotations[j].toRotationMatrix()).cwiseAbs().maxCoeff()));
+            }
         }
+        EXPECT_LT(worst_position, 1e-4) << corrections;
+        // The random network sometimes points an arm straight away from its
+        // controller, where the anchoring's aim (the shortest turn between
+        // two nearly opposite directions) magnifies rounding: 1e-3 then.
+        EXPECT_LT(worst_rotation, corrections ? 1e-3 : 1e-4) << corrections;
     }
-    EXPECT_LT(worst_position, 1e-4);
-    EXPECT_LT(worst_rotation, 1e-4);
+}
+
+TEST(Animator, TheBodyDoesNotDependOnWhereTheRoomsOriginIsFromTheFirstFrame)
+{
+    // The same recording placed at random headings and offsets, the head lost
+    // for its first 20 frames (a headset not yet tracking) while the hands
+    // are seen: the same body relative to the head, from the first frame on.
+    const Animator reference(random_weights(*find_config("tiny"), 8));
+    const auto late_head = [](std::vector<TrackerInput> stream) {
+        for (int f = 0; f < 20; ++f) stream[f].valid_mask &= static_cast<std::uint8_t>(~role_bit(0));
+        return stream;
+    };
+    const auto plain = late_head(body_stream(90, Eigen::Vector3f::Zero(), 0.0f, false));
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> heading(-3.14159f, 3.14159f), offset(-6.0f, 6.0f);
+    for (int placement = 0; placement < 5; ++placement) {
+        const float yaw = heading(rng);
+        const Eigen::Vector3f shift(offset(rng), 0.0f, offset(rng));
+        const Eigen::Quaternionf turn(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()));
+        const auto moved = late_head(body_stream(90, shift, yaw, false));
+        Animator a = reference, b = reference;
+        double worst = 0;
+        for (std::size_t t = 0; t < plain.size(); ++t) {
+            const BodyPose& p = a.step(plain[t]);
+            const BodyPose& q = b.step(moved[t]);
+            // Relative to the (true) head; before the head is seen both are the rest pose at the origin.
+            const bool placed = t >= 20;
+            const Eigen::Vector3f head_p = placed ? plain[t].poses[0].position : Eigen::Vector3f::Zero();
+            const Eigen::Vector3f head_q = placed ? moved[t].poses[0].position : Eigen::Vector3f::Zero();
+            const Eigen::Quaternionf view = placed ? turn : Eigen::Quaternionf::Identity();
+            for (int j = 0; j < kJointCount; ++j)
+                worst = std::max(worst, double((view * (p.positions[j] - head_p) - (q.positions[j] - head_q)).norm()));
+            EXPECT_EQ(p.predicted, !placed) << t;
+        }
+        EXPECT_LT(worst, 1e-4) << "yaw " << yaw << ", offset " << shift.transpose();
+    }
 }
 
 TEST(Animator, ThousandFramesWithoutTrackersStayFinite)

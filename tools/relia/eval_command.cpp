@@ -11,6 +11,7 @@
 #include "relia/train/windowed_network.hpp"
 #endif
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -24,7 +25,9 @@ namespace {
 
 struct EvalOptions {
     std::string model = "default";
-    fs::path data, report, baseline;
+    fs::path data, report, baseline, held_out;
+    std::string models = "relia,window,hold,rest";
+    std::string scenarios = "all";
     int threads = 2;
     int every = 1;  // every Nth recording (a quick look)
     std::string command;
@@ -52,6 +55,35 @@ std::vector<eval::TestRecording> load_test_set(const fs::path& dir, int every, s
         fail_eval(dir.string() + ": none of its " + std::to_string(files.size()) +
                   " recordings could be read (see above)");
     return eval::prepare_recordings(std::move(recordings), std::move(names));
+}
+
+std::vector<std::string> split_list(const std::string& list)
+{
+    std::vector<std::string> out;
+    std::size_t from = 0;
+    while (from <= list.size()) {
+        const std::size_t comma = std::min(list.find(',', from), list.size());
+        if (comma > from) out.push_back(list.substr(from, comma - from));
+        from = comma + 1;
+    }
+    return out;
+}
+
+// The paper's scenarios of the groups asked for ("hand-gaps" for "hand gaps").
+std::vector<eval::Scenario> chosen_scenarios(const std::string& list)
+{
+    std::vector<eval::Scenario> all = eval::paper_scenarios();
+    if (list == "all") return all;
+    std::vector<eval::Scenario> out;
+    for (std::string name : split_list(list)) {
+        std::replace(name.begin(), name.end(), '-', ' ');
+        const std::size_t before = out.size();
+        for (const eval::Scenario& s : all)
+            if (s.group == name) out.push_back(s);
+        if (out.size() == before)
+            fail_eval("--scenarios: unknown group \"" + name + "\" (standard, instantaneous, prolonged, hand-gaps)");
+    }
+    return out;
 }
 
 // The skeleton drawings: the second loss of a prolonged M = 40 scenario in a
@@ -98,14 +130,27 @@ int run_eval(const EvalOptions& o)
     const auto shared_weights = std::make_shared<model::Weights>(std::move(*weights));
     const int trackers = static_cast<int>(shared_weights->config.trackers);
 
+    const std::vector<std::string> wanted = split_list(o.models);
+    const auto want = [&](const char* name) { return std::find(wanted.begin(), wanted.end(), name) != wanted.end(); };
+    for (const std::string& name : wanted)
+        if (name != "relia" && name != "bare" && name != "window" && name != "hold" && name != "rest")
+            fail_eval("--models: unknown model \"" + name + "\" (relia, bare, window, hold, rest)");
     std::vector<eval::EvaluatedModel> models;
-    models.push_back({"Relia (" + model_file.stem().string() + ")",
-                      [shared_weights] { return std::make_unique<model::Animator>(*shared_weights); }});
+    if (want("relia"))
+        models.push_back({"Relia (" + model_file.stem().string() + ")",
+                          [shared_weights] { return std::make_unique<model::Animator>(*shared_weights); }});
+    if (want("bare"))
+        models.push_back({"Relia (" + model_file.stem().string() + "), network alone", [shared_weights] {
+                              auto animator = std::make_unique<model::Animator>(*shared_weights);
+                              animator->set_corrections(false);
+                              return animator;
+                          }});
 #ifdef RELIA_HAVE_TORCH
     torch::set_num_threads(1);
     const fs::path baseline_file =
         o.baseline.empty() ? model::default_weights_path().parent_path() / "window-baseline.pt" : o.baseline;
-    if (fs::exists(baseline_file)) {
+    if (!want("window")) {
+    } else if (fs::exists(baseline_file)) {
         auto network = train::WindowedNetwork::load(baseline_file);
         if (!network) fail_eval(network.error().message);
         auto shared_network = std::make_shared<train::WindowedNetwork>(std::move(*network));
@@ -117,18 +162,22 @@ int run_eval(const EvalOptions& o)
 #else
     if (!o.baseline.empty()) fail_eval("this relia was built without libtorch: it cannot run the windowed baseline");
 #endif
-    models.push_back({"hold last pose", [shared_weights, trackers] {
-                          return std::make_unique<eval::HoldLastPose>(
-                              std::make_unique<model::Animator>(*shared_weights), trackers);
-                      }});
-    models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
+    if (want("hold"))
+        models.push_back({"hold last pose", [shared_weights, trackers] {
+                              return std::make_unique<eval::HoldLastPose>(
+                                  std::make_unique<model::Animator>(*shared_weights), trackers);
+                          }});
+    if (want("rest"))
+        models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
+    if (models.empty()) fail_eval("--models: no model to evaluate");
 
     const auto begin = std::chrono::steady_clock::now();
     eval::EvaluationTable table;
     const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every, table.skipped);
-    table.scenarios = eval::paper_scenarios();
+    table.scenarios = chosen_scenarios(o.scenarios);
     table.recordings = recordings.size();
     table.command = o.command;
+    table.data = o.data.string();
     for (const auto& r : recordings) table.frames += static_cast<long>(r.truth.size());
     std::printf("%zu recordings, %ld frames (%.1f min at 60 Hz); %zu models x %zu scenarios\n", recordings.size(),
                 table.frames, static_cast<double>(table.frames) / 3600.0, models.size(), table.scenarios.size());
@@ -144,6 +193,27 @@ int run_eval(const EvalOptions& o)
             std::printf("  %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(), s.name.c_str(),
                         merged.totals.mpjpe_cm(), merged.totals.mpjre_deg(), elapsed);
             std::fflush(stdout);
+        }
+    }
+    if (!o.held_out.empty()) {
+        const std::vector<eval::TestRecording> held = load_test_set(o.held_out, o.every, table.skipped);
+        eval::EvaluationTable::HeldOut& h = table.held_out.emplace();
+        h.data = o.held_out.string();
+        h.recordings = held.size();
+        for (const auto& r : held) h.frames += static_cast<long>(r.truth.size());
+        std::printf("held out: %zu recordings, %ld frames (%.1f min at 60 Hz)\n", held.size(), h.frames,
+                    static_cast<double>(h.frames) / 3600.0);
+        for (const eval::EvaluatedModel& m : models) {
+            h.results.emplace_back();
+            for (const eval::Scenario& s : table.scenarios) {
+                eval::ScenarioResult merged;
+                for (std::uint64_t seed : s.seeds) merged.merge(eval::evaluate(m.make, held, s.loss, seed, o.threads));
+                h.results.back().push_back(merged);
+                const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+                std::printf("  held out: %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(),
+                            s.name.c_str(), merged.totals.mpjpe_cm(), merged.totals.mpjre_deg(), elapsed);
+                std::fflush(stdout);
+            }
         }
     }
     table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
@@ -179,8 +249,19 @@ void add_eval_command(CLI::App& app)
     cmd->add_option("--baseline", o->baseline, "windowed baseline (default: the shipped window-baseline.pt)");
     cmd->add_option("--threads", o->threads, "threads")->capture_default_str();
     cmd->add_option("--every", o->every, "only every Nth recording, for a quick look")->capture_default_str();
+    cmd->add_option("--held-out", o->held_out,
+                    "also evaluate on this folder of recordings kept out of training, and report the ratio")
+        ->check(CLI::ExistingDirectory);
+    cmd->add_option("--models", o->models,
+                    "which to evaluate: relia, bare (the network without tracker anchoring), window, hold, rest")
+        ->capture_default_str();
+    cmd->add_option("--scenarios", o->scenarios, "all, or a list of standard, instantaneous, prolonged, hand-gaps")
+        ->capture_default_str();
     cmd->callback([o] {
         o->command = "relia eval " + o->model + " --data " + o->data.string() +
+                     (o->held_out.empty() ? "" : " --held-out " + o->held_out.string()) +
+                     (o->models != "relia,window,hold,rest" ? " --models " + o->models : "") +
+                     (o->scenarios != "all" ? " --scenarios " + o->scenarios : "") +
                      (o->every > 1 ? " --every " + std::to_string(o->every) : "") +
                      (o->report.empty() ? "" : " --report " + o->report.string());
         if (const int code = run_eval(*o)) throw CLI::RuntimeError(code);

@@ -45,10 +45,19 @@ struct ScenarioResult {
     // the largest joint jerk in the frames from 2 before to 10 after (m/s^3).
     double recovery_peak_jerk_sum = 0, truth_recovery_peak_jerk_sum = 0;
     long recoveries = 0;
+    // The joints the trackers measure (head, left wrist, right wrist), over
+    // the frames their tracker is valid: position (cm) and orientation (deg,
+    // geodesic, world) error.
+    static constexpr int kTrackedJoints = 3;
+    std::array<double, kTrackedJoints> tracked_position_sum{}, tracked_rotation_sum{};
+    std::array<long, kTrackedJoints> tracked_frames{};
 
     double after_loss_cm(int k) const;  // NaN when no loss lasted k frames
     double recovery_peak_jerk() const { return recoveries ? recovery_peak_jerk_sum / recoveries : 0.0; }
     double truth_recovery_peak_jerk() const { return recoveries ? truth_recovery_peak_jerk_sum / recoveries : 0.0; }
+    // NaN when the tracker was never valid.
+    double tracked_position_cm(TrackerRole role) const;
+    double tracked_rotation_deg(TrackerRole role) const;
     void merge(const ScenarioResult& other);
 };
 

@@ -6,6 +6,7 @@
 #include "relia/eval/evaluation.hpp"
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,17 @@ struct EvaluationTable {
     double seconds = 0;
     std::string command;               // what produced it, for the report
     std::vector<std::string> skipped;  // files left out, each "FILE: why"
+    std::string data;                  // the test set's folder
+
+    // The same models and scenarios on recordings kept out of training (a
+    // cross-dataset check), when asked for.
+    struct HeldOut {
+        std::string data;
+        std::size_t recordings = 0;
+        long frames = 0;
+        std::vector<std::vector<ScenarioResult>> results;  // [model][scenario]
+    };
+    std::optional<HeldOut> held_out;
 };
 
 // Ground truth and each model's body at chosen frames of one recording under

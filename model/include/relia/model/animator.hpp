@@ -5,6 +5,7 @@
 
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/model/anchoring.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
 #include "relia/model/layers/encoder_layer.hpp"
@@ -14,6 +15,7 @@
 #include "relia/model/layers/linear.hpp"
 #include "relia/model/layers/sparse_linear.hpp"
 #include "relia/model/network_config.hpp"
+#include "relia/model/transition_blend.hpp"
 #include "relia/model/weights.hpp"
 
 #include <Eigen/Core>
@@ -32,6 +34,12 @@ public:
     const BodyPose& step(const TrackerInput& input) override;
     // Forget the motion so far (a new session).
     void reset() override;
+
+    // The corrections after the network (model/transition_blend.hpp, then
+    // model/anchoring.hpp): on unless switched off, e.g. to evaluate or test
+    // the network alone.
+    void set_corrections(bool on) { corrections_on_ = on; }
+    bool corrections() const { return corrections_on_; }
 
     const NetworkConfig& config() const { return config_; }
     const BodyPose& pose() const { return pose_; }
@@ -65,6 +73,9 @@ private:
     std::vector<layers::EncoderLayer> encoder_layers_;
     layers::LayerNorm final_norm_;
     layers::JointDecoder decoder_;
+    TransitionBlend transition_blend_;
+    Anchoring anchoring_;
+    bool corrections_on_ = true;
 
     // Recurrent state.
     Matrix tracker_hidden_;  // trackers x d
@@ -79,6 +90,7 @@ private:
     Matrix tokens_, normed_;
     Decoded decoded_;
     BodyPose pose_;
+    BodyPose rest_pose_ = BodyPose::rest();
     GlobalPose global_;
 };
 

@@ -6,6 +6,8 @@
 // walks and turns for hours: a frame fixed at the start would let features
 // grow without bound and depend on where the session began. The head's height
 // stays as it is. While the head is lost the last canonical frame is held.
+// Before the first head pose there is no frame, and no tracker is usable:
+// the input never depends on where the room's origin is.
 // Rotational velocities R(t-1)^-1 R(t) are frame-free; linear velocities are
 // world differences turned into the current canonical frame; a tracker that
 // was lost the frame before gets zero velocity (identity rotation) instead of
@@ -45,12 +47,15 @@ public:
     // plausibility rule refuses counts as lost. Allocates nothing.
     std::uint8_t push(const TrackerInput& input, float* features, CanonicalFrame& frame);
     void reset();
+    // Whether a head pose has fixed a canonical frame since the reset.
+    bool has_frame() const { return has_frame_; }
 
 private:
     int trackers_;
     std::array<RigidPose, kTrackerRoleCount> previous_{};
     std::uint8_t previous_valid_ = 0;
     CanonicalFrame frame_;
+    bool has_frame_ = false;
 };
 
 }  // namespace relia::model

@@ -1,0 +1,49 @@
+// No snapping when trackers come back (issue 14). When a tracker returns
+// after kMinLostFrames or more, the network's output jumps: its input
+// changed. Instead of publishing the jump, the difference between the last
+// published pose and the network's new one is carried as an offset (per
+// joint rotation, and the root's position) that fades out over kBlendFrames
+// (inertialisation): the body keeps the network's motion and reaches its pose
+// without a kick. Brief drop-outs (a frame or two, many a second at a high
+// loss rate) do not start one: a fade started every frame would hold the
+// body still. A return during a fade starts a new one from what was
+// published. Allocates nothing.
+#pragma once
+
+#include "relia/core/skeleton.hpp"
+#include "relia/model/frame_model.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace relia::model {
+
+class TransitionBlend {
+public:
+    static constexpr int kBlendFrames = 6;    // 0.1 s at the model's 60 Hz
+    static constexpr int kMinLostFrames = 5;  // a shorter drop-out does not start a fade
+
+    explicit TransitionBlend(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
+
+    void reset()
+    {
+        started_ = false;
+        frames_into_blend_ = kBlendFrames;
+        lost_for_.fill(0);
+    }
+    // `pose`: the network's output for a frame whose usable trackers are `usable`; replaced by what to publish.
+    void apply(std::uint8_t usable, BodyPose& pose);
+    bool blending() const { return frames_into_blend_ < kBlendFrames; }
+
+private:
+    Skeleton skeleton_;
+    bool started_ = false;
+    std::array<int, kTrackerRoleCount> lost_for_{};
+    int frames_into_blend_ = kBlendFrames;
+    std::array<Eigen::Quaternionf, kJointCount> previous_rotations_, rotation_offset_;
+    Eigen::Vector3f previous_root_ = Eigen::Vector3f::Zero(), root_offset_ = Eigen::Vector3f::Zero();
+    LocalPose local_;  // scratch
+    GlobalPose global_;
+};
+
+}  // namespace relia::model

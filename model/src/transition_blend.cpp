@@ -1,0 +1,40 @@
+#include "relia/model/transition_blend.hpp"
+
+namespace relia::model {
+
+void TransitionBlend::apply(std::uint8_t usable, BodyPose& pose)
+{
+    bool returned = false;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const bool valid = (usable >> r) & 1u;
+        returned = returned || (valid && lost_for_[r] >= kMinLostFrames);
+        lost_for_[r] = valid ? 0 : lost_for_[r] + 1;
+    }
+    if (started_ && returned) {
+        for (int j = 0; j < kJointCount; ++j)
+            rotation_offset_[j] = (previous_rotations_[j] * pose.local_rotations[j].conjugate()).normalized();
+        root_offset_ = previous_root_ - pose.root_translation;
+        frames_into_blend_ = 0;
+    }
+    started_ = true;
+    if (frames_into_blend_ < kBlendFrames) {
+        ++frames_into_blend_;
+        // What is left of the offset: 1 at the change, eased to 0 (smoothstep).
+        const float t = static_cast<float>(frames_into_blend_) / static_cast<float>(kBlendFrames + 1);
+        const float left = 1.0f - t * t * (3.0f - 2.0f * t);
+        for (int j = 0; j < kJointCount; ++j)
+            local_.rotations[j] =
+                (Eigen::Quaternionf::Identity().slerp(left, rotation_offset_[j]) * pose.local_rotations[j])
+                    .normalized();
+        local_.root_position = pose.root_translation + left * root_offset_;
+        skeleton_.forward(local_, global_);
+        pose.local_rotations = local_.rotations;
+        pose.root_translation = local_.root_position;
+        pose.positions = global_.positions;
+        pose.global_rotations = global_.rotations;
+    }
+    previous_rotations_ = pose.local_rotations;
+    previous_root_ = pose.root_translation;
+}
+
+}  // namespace relia::model
