@@ -55,7 +55,9 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
         const Skeleton skeleton(a.scale);
         scales[b] = a.scale;
         const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
-        const std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
+        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
+        // A session's network starts at its first head pose (model/features.hpp): so does a sequence.
+        lost[0] &= static_cast<std::uint8_t>(~role_bit(TrackerRole::Head));
         model::FeatureBuilder builder(trackers);
         for (int t = 0; t < length; ++t) {
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
