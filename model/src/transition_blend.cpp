@@ -10,23 +10,15 @@ void TransitionBlend::apply(std::uint8_t usable, BodyPose& pose)
         returned = returned || (valid && lost_for_[r] >= kMinLostFrames);
         lost_for_[r] = valid ? 0 : lost_for_[r] + 1;
     }
-    if (started_ && returned) {
-        for (int j = 0; j < kJointCount; ++j)
-            rotation_offset_[j] = (previous_rotations_[j] * pose.local_rotations[j].conjugate()).normalized();
-        root_offset_ = previous_root_ - pose.root_translation;
-        frames_into_blend_ = 0;
-    }
+    if (started_ && returned) frames_into_blend_ = 0;
     started_ = true;
     if (frames_into_blend_ < kBlendFrames) {
         ++frames_into_blend_;
-        // What is left of the offset: 1 at the change, eased to 0 (smoothstep).
-        const float t = static_cast<float>(frames_into_blend_) / static_cast<float>(kBlendFrames + 1);
-        const float left = 1.0f - t * t * (3.0f - 2.0f * t);
+        const float t = static_cast<float>(frames_into_blend_) / static_cast<float>(kBlendFrames);
+        const float follow = t * t * (3.0f - 2.0f * t);  // of the way to the network's pose
         for (int j = 0; j < kJointCount; ++j)
-            local_.rotations[j] =
-                (Eigen::Quaternionf::Identity().slerp(left, rotation_offset_[j]) * pose.local_rotations[j])
-                    .normalized();
-        local_.root_position = pose.root_translation + left * root_offset_;
+            local_.rotations[j] = previous_rotations_[j].slerp(follow, pose.local_rotations[j]).normalized();
+        local_.root_position = previous_root_ + follow * (pose.root_translation - previous_root_);
         skeleton_.forward(local_, global_);
         pose.local_rotations = local_.rotations;
         pose.root_translation = local_.root_position;

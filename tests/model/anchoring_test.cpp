@@ -1,6 +1,7 @@
 #include "relia/model/anchoring.hpp"
 #include "random_weights.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/transition_blend.hpp"
 
 #include <gtest/gtest.h>
 
@@ -176,4 +177,46 @@ TEST(Anchoring, TheAnimatorAnchorsUnlessSwitchedOff)
         bare_error += (bare.step(in).positions[joints::kHead] - in.poses[kHeadRole].position).norm();
     }
     EXPECT_GT(bare_error / 30, 0.01);  // a random network's head is elsewhere
+}
+
+TEST(TransitionBlend, AReturnAfterALossEasesIntoTheNetworksPoseWithoutAJump)
+{
+    std::mt19937 rng(13);
+    const BodyPose before = body(random_pose(rng));  // the network while the trackers were lost
+    const BodyPose after = body(random_pose(rng));   // and once they are back: far from it
+    constexpr std::uint8_t kAll = 0b111;
+    TransitionBlend blend;
+    const auto step = [&](const BodyPose& network, std::uint8_t usable) {
+        BodyPose pose = network;
+        blend.apply(usable, pose);
+        return pose;
+    };
+    step(before, kAll);
+    for (int frame = 0; frame < TransitionBlend::kMinLostFrames; ++frame) {
+        step(before, 0);
+        EXPECT_FALSE(blend.blending());
+    }
+    std::vector<float> distance;  // of the published pelvis and left wrist from the network's
+    BodyPose published = before;
+    for (int frame = 0; frame < TransitionBlend::kBlendFrames + 3; ++frame) {
+        const BodyPose next = step(after, kAll);
+        EXPECT_TRUE(next.positions[20].allFinite());
+        // The network jumped the whole way at once; the published wrist moves
+        // at most a third of it in any frame (eased: about a fifth).
+        const float jump = (after.positions[20] - before.positions[20]).norm();
+        EXPECT_LT((next.positions[20] - published.positions[20]).norm(), jump / 3.0f) << frame;
+        distance.push_back((next.positions[20] - after.positions[20]).norm());
+        published = next;
+    }
+    ASSERT_GT((after.positions[20] - before.positions[20]).norm(), 0.3f);                // a real jump
+    EXPECT_GT(distance[0], 0.9f * (after.positions[20] - before.positions[20]).norm());  // not taken at once
+    for (int frame = 1; frame < TransitionBlend::kBlendFrames; ++frame) EXPECT_LT(distance[frame], distance[frame - 1]);
+    EXPECT_LT(distance[TransitionBlend::kBlendFrames - 1], 1e-5f);  // there at the end, and it stays
+    EXPECT_LT(distance.back(), 1e-5f);
+    EXPECT_FALSE(blend.blending());
+
+    // A drop-out shorter than kMinLostFrames starts no fade: the network's pose is published as it is.
+    for (int frame = 0; frame < TransitionBlend::kMinLostFrames - 1; ++frame) step(after, 0);
+    EXPECT_LT((step(before, kAll).positions[20] - before.positions[20]).norm(), 1e-6f);
+    EXPECT_FALSE(blend.blending());
 }

@@ -1,13 +1,13 @@
 // No snapping when trackers come back (issue 14). When a tracker returns
-// after kMinLostFrames or more, the network's output jumps: its input
-// changed. Instead of publishing the jump, the difference between the last
-// published pose and the network's new one is carried as an offset (per
-// joint rotation, and the root's position) that fades out over kBlendFrames
-// (inertialisation): the body keeps the network's motion and reaches its pose
-// without a kick. Brief drop-outs (a frame or two, many a second at a high
-// loss rate) do not start one: a fade started every frame would hold the
-// body still. A return during a fade starts a new one from what was
-// published. Allocates nothing.
+// after kMinLostFrames or more, the network's output jumps, since its input
+// changed, and settles over a few frames. Instead of publishing that, the
+// published pose follows the network's from where it was: each frame of the
+// fade it moves the eased share smoothstep(k / kBlendFrames) of the way from
+// the last published pose to the network's (slerp per joint rotation, the
+// root linearly), reaching it at the end. Brief drop-outs (a frame or a few,
+// many a second at a high loss rate) start no fade: one started every frame
+// would hold the body still. A return during a fade starts a new one from
+// what was published. Allocates nothing.
 #pragma once
 
 #include "relia/core/skeleton.hpp"
@@ -20,7 +20,7 @@ namespace relia::model {
 
 class TransitionBlend {
 public:
-    static constexpr int kBlendFrames = 6;    // 0.1 s at the model's 60 Hz
+    static constexpr int kBlendFrames = 12;   // 0.2 s at the model's 60 Hz
     static constexpr int kMinLostFrames = 5;  // a shorter drop-out does not start a fade
 
     explicit TransitionBlend(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
@@ -40,8 +40,8 @@ private:
     bool started_ = false;
     std::array<int, kTrackerRoleCount> lost_for_{};
     int frames_into_blend_ = kBlendFrames;
-    std::array<Eigen::Quaternionf, kJointCount> previous_rotations_, rotation_offset_;
-    Eigen::Vector3f previous_root_ = Eigen::Vector3f::Zero(), root_offset_ = Eigen::Vector3f::Zero();
+    std::array<Eigen::Quaternionf, kJointCount> previous_rotations_;  // published last frame
+    Eigen::Vector3f previous_root_ = Eigen::Vector3f::Zero();
     LocalPose local_;  // scratch
     GlobalPose global_;
 };
