@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <string>
 #include <vector>
 
@@ -20,6 +22,24 @@ inline std::vector<train::Clip> sample_clips()
         clips.push_back({"sample" + std::to_string(start),
                          std::vector<LocalPose>(rec->frames.begin() + start, rec->frames.begin() + start + 400)});
     return clips;
+}
+
+// A short run of the tiny config on those clips, for the trainer's tests.
+inline train::TrainOptions tiny_options(const std::filesystem::path& dir, int iterations)
+{
+    train::TrainOptions o;
+    o.config = *model::find_config("tiny");
+    o.run_dir = dir;
+    o.iterations = iterations;
+    o.batch = 8;
+    o.length = 16;
+    o.learning_rate = 3e-3;
+    o.log_every = 10;
+    o.validate_every = 1000;
+    o.checkpoint_every = 10;
+    o.validation_share = 4;
+    o.validation_clips = 1;
+    return o;
 }
 
 }  // namespace relia::testing

@@ -157,16 +157,7 @@ TEST(Augmentation, TheTrainerTrainsWithEveryAugmentation)
 {
     const fs::path dir = fs::path(::testing::TempDir()) / ("relia-augment-test-" + std::to_string(::getpid()));
     fs::remove_all(dir);
-    train::TrainOptions o;
-    o.config = *model::find_config("tiny");
-    o.run_dir = dir;
-    o.iterations = 40;
-    o.batch = 8;
-    o.length = 16;
-    o.learning_rate = 3e-3;
-    o.validate_every = 1000;
-    o.validation_share = 4;
-    o.validation_clips = 1;
+    train::TrainOptions o = relia::testing::tiny_options(dir, 40);
     o.augmentation = *train::Augmentation::parse("all");
     auto result = train::train(sample_clips(), o);
     ASSERT_TRUE(result) << result.error().message;

@@ -11,28 +11,8 @@
 
 using namespace relia;
 using relia::testing::sample_clips;
+using relia::testing::tiny_options;
 namespace fs = std::filesystem;
-
-namespace {
-
-train::TrainOptions tiny_options(const fs::path& dir, int iterations)
-{
-    train::TrainOptions o;
-    o.config = *model::find_config("tiny");
-    o.run_dir = dir;
-    o.iterations = iterations;
-    o.batch = 8;
-    o.length = 16;
-    o.learning_rate = 3e-3;
-    o.log_every = 10;
-    o.validate_every = 1000;
-    o.checkpoint_every = 10;
-    o.validation_share = 4;
-    o.validation_clips = 1;
-    return o;
-}
-
-}  // namespace
 
 TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
 {
