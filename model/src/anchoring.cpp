@@ -46,7 +46,8 @@ void Anchoring::apply(const TrackerInput& input, std::uint8_t usable, BodyPose& 
 
     local_.rotations = pose.local_rotations;
     local_.root_position = pose.root_translation;
-    forward();
+    global_.rotations = pose.global_rotations;  // the pose's own forward kinematics
+    global_.positions = pose.positions;
     constexpr int kHead = static_cast<int>(TrackerRole::Head);
     if (eased[kHead] > 0.0f) anchor_head(target_[kHead], eased[kHead]);
     for (TrackerRole hand : {TrackerRole::LeftHand, TrackerRole::RightHand}) {
@@ -76,6 +77,7 @@ void Anchoring::anchor_hand(TrackerRole hand, const RigidPose& target, float wei
     const Eigen::Vector3f goal = wrist + weight * (target.position - wrist);
     const float upper = skeleton_.bone_offset(arm.elbow).norm(), fore = skeleton_.bone_offset(arm.wrist).norm();
     const Eigen::Vector3f to = goal - shoulder;
+    Eigen::Quaternionf forearm = global_.rotations[arm.elbow];
     if (to.norm() > kTiny && upper > kTiny && fore > kTiny) {
         // The reach the arm can make: beyond it, the arm straightens toward the
         // goal, short of quite straight (0.5 mm), where the elbow's angle
@@ -94,13 +96,13 @@ void Anchoring::anchor_hand(TrackerRole hand, const RigidPose& target, float wei
         const Eigen::Vector3f bent_wrist = elbow + bend * (wrist - elbow);
         const Eigen::Quaternionf aim = Eigen::Quaternionf::FromTwoVectors(bent_wrist - shoulder, to);
         const Eigen::Quaternionf upper_arm = (aim * global_.rotations[arm.shoulder]).normalized();
-        const Eigen::Quaternionf forearm = (aim * bend * global_.rotations[arm.elbow]).normalized();
+        forearm = (aim * bend * forearm).normalized();
         local_.rotations[arm.shoulder] = (global_.rotations[arm.collar].conjugate() * upper_arm).normalized();
         local_.rotations[arm.elbow] = (upper_arm.conjugate() * forearm).normalized();
-        forward();
     }
-    const Eigen::Quaternionf facing = global_.rotations[arm.wrist].slerp(weight, target.orientation);
-    local_.rotations[arm.wrist] = (global_.rotations[arm.elbow].conjugate() * facing).normalized();
+    // The wrist as the arm now carries it, turned toward the controller.
+    const Eigen::Quaternionf facing = (forearm * local_.rotations[arm.wrist]).slerp(weight, target.orientation);
+    local_.rotations[arm.wrist] = (forearm.conjugate() * facing).normalized();
     forward();
 }
 

@@ -23,16 +23,9 @@ namespace {
 
 train::TrainOptions options(const fs::path& dir)
 {
-    train::TrainOptions o;
-    o.config = *model::find_config("tiny");
-    o.run_dir = dir;
-    o.iterations = 5;
-    o.batch = 8;
-    o.length = 16;  // the default learning rate, 5e-4
-    o.validate_every = 1000;
+    train::TrainOptions o = relia::testing::tiny_options(dir, 5);
+    o.learning_rate = train::TrainOptions{}.learning_rate;  // the default, 5e-4
     o.checkpoint_every = 100;
-    o.validation_share = 4;
-    o.validation_clips = 1;
     o.seed = 5;
     return o;
 }

@@ -48,7 +48,7 @@ struct ScenarioResult {
     // The joints the trackers measure (head, left wrist, right wrist), over
     // the frames their tracker is valid: position (cm) and orientation (deg,
     // geodesic, world) error.
-    static constexpr int kTrackedJoints = 3;
+    static constexpr int kTrackedJoints = static_cast<int>(kHeadAndHandRoles.size());
     std::array<double, kTrackedJoints> tracked_position_sum{}, tracked_rotation_sum{};
     std::array<long, kTrackedJoints> tracked_frames{};
 
