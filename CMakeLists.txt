@@ -12,6 +12,13 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
   # GCC 12 false positive on "literal" + std::string (GCC bug 105329).
   add_compile_options(-Wno-restrict)
 endif()
+# Off: the binary runs on any x86-64 and picks its matrix kernels by CPU at load
+# time (model/include/relia/model/kernels.hpp). On: the whole build for this
+# machine's CPU only, e.g. for a source build that never moves.
+option(RELIA_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+if(RELIA_NATIVE)
+  add_compile_options(-march=native)
+endif()
 option(RELIA_WERROR "Treat warnings as errors" OFF)
 if(RELIA_WERROR)
   add_compile_options(-Werror)

@@ -5,6 +5,10 @@ relia_add_library(relia_model
   src/animator.cpp
   src/features.cpp
   src/frame_model.cpp
+  src/kernels/gemm_avx2.cpp
+  src/kernels/gemm_avx512.cpp
+  src/kernels/gemm_portable.cpp
+  src/kernels/kernels.cpp
   src/transition_blend.cpp
   src/layers/encoder_layer.cpp
   src/layers/gru.cpp
@@ -18,8 +22,14 @@ relia_add_library(relia_model
   src/weights.cpp
 )
 target_link_libraries(relia_model PUBLIC relia_core PRIVATE ZLIB::ZLIB)
-# The shipped default model: found installed, or else in this source tree.
+# One kernel object per instruction set (src/kernels/gemm.hpp); the CPU picks at load time.
+# -Wno-psabi: the 16-float panel passed by value between the kernels' own internal functions.
+set_source_files_properties(src/kernels/gemm_portable.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
+set_source_files_properties(src/kernels/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast;-Wno-psabi")
+set_source_files_properties(src/kernels/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-ffp-contract=fast")
+# The shipped models: found installed, or else in this source tree.
 target_compile_definitions(relia_model PRIVATE
-  RELIA_INSTALLED_WEIGHTS="${CMAKE_INSTALL_FULL_DATADIR}/relia/models/default.rlw"
-  RELIA_SOURCE_WEIGHTS="${CMAKE_CURRENT_SOURCE_DIR}/weights/default.rlw")
-install(FILES weights/default.rlw weights/window-baseline.pt DESTINATION ${CMAKE_INSTALL_DATADIR}/relia/models OPTIONAL)
+  RELIA_INSTALLED_MODELS="${CMAKE_INSTALL_FULL_DATADIR}/relia/models"
+  RELIA_SOURCE_MODELS="${CMAKE_CURRENT_SOURCE_DIR}/weights")
+install(FILES weights/default.rlw weights/default-pelvis.rlw weights/window-baseline.pt
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/relia/models OPTIONAL)

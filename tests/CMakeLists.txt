@@ -14,6 +14,7 @@ add_executable(relia_tests
   core/tracker_frame_test.cpp
   model/anchoring_test.cpp
   model/animator_test.cpp
+  model/kernels_test.cpp
   replay/loss_test.cpp
   replay/recording_test.cpp
   replay/replay_source_test.cpp
@@ -99,6 +100,10 @@ if(benchmark_FOUND)
   add_executable(relia_bench bench/animator_bench.cpp)
   target_link_libraries(relia_bench PRIVATE relia_model benchmark::benchmark)
   target_include_directories(relia_bench PRIVATE support)
+  if(TARGET relia_train)  # libtorch's network beside the Eigen one, in the same run
+    target_link_libraries(relia_bench PRIVATE relia_train)
+    target_compile_options(relia_bench PRIVATE -Wno-pedantic)
+  endif()
 endif()
 add_executable(relia_latency_bench bench/latency_bench.cpp)
 target_link_libraries(relia_latency_bench PRIVATE relia_client)
@@ -118,7 +123,7 @@ set_tests_properties(bench.torture_short PROPERTIES PASS_REGULAR_EXPRESSION "tor
 if(TARGET relia_train)
   add_executable(relia_torch_tests train/layer_parity_test.cpp train/parity_test.cpp train/trainer_test.cpp
     train/distributed_test.cpp
-    train/augmentation_test.cpp)
+    train/augmentation_test.cpp train/initial_weights_test.cpp)
   target_link_libraries(relia_torch_tests PRIVATE relia_train relia_replay GTest::gtest_main)
   target_include_directories(relia_torch_tests PRIVATE support)
   target_compile_options(relia_torch_tests PRIVATE -Wno-pedantic)

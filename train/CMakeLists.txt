@@ -4,6 +4,7 @@
 relia_add_library(relia_train
   src/augmentation.cpp
   src/distributed.cpp
+  src/initial_weights.cpp
   src/torch_network.cpp
   src/trainer.cpp
   src/windowed_network.cpp

@@ -4,6 +4,7 @@
 #include "relia/daemon/log.hpp"
 #include "relia/daemon/notify.hpp"
 #include "relia/daemon/service.hpp"
+#include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
 
 #include <CLI/CLI.hpp>
@@ -136,7 +137,8 @@ void announce(const DaemonConfig& config, const Service& service, const Notifier
     char epoch[32];
     std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
     log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
-             (config.model.empty() ? relia::model::default_weights_path() : config.model).string());
+             config.model_file().string() + " on the " +
+             std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) + " kernels");
     notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + service.status_line());
 }
 

@@ -2,6 +2,7 @@
 
 #include "relia/core/file_io.hpp"
 #include "relia/core/rotations.hpp"
+#include "relia/model/weights.hpp"
 #include "relia/replay/loss.hpp"
 #include "relia/replay/recording.hpp"
 
@@ -460,6 +461,13 @@ std::uint32_t DaemonConfig::configured_mask() const
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (roles[r]) mask |= 1u << r;
     return mask;
+}
+
+std::filesystem::path DaemonConfig::model_file() const
+{
+    if (!model.empty()) return model;
+    return roles[static_cast<int>(TrackerRole::Pelvis)] ? model::default_pelvis_weights_path()
+                                                        : model::default_weights_path();
 }
 
 model::InputCalibration DaemonConfig::input_calibration() const

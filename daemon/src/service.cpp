@@ -68,7 +68,7 @@ Service::~Service() { halt(); }
 
 Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& config)
 {
-    const std::filesystem::path model_file = config.model.empty() ? model::default_weights_path() : config.model;
+    const std::filesystem::path model_file = config.model_file();
     Result<model::Animator> animator = model::Animator::load(model_file);
     if (!animator) return animator.error();
     if (std::abs(config.frame_rate - 60.0) > 1e-6)

@@ -22,7 +22,8 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
                         std::uint64_t seed, ScenarioResult& result)
 {
     std::vector<std::size_t> shown;  // recording frame of each replayed frame
-    const std::vector<model::TrackerInput> inputs = stream_inputs(recording, loss, seed, model::InputStage{}, shown);
+    const std::vector<model::TrackerInput> inputs =
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), model::InputStage{}, shown);
     std::vector<model::BodyPose> poses;
     model.run(inputs, poses);
     result.totals.restart_sequence();
@@ -85,9 +86,11 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
 }  // namespace
 
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
-                                               const model::InputStage& stage, std::vector<std::size_t>& shown)
+                                               bool with_pelvis, const model::InputStage& stage,
+                                               std::vector<std::size_t>& shown)
 {
     ReplayOptions options;
+    options.with_pelvis = with_pelvis;
     options.pacing = Pacing::AsFastAsPossible;
     options.loss = loss;
     options.seed = seed;
@@ -196,7 +199,8 @@ std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRe
                                           const LossSpec& loss, std::uint64_t seed)
 {
     std::vector<std::size_t> shown;
-    const std::vector<model::TrackerInput> inputs = stream_inputs(recording, loss, seed, model::InputStage{}, shown);
+    const std::vector<model::TrackerInput> inputs =
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), model::InputStage{}, shown);
     std::vector<model::BodyPose> poses;
     model.run(inputs, poses);
     return poses;

@@ -15,33 +15,34 @@ const Vec6<float> kIdentity6 = (Vec6<float>() << 1, 0, 0, 0, 1, 0).finished();
 
 }  // namespace
 
-Result<Animator> Animator::load(const std::filesystem::path& weights_file)
+Result<Animator> Animator::load(const std::filesystem::path& weights_file, KernelPath path)
 {
     auto weights = read_weights(weights_file);
     if (!weights) return weights.error();
-    return Animator(*weights);
+    return Animator(*weights, path);
 }
 
-Animator::Animator(const Weights& w)
+Animator::Animator(const Weights& w, KernelPath path)
     : config_(w.config),
+      kernel_path_(path),
       features_(static_cast<int>(w.config.trackers)),
       regression_sfc_(w, names::kRegressionSfc, regression_blocks(w.config)),
-      regression_gru_(w, names::kRegressionGru),
-      upsample_(w, names::kUpsample),
+      regression_gru_(w, names::kRegressionGru, static_cast<int>(w.config.trackers), path),
+      upsample_(w, names::kUpsample, path),
       prediction_sfc_(w, names::kPredictionSfc, prediction_blocks(w.config)),
-      prediction_gru_(w, names::kPredictionGru),
-      expand_(w, names::kExpand),
+      prediction_gru_(w, names::kPredictionGru, 1, path),
+      expand_(w, names::kExpand, path),
       joint_embedding_(layers::matrix(layers::tensor(w, names::kJointEmbedding))),
       final_norm_(w, names::join(names::kTransformer, names::kFinalNorm)),
-      decoder_(w, static_cast<int>(w.config.width), static_cast<int>(w.config.token_width()))
+      decoder_(w, static_cast<int>(w.config.width), static_cast<int>(w.config.token_width()), path)
 {
     const auto d = config_.width, width = config_.token_width(), t = config_.trackers;
     for (std::uint32_t l = 0; l < config_.layers; ++l)
         encoder_layers_.emplace_back(w, names::encoder_layer(names::kTransformer, l), static_cast<int>(config_.heads),
-                                     kJointCount);
+                                     kJointCount, path);
     input_features_.setZero(feature_count(static_cast<int>(t)));
     tracker_tokens_.setZero(t * d);
-    gru_input_.setZero(d + 1);
+    gru_inputs_.setZero(t, d + 1);
     feedback_.setZero(kFeedbackFeatures);
     prediction_token_.setZero(d);
     regression_joint_tokens_.setZero(kJointCount * d);
@@ -68,10 +69,10 @@ void Animator::encode_regression(const float* features)
     const int t = static_cast<int>(config_.trackers);
     regression_sfc_.apply(features, tracker_tokens_.data());
     for (int k = 0; k < t; ++k) {
-        gru_input_.head(d) = tracker_tokens_.segment(k * d, d);
-        gru_input_[d] = features[t * kTrackerFeatures + k];  // validity
-        regression_gru_.step(gru_input_.data(), tracker_hidden_.row(k).data());
+        gru_inputs_.row(k).head(d) = tracker_tokens_.segment(k * d, d).transpose();
+        gru_inputs_(k, d) = features[t * kTrackerFeatures + k];  // validity
     }
+    regression_gru_.step(gru_inputs_.data(), tracker_hidden_.data(), t);  // the trackers' GRUs in one product
     upsample_.apply(tracker_hidden_.data(), regression_joint_tokens_.data());
 }
 

@@ -7,9 +7,10 @@
 namespace relia::model {
 namespace {
 
-const std::array<NetworkConfig, 3> kConfigs = {{
+const std::array<NetworkConfig, 4> kConfigs = {{
     {"paper", 3, 256, 4, 8, 1024},
     {"default", 3, 64, 2, 4, 256},
+    {"default-pelvis", 4, 64, 2, 4, 256},
     {"tiny", 3, 16, 1, 2, 32},
 }};
 

@@ -160,9 +160,18 @@ Status write_weights(const Weights& weights, const std::filesystem::path& path)
     return write_file_atomically(path, serialize_weights(weights));
 }
 
-std::filesystem::path default_weights_path()
+namespace {
+
+std::filesystem::path shipped_model(const char* file_name)
 {
-    return installed_or_source(RELIA_INSTALLED_WEIGHTS, RELIA_SOURCE_WEIGHTS);
+    return installed_or_source(std::filesystem::path(RELIA_INSTALLED_MODELS) / file_name,
+                               std::filesystem::path(RELIA_SOURCE_MODELS) / file_name);
 }
+
+}  // namespace
+
+std::filesystem::path default_weights_path() { return shipped_model("default.rlw"); }
+
+std::filesystem::path default_pelvis_weights_path() { return shipped_model("default-pelvis.rlw"); }
 
 }  // namespace relia::model

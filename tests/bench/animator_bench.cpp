@@ -1,20 +1,74 @@
-// Time of one Animator::step() per config (Google Benchmark):
-//   ./build/tests/relia_bench --benchmark_filter=Step
+// One Animator::step() per config and kernel path, and the project's libtorch
+// network at batch 1 on the same weights, in one run (Google Benchmark):
+//   ./build/tests/relia_bench
+// After the benchmarks, a table: frames/s, the share of the 60 Hz frame
+// budget, achieved GFLOP/s and weight bytes per frame, and the ratio against
+// libtorch from the same run.
 #include "random_weights.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/features.hpp"
+#include "relia/model/kernels.hpp"
+#include "relia/model/tensor_names.hpp"
+#ifdef RELIA_HAVE_TORCH
+#include "relia/train/torch_network.hpp"
+#endif
 
 #include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <string>
 
 using namespace relia;
 using namespace relia::model;
 
-static void AnimatorStep(benchmark::State& state, const char* name)
+namespace {
+
+constexpr const char* kConfigs[] = {"default", "paper"};
+constexpr int kTorchSequence = 60;  // frames per libtorch forward pass
+constexpr double kFrameBudgetUs = 1e6 / 60.0;
+
+TrackerInput sample_input()
 {
-    const NetworkConfig& config = *find_config(name);
-    Animator animator(relia::testing::random_weights(config, 1, 0.05f));
     TrackerInput in;
     in.valid_mask = 0b111;
     for (int r = 0; r < 3; ++r) in.poses[r].position = Eigen::Vector3f(0.2f * r, 1.3f, 0.0f);
+    return in;
+}
+
+// Multiply-adds of one frame: per-token layers run on every joint token, the
+// trackers' GRU on every tracker, the rest once; plus attention's two
+// 22 x 22 products per layer.
+double flops_per_frame(const NetworkConfig& config)
+{
+    namespace names = tensor_names;
+    double macs = 0;
+    for (const TensorSpec& spec : weight_layout(config)) {
+        if (spec.shape.size() < 2 || spec.name == names::kJointEmbedding) continue;  // biases, norms
+        double rows = 1;
+        if (spec.name.starts_with(std::string(names::kTransformer) + ".layer")) rows = kJointCount;
+        if (spec.name.starts_with(names::kRegressionGru)) rows = config.trackers;
+        macs += rows * static_cast<double>(spec.size());
+    }
+    macs += config.layers * 2.0 * kJointCount * kJointCount * config.token_width();
+    return 2 * macs;
+}
+
+double weight_bytes(const NetworkConfig& config)
+{
+    double floats = 0;
+    for (const TensorSpec& spec : weight_layout(config)) floats += static_cast<double>(spec.size());
+    return 4 * floats;
+}
+
+void AnimatorStep(benchmark::State& state, const char* name, KernelPath path)
+{
+    if (!kernel_path_supported(path)) {
+        state.SkipWithError("this CPU lacks the instruction set");
+        return;
+    }
+    Animator animator(relia::testing::random_weights(*find_config(name), 1, 0.05f), path);
+    TrackerInput in = sample_input();
     for (auto _ : state) {
         in.poses[1].position.x() += 1e-4f;
         benchmark::DoNotOptimize(animator.step(in).positions[20].x());
@@ -22,7 +76,99 @@ static void AnimatorStep(benchmark::State& state, const char* name)
     state.counters["frames/s"] =
         benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK_CAPTURE(AnimatorStep, default, "default")->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(AnimatorStep, paper, "paper")->Unit(benchmark::kMicrosecond);
 
-BENCHMARK_MAIN();
+#ifdef RELIA_HAVE_TORCH
+// The same network in libtorch, batch 1, one thread: one forward pass over
+// kTorchSequence frames, as a training or offline user would run it.
+void TorchForward(benchmark::State& state, const char* name)
+{
+    torch::set_num_threads(1);
+    torch::NoGradGuard no_grad;
+    const NetworkConfig& config = *find_config(name);
+    const train::TorchNetwork net(relia::testing::random_weights(config, 1, 0.05f));
+    const int features = feature_count(static_cast<int>(config.trackers));
+    std::vector<float> f(kTorchSequence * features), rotation(kTorchSequence * 9), origin(kTorchSequence * 3);
+    FeatureBuilder builder(static_cast<int>(config.trackers));
+    TrackerInput in = sample_input();
+    for (int t = 0; t < kTorchSequence; ++t) {
+        in.poses[1].position.x() += 1e-4f;
+        CanonicalFrame frame;
+        builder.push(in, f.data() + t * features, frame);
+        Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rotation.data() + t * 9) = frame.rotation();
+        Eigen::Map<Eigen::Vector3f>(origin.data() + t * 3) = frame.origin;
+    }
+    const train::SequenceInput input{torch::from_blob(f.data(), {1, kTorchSequence, features}).clone(),
+                                     torch::from_blob(rotation.data(), {1, kTorchSequence, 3, 3}).clone(),
+                                     torch::from_blob(origin.data(), {1, kTorchSequence, 3}).clone()};
+    for (auto _ : state) benchmark::DoNotOptimize(net.forward(input).decoded.data_ptr<float>());
+    state.counters["frames/s"] =
+        benchmark::Counter(static_cast<double>(state.iterations()) * kTorchSequence, benchmark::Counter::kIsRate);
+}
+#endif
+
+// Console output as usual, and each run's frames/s kept for the table.
+class TableReporter : public benchmark::ConsoleReporter {
+public:
+    void ReportRuns(const std::vector<Run>& runs) override
+    {
+        ConsoleReporter::ReportRuns(runs);
+        for (const Run& run : runs)
+            if (!run.error_occurred && run.run_type == Run::RT_Iteration && run.counters.count("frames/s"))
+                frames_per_second[run.benchmark_name()] = run.counters.at("frames/s").value;
+    }
+    std::map<std::string, double> frames_per_second;
+};
+
+void print_table(const std::map<std::string, double>& fps)
+{
+    std::printf("\n%-8s %-9s %10s %10s %12s %9s %11s %12s\n", "config", "path", "us/frame", "frames/s", "60 Hz share",
+                "GFLOP/s", "MB weights", "vs libtorch");
+    for (const char* name : kConfigs) {
+        const NetworkConfig& config = *find_config(name);
+        const auto torch = fps.find(std::string("TorchForward/") + name);
+        for (KernelPath path : kKernelPaths) {
+            const auto it = fps.find(std::string("AnimatorStep/") + name + "/" + std::string(kernel_path_name(path)));
+            if (it == fps.end()) continue;
+            const double us = 1e6 / it->second;
+            char ratio[32] = "-";
+            if (torch != fps.end()) std::snprintf(ratio, sizeof ratio, "%.2fx", it->second / torch->second);
+            std::printf("%-8s %-9s %10.1f %10.0f %11.2f%% %9.1f %11.1f %12s\n", name,
+                        std::string(kernel_path_name(path)).c_str(), us, it->second, 100.0 * us / kFrameBudgetUs,
+                        flops_per_frame(config) * it->second * 1e-9, weight_bytes(config) * 1e-6, ratio);
+        }
+        if (torch != fps.end())
+            std::printf("%-8s %-9s %10.1f %10.0f %11.2f%% %9.1f %11.1f %12s\n", name, "libtorch", 1e6 / torch->second,
+                        torch->second, 100.0 * 1e6 / torch->second / kFrameBudgetUs,
+                        flops_per_frame(config) * torch->second * 1e-9, weight_bytes(config) * 1e-6, "1.00x");
+    }
+    std::printf("(MFLOP per frame: default %.1f, paper %.1f; this CPU's widest kernel path: %s)\n",
+                flops_per_frame(*find_config("default")) * 1e-6, flops_per_frame(*find_config("paper")) * 1e-6,
+                std::string(kernel_path_name(best_kernel_path())).c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    for (const char* name : kConfigs) {
+        for (KernelPath path : kKernelPaths)
+            benchmark::RegisterBenchmark(
+                (std::string("AnimatorStep/") + name + "/" + std::string(kernel_path_name(path))).c_str(), AnimatorStep,
+                name, path)
+                ->Unit(benchmark::kMicrosecond);
+#ifdef RELIA_HAVE_TORCH
+        benchmark::RegisterBenchmark((std::string("TorchForward/") + name).c_str(), TorchForward, name)
+            ->Unit(benchmark::kMillisecond);
+#endif
+    }
+    std::printf("kernel path: %s (this CPU runs:", std::string(kernel_path_name(best_kernel_path())).c_str());
+    for (KernelPath path : supported_kernel_paths()) std::printf(" %s", std::string(kernel_path_name(path)).c_str());
+    std::printf(")\n");
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    TableReporter reporter;
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+    print_table(reporter.frames_per_second);
+    benchmark::Shutdown();
+    return 0;
+}

@@ -1,4 +1,5 @@
 #include "relia/daemon/config.hpp"
+#include "relia/model/weights.hpp"
 
 #include <gtest/gtest.h>
 
@@ -91,6 +92,20 @@ offset_rotation = [90, 0, 0]
     EXPECT_TRUE(pelvis.offset.position.isApprox(Eigen::Vector3f(0, 0.1f, 0)));
     // 90 degrees about x takes +y to +z.
     EXPECT_TRUE((pelvis.offset.orientation * Eigen::Vector3f::UnitY()).isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
+}
+
+TEST(Config, APelvisRolePicksTheShippedPelvisModelUnlessAModelIsNamed)
+{
+    DaemonConfig config = default_config();
+    ASSERT_FALSE(config.roles[static_cast<int>(TrackerRole::Pelvis)]);
+    EXPECT_EQ(config.model_file(), model::default_weights_path());
+    config.roles[static_cast<int>(TrackerRole::Pelvis)] = RoleBinding{0, TrackerRole::Pelvis, -1, {}};
+    EXPECT_EQ(config.model_file(), model::default_pelvis_weights_path());
+    const Result<model::Weights> shipped = model::read_weights(config.model_file());
+    ASSERT_TRUE(shipped) << shipped.error().message;
+    EXPECT_EQ(shipped->config.trackers, 4u);
+    config.model = "/opt/m.rlw";
+    EXPECT_EQ(config.model_file(), "/opt/m.rlw");
 }
 
 TEST(Config, UnknownKeysNameTheKeyAndLine)

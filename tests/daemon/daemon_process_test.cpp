@@ -3,6 +3,7 @@
 #include "child_process.hpp"
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
+#include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/relia_client.h"
 #include "solarxr_runtime.hpp"
@@ -247,6 +248,10 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     ASSERT_FALSE(startup.empty()) << log_text();
     EXPECT_NE(startup.back().find("MAINPID=" + std::to_string(daemon.pid())), std::string::npos) << startup.back();
     EXPECT_NE(startup.back().find("STATUS=60 Hz to /dev/shm/" + name_), std::string::npos) << startup.back();
+    // The log says which kernels the animator runs on (relia/model/kernels.hpp).
+    const std::string kernels =
+        " on the " + std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) + " kernels";
+    EXPECT_NE(log_text().find(kernels), std::string::npos) << log_text();
     EXPECT_FALSE(notify.until("WATCHDOG=1", 2s).empty());
 
     relia_client client;

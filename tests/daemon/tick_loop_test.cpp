@@ -169,7 +169,7 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     const replay::LossSpec loss{replay::LossSpec::Kind::Instantaneous, 0.3, 0, 80};
     std::vector<std::size_t> shown;
     const model::InputStage stage(config.input_calibration());
-    const std::vector<model::TrackerInput> streamed = eval::stream_inputs(set[0], loss, 5, stage, shown);
+    const std::vector<model::TrackerInput> streamed = eval::stream_inputs(set[0], loss, 5, false, stage, shown);
     ASSERT_EQ(streamed.size(), sample.frames.size());
 
     // The same frames, as the replay driver hands them to a source thread.

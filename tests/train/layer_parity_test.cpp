@@ -24,7 +24,8 @@ namespace {
 
 constexpr float kTolerance = 1e-5f;
 
-class LayerParity : public ::testing::Test {
+// Every layer on every kernel path (relia/model/kernels.hpp); a path this CPU lacks is skipped.
+class LayerParity : public ::testing::TestWithParam<KernelPath> {
 protected:
     LayerParity() : weights_(relia::testing::random_weights(*find_config("tiny"), 3, 0.3f))
     {
@@ -34,6 +35,11 @@ protected:
         }
     }
 
+    void SetUp() override
+    {
+        if (!kernel_path_supported(path())) GTEST_SKIP() << "this CPU cannot run " << kernel_path_name(path());
+    }
+    static KernelPath path() { return GetParam(); }
     const torch::Tensor& p(const std::string& name) const { return torch_.at(name); }
     static torch::Tensor random(std::vector<std::int64_t> dims) { return torch::randn(dims); }
     static layers::Vector eigen_vector(const torch::Tensor& t)
@@ -57,9 +63,9 @@ protected:
     std::map<std::string, torch::Tensor> torch_;
 };
 
-TEST_F(LayerParity, LinearIsTorchLinear)
+TEST_P(LayerParity, LinearIsTorchLinear)
 {
-    layers::Linear linear(weights_, names::kUpsample);
+    layers::Linear linear(weights_, names::kUpsample, path());
     const torch::Tensor x = random({linear.inputs()});
     layers::Vector out(linear.outputs());
     linear.apply(eigen_vector(x).data(), out.data());
@@ -75,7 +81,7 @@ TEST_F(LayerParity, LinearIsTorchLinear)
     EXPECT_LT(max_difference(rows_out.data(), rows_expected), kTolerance);
 }
 
-TEST_F(LayerParity, LayerNormIsTorchLayerNorm)
+TEST_P(LayerParity, LayerNormIsTorchLayerNorm)
 {
     const std::string module = names::join(names::kTransformer, names::kFinalNorm);
     layers::LayerNorm norm(weights_, module);
@@ -88,22 +94,25 @@ TEST_F(LayerParity, LayerNormIsTorchLayerNorm)
     EXPECT_LT(max_difference(out.data(), expected), kTolerance);
 }
 
-TEST_F(LayerParity, GruIsTorchGruCellOverTime)
+TEST_P(LayerParity, GruIsTorchGruCellOverTime)
 {
-    layers::Gru gru(weights_, names::kRegressionGru);
+    constexpr int kSequences = 3;  // the trackers' GRU: three states stepped in one product
+    layers::Gru gru(weights_, names::kRegressionGru, kSequences, path());
     const std::string m(names::kRegressionGru);
-    torch::Tensor h = torch::zeros({1, gru.hidden()});
-    layers::Vector state = layers::Vector::Zero(gru.hidden());
-    for (int step = 0; step < 5; ++step) {
-        const torch::Tensor x = random({1, gru.inputs()});
-        gru.step(eigen_vector(x).data(), state.data());
-        h = torch::gru_cell(x, h, p(names::join(m, names::kWeightIh)), p(names::join(m, names::kWeightHh)),
-                            p(names::join(m, names::kBiasIh)), p(names::join(m, names::kBiasHh)));
-        EXPECT_LT(max_difference(state.data(), h), kTolerance) << "step " << step;
+    for (int count : {1, kSequences}) {
+        torch::Tensor h = torch::zeros({count, gru.hidden()});
+        layers::Matrix state = layers::Matrix::Zero(count, gru.hidden());
+        for (int step = 0; step < 5; ++step) {
+            const torch::Tensor x = random({count, gru.inputs()});
+            gru.step(eigen_matrix(x).data(), state.data(), count);
+            h = torch::gru_cell(x, h, p(names::join(m, names::kWeightIh)), p(names::join(m, names::kWeightHh)),
+                                p(names::join(m, names::kBiasIh)), p(names::join(m, names::kBiasHh)));
+            EXPECT_LT(max_difference(state.data(), h), kTolerance) << count << " sequences, step " << step;
+        }
     }
 }
 
-TEST_F(LayerParity, SparseLinearIsTheBlockDiagonalTorchLinear)
+TEST_P(LayerParity, SparseLinearIsTheBlockDiagonalTorchLinear)
 {
     const std::vector<SparseBlock> blocks = prediction_blocks(weights_.config);
     layers::SparseLinear sparse(weights_, names::kPredictionSfc, blocks);
@@ -120,13 +129,13 @@ TEST_F(LayerParity, SparseLinearIsTheBlockDiagonalTorchLinear)
     EXPECT_LT(max_difference(out.data(), expected), kTolerance);
 }
 
-TEST_F(LayerParity, EncoderLayerIsTheTorchEncoderLayer)
+TEST_P(LayerParity, EncoderLayerIsTheTorchEncoderLayer)
 {
     const NetworkConfig& config = weights_.config;
     ASSERT_EQ(config.layers, 1u);
     const std::int64_t width = config.token_width();
     layers::EncoderLayer layer(weights_, names::encoder_layer(names::kTransformer, 0), static_cast<int>(config.heads),
-                               kJointCount);
+                               kJointCount, path());
     layers::LayerNorm final_norm(weights_, names::join(names::kTransformer, names::kFinalNorm));
     const torch::Tensor x = random({1, kJointCount, width});
     layers::Matrix tokens = eigen_matrix(x.squeeze(0)), out(kJointCount, width);
@@ -138,11 +147,11 @@ TEST_F(LayerParity, EncoderLayerIsTheTorchEncoderLayer)
     EXPECT_LT(max_difference(out.data(), expected), 1e-4f);
 }
 
-TEST_F(LayerParity, JointDecoderIsTheTorchPerJointMlp)
+TEST_P(LayerParity, JointDecoderIsTheTorchPerJointMlp)
 {
     const NetworkConfig& config = weights_.config;
     const std::int64_t width = config.token_width();
-    layers::JointDecoder decoder(weights_, static_cast<int>(config.width), static_cast<int>(width));
+    layers::JointDecoder decoder(weights_, static_cast<int>(config.width), static_cast<int>(width), path());
     const torch::Tensor z = random({kJointCount, width});
     Decoded out;
     decoder.apply(eigen_matrix(z), out);
@@ -154,5 +163,8 @@ TEST_F(LayerParity, JointDecoderIsTheTorchPerJointMlp)
         p(names::join(names::kDecoderOut, names::kBias));
     EXPECT_LT(max_difference(out.data(), expected), kTolerance);
 }
+
+INSTANTIATE_TEST_SUITE_P(Paths, LayerParity, ::testing::ValuesIn(kKernelPaths),
+                         [](const auto& info) { return std::string(kernel_path_name(info.param)); });
 
 }  // namespace

@@ -40,11 +40,14 @@ std::vector<model::TrackerInput> tracker_stream(int trackers)
 
 }  // namespace
 
-class Parity : public ::testing::TestWithParam<const char*> {};
+// Every config on every kernel path (relia/model/kernels.hpp); a path this CPU lacks is skipped.
+class Parity : public ::testing::TestWithParam<std::tuple<const char*, model::KernelPath>> {};
 
 TEST_P(Parity, EigenStepMatchesTorchForward)
 {
-    const model::NetworkConfig config = *model::find_config(GetParam());
+    const auto [name, path] = GetParam();
+    if (!model::kernel_path_supported(path)) GTEST_SKIP() << "this CPU cannot run " << model::kernel_path_name(path);
+    const model::NetworkConfig config = *model::find_config(name);
     torch::manual_seed(3);
     const train::TorchNetwork net(config);
     const model::Weights weights = net.to_weights();
@@ -66,7 +69,7 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
                                                    torch::from_blob(rot.data(), {1, length, 3, 3}).clone(),
                                                    torch::from_blob(origin.data(), {1, length, 3}).clone()});
 
-    model::Animator animator(weights);
+    model::Animator animator(weights, path);
     animator.set_corrections(false);  // the network's own output; the corrections come after it
     double worst_rotation = 0, worst_position = 0;
     for (int t = 0; t < length; ++t) {
@@ -88,10 +91,17 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
             worst_position = std::max(worst_position, double((eigen_position - torch_position).cwiseAbs().maxCoeff()));
         }
     }
-    EXPECT_LT(worst_rotation, 1e-4) << config.name;
-    EXPECT_LT(worst_position, 1e-4) << config.name;
+    EXPECT_LT(worst_rotation, 1e-4) << config.name << " on " << model::kernel_path_name(path);
+    EXPECT_LT(worst_position, 1e-4) << config.name << " on " << model::kernel_path_name(path);
     RecordProperty("worst_rotation", std::to_string(worst_rotation));
     RecordProperty("worst_position", std::to_string(worst_position));
 }
 
-INSTANTIATE_TEST_SUITE_P(Configs, Parity, ::testing::Values("tiny", "default", "paper"));
+INSTANTIATE_TEST_SUITE_P(Configs, Parity,
+                         ::testing::Combine(::testing::Values("tiny", "default", "default-pelvis", "paper"),
+                                            ::testing::ValuesIn(model::kKernelPaths)),
+                         [](const auto& info) {
+                             std::string name = std::get<0>(info.param);
+                             std::erase(name, '-');
+                             return name + "_" + std::string(model::kernel_path_name(std::get<1>(info.param)));
+                         });

@@ -6,6 +6,7 @@
 #include "relia/model/animator.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/weights.hpp"
+#include "relia/train/initial_weights.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -430,8 +431,9 @@ double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const C
         for (const LocalPose& frame : clip->frames) {
             skeleton.forward(frame, truth);
             model::TrackerInput in;
-            for (TrackerRole role : kHeadAndHandRoles) {
-                const int r = static_cast<int>(role);
+            const int trackers =
+                animator.uses_pelvis() ? kTrackerRoleCount : static_cast<int>(kHeadAndHandRoles.size());
+            for (int r = 0; r < trackers; ++r) {
                 in.poses[r] = truth.joint(kTrackerJoint[r]);
                 in.valid_mask |= role_bit(r);
             }
@@ -515,11 +517,10 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     } else {
         if (o.initial_weights) {
             if (o.windowed) return Error{"--init takes ReliaAvatar weights; the windowed baseline starts afresh"};
-            Result<model::Weights> weights = model::read_weights(*o.initial_weights);
-            if (!weights) return weights.error();
-            if (config_line(weights->config) != net->config_line())
-                return Error{o.initial_weights->string() + ": holds the config \"" + config_line(weights->config) +
-                             "\", this run trains \"" + net->config_line() + "\""};
+            Result<model::Weights> file = model::read_weights(*o.initial_weights);
+            if (!file) return file.error();
+            Result<model::Weights> weights = initial_weights_for(*file, o.config);
+            if (!weights) return Error{o.initial_weights->string() + ": " + weights.error().message};
             TorchNetwork initial(*weights);
             torch::NoGradGuard no_grad;
             for (std::size_t i = 0; i < net->parameters().size(); ++i)

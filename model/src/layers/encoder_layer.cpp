@@ -8,13 +8,13 @@ namespace relia::model::layers {
 
 namespace names = tensor_names;
 
-EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens)
+EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelPath path)
     : norm1_(weights, names::join(layer, names::kNorm1)),
       norm2_(weights, names::join(layer, names::kNorm2)),
-      attention_in_(weights, names::join(layer, names::kAttentionIn)),
-      attention_out_(weights, names::join(layer, names::kAttentionOut)),
-      ffn_in_(weights, names::join(layer, names::kFfnIn)),
-      ffn_out_(weights, names::join(layer, names::kFfnOut)),
+      attention_in_(weights, names::join(layer, names::kAttentionIn), path),
+      attention_out_(weights, names::join(layer, names::kAttentionOut), path),
+      ffn_in_(weights, names::join(layer, names::kFfnIn), path),
+      ffn_out_(weights, names::join(layer, names::kFfnOut), path),
       heads_(heads)
 {
     const int width = attention_out_.outputs();
@@ -27,7 +27,6 @@ EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int h
 
 void EncoderLayer::attend()
 {
-    const Eigen::Index tokens = qkv_.rows();
     const int width = static_cast<int>(attention_.cols());
     const int head_width = width / heads_;
     const float scale = 1.0f / std::sqrt(static_cast<float>(head_width));
@@ -35,17 +34,13 @@ void EncoderLayer::attend()
         const auto q = qkv_.middleCols(h * head_width, head_width);
         const auto k = qkv_.middleCols(width + h * head_width, head_width);
         const auto v = qkv_.middleCols(2 * width + h * head_width, head_width);
-        for (Eigen::Index i = 0; i < tokens; ++i) {
-            for (Eigen::Index j = 0; j < tokens; ++j) scores_(i, j) = q.row(i).dot(k.row(j)) * scale;
+        scores_.noalias() = q * k.transpose();
+        for (Eigen::Index i = 0; i < scores_.rows(); ++i) {
             const float top = scores_.row(i).maxCoeff();
-            scores_.row(i) = (scores_.row(i).array() - top).exp().matrix();
+            scores_.row(i) = ((scores_.row(i).array() - top) * scale).exp().matrix();
             scores_.row(i) /= scores_.row(i).sum();
         }
-        for (Eigen::Index i = 0; i < tokens; ++i) {
-            attention_.row(i).segment(h * head_width, head_width).setZero();
-            for (Eigen::Index j = 0; j < tokens; ++j)
-                attention_.row(i).segment(h * head_width, head_width) += scores_(i, j) * v.row(j);
-        }
+        attention_.middleCols(h * head_width, head_width).noalias() = scores_ * v;
     }
 }
 
@@ -55,14 +50,11 @@ void EncoderLayer::apply(Matrix& tokens)
     norm1_.apply_rows(tokens, normed_);
     attention_in_.apply_rows(normed_, qkv_);
     attend();
-    attention_out_.apply_rows(attention_, normed_);
-    tokens += normed_;
+    attention_out_.apply_rows(attention_, tokens, Epilogue::Accumulate);
     // Feed-forward (pre-norm, residual).
     norm2_.apply_rows(tokens, normed_);
-    ffn_in_.apply_rows(normed_, ffn_hidden_);
-    ffn_hidden_ = ffn_hidden_.cwiseMax(0.0f);
-    ffn_out_.apply_rows(ffn_hidden_, attention_);
-    tokens += attention_;
+    ffn_in_.apply_rows(normed_, ffn_hidden_, Epilogue::Relu);
+    ffn_out_.apply_rows(ffn_hidden_, tokens, Epilogue::Accumulate);
 }
 
 }  // namespace relia::model::layers

@@ -11,31 +11,39 @@ namespace names = tensor_names;
 
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
-}  // namespace
-
-Gru::Gru(const Weights& weights, std::string_view module)
-    : weight_ih_(matrix(tensor(weights, names::join(module, names::kWeightIh)))),
-      weight_hh_(matrix(tensor(weights, names::join(module, names::kWeightHh)))),
-      bias_ih_(vector(tensor(weights, names::join(module, names::kBiasIh)))),
-      bias_hh_(vector(tensor(weights, names::join(module, names::kBiasHh)))),
-      gates_ih_(Vector::Zero(weight_ih_.rows())),
-      gates_hh_(Vector::Zero(weight_hh_.rows()))
+PackedLinear pack(const Weights& weights, std::string_view module, std::string_view weight, std::string_view bias,
+                  KernelPath path)
 {
+    const Tensor& w = tensor(weights, names::join(module, weight));
+    return PackedLinear(w.values.data(), tensor(weights, names::join(module, bias)).values.data(),
+                        static_cast<int>(w.shape[0]), static_cast<int>(w.shape[1]), path);
 }
 
-void Gru::step(const float* input, float* state)
+}  // namespace
+
+Gru::Gru(const Weights& weights, std::string_view module, int sequences, KernelPath path)
+    : input_gates_(pack(weights, module, names::kWeightIh, names::kBiasIh, path)),
+      hidden_gates_(pack(weights, module, names::kWeightHh, names::kBiasHh, path))
+{
+    gates_ih_.setZero(sequences, input_gates_.outputs());
+    gates_hh_.setZero(sequences, hidden_gates_.outputs());
+}
+
+void Gru::step(const float* input_rows, float* states, int count)
 {
     const int h = hidden();
-    Eigen::Map<Vector> hidden_state(state, h);
-    gates_ih_.noalias() = weight_ih_ * Eigen::Map<const Vector>(input, inputs());
-    gates_ih_ += bias_ih_;
-    gates_hh_.noalias() = weight_hh_ * hidden_state;
-    gates_hh_ += bias_hh_;
-    for (int k = 0; k < h; ++k) {
-        const float r = sigmoid(gates_ih_[k] + gates_hh_[k]);
-        const float z = sigmoid(gates_ih_[h + k] + gates_hh_[h + k]);
-        const float n = std::tanh(gates_ih_[2 * h + k] + r * gates_hh_[2 * h + k]);
-        hidden_state[k] = (1.0f - z) * n + z * hidden_state[k];
+    input_gates_.apply(input_rows, count, inputs(), gates_ih_.data(), 3 * h);
+    hidden_gates_.apply(states, count, h, gates_hh_.data(), 3 * h);
+    for (int s = 0; s < count; ++s) {
+        const float* ih = gates_ih_.row(s).data();
+        const float* hh = gates_hh_.row(s).data();
+        float* state = states + static_cast<std::ptrdiff_t>(s) * h;
+        for (int k = 0; k < h; ++k) {
+            const float r = sigmoid(ih[k] + hh[k]);
+            const float z = sigmoid(ih[h + k] + hh[h + k]);
+            const float n = std::tanh(ih[2 * h + k] + r * hh[2 * h + k]);
+            state[k] = (1.0f - z) * n + z * state[k];
+        }
     }
 }
 

@@ -6,25 +6,19 @@ namespace relia::model::layers {
 
 namespace names = tensor_names;
 
-Linear::Linear(const Weights& weights, std::string_view module)
-    : weight_(matrix(tensor(weights, names::join(module, names::kWeight)))),
-      bias_(vector(tensor(weights, names::join(module, names::kBias))))
+Linear::Linear(const Weights& weights, std::string_view module, KernelPath path)
 {
+    const Tensor& weight = tensor(weights, names::join(module, names::kWeight));
+    packed_ = PackedLinear(weight.values.data(), tensor(weights, names::join(module, names::kBias)).values.data(),
+                           static_cast<int>(weight.shape[0]), static_cast<int>(weight.shape[1]), path);
 }
 
-void Linear::apply(const float* in, float* out) const
-{
-    Eigen::Map<Vector> y(out, outputs());
-    y.noalias() = weight_ * Eigen::Map<const Vector>(in, inputs());
-    y += bias_;
-}
+void Linear::apply(const float* in, float* out) const { packed_.apply(in, 1, inputs(), out, outputs()); }
 
-void Linear::apply_rows(const Matrix& in, Matrix& out) const
+void Linear::apply_rows(const Matrix& in, Matrix& out, Epilogue epilogue) const
 {
-    for (Eigen::Index j = 0; j < in.rows(); ++j) {
-        out.row(j).noalias() = (weight_ * in.row(j).transpose()).transpose();
-        out.row(j) += bias_.transpose();
-    }
+    packed_.apply(in.data(), static_cast<int>(in.rows()), static_cast<int>(in.cols()), out.data(),
+                  static_cast<int>(out.cols()), epilogue);
 }
 
 }  // namespace relia::model::layers

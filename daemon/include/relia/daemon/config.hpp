@@ -99,6 +99,9 @@ struct DaemonConfig {
     std::uint32_t configured_mask() const;
     // The model's input stage for these roles, offsets, height and range.
     model::InputCalibration input_calibration() const;
+    // The weights to load: `model` when set; otherwise the shipped default,
+    // or its pelvis twin when a pelvis role is configured.
+    std::filesystem::path model_file() const;
 };
 
 // The configuration used when the default file does not exist: the bundled

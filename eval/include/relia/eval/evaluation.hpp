@@ -83,9 +83,10 @@ ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecordin
 
 // What the replay driver delivers for `recording` under `loss`, through the
 // model's input stage (the same one reliad's loop runs), and the recording
-// frame each input shows.
+// frame each input shows; the pelvis tracker too when `with_pelvis`.
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
-                                               const model::InputStage& stage, std::vector<std::size_t>& shown);
+                                               bool with_pelvis, const model::InputStage& stage,
+                                               std::vector<std::size_t>& shown);
 
 // The poses a model gives for one recording under one loss (for drawings).
 std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRecording& recording,

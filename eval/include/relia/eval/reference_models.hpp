@@ -17,6 +17,7 @@ public:
     HoldLastPose(std::unique_ptr<model::FrameModel> inner, int trackers);
     const model::BodyPose& step(const model::TrackerInput& input) override;
     void reset() override;
+    bool uses_pelvis() const override { return inner_->uses_pelvis(); }
 
 private:
     std::unique_ptr<model::FrameModel> inner_;

@@ -8,6 +8,7 @@
 #include "relia/model/anchoring.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
+#include "relia/model/kernels.hpp"
 #include "relia/model/layers/encoder_layer.hpp"
 #include "relia/model/layers/gru.hpp"
 #include "relia/model/layers/joint_decoder.hpp"
@@ -27,13 +28,15 @@ namespace relia::model {
 
 class Animator final : public FrameModel {
 public:
-    static Result<Animator> load(const std::filesystem::path& weights_file);
-    explicit Animator(const Weights& weights);
+    // The weights laid out for `path`'s kernels (relia/model/kernels.hpp).
+    static Result<Animator> load(const std::filesystem::path& weights_file, KernelPath path = best_kernel_path());
+    explicit Animator(const Weights& weights, KernelPath path = best_kernel_path());
 
     // One tracker frame in, one body pose out; the recurrent state carries over.
     const BodyPose& step(const TrackerInput& input) override;
     // Forget the motion so far (a new session).
     void reset() override;
+    bool uses_pelvis() const override { return config_.trackers > kHeadAndHandRoles.size(); }
 
     // The corrections after the network (model/transition_blend.hpp, then
     // model/anchoring.hpp): on unless switched off, e.g. to evaluate or test
@@ -42,6 +45,7 @@ public:
     bool corrections() const { return corrections_on_; }
 
     const NetworkConfig& config() const { return config_; }
+    KernelPath kernel_path() const { return kernel_path_; }
     const BodyPose& pose() const { return pose_; }
 
     // The raw network output of the last step, in its canonical frame: 22 x
@@ -59,6 +63,7 @@ private:
     void decode(const CanonicalFrame& frame, int valid_trackers);
 
     NetworkConfig config_;
+    KernelPath kernel_path_;
     Skeleton skeleton_;
     FeatureBuilder features_;
 
@@ -85,7 +90,8 @@ private:
     std::array<Eigen::Vector3f, kJointCount> previous_positions_, earlier_positions_;  // decoded, world
 
     // Scratch, sized once.
-    Vector input_features_, tracker_tokens_, gru_input_, feedback_, prediction_token_;
+    Vector input_features_, tracker_tokens_, feedback_, prediction_token_;
+    Matrix gru_inputs_;  // a row per tracker: its token and validity
     Vector regression_joint_tokens_, prediction_joint_tokens_;
     Matrix tokens_, normed_;
     Decoded decoded_;

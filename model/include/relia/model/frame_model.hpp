@@ -35,6 +35,9 @@ public:
     virtual const BodyPose& step(const TrackerInput& input) = 0;
     // Forget the motion so far (a new session or recording).
     virtual void reset() = 0;
+    // Whether the model reads the pelvis tracker (a 4-tracker network); the
+    // evaluation replays the pelvis to the models that do.
+    virtual bool uses_pelvis() const { return false; }
     // A whole stream at once, from a reset: the same poses as step() on each
     // frame in turn (which is what this does unless a model can batch).
     virtual void run(std::span<const TrackerInput> inputs, std::vector<BodyPose>& poses);

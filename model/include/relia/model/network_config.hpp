@@ -61,6 +61,7 @@ inline constexpr int kDecodedPerJoint = 9;  // 6D rotation + position
 // `paper`: GRU 256, Transformer 4 layers of 512 (section 4.1), 8 heads, FFN 1024.
 // `default`: GRU 64, 2 layers of 128, 4 heads, FFN 256: small enough to train
 // on a 2-core CPU at about 1 iteration (32 x 32 frames) per second (README).
+// `default-pelvis`: `default` with a fourth tracker, the pelvis.
 // `tiny`: for tests.
 const NetworkConfig* find_config(std::string_view name);
 std::vector<std::string_view> config_names();

@@ -49,5 +49,7 @@ Status write_weights(const Weights& weights, const std::filesystem::path& path);
 // The shipped default model (model/weights/default.rlw), installed beside the
 // binaries or found in the source tree of a build.
 std::filesystem::path default_weights_path();
+// Its 4-tracker twin (head, hands and pelvis; model/weights/default-pelvis.rlw).
+std::filesystem::path default_pelvis_weights_path();
 
 }  // namespace relia::model

@@ -1,10 +1,16 @@
 // One pre-norm Transformer encoder layer over the joint tokens (a row each):
 // tokens += attention(norm1(tokens)); tokens += ffn(norm2(tokens)), with a
-// ReLU feed-forward and multi-head self-attention, no dropout.
+// ReLU feed-forward and multi-head self-attention, no dropout. Every
+// projection is one product over all tokens, with its bias, ReLU or residual
+// add fused into the kernel's epilogue.
 #pragma once
 
+#include "relia/model/kernels.hpp"
 #include "relia/model/layers/layer_norm.hpp"
+#include "relia/model/layers/layer_weights.hpp"
 #include "relia/model/layers/linear.hpp"
+
+#include <string_view>
 
 namespace relia::model::layers {
 
@@ -12,8 +18,7 @@ class EncoderLayer {
 public:
     // ENCODER.layerL.{norm1, attention.in, attention.out, norm2, ffn.in, ffn.out};
     // scratch sized for `tokens` rows.
-    EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens);
-
+    EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelPath path);
     // Updates `tokens` in place; allocates nothing.
     void apply(Matrix& tokens);
 

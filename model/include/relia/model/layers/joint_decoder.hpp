@@ -3,6 +3,7 @@
 #pragma once
 
 #include "relia/model/frame_model.hpp"
+#include "relia/model/kernels.hpp"
 #include "relia/model/layers/layer_weights.hpp"
 #include "relia/model/network_config.hpp"
 
@@ -14,14 +15,12 @@ class JointDecoder {
 public:
     JointDecoder() = default;
     // decoder.hidden.{weight [22, d, 2d], bias [22, d]}, decoder.out.{weight [22, 9, d], bias [22, 9]}.
-    JointDecoder(const Weights& weights, int hidden_width, int token_width);
-
+    JointDecoder(const Weights& weights, int hidden_width, int token_width, KernelPath path);
     // One token row per joint in, one decoded row per joint out; allocates nothing.
     void apply(const Matrix& tokens, Decoded& out);
 
 private:
-    std::array<Matrix, kJointCount> hidden_, out_;
-    Matrix hidden_bias_, out_bias_;  // a row per joint
+    std::array<PackedLinear, kJointCount> hidden_, out_;
     Vector scratch_;
 };
 

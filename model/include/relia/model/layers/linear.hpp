@@ -1,6 +1,8 @@
-// A fully connected layer, y = W x + b (W is [out, in] as in PyTorch).
+// A fully connected layer, y = W x + b (W is [out, in] as in PyTorch), its
+// weights packed for the chosen kernel (relia/model/kernels.hpp).
 #pragma once
 
+#include "relia/model/kernels.hpp"
 #include "relia/model/layers/layer_weights.hpp"
 
 namespace relia::model::layers {
@@ -9,19 +11,17 @@ class Linear {
 public:
     Linear() = default;
     // MODULE.weight and MODULE.bias.
-    Linear(const Weights& weights, std::string_view module);
-
-    int inputs() const { return static_cast<int>(weight_.cols()); }
-    int outputs() const { return static_cast<int>(weight_.rows()); }
-
+    Linear(const Weights& weights, std::string_view module, KernelPath path);
+    int inputs() const { return packed_.depth(); }
+    int outputs() const { return packed_.outputs(); }
     // One vector: `out` = W `in` + b.
     void apply(const float* in, float* out) const;
-    // Every row of `in` (one token a row) into the same row of `out`.
-    void apply_rows(const Matrix& in, Matrix& out) const;
+    // Every row of `in` (one token a row) into the same row of `out`, all in
+    // one matrix product: out = in W^T + b, then the epilogue.
+    void apply_rows(const Matrix& in, Matrix& out, Epilogue epilogue = Epilogue::Store) const;
 
 private:
-    Matrix weight_;
-    Vector bias_;
+    PackedLinear packed_;
 };
 
 }  // namespace relia::model::layers

@@ -1,0 +1,61 @@
+// The dense layers' matrix products, one kernel per instruction set, picked
+// at load time: the same binary runs on any x86-64 and uses AVX2 or AVX-512
+// where the CPU has them (model/src/kernels/).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+namespace relia::model {
+
+enum class KernelPath : std::uint8_t {
+    Portable,  // SSE2, every x86-64
+    Avx2,      // AVX2 and FMA
+    Avx512,    // AVX-512 F
+};
+inline constexpr std::array<KernelPath, 3> kKernelPaths = {KernelPath::Portable, KernelPath::Avx2, KernelPath::Avx512};
+
+std::string_view kernel_path_name(KernelPath path);  // "portable", "avx2", "avx512"
+bool kernel_path_supported(KernelPath path);         // this CPU can run it
+std::vector<KernelPath> supported_kernel_paths();
+KernelPath best_kernel_path();  // the widest this CPU runs
+
+// What becomes of each result value v = b + W x.
+enum class Epilogue : std::uint8_t {
+    Store,       // out = v
+    Relu,        // out = max(v, 0)
+    Accumulate,  // out += v: a residual connection
+};
+
+// A weight matrix W [outputs, depth] (row-major, PyTorch's [out, in]) and its
+// bias, laid out once in the order the chosen kernel reads them.
+class PackedLinear {
+public:
+    PackedLinear() = default;
+    PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelPath path);
+
+    int outputs() const { return outputs_; }
+    int depth() const { return depth_; }
+    KernelPath path() const { return path_; }
+
+    // For each of `rows` rows: out[r * out_stride + o] from in[r * in_stride + k].
+    // Allocates nothing.
+    void apply(const float* in, int rows, int in_stride, float* out, int out_stride,
+               Epilogue epilogue = Epilogue::Store) const;
+
+private:
+    struct alignas(64) PanelRow {
+        float values[16];
+    };
+    using GemmFunction = void (*)(const float*, int, int, const float*, const float*, int, int, float*, int, int);
+
+    int outputs_ = 0, depth_ = 0;
+    KernelPath path_ = KernelPath::Portable;
+    GemmFunction gemm_ = nullptr;
+    std::vector<PanelRow> panels_;  // panel p, input k: row p * depth + k
+    std::vector<PanelRow> bias_;    // padded to whole panels
+};
+
+}  // namespace relia::model

@@ -1,0 +1,5 @@
+// The matrix-product kernel for AVX-512: a panel row is 1 register, 11 rows (half the joint tokens) fill 11 accumulators of 32.
+#define RELIA_KERNEL_NAMESPACE avx512
+#define RELIA_KERNEL_LANES 16
+#define RELIA_KERNEL_ROWS 11
+#include "gemm_kernel.inc"

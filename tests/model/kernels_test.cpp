@@ -1,0 +1,75 @@
+// Every kernel path's matrix product against the plain definition, on shapes
+// that exercise every row-block size, partial panels and each epilogue.
+#include "relia/model/kernels.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+using namespace relia::model;
+
+namespace {
+
+struct Shape {
+    int rows, depth, outputs;
+};
+
+// Rows 1..25 cover every block size of every path (2, 6 and 11 rows a block)
+// and their tails; outputs 9, 17 and 40 end in a partial panel.
+const Shape kShapes[] = {{1, 7, 9},   {1, 129, 40}, {2, 16, 16}, {3, 65, 192},   {5, 33, 17},
+                         {6, 64, 48}, {11, 40, 33}, {12, 8, 9},  {22, 128, 384}, {25, 31, 40}};
+
+class Kernels : public ::testing::TestWithParam<KernelPath> {};
+
+TEST_P(Kernels, MatchThePlainProductOnEveryShapeAndEpilogue)
+{
+    const KernelPath path = GetParam();
+    if (!kernel_path_supported(path)) GTEST_SKIP() << "this CPU cannot run " << kernel_path_name(path);
+    std::mt19937 rng(7);
+    std::normal_distribution<float> normal;
+    for (const Shape& s : kShapes) {
+        std::vector<float> w(static_cast<std::size_t>(s.outputs) * s.depth), b(s.outputs);
+        const int in_stride = s.depth + 3, out_stride = s.outputs + 5;  // strides wider than the rows
+        std::vector<float> in(static_cast<std::size_t>(s.rows) * in_stride);
+        for (float& v : w) v = normal(rng);
+        for (float& v : b) v = normal(rng);
+        for (float& v : in) v = normal(rng);
+        const PackedLinear packed(w.data(), b.data(), s.outputs, s.depth, path);
+        for (Epilogue epilogue : {Epilogue::Store, Epilogue::Relu, Epilogue::Accumulate}) {
+            std::vector<float> out(static_cast<std::size_t>(s.rows) * out_stride, 0.5f);
+            packed.apply(in.data(), s.rows, in_stride, out.data(), out_stride, epilogue);
+            for (int r = 0; r < s.rows; ++r)
+                for (int o = 0; o < out_stride; ++o) {
+                    const float got = out[static_cast<std::size_t>(r) * out_stride + o];
+                    if (o >= s.outputs) {  // past the last output: untouched
+                        ASSERT_EQ(got, 0.5f) << "row " << r << ", column " << o;
+                        continue;
+                    }
+                    double v = b[o];
+                    for (int k = 0; k < s.depth; ++k)
+                        v += double(w[static_cast<std::size_t>(o) * s.depth + k]) *
+                             in[static_cast<std::size_t>(r) * in_stride + k];
+                    if (epilogue == Epilogue::Relu) v = std::max(v, 0.0);
+                    if (epilogue == Epilogue::Accumulate) v += 0.5;
+                    ASSERT_NEAR(got, v, 1e-5 * (1 + std::sqrt(double(s.depth)) * 4))
+                        << s.rows << " x " << s.depth << " x " << s.outputs << ", row " << r << ", output " << o
+                        << ", epilogue " << static_cast<int>(epilogue);
+                }
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Paths, Kernels, ::testing::ValuesIn(kKernelPaths),
+                         [](const auto& info) { return std::string(kernel_path_name(info.param)); });
+
+TEST(Kernels, ThePortablePathRunsEverywhereAndTheBestIsSupported)
+{
+    EXPECT_TRUE(kernel_path_supported(KernelPath::Portable));
+    EXPECT_EQ(supported_kernel_paths().front(), KernelPath::Portable);
+    EXPECT_TRUE(kernel_path_supported(best_kernel_path()));
+    EXPECT_EQ(best_kernel_path(), supported_kernel_paths().back());
+}
+
+}  // namespace
