@@ -23,10 +23,11 @@ relia_add_library(relia_model
 )
 target_link_libraries(relia_model PUBLIC relia_core PRIVATE ZLIB::ZLIB)
 # One kernel object per instruction set (src/kernels/gemm.hpp); the CPU picks at load time.
-# -Wno-psabi: the 16-float panel passed by value between the kernels' own internal functions.
+# -Wno-psabi: the 16-float panel passed by value between the kernels' own internal functions;
+# -Wno-maybe-uninitialized: GCC 12's false positive inside avx512fintrin.h's _mm512_cvtph_ps.
 set_source_files_properties(src/kernels/gemm_portable.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
-set_source_files_properties(src/kernels/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast;-Wno-psabi")
-set_source_files_properties(src/kernels/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-ffp-contract=fast")
+set_source_files_properties(src/kernels/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c;-ffp-contract=fast;-Wno-psabi")
+set_source_files_properties(src/kernels/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-mf16c;-ffp-contract=fast;-Wno-maybe-uninitialized")
 # The shipped models: found installed, or else in this source tree.
 target_compile_definitions(relia_model PRIVATE
   RELIA_INSTALLED_MODELS="${CMAKE_INSTALL_FULL_DATADIR}/relia/models"

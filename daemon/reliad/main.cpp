@@ -137,8 +137,7 @@ void announce(const DaemonConfig& config, const Service& service, const Notifier
     char epoch[32];
     std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
     log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
-             config.model_file().string() + " on the " +
-             std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) + " kernels");
+             config.model_file().string() + " (kernels: " + config.kernels().describe() + ")");
     notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + service.status_line());
 }
 

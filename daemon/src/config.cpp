@@ -377,6 +377,9 @@ Status read_top(TableReader& top, DaemonConfig& config)
     std::string model_file;
     if (Status s = top.string("model", model_file); !s) return s;
     config.model = model_file;
+    int precision = 0;
+    if (Status s = top.choice("weight_precision", {"fp32", "fp16"}, precision); !s) return s;
+    config.weight_precision = precision ? model::WeightPrecision::Float16 : model::WeightPrecision::Float32;
     if (Status s = top.number("max_tracker_distance", config.max_tracker_distance, 0.5, 1000.0, " m"); !s) return s;
 
     Status status = Ok{};

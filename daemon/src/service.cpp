@@ -69,7 +69,7 @@ Service::~Service() { halt(); }
 Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& config)
 {
     const std::filesystem::path model_file = config.model_file();
-    Result<model::Animator> animator = model::Animator::load(model_file);
+    Result<model::Animator> animator = model::Animator::load(model_file, config.kernels());
     if (!animator) return animator.error();
     if (std::abs(config.frame_rate - 60.0) > 1e-6)
         log_warning("frame_rate = " + std::to_string(config.frame_rate) +

@@ -2,6 +2,7 @@
 
 #include "relia/replay/replay_source.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -192,6 +193,50 @@ ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecordin
     for (std::thread& w : workers) w.join();
     ScenarioResult result;
     for (const ScenarioResult& p : partial) result.merge(p);
+    return result;
+}
+
+void PoseDifference::merge(const PoseDifference& other)
+{
+    max_position_mm = std::max(max_position_mm, other.max_position_mm);
+    max_rotation_deg = std::max(max_rotation_deg, other.max_rotation_deg);
+    position_sum_mm += other.position_sum_mm;
+    rotation_sum_deg += other.rotation_sum_deg;
+    joints += other.joints;
+}
+
+PoseDifference compare_models(const ModelFactory& reference, const ModelFactory& candidate,
+                              const std::vector<TestRecording>& recordings, const LossSpec& loss, std::uint64_t seed,
+                              int threads)
+{
+    threads = std::max(1, std::min<int>(threads, static_cast<int>(recordings.size())));
+    std::vector<PoseDifference> partial(static_cast<std::size_t>(threads));
+    std::vector<std::thread> workers;
+    for (int t = 0; t < threads; ++t)
+        workers.emplace_back([&, t] {
+            std::unique_ptr<model::FrameModel> a = reference(), b = candidate();
+            PoseDifference& d = partial[static_cast<std::size_t>(t)];
+            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size();
+                 i += static_cast<std::size_t>(threads)) {
+                const std::uint64_t recording_seed = seed * 1000003ull + i;  // as evaluate() draws it
+                const std::vector<model::BodyPose> ours = stream_poses(*a, recordings[i], loss, recording_seed);
+                const std::vector<model::BodyPose> theirs = stream_poses(*b, recordings[i], loss, recording_seed);
+                for (std::size_t f = 0; f < ours.size(); ++f)
+                    for (int j = 0; j < kJointCount; ++j) {
+                        const double mm = 1000.0 * (ours[f].positions[j] - theirs[f].positions[j]).norm();
+                        const double deg = 180.0 / 3.14159265358979 *
+                                           ours[f].global_rotations[j].angularDistance(theirs[f].global_rotations[j]);
+                        d.max_position_mm = std::max(d.max_position_mm, mm);
+                        d.max_rotation_deg = std::max(d.max_rotation_deg, deg);
+                        d.position_sum_mm += mm;
+                        d.rotation_sum_deg += deg;
+                        ++d.joints;
+                    }
+            }
+        });
+    for (std::thread& w : workers) w.join();
+    PoseDifference result;
+    for (const PoseDifference& p : partial) result.merge(p);
     return result;
 }
 

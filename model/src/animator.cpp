@@ -15,31 +15,31 @@ const Vec6<float> kIdentity6 = (Vec6<float>() << 1, 0, 0, 0, 1, 0).finished();
 
 }  // namespace
 
-Result<Animator> Animator::load(const std::filesystem::path& weights_file, KernelPath path)
+Result<Animator> Animator::load(const std::filesystem::path& weights_file, KernelChoice kernels)
 {
     auto weights = read_weights(weights_file);
     if (!weights) return weights.error();
-    return Animator(*weights, path);
+    return Animator(*weights, kernels);
 }
 
-Animator::Animator(const Weights& w, KernelPath path)
+Animator::Animator(const Weights& w, KernelChoice kernels)
     : config_(w.config),
-      kernel_path_(path),
+      kernels_(kernels),
       features_(static_cast<int>(w.config.trackers)),
       regression_sfc_(w, names::kRegressionSfc, regression_blocks(w.config)),
-      regression_gru_(w, names::kRegressionGru, static_cast<int>(w.config.trackers), path),
-      upsample_(w, names::kUpsample, path),
+      regression_gru_(w, names::kRegressionGru, static_cast<int>(w.config.trackers), kernels),
+      upsample_(w, names::kUpsample, kernels),
       prediction_sfc_(w, names::kPredictionSfc, prediction_blocks(w.config)),
-      prediction_gru_(w, names::kPredictionGru, 1, path),
-      expand_(w, names::kExpand, path),
+      prediction_gru_(w, names::kPredictionGru, 1, kernels),
+      expand_(w, names::kExpand, kernels),
       joint_embedding_(layers::matrix(layers::tensor(w, names::kJointEmbedding))),
       final_norm_(w, names::join(names::kTransformer, names::kFinalNorm)),
-      decoder_(w, static_cast<int>(w.config.width), static_cast<int>(w.config.token_width()), path)
+      decoder_(w, static_cast<int>(w.config.width), static_cast<int>(w.config.token_width()), kernels)
 {
     const auto d = config_.width, width = config_.token_width(), t = config_.trackers;
     for (std::uint32_t l = 0; l < config_.layers; ++l)
         encoder_layers_.emplace_back(w, names::encoder_layer(names::kTransformer, l), static_cast<int>(config_.heads),
-                                     kJointCount, path);
+                                     kJointCount, kernels);
     input_features_.setZero(feature_count(static_cast<int>(t)));
     tracker_tokens_.setZero(t * d);
     gru_inputs_.setZero(t, d + 1);

@@ -28,6 +28,24 @@ constexpr const char* kConfigs[] = {"default", "paper"};
 constexpr int kTorchSequence = 60;  // frames per libtorch forward pass
 constexpr double kFrameBudgetUs = 1e6 / 60.0;
 
+// Every kernel path with float weights, and those that have them with half-precision weights.
+std::vector<KernelChoice> kernel_choices()
+{
+    std::vector<KernelChoice> choices;
+    for (KernelPath path : kKernelPaths) {
+        choices.push_back({path, WeightPrecision::Float32});
+        if (KernelChoice{path, WeightPrecision::Float16}.effective_weights() == WeightPrecision::Float16)
+            choices.push_back({path, WeightPrecision::Float16});
+    }
+    return choices;
+}
+
+std::string choice_name(const KernelChoice& choice)
+{
+    return std::string(kernel_path_name(choice.path)) +
+           (choice.effective_weights() == WeightPrecision::Float16 ? "-fp16" : "");
+}
+
 TrackerInput sample_input()
 {
     TrackerInput in;
@@ -54,20 +72,20 @@ double flops_per_frame(const NetworkConfig& config)
     return 2 * macs;
 }
 
-double weight_bytes(const NetworkConfig& config)
+double weight_bytes(const NetworkConfig& config, WeightPrecision precision)
 {
     double floats = 0;
     for (const TensorSpec& spec : weight_layout(config)) floats += static_cast<double>(spec.size());
-    return 4 * floats;
+    return (precision == WeightPrecision::Float16 ? 2 : 4) * floats;
 }
 
-void AnimatorStep(benchmark::State& state, const char* name, KernelPath path)
+void AnimatorStep(benchmark::State& state, const char* name, KernelChoice choice)
 {
-    if (!kernel_path_supported(path)) {
+    if (!kernel_path_supported(choice.path)) {
         state.SkipWithError("this CPU lacks the instruction set");
         return;
     }
-    Animator animator(relia::testing::random_weights(*find_config(name), 1, 0.05f), path);
+    Animator animator(relia::testing::random_weights(*find_config(name), 1, 0.05f), choice);
     TrackerInput in = sample_input();
     for (auto _ : state) {
         in.poses[1].position.x() += 1e-4f;
@@ -121,25 +139,27 @@ public:
 
 void print_table(const std::map<std::string, double>& fps)
 {
-    std::printf("\n%-8s %-9s %10s %10s %12s %9s %11s %12s\n", "config", "path", "us/frame", "frames/s", "60 Hz share",
+    std::printf("\n%-8s %-12s %10s %10s %12s %9s %11s %12s\n", "config", "path", "us/frame", "frames/s", "60 Hz share",
                 "GFLOP/s", "MB weights", "vs libtorch");
+    const auto row = [](const char* config_name, const std::string& path, double frames_per_second, double bytes,
+                        const char* ratio) {
+        const double us = 1e6 / frames_per_second;
+        std::printf("%-8s %-12s %10.1f %10.0f %11.2f%% %9.1f %11.1f %12s\n", config_name, path.c_str(), us,
+                    frames_per_second, 100.0 * us / kFrameBudgetUs,
+                    flops_per_frame(*find_config(config_name)) * frames_per_second * 1e-9, bytes * 1e-6, ratio);
+    };
     for (const char* name : kConfigs) {
         const NetworkConfig& config = *find_config(name);
         const auto torch = fps.find(std::string("TorchForward/") + name);
-        for (KernelPath path : kKernelPaths) {
-            const auto it = fps.find(std::string("AnimatorStep/") + name + "/" + std::string(kernel_path_name(path)));
+        for (const KernelChoice& choice : kernel_choices()) {
+            const auto it = fps.find(std::string("AnimatorStep/") + name + "/" + choice_name(choice));
             if (it == fps.end()) continue;
-            const double us = 1e6 / it->second;
             char ratio[32] = "-";
             if (torch != fps.end()) std::snprintf(ratio, sizeof ratio, "%.2fx", it->second / torch->second);
-            std::printf("%-8s %-9s %10.1f %10.0f %11.2f%% %9.1f %11.1f %12s\n", name,
-                        std::string(kernel_path_name(path)).c_str(), us, it->second, 100.0 * us / kFrameBudgetUs,
-                        flops_per_frame(config) * it->second * 1e-9, weight_bytes(config) * 1e-6, ratio);
+            row(name, choice_name(choice), it->second, weight_bytes(config, choice.effective_weights()), ratio);
         }
         if (torch != fps.end())
-            std::printf("%-8s %-9s %10.1f %10.0f %11.2f%% %9.1f %11.1f %12s\n", name, "libtorch", 1e6 / torch->second,
-                        torch->second, 100.0 * 1e6 / torch->second / kFrameBudgetUs,
-                        flops_per_frame(config) * torch->second * 1e-9, weight_bytes(config) * 1e-6, "1.00x");
+            row(name, "libtorch", torch->second, weight_bytes(config, WeightPrecision::Float32), "1.00x");
     }
     std::printf("(MFLOP per frame: default %.1f, paper %.1f; this CPU's widest kernel path: %s)\n",
                 flops_per_frame(*find_config("default")) * 1e-6, flops_per_frame(*find_config("paper")) * 1e-6,
@@ -151,10 +171,9 @@ void print_table(const std::map<std::string, double>& fps)
 int main(int argc, char** argv)
 {
     for (const char* name : kConfigs) {
-        for (KernelPath path : kKernelPaths)
-            benchmark::RegisterBenchmark(
-                (std::string("AnimatorStep/") + name + "/" + std::string(kernel_path_name(path))).c_str(), AnimatorStep,
-                name, path)
+        for (const KernelChoice& choice : kernel_choices())
+            benchmark::RegisterBenchmark((std::string("AnimatorStep/") + name + "/" + choice_name(choice)).c_str(),
+                                         AnimatorStep, name, choice)
                 ->Unit(benchmark::kMicrosecond);
 #ifdef RELIA_HAVE_TORCH
         benchmark::RegisterBenchmark((std::string("TorchForward/") + name).c_str(), TorchForward, name)

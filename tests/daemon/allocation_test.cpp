@@ -37,28 +37,32 @@ using namespace relia::model;
 TEST(Animator, StepAllocatesNothing)
 {
     for (const KernelPath path : supported_kernel_paths()) {
-        for (const char* name : {"tiny", "default", "default-pelvis"}) {
-            SCOPED_TRACE(std::string(name) + " on " + std::string(kernel_path_name(path)));
-            const NetworkConfig& config = *find_config(name);
-            Animator animator(relia::testing::random_weights(config, 2), path);
-            TrackerInput in;
-            for (int r = 0; r < 3; ++r) in.poses[r].position = Eigen::Vector3f(0.1f * r, 1.2f + 0.2f * (r == 0), 0.0f);
-            for (int f = 0; f < 200; ++f) {
-                in.valid_mask = f % 50 < 40 ? 0b111 : (f % 3 ? 0b001 : 0);
-                in.poses[1].position.x() += 0.001f;
-                allocations = 0;
+        for (const WeightPrecision precision : {WeightPrecision::Float32, WeightPrecision::Float16}) {
+            for (const char* name : {"tiny", "default", "default-pelvis"}) {
+                const KernelChoice kernels{path, precision};
+                SCOPED_TRACE(std::string(name) + " on " + kernels.describe());
+                const NetworkConfig& config = *find_config(name);
+                Animator animator(relia::testing::random_weights(config, 2), kernels);
+                TrackerInput in;
+                for (int r = 0; r < 3; ++r)
+                    in.poses[r].position = Eigen::Vector3f(0.1f * r, 1.2f + 0.2f * (r == 0), 0.0f);
+                for (int f = 0; f < 200; ++f) {
+                    in.valid_mask = f % 50 < 40 ? 0b111 : (f % 3 ? 0b001 : 0);
+                    in.poses[1].position.x() += 0.001f;
+                    allocations = 0;
+                    counting = true;
+                    const BodyPose& pose = animator.step(in);
+                    counting = false;
+                    ASSERT_EQ(allocations.load(), 0) << name << ", frame " << f;
+                    ASSERT_TRUE(pose.positions[20].allFinite());
+                }
+                // The counter works: an allocation while counting is seen.
                 counting = true;
-                const BodyPose& pose = animator.step(in);
+                void* p = std::malloc(64);
                 counting = false;
-                ASSERT_EQ(allocations.load(), 0) << name << ", frame " << f;
-                ASSERT_TRUE(pose.positions[20].allFinite());
+                std::free(p);
+                EXPECT_EQ(allocations.load(), 1);
             }
-            // The counter works: an allocation while counting is seen.
-            counting = true;
-            void* p = std::malloc(64);
-            counting = false;
-            std::free(p);
-            EXPECT_EQ(allocations.load(), 1);
         }
     }
 }

@@ -44,6 +44,7 @@ log_level = "debug"
 frame_rate = 90
 height = 1.80
 model = "/opt/m.rlw"
+weight_precision = "fp16"
 max_tracker_distance = 5
 [output]
 name = "body-2"
@@ -72,6 +73,7 @@ offset_rotation = [90, 0, 0]
     EXPECT_EQ(config->frame_rate, 90.0);
     EXPECT_FLOAT_EQ(config->height, 1.8f);
     EXPECT_EQ(config->model, "/opt/m.rlw");
+    EXPECT_EQ(config->weight_precision, model::WeightPrecision::Float16);
     EXPECT_FLOAT_EQ(config->max_tracker_distance, 5.0f);
     EXPECT_EQ(config->output.name, "body-2");
     EXPECT_EQ(config->output.mode, 0640u);
@@ -112,7 +114,7 @@ TEST(Config, UnknownKeysNameTheKeyAndLine)
 {
     EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
               "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, height, model, "
-              "max_tracker_distance, output, outputs, realtime, sources, roles)");
+              "weight_precision, max_tracker_distance, output, outputs, realtime, sources, roles)");
     EXPECT_NE(
         error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
         std::string::npos);

@@ -250,7 +250,8 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     EXPECT_NE(startup.back().find("STATUS=60 Hz to /dev/shm/" + name_), std::string::npos) << startup.back();
     // The log says which kernels the animator runs on (relia/model/kernels.hpp).
     const std::string kernels =
-        " on the " + std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) + " kernels";
+        " (kernels: " + std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) +
+        ", fp32 weights)";
     EXPECT_NE(log_text().find(kernels), std::string::npos) << log_text();
     EXPECT_FALSE(notify.until("WATCHDOG=1", 2s).empty());
 

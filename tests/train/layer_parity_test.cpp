@@ -65,7 +65,7 @@ protected:
 
 TEST_P(LayerParity, LinearIsTorchLinear)
 {
-    layers::Linear linear(weights_, names::kUpsample, path());
+    layers::Linear linear(weights_, names::kUpsample, {path()});
     const torch::Tensor x = random({linear.inputs()});
     layers::Vector out(linear.outputs());
     linear.apply(eigen_vector(x).data(), out.data());
@@ -97,7 +97,7 @@ TEST_P(LayerParity, LayerNormIsTorchLayerNorm)
 TEST_P(LayerParity, GruIsTorchGruCellOverTime)
 {
     constexpr int kSequences = 3;  // the trackers' GRU: three states stepped in one product
-    layers::Gru gru(weights_, names::kRegressionGru, kSequences, path());
+    layers::Gru gru(weights_, names::kRegressionGru, kSequences, {path()});
     const std::string m(names::kRegressionGru);
     for (int count : {1, kSequences}) {
         torch::Tensor h = torch::zeros({count, gru.hidden()});
@@ -135,7 +135,7 @@ TEST_P(LayerParity, EncoderLayerIsTheTorchEncoderLayer)
     ASSERT_EQ(config.layers, 1u);
     const std::int64_t width = config.token_width();
     layers::EncoderLayer layer(weights_, names::encoder_layer(names::kTransformer, 0), static_cast<int>(config.heads),
-                               kJointCount, path());
+                               kJointCount, {path()});
     layers::LayerNorm final_norm(weights_, names::join(names::kTransformer, names::kFinalNorm));
     const torch::Tensor x = random({1, kJointCount, width});
     layers::Matrix tokens = eigen_matrix(x.squeeze(0)), out(kJointCount, width);
@@ -151,7 +151,7 @@ TEST_P(LayerParity, JointDecoderIsTheTorchPerJointMlp)
 {
     const NetworkConfig& config = weights_.config;
     const std::int64_t width = config.token_width();
-    layers::JointDecoder decoder(weights_, static_cast<int>(config.width), static_cast<int>(width), path());
+    layers::JointDecoder decoder(weights_, static_cast<int>(config.width), static_cast<int>(width), {path()});
     const torch::Tensor z = random({kJointCount, width});
     Decoded out;
     decoder.apply(eigen_matrix(z), out);

@@ -69,7 +69,7 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
                                                    torch::from_blob(rot.data(), {1, length, 3, 3}).clone(),
                                                    torch::from_blob(origin.data(), {1, length, 3}).clone()});
 
-    model::Animator animator(weights, path);
+    model::Animator animator(weights, {path});
     animator.set_corrections(false);  // the network's own output; the corrections come after it
     double worst_rotation = 0, worst_position = 0;
     for (int t = 0; t < length; ++t) {

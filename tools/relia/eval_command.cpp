@@ -30,6 +30,8 @@ struct EvalOptions {
     std::string scenarios = "all";
     int threads = 2;
     int every = 1;  // every Nth recording (a quick look)
+    std::string weights = "fp32";
+    bool compare_weights = false;
     std::string command;
 };
 
@@ -122,6 +124,36 @@ eval::SkeletonStrip make_strip(const std::vector<eval::EvaluatedModel>& models,
     return strip;
 }
 
+// --compare-weights: the published body with half-precision weights against
+// float weights, the same inputs, every chosen scenario (its first seed).
+int compare_weights(const EvalOptions& o, const std::shared_ptr<model::Weights>& weights)
+{
+    constexpr double kMaxPositionMm = 1.0, kMaxRotationDeg = 0.1;  // within these, fp16 may be used
+    const model::KernelChoice half{model::best_kernel_path(), model::WeightPrecision::Float16};
+    if (half.effective_weights() != model::WeightPrecision::Float16)
+        fail_eval("--compare-weights: this CPU's kernels (" + half.describe() + ") have no half-precision weights");
+    std::vector<std::string> skipped;
+    const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every, skipped);
+    long frames = 0;
+    for (const auto& r : recordings) frames += static_cast<long>(r.truth.size());
+    std::printf("%s with %s against float weights: %zu recordings, %ld frames, every joint\n", o.model.c_str(),
+                half.describe().c_str(), recordings.size(), frames);
+    std::printf("%-22s %14s %14s %14s %14s\n", "scenario", "max mm", "mean mm", "max deg", "mean deg");
+    const auto float_model = [weights] { return std::make_unique<model::Animator>(*weights); };
+    const auto half_model = [weights, half] { return std::make_unique<model::Animator>(*weights, half); };
+    bool holds = true;
+    for (const eval::Scenario& s : chosen_scenarios(o.scenarios)) {
+        const eval::PoseDifference d =
+            eval::compare_models(float_model, half_model, recordings, s.loss, s.seeds.front(), o.threads);
+        std::printf("%-22s %14.4f %14.4f %14.4f %14.4f\n", s.name.c_str(), d.max_position_mm, d.mean_position_mm(),
+                    d.max_rotation_deg, d.mean_rotation_deg());
+        holds = holds && d.max_position_mm <= kMaxPositionMm && d.max_rotation_deg <= kMaxRotationDeg;
+    }
+    std::printf("%s: every joint within %.1f mm and %.1f degrees of float weights\n", holds ? "holds" : "does not hold",
+                kMaxPositionMm, kMaxRotationDeg);
+    return skipped.empty() ? 0 : 1;
+}
+
 int run_eval(const EvalOptions& o)
 {
     const fs::path model_file = o.model == "default" ? model::default_weights_path() : fs::path(o.model);
@@ -129,6 +161,9 @@ int run_eval(const EvalOptions& o)
     if (!weights) fail_eval(weights.error().message);
     const auto shared_weights = std::make_shared<model::Weights>(std::move(*weights));
     const int trackers = static_cast<int>(shared_weights->config.trackers);
+    const model::KernelChoice kernels{model::best_kernel_path(), o.weights == "fp16" ? model::WeightPrecision::Float16
+                                                                                     : model::WeightPrecision::Float32};
+    if (o.compare_weights) return compare_weights(o, shared_weights);
 
     const std::vector<std::string> wanted = split_list(o.models);
     const auto want = [&](const char* name) { return std::find(wanted.begin(), wanted.end(), name) != wanted.end(); };
@@ -137,11 +172,12 @@ int run_eval(const EvalOptions& o)
             fail_eval("--models: unknown model \"" + name + "\" (relia, bare, window, hold, rest)");
     std::vector<eval::EvaluatedModel> models;
     if (want("relia"))
-        models.push_back({"Relia (" + model_file.stem().string() + ")",
-                          [shared_weights] { return std::make_unique<model::Animator>(*shared_weights); }});
+        models.push_back({"Relia (" + model_file.stem().string() + ")", [shared_weights, kernels] {
+                              return std::make_unique<model::Animator>(*shared_weights, kernels);
+                          }});
     if (want("bare"))
-        models.push_back({"Relia (" + model_file.stem().string() + "), network alone", [shared_weights] {
-                              auto animator = std::make_unique<model::Animator>(*shared_weights);
+        models.push_back({"Relia (" + model_file.stem().string() + "), network alone", [shared_weights, kernels] {
+                              auto animator = std::make_unique<model::Animator>(*shared_weights, kernels);
                               animator->set_corrections(false);
                               return animator;
                           }});
@@ -163,9 +199,9 @@ int run_eval(const EvalOptions& o)
     if (!o.baseline.empty()) fail_eval("this relia was built without libtorch: it cannot run the windowed baseline");
 #endif
     if (want("hold"))
-        models.push_back({"hold last pose", [shared_weights, trackers] {
+        models.push_back({"hold last pose", [shared_weights, trackers, kernels] {
                               return std::make_unique<eval::HoldLastPose>(
-                                  std::make_unique<model::Animator>(*shared_weights), trackers);
+                                  std::make_unique<model::Animator>(*shared_weights, kernels), trackers);
                           }});
     if (want("rest"))
         models.push_back({"rest pose + head", [] { return std::make_unique<eval::RestPoseFollowingHead>(); }});
@@ -248,6 +284,12 @@ void add_eval_command(CLI::App& app)
     cmd->add_option("--report", o->report, "write report.md and SVG figures into this folder");
     cmd->add_option("--baseline", o->baseline, "windowed baseline (default: the shipped window-baseline.pt)");
     cmd->add_option("--threads", o->threads, "threads")->capture_default_str();
+    cmd->add_option("--weights", o->weights, "the animator's weight precision: fp32, or fp16 (half the bytes)")
+        ->check(CLI::IsMember({"fp32", "fp16"}))
+        ->capture_default_str();
+    cmd->add_flag("--compare-weights", o->compare_weights,
+                  "instead of the benchmark: how far half-precision weights move the published body from float "
+                  "weights (max and mean, every joint and frame)");
     cmd->add_option("--every", o->every, "only every Nth recording, for a quick look")->capture_default_str();
     cmd->add_option("--held-out", o->held_out,
                     "also evaluate on this folder of recordings kept out of training, and report the ratio")

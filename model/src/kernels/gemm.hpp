@@ -21,10 +21,18 @@ enum GemmFlags : int {
     kAccumulate = 2,  // c += v (a residual connection)
 };
 
+// IEEE binary16 bits: weights stored at half precision, widened to float in
+// registers (F16C); the products and sums stay float.
+using Half = unsigned short;
+
 // c[r * ldc + o] for r < rows, o < outputs, from a[r * lda + k], k < depth,
 // the packed panels and the bias (padded to whole panels). No allocation.
 using GemmFunction = void (*)(const float* a, int rows, int lda, const float* panels, const float* bias, int depth,
                               int outputs, float* c, int ldc, int flags);
+using GemmHalfFunction = void (*)(const float* a, int rows, int lda, const Half* panels, const float* bias, int depth,
+                                  int outputs, float* c, int ldc, int flags);
+// `count` floats to half precision, rounded to nearest even.
+using ToHalfFunction = void (*)(const float* in, Half* out, int count);
 
 namespace portable {
 void gemm(const float* a, int rows, int lda, const float* panels, const float* bias, int depth, int outputs, float* c,
@@ -33,10 +41,16 @@ void gemm(const float* a, int rows, int lda, const float* panels, const float* b
 namespace avx2 {
 void gemm(const float* a, int rows, int lda, const float* panels, const float* bias, int depth, int outputs, float* c,
           int ldc, int flags);
-}
+void gemm_half(const float* a, int rows, int lda, const Half* panels, const float* bias, int depth, int outputs,
+               float* c, int ldc, int flags);
+void to_half(const float* in, Half* out, int count);
+}  // namespace avx2
 namespace avx512 {
 void gemm(const float* a, int rows, int lda, const float* panels, const float* bias, int depth, int outputs, float* c,
           int ldc, int flags);
-}
+void gemm_half(const float* a, int rows, int lda, const Half* panels, const float* bias, int depth, int outputs,
+               float* c, int ldc, int flags);
+void to_half(const float* in, Half* out, int count);
+}  // namespace avx512
 
 }  // namespace relia::model::kernels

@@ -2,4 +2,5 @@
 #define RELIA_KERNEL_NAMESPACE avx2
 #define RELIA_KERNEL_LANES 8
 #define RELIA_KERNEL_ROWS 6
+#define RELIA_KERNEL_HALF
 #include "gemm_kernel.inc"

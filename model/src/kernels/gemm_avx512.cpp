@@ -2,4 +2,5 @@
 #define RELIA_KERNEL_NAMESPACE avx512
 #define RELIA_KERNEL_LANES 16
 #define RELIA_KERNEL_ROWS 11
+#define RELIA_KERNEL_HALF
 #include "gemm_kernel.inc"

@@ -2,9 +2,15 @@
 // RELIA_KERNEL_NAMESPACE (the namespace to define it in), RELIA_KERNEL_LANES
 // (floats per vector register) and RELIA_KERNEL_ROWS (rows per block: as many
 // accumulators as the registers hold) defined. GCC's vector extension writes
-// the kernel once; a 16-float panel row is 16 / LANES registers. No header
-// with inline functions may be included here (see gemm.hpp).
+// the kernel once; a 16-float panel row is 16 / LANES registers. With
+// RELIA_KERNEL_HALF defined, the half-precision-weight variant is built too,
+// on F16C's conversion. No header with out-of-line inline functions may be
+// included here (see gemm.hpp); the intrinsics are always inlined.
 #include "gemm.hpp"
+
+#ifdef RELIA_KERNEL_HALF
+#include <immintrin.h>
+#endif
 
 namespace relia::model::kernels::RELIA_KERNEL_NAMESPACE {
 namespace {
@@ -21,28 +27,50 @@ inline Vec load(const float* p)
     return v;
 }
 
-// The result row of one panel: bias, ReLU, residual, then stored to its valid lanes.
-inline void finish(const Vec (&acc)[kParts], const float* bias, float* c, int lanes, int flags)
+#ifdef RELIA_KERNEL_HALF
+inline Vec load(const Half* p)
 {
-    float values[kPanelWidth];
+#if RELIA_KERNEL_LANES == 16
+    return (Vec)_mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+#elif RELIA_KERNEL_LANES == 8
+    return (Vec)_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+#else
+#error "half-precision weights need 8 or 16 lanes"
+#endif
+}
+#endif
+
+// The result row of one panel: bias, ReLU, residual, then stored to its
+// valid lanes (whole registers unless the panel is the last, partial one).
+inline void finish(Vec (&acc)[kParts], const float* bias, float* c, int lanes, int flags)
+{
     for (int p = 0; p < kParts; ++p) {
-        Vec v = acc[p] + load(bias + p * kLanes);
+        acc[p] += load(bias + p * kLanes);
         if (flags & kRelu) {
             const Vec zero = {};
-            v = (Vec)((VecMask)v & (v > zero));
+            acc[p] = (Vec)((VecMask)acc[p] & (acc[p] > zero));
         }
-        __builtin_memcpy(values + p * kLanes, &v, sizeof v);
     }
+    if (lanes == kPanelWidth) {
+        for (int p = 0; p < kParts; ++p) {
+            Vec v = acc[p];
+            if (flags & kAccumulate) v += load(c + p * kLanes);
+            __builtin_memcpy(c + p * kLanes, &v, sizeof v);
+        }
+        return;
+    }
+    float values[kPanelWidth];
+    __builtin_memcpy(values, acc, sizeof values);
     if (flags & kAccumulate)
         for (int i = 0; i < lanes; ++i) c[i] += values[i];
     else
         for (int i = 0; i < lanes; ++i) c[i] = values[i];
 }
 
-// One block of ROWS rows against one panel.
-template <int ROWS>
-inline void block(const float* a, int lda, const float* panel, const float* bias, int depth, float* c, int ldc,
-                  int lanes, int flags)
+// One block of ROWS rows against one panel of weights of type W.
+template <int ROWS, typename W>
+inline void block(const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc, int lanes,
+                  int flags)
 {
     if constexpr (ROWS == 1) {
         // A single row (a vector): four chains over k hide the FMA latency.
@@ -79,9 +107,9 @@ inline void block(const float* a, int lda, const float* panel, const float* bias
 }
 
 // The last rows % RELIA_KERNEL_ROWS rows: a block of each possible size.
-template <int ROWS>
-inline void tail(int rows, const float* a, int lda, const float* panel, const float* bias, int depth, float* c,
-                 int ldc, int lanes, int flags)
+template <int ROWS, typename W>
+inline void tail(int rows, const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc,
+                 int lanes, int flags)
 {
     if constexpr (ROWS > 0) {
         if (rows == ROWS) return block<ROWS>(a, lda, panel, bias, depth, c, ldc, lanes, flags);
@@ -89,14 +117,13 @@ inline void tail(int rows, const float* a, int lda, const float* panel, const fl
     }
 }
 
-}  // namespace
-
-void gemm(const float* a, int rows, int lda, const float* panels, const float* bias, int depth, int outputs, float* c,
-          int ldc, int flags)
+template <typename W>
+void multiply(const float* a, int rows, int lda, const W* panels, const float* bias, int depth, int outputs, float* c,
+              int ldc, int flags)
 {
     constexpr int kRows = RELIA_KERNEL_ROWS;
     for (int first = 0; first < outputs; first += kPanelWidth) {
-        const float* panel = panels + first * depth;
+        const W* panel = panels + first * depth;
         const int lanes = outputs - first < kPanelWidth ? outputs - first : kPanelWidth;
         int r = 0;
         for (; r + kRows <= rows; r += kRows)
@@ -105,5 +132,35 @@ void gemm(const float* a, int rows, int lda, const float* panels, const float* b
                         flags);
     }
 }
+
+}  // namespace
+
+void gemm(const float* a, int rows, int lda, const float* panels, const float* bias, int depth, int outputs, float* c,
+          int ldc, int flags)
+{
+    multiply(a, rows, lda, panels, bias, depth, outputs, c, ldc, flags);
+}
+
+#ifdef RELIA_KERNEL_HALF
+void gemm_half(const float* a, int rows, int lda, const Half* panels, const float* bias, int depth, int outputs,
+               float* c, int ldc, int flags)
+{
+    multiply(a, rows, lda, panels, bias, depth, outputs, c, ldc, flags);
+}
+
+void to_half(const float* in, Half* out, int count)
+{
+    constexpr int kChunk = 8;
+    for (int i = 0; i < count; i += kChunk) {
+        float values[kChunk] = {};
+        Half halves[kChunk];
+        const int n = count - i < kChunk ? count - i : kChunk;
+        for (int j = 0; j < n; ++j) values[j] = in[i + j];
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(halves),
+                         _mm256_cvtps_ph(_mm256_loadu_ps(values), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+        for (int j = 0; j < n; ++j) out[i + j] = halves[j];
+    }
+}
+#endif
 
 }  // namespace relia::model::kernels::RELIA_KERNEL_NAMESPACE

@@ -5,8 +5,6 @@
 namespace relia::model {
 namespace {
 
-static_assert(kernels::kPanelWidth == 16, "PackedLinear::PanelRow holds one panel row");
-
 kernels::GemmFunction gemm_for(KernelPath path)
 {
     switch (path) {
@@ -15,6 +13,17 @@ kernels::GemmFunction gemm_for(KernelPath path)
         case KernelPath::Portable: break;
     }
     return kernels::portable::gemm;
+}
+
+struct HalfKernels {
+    kernels::GemmHalfFunction gemm;
+    kernels::ToHalfFunction to_half;
+};
+
+HalfKernels half_kernels_for(KernelPath path)
+{
+    if (path == KernelPath::Avx512) return {kernels::avx512::gemm_half, kernels::avx512::to_half};
+    return {kernels::avx2::gemm_half, kernels::avx2::to_half};
 }
 
 int flags_for(Epilogue epilogue)
@@ -59,27 +68,56 @@ std::vector<KernelPath> supported_kernel_paths()
 
 KernelPath best_kernel_path() { return supported_kernel_paths().back(); }
 
-PackedLinear::PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelPath path)
+std::string_view weight_precision_name(WeightPrecision precision)
+{
+    return precision == WeightPrecision::Float16 ? "fp16" : "fp32";
+}
+
+WeightPrecision KernelChoice::effective_weights() const
+{
+    return path == KernelPath::Portable ? WeightPrecision::Float32 : weights;
+}
+
+std::string KernelChoice::describe() const
+{
+    return std::string(kernel_path_name(path)) + ", " + std::string(weight_precision_name(effective_weights())) +
+           " weights";
+}
+
+PackedLinear::PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelChoice choice)
     : outputs_(outputs),
       depth_(depth),
-      path_(path),
-      gemm_(gemm_for(path)),
-      panels_(static_cast<std::size_t>((outputs + kernels::kPanelWidth - 1) / kernels::kPanelWidth) * depth),
-      bias_(static_cast<std::size_t>((outputs + kernels::kPanelWidth - 1) / kernels::kPanelWidth))
+      bias_(static_cast<std::size_t>((outputs + kPanelWidth - 1) / kPanelWidth))
 {
+    static_assert(kPanelWidth == kernels::kPanelWidth);
+    std::vector<PanelRow> panels(bias_.size() * depth);
     for (int o = 0; o < outputs; ++o) {
-        const int panel = o / kernels::kPanelWidth, lane = o % kernels::kPanelWidth;
+        const int panel = o / kPanelWidth, lane = o % kPanelWidth;
         for (int k = 0; k < depth; ++k)
-            panels_[static_cast<std::size_t>(panel) * depth + k].values[lane] =
+            panels[static_cast<std::size_t>(panel) * depth + k].values[lane] =
                 weights[static_cast<std::size_t>(o) * depth + k];
         bias_[panel].values[lane] = bias[o];
     }
+    if (choice.effective_weights() == WeightPrecision::Float32) {
+        gemm_ = gemm_for(choice.path);
+        panels_ = std::move(panels);
+        return;
+    }
+    const HalfKernels half = half_kernels_for(choice.path);
+    gemm_half_ = half.gemm;
+    half_panels_.resize(panels.size());
+    for (std::size_t row = 0; row < panels.size(); ++row)
+        half.to_half(panels[row].values, half_panels_[row].values, kPanelWidth);
 }
 
 void PackedLinear::apply(const float* in, int rows, int in_stride, float* out, int out_stride, Epilogue epilogue) const
 {
-    gemm_(in, rows, in_stride, panels_.front().values, bias_.front().values, depth_, outputs_, out, out_stride,
-          flags_for(epilogue));
+    if (gemm_half_)
+        gemm_half_(in, rows, in_stride, half_panels_.front().values, bias_.front().values, depth_, outputs_, out,
+                   out_stride, flags_for(epilogue));
+    else
+        gemm_(in, rows, in_stride, panels_.front().values, bias_.front().values, depth_, outputs_, out, out_stride,
+              flags_for(epilogue));
 }
 
 }  // namespace relia::model

@@ -8,13 +8,13 @@ namespace relia::model::layers {
 
 namespace names = tensor_names;
 
-EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelPath path)
+EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelChoice kernels)
     : norm1_(weights, names::join(layer, names::kNorm1)),
       norm2_(weights, names::join(layer, names::kNorm2)),
-      attention_in_(weights, names::join(layer, names::kAttentionIn), path),
-      attention_out_(weights, names::join(layer, names::kAttentionOut), path),
-      ffn_in_(weights, names::join(layer, names::kFfnIn), path),
-      ffn_out_(weights, names::join(layer, names::kFfnOut), path),
+      attention_in_(weights, names::join(layer, names::kAttentionIn), kernels),
+      attention_out_(weights, names::join(layer, names::kAttentionOut), kernels),
+      ffn_in_(weights, names::join(layer, names::kFfnIn), kernels),
+      ffn_out_(weights, names::join(layer, names::kFfnOut), kernels),
       heads_(heads)
 {
     const int width = attention_out_.outputs();

@@ -12,18 +12,18 @@ namespace names = tensor_names;
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 PackedLinear pack(const Weights& weights, std::string_view module, std::string_view weight, std::string_view bias,
-                  KernelPath path)
+                  KernelChoice kernels)
 {
     const Tensor& w = tensor(weights, names::join(module, weight));
     return PackedLinear(w.values.data(), tensor(weights, names::join(module, bias)).values.data(),
-                        static_cast<int>(w.shape[0]), static_cast<int>(w.shape[1]), path);
+                        static_cast<int>(w.shape[0]), static_cast<int>(w.shape[1]), kernels);
 }
 
 }  // namespace
 
-Gru::Gru(const Weights& weights, std::string_view module, int sequences, KernelPath path)
-    : input_gates_(pack(weights, module, names::kWeightIh, names::kBiasIh, path)),
-      hidden_gates_(pack(weights, module, names::kWeightHh, names::kBiasHh, path))
+Gru::Gru(const Weights& weights, std::string_view module, int sequences, KernelChoice kernels)
+    : input_gates_(pack(weights, module, names::kWeightIh, names::kBiasIh, kernels)),
+      hidden_gates_(pack(weights, module, names::kWeightHh, names::kBiasHh, kernels))
 {
     gates_ih_.setZero(sequences, input_gates_.outputs());
     gates_hh_.setZero(sequences, hidden_gates_.outputs());

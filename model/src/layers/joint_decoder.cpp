@@ -6,7 +6,7 @@ namespace relia::model::layers {
 
 namespace names = tensor_names;
 
-JointDecoder::JointDecoder(const Weights& weights, int hidden_width, int token_width, KernelPath path)
+JointDecoder::JointDecoder(const Weights& weights, int hidden_width, int token_width, KernelChoice kernels)
 {
     const auto d = static_cast<std::size_t>(hidden_width), width = static_cast<std::size_t>(token_width);
     const Tensor& hidden = tensor(weights, names::join(names::kDecoderHidden, names::kWeight));
@@ -15,9 +15,9 @@ JointDecoder::JointDecoder(const Weights& weights, int hidden_width, int token_w
     const Tensor& out_bias = tensor(weights, names::join(names::kDecoderOut, names::kBias));
     for (std::size_t j = 0; j < kJointCount; ++j) {
         hidden_[j] = PackedLinear(hidden.values.data() + j * d * width, hidden_bias.values.data() + j * d, hidden_width,
-                                  token_width, path);
+                                  token_width, kernels);
         out_[j] = PackedLinear(out.values.data() + j * kDecodedPerJoint * d,
-                               out_bias.values.data() + j * kDecodedPerJoint, kDecodedPerJoint, hidden_width, path);
+                               out_bias.values.data() + j * kDecodedPerJoint, kDecodedPerJoint, hidden_width, kernels);
     }
     scratch_.setZero(hidden_width);
 }

@@ -6,11 +6,11 @@ namespace relia::model::layers {
 
 namespace names = tensor_names;
 
-Linear::Linear(const Weights& weights, std::string_view module, KernelPath path)
+Linear::Linear(const Weights& weights, std::string_view module, KernelChoice kernels)
 {
     const Tensor& weight = tensor(weights, names::join(module, names::kWeight));
     packed_ = PackedLinear(weight.values.data(), tensor(weights, names::join(module, names::kBias)).values.data(),
-                           static_cast<int>(weight.shape[0]), static_cast<int>(weight.shape[1]), path);
+                           static_cast<int>(weight.shape[0]), static_cast<int>(weight.shape[1]), kernels);
 }
 
 void Linear::apply(const float* in, float* out) const { packed_.apply(in, 1, inputs(), out, outputs()); }

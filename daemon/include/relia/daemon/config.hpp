@@ -5,6 +5,7 @@
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
 #include "relia/drivers/devices.hpp"
+#include "relia/model/kernels.hpp"
 #include "relia/model/tracker_input.hpp"
 
 #include <array>
@@ -87,7 +88,10 @@ struct DaemonConfig {
     double frame_rate = 60.0;
     float height = Skeleton::kMeanShapeHeight;  // metres
     std::filesystem::path model;                // empty: the shipped default
-    float max_tracker_distance = 10.0f;         // metres from the origin; farther is a bad sample
+    // Half precision halves the bytes the animator streams a frame but moves
+    // the body up to a few mm under long losses (docs/measured.md): float by default.
+    model::WeightPrecision weight_precision = model::WeightPrecision::Float32;
+    float max_tracker_distance = 10.0f;  // metres from the origin; farther is a bad sample
     OutputConfig output;
     std::vector<OscOutputConfig> osc_outputs;  // the enabled ones
     std::optional<SolarxrConfig> solarxr;      // when enabled
@@ -102,6 +106,8 @@ struct DaemonConfig {
     // The weights to load: `model` when set; otherwise the shipped default,
     // or its pelvis twin when a pelvis role is configured.
     std::filesystem::path model_file() const;
+    // The animator's kernels: this CPU's widest path, at weight_precision.
+    model::KernelChoice kernels() const { return {model::best_kernel_path(), weight_precision}; }
 };
 
 // The configuration used when the default file does not exist: the bundled

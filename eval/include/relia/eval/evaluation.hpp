@@ -88,6 +88,21 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
                                                bool with_pelvis, const model::InputStage& stage,
                                                std::vector<std::size_t>& shown);
 
+// How far one model's published poses stray from another's on the same
+// inputs: every joint of every frame, world positions (mm) and world
+// orientations (degrees). For a reduced-precision animator against float.
+struct PoseDifference {
+    double max_position_mm = 0, max_rotation_deg = 0;
+    double position_sum_mm = 0, rotation_sum_deg = 0;
+    long joints = 0;  // joint-frames compared
+    double mean_position_mm() const { return joints ? position_sum_mm / joints : 0.0; }
+    double mean_rotation_deg() const { return joints ? rotation_sum_deg / joints : 0.0; }
+    void merge(const PoseDifference& other);
+};
+PoseDifference compare_models(const ModelFactory& reference, const ModelFactory& candidate,
+                              const std::vector<TestRecording>& recordings, const LossSpec& loss, std::uint64_t seed,
+                              int threads);
+
 // The poses a model gives for one recording under one loss (for drawings).
 std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRecording& recording,
                                           const LossSpec& loss, std::uint64_t seed);

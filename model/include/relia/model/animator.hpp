@@ -28,9 +28,10 @@ namespace relia::model {
 
 class Animator final : public FrameModel {
 public:
-    // The weights laid out for `path`'s kernels (relia/model/kernels.hpp).
-    static Result<Animator> load(const std::filesystem::path& weights_file, KernelPath path = best_kernel_path());
-    explicit Animator(const Weights& weights, KernelPath path = best_kernel_path());
+    // The weights laid out for the chosen kernels (relia/model/kernels.hpp);
+    // by default the CPU's widest path, float weights.
+    static Result<Animator> load(const std::filesystem::path& weights_file, KernelChoice kernels = {});
+    explicit Animator(const Weights& weights, KernelChoice kernels = {});
 
     // One tracker frame in, one body pose out; the recurrent state carries over.
     const BodyPose& step(const TrackerInput& input) override;
@@ -45,7 +46,7 @@ public:
     bool corrections() const { return corrections_on_; }
 
     const NetworkConfig& config() const { return config_; }
-    KernelPath kernel_path() const { return kernel_path_; }
+    const KernelChoice& kernels() const { return kernels_; }
     const BodyPose& pose() const { return pose_; }
 
     // The raw network output of the last step, in its canonical frame: 22 x
@@ -63,7 +64,7 @@ private:
     void decode(const CanonicalFrame& frame, int valid_trackers);
 
     NetworkConfig config_;
-    KernelPath kernel_path_;
+    KernelChoice kernels_;
     Skeleton skeleton_;
     FeatureBuilder features_;
 

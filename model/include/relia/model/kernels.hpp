@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -22,6 +23,22 @@ bool kernel_path_supported(KernelPath path);         // this CPU can run it
 std::vector<KernelPath> supported_kernel_paths();
 KernelPath best_kernel_path();  // the widest this CPU runs
 
+// How the dense layers' weights are stored. Half precision (IEEE binary16,
+// widened to float in registers; products and sums stay float) halves the
+// bytes each frame streams from memory; the AVX2 and AVX-512 paths have it,
+// the portable path keeps float.
+enum class WeightPrecision : std::uint8_t { Float32, Float16 };
+std::string_view weight_precision_name(WeightPrecision precision);  // "fp32", "fp16"
+
+struct KernelChoice {
+    KernelPath path = best_kernel_path();
+    WeightPrecision weights = WeightPrecision::Float32;
+
+    // Float16 on the portable path falls back to Float32.
+    WeightPrecision effective_weights() const;
+    std::string describe() const;  // "avx512, fp32 weights"
+};
+
 // What becomes of each result value v = b + W x.
 enum class Epilogue : std::uint8_t {
     Store,       // out = v
@@ -34,11 +51,10 @@ enum class Epilogue : std::uint8_t {
 class PackedLinear {
 public:
     PackedLinear() = default;
-    PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelPath path);
+    PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelChoice choice);
 
     int outputs() const { return outputs_; }
     int depth() const { return depth_; }
-    KernelPath path() const { return path_; }
 
     // For each of `rows` rows: out[r * out_stride + o] from in[r * in_stride + k].
     // Allocates nothing.
@@ -46,16 +62,23 @@ public:
                Epilogue epilogue = Epilogue::Store) const;
 
 private:
+    static constexpr int kPanelWidth = 16;
     struct alignas(64) PanelRow {
-        float values[16];
+        float values[kPanelWidth];
+    };
+    struct alignas(32) HalfPanelRow {
+        std::uint16_t values[kPanelWidth];
     };
     using GemmFunction = void (*)(const float*, int, int, const float*, const float*, int, int, float*, int, int);
+    using GemmHalfFunction = void (*)(const float*, int, int, const std::uint16_t*, const float*, int, int, float*, int,
+                                      int);
 
     int outputs_ = 0, depth_ = 0;
-    KernelPath path_ = KernelPath::Portable;
-    GemmFunction gemm_ = nullptr;
-    std::vector<PanelRow> panels_;  // panel p, input k: row p * depth + k
-    std::vector<PanelRow> bias_;    // padded to whole panels
+    GemmFunction gemm_ = nullptr;           // float weights, or
+    GemmHalfFunction gemm_half_ = nullptr;  // half-precision ones
+    std::vector<PanelRow> panels_;          // panel p, input k: row p * depth + k
+    std::vector<HalfPanelRow> half_panels_;
+    std::vector<PanelRow> bias_;  // padded to whole panels
 };
 
 }  // namespace relia::model

@@ -18,7 +18,7 @@ class EncoderLayer {
 public:
     // ENCODER.layerL.{norm1, attention.in, attention.out, norm2, ffn.in, ffn.out};
     // scratch sized for `tokens` rows.
-    EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelPath path);
+    EncoderLayer(const Weights& weights, std::string_view layer, int heads, int tokens, KernelChoice kernels);
     // Updates `tokens` in place; allocates nothing.
     void apply(Matrix& tokens);
 

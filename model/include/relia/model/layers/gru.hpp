@@ -13,7 +13,7 @@ public:
     Gru() = default;
     // MODULE.weight_ih [3h, in], MODULE.weight_hh [3h, h], MODULE.bias_ih,
     // MODULE.bias_hh; scratch for up to `sequences` states stepped at once.
-    Gru(const Weights& weights, std::string_view module, int sequences, KernelPath path);
+    Gru(const Weights& weights, std::string_view module, int sequences, KernelChoice kernels);
     int inputs() const { return input_gates_.depth(); }
     int hidden() const { return hidden_gates_.depth(); }
     // Advances `states` (`count` <= sequences rows of hidden() floats, back to

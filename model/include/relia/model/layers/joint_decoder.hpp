@@ -15,7 +15,7 @@ class JointDecoder {
 public:
     JointDecoder() = default;
     // decoder.hidden.{weight [22, d, 2d], bias [22, d]}, decoder.out.{weight [22, 9, d], bias [22, 9]}.
-    JointDecoder(const Weights& weights, int hidden_width, int token_width, KernelPath path);
+    JointDecoder(const Weights& weights, int hidden_width, int token_width, KernelChoice kernels);
     // One token row per joint in, one decoded row per joint out; allocates nothing.
     void apply(const Matrix& tokens, Decoded& out);
 

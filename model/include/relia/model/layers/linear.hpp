@@ -11,7 +11,7 @@ class Linear {
 public:
     Linear() = default;
     // MODULE.weight and MODULE.bias.
-    Linear(const Weights& weights, std::string_view module, KernelPath path);
+    Linear(const Weights& weights, std::string_view module, KernelChoice kernels);
     int inputs() const { return packed_.depth(); }
     int outputs() const { return packed_.outputs(); }
     // One vector: `out` = W `in` + b.
