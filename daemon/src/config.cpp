@@ -373,6 +373,7 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (Status s = top.choice("log_level", {"error", "warning", "info", "debug"}, level); !s) return s;
     config.log_level = std::array{LogLevel::Error, LogLevel::Warning, LogLevel::Info, LogLevel::Debug}[level];
     if (Status s = top.number("frame_rate", config.frame_rate, 1.0, 1000.0, " Hz"); !s) return s;
+    if (Status s = top.number("output_rate", config.output_rate, 1.0, 1000.0, " Hz"); !s) return s;
     if (Status s = top.number("height", config.height, 0.5, 2.5, " m"); !s) return s;
     std::string model_file;
     if (Status s = top.string("model", model_file); !s) return s;

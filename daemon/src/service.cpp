@@ -52,7 +52,7 @@ constexpr std::int64_t kStartWaitNs = 500'000'000;
 
 Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
 {
-    Result<Publisher> publisher = Publisher::create(config.output, config.frame_rate, config.configured_mask());
+    Result<Publisher> publisher = Publisher::create(config.output, config.published_rate(), config.configured_mask());
     if (!publisher) return publisher.error();
     auto service = std::make_unique<Service>(config, std::move(*publisher));
     Result<std::unique_ptr<Pipeline>> pipeline = service->prepare(config);
@@ -146,12 +146,14 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
 {
     if (config.output.name != config_.output.name || config.output.mode != config_.output.mode ||
         config.output.group != config_.output.group || config.output.slots != config_.output.slots ||
-        config.frame_rate != config_.frame_rate)
-        log_warning("reload: [output] and frame_rate changes take effect at the next restart; keeping /dev/shm" +
+        config.frame_rate != config_.frame_rate || config.output_rate != config_.output_rate)
+        log_warning("reload: [output], frame_rate and output_rate changes take effect at the next restart; keeping "
+                    "/dev/shm" +
                     publisher_.path());
     DaemonConfig applied = config;
     applied.output = config_.output;
     applied.frame_rate = config_.frame_rate;
+    applied.output_rate = config_.output_rate;
     // The new pipeline (the model above all, seconds for a large one) is
     // built off this thread while the running one keeps publishing and the
     // caller keeps the watchdog fed.
@@ -190,7 +192,7 @@ void Service::publish_output_status()
 std::string Service::status_line() const
 {
     std::string line =
-        std::to_string(static_cast<int>(std::lround(config_.frame_rate))) + " Hz to /dev/shm" + publisher_.path() + ":";
+        std::to_string(static_cast<int>(std::lround(config_.published_rate()))) + " Hz to /dev/shm" + publisher_.path() + ":";
     const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
     const std::uint32_t configured = config_.configured_mask();
     for (int r = 0; r < kTrackerRoleCount; ++r) {

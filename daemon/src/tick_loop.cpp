@@ -32,6 +32,10 @@ void store(const Eigen::Vector3f& v, float (&out)[3])
     out[2] = v.z();
 }
 
+Eigen::Quaternionf quaternion(const float (&q)[4]) { return {q[3], q[0], q[1], q[2]}; }
+
+Eigen::Vector3f vector(const float (&v)[3]) { return {v[0], v[1], v[2]}; }
+
 bool finite_body(const model::BodyPose& body)
 {
     bool finite = body.root_translation.allFinite();
@@ -50,7 +54,10 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       stage_(config.input_calibration()),
       scale_(stage_.calibration().scale()),
       period_(1e9 / config.frame_rate),
+      output_period_(1e9 / config.published_rate()),
       period_ns_(static_cast<std::int64_t>(std::llround(period_))),
+      output_period_ns_(static_cast<std::int64_t>(std::llround(output_period_))),
+      skeleton_(scale_),
       stats_(stats),
       outputs_(std::move(outputs))
 {
@@ -109,6 +116,15 @@ void TickLoop::fill_body(const model::BodyPose& body)
 
 void TickLoop::tick(std::int64_t tick_time_ns)
 {
+    step(tick_time_ns);
+    publish(tick_time_ns);
+}
+
+void TickLoop::step(std::int64_t tick_time_ns)
+{
+    previous_ = frame_;
+    previous_step_time_ns_ = step_time_ns_;
+    const bool previous_good = have_body_ && !(frame_.flags & RELIA_FRAME_HELD);
     std::int64_t oldest_sample_ns = INT64_MAX;
     take_samples();
     stage_.apply(samples_, input_, placed_);
@@ -147,30 +163,69 @@ void TickLoop::tick(std::int64_t tick_time_ns)
                                    : 0.0f;
     frame_.tick_time_ns = tick_time_ns;
     frame_.sample_time_ns = oldest_sample_ns == INT64_MAX ? tick_time_ns : oldest_sample_ns;
-    frame_.publish_time_ns = monotonic_now_ns();
-    publisher_.publish(frame_);
-    publisher_.heartbeat(frame_.publish_time_ns);
-    for (FrameOutput* output : outputs_) output->offer(frame_);
+    step_time_ns_ = tick_time_ns;
+    can_predict_ = previous_good && !(frame_.flags & RELIA_FRAME_HELD) && step_time_ns_ > previous_step_time_ns_;
     stats_.last_mask.store(input_.valid_mask, std::memory_order_relaxed);
+}
+
+void TickLoop::predict(float ahead)
+{
+    for (int j = 0; j < kJointCount; ++j) {
+        const Eigen::Quaternionf now = quaternion(frame_.local_rotations[j]);
+        const Eigen::Quaternionf motion = quaternion(previous_.local_rotations[j]).conjugate() * now;  // one step's
+        predicted_local_.rotations[j] = (now * Eigen::Quaternionf::Identity().slerp(ahead, motion)).normalized();
+        store(predicted_local_.rotations[j], output_.local_rotations[j]);
+    }
+    const Eigen::Vector3f root = vector(frame_.root_translation);
+    predicted_local_.root_position = root + ahead * (root - vector(previous_.root_translation));
+    skeleton_.forward(predicted_local_, predicted_global_);
+    for (int j = 0; j < kJointCount; ++j) store(predicted_global_.positions[j], output_.positions[j]);
+    store(predicted_local_.root_position, output_.root_translation);
+}
+
+void TickLoop::publish(std::int64_t output_time_ns)
+{
+    relia_frame* out = &frame_;
+    const std::int64_t ahead_ns = output_time_ns - step_time_ns_;
+    if (can_predict_ && ahead_ns > 0) {
+        output_ = frame_;
+        const double step_ns = static_cast<double>(step_time_ns_ - previous_step_time_ns_);
+        predict(static_cast<float>(std::min(1.0, static_cast<double>(ahead_ns) / step_ns)));
+        output_.tick_time_ns = output_time_ns;
+        out = &output_;
+    }
+    out->publish_time_ns = monotonic_now_ns();
+    publisher_.publish(*out);
+    publisher_.heartbeat(out->publish_time_ns);
+    for (FrameOutput* output : outputs_) output->offer(*out);
     stats_.ticks.fetch_add(1, std::memory_order_release);
 }
 
 void TickLoop::run(std::int64_t first_tick_ns, const std::atomic<bool>& stop)
 {
     std::int64_t base = first_tick_ns;
-    std::int64_t index = 0;  // ticks since `base`; deadlines computed from it do not drift
+    // Steps and output ticks since `base`; deadlines computed from them do not drift.
+    std::int64_t steps = 0, outputs = 0;
     while (!stop.load(std::memory_order_relaxed)) {
-        std::int64_t deadline = base + std::llround(static_cast<double>(index) * period_);
+        std::int64_t step_at = base + std::llround(static_cast<double>(steps) * period_);
+        std::int64_t output_at = base + std::llround(static_cast<double>(outputs) * output_period_);
+        std::int64_t deadline = std::min(step_at, output_at);
         sleep_until(deadline);
         const std::int64_t now = monotonic_now_ns();
         if (now - deadline >= period_ns_) {
             stats_.overruns.fetch_add(1, std::memory_order_relaxed);
             publisher_.add_overrun();
-            base = deadline = now;
-            index = 0;
+            base = deadline = step_at = output_at = now;
+            steps = outputs = 0;
         }
-        tick(deadline);
-        ++index;
+        if (step_at == deadline) {
+            step(deadline);
+            ++steps;
+        }
+        if (output_at == deadline) {
+            publish(deadline);
+            ++outputs;
+        }
     }
 }
 

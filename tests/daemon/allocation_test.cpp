@@ -68,7 +68,8 @@ TEST(Animator, StepAllocatesNothing)
 }
 
 // The daemon's tick: inputs taken, checked, animated, published and offered
-// to both OSC outputs and the SolarXR server (whose threads encode and send meanwhile).
+// to both OSC outputs and the SolarXR server (whose threads encode and send
+// meanwhile); and an output tick between two steps, predicted.
 TEST(TickLoop, TickAllocatesNothing)
 {
     relia::daemon::DaemonConfig config = relia::daemon::default_config();
@@ -104,11 +105,12 @@ TEST(TickLoop, TickAllocatesNothing)
         }
         allocations = 0;
         counting = true;
-        loop.tick(f);
+        loop.tick(1000 * f);
+        loop.publish(1000 * f + 500);  // a headset-rate frame between steps: predicted
         counting = false;
         ASSERT_EQ(allocations.load(), 0) << "tick " << f;
     }
-    EXPECT_EQ(publisher->frames_published(), 200u);
+    EXPECT_EQ(publisher->frames_published(), 400u);
     EXPECT_GT(stats.rejected[0].load(), 0u);
     const auto counts = outputs[0]->counts();
     EXPECT_GT(counts.sent + counts.failed, 0u);  // the output thread did its work beside the loop

@@ -26,6 +26,8 @@ TEST(Config, ExampleFileIsTheBuiltInDefault)
     ASSERT_TRUE(file.ok()) << file.error().message;
     const DaemonConfig defaults = default_config();
     EXPECT_EQ(file->frame_rate, defaults.frame_rate);
+    EXPECT_EQ(file->published_rate(), defaults.published_rate());
+    EXPECT_EQ(file->weight_precision, defaults.weight_precision);
     EXPECT_FLOAT_EQ(file->height, 1.63f);
     EXPECT_EQ(file->output.name, defaults.output.name);
     EXPECT_EQ(file->output.mode, 0640u);
@@ -42,6 +44,7 @@ TEST(Config, ReadsEveryKey)
     const Result<DaemonConfig> config = parse_config(R"(
 log_level = "debug"
 frame_rate = 90
+output_rate = 120
 height = 1.80
 model = "/opt/m.rlw"
 weight_precision = "fp16"
@@ -71,6 +74,7 @@ offset_rotation = [90, 0, 0]
     ASSERT_TRUE(config.ok()) << config.error().message;
     EXPECT_EQ(config->log_level, LogLevel::Debug);
     EXPECT_EQ(config->frame_rate, 90.0);
+    EXPECT_EQ(config->published_rate(), 120.0);
     EXPECT_FLOAT_EQ(config->height, 1.8f);
     EXPECT_EQ(config->model, "/opt/m.rlw");
     EXPECT_EQ(config->weight_precision, model::WeightPrecision::Float16);
@@ -113,7 +117,7 @@ TEST(Config, APelvisRolePicksTheShippedPelvisModelUnlessAModelIsNamed)
 TEST(Config, UnknownKeysNameTheKeyAndLine)
 {
     EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
-              "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, height, model, "
+              "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, output_rate, height, model, "
               "weight_precision, max_tracker_distance, output, outputs, realtime, sources, roles)");
     EXPECT_NE(
         error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),

@@ -34,6 +34,14 @@ struct LoopFixture {
         return Publisher::create(config.output, config.frame_rate, config.configured_mask());
     }
 
+    relia_frame read_after_publish(std::int64_t time_ns)
+    {
+        loop_.publish(time_ns);
+        relia_frame frame;
+        EXPECT_EQ(relia_read_latest(&client_, &frame), RELIA_OK);
+        return frame;
+    }
+
     relia_frame tick(std::int64_t time_ns)
     {
         loop_.tick(time_ns);
@@ -244,6 +252,55 @@ TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
     relia_frame last;
     ASSERT_EQ(relia_read_latest(&f.client_, &last), RELIA_OK);
     EXPECT_GT(last.tick_time_ns, start + 9 * f.loop_.period_ns()) << "re-based on now, no catching up";
+}
+
+// At a headset's 90 Hz over the model's 60: a frame published at a step is the
+// step's body; one between steps is that body moved on by the step's own
+// motion, in proportion to how far past the step its tick lies.
+TEST(TickLoop, AtAHeadsetRateFramesBetweenStepsArePredictedToTheirOwnTime)
+{
+    DaemonConfig config = default_config();
+    config.output_rate = 90;
+    LoopFixture f(config);
+    EXPECT_EQ(f.loop_.output_period_ns(), 11'111'111);
+    const std::int64_t step = f.loop_.period_ns();
+    relia_frame before{}, stepped{}, between{};
+    for (std::size_t i = 0; i < 40; ++i) {
+        const std::int64_t t = 1'000'000'000 + static_cast<std::int64_t>(i) * step;
+        f.feed_recording_frame(i, t);
+        f.loop_.step(t);
+        before = stepped;
+        stepped = f.read_after_publish(t);
+        between = f.read_after_publish(t + step / 2);
+        ASSERT_TRUE(all_finite(between)) << "frame " << i;
+        // The first step has none before it to predict from: its own body, at its own time.
+        ASSERT_EQ(between.tick_time_ns, i == 0 ? t : t + step / 2) << "frame " << i;
+        ASSERT_EQ(between.sample_time_ns, stepped.sample_time_ns) << "the step's own samples";
+    }
+    ASSERT_EQ(stepped.flags & RELIA_FRAME_HELD, 0u);
+    // Half a step ahead: the root half a step's motion on, every rotation half its step's turn.
+    for (int a = 0; a < 3; ++a)
+        EXPECT_NEAR(between.root_translation[a],
+                    stepped.root_translation[a] + 0.5f * (stepped.root_translation[a] - before.root_translation[a]),
+                    1e-5f);
+    const auto q = [](const float (&v)[4]) { return Eigen::Quaternionf(v[3], v[0], v[1], v[2]); };
+    double turned = 0;
+    for (int j = 0; j < kJointCount; ++j) {
+        const double step_turn = q(before.local_rotations[j]).angularDistance(q(stepped.local_rotations[j]));
+        EXPECT_NEAR(q(stepped.local_rotations[j]).angularDistance(q(between.local_rotations[j])), 0.5 * step_turn,
+                    1e-4)
+            << "joint " << j;
+        turned += step_turn;
+    }
+    EXPECT_GT(turned, 1e-3) << "the recording moves, so the prediction is not the step's body";
+    // The positions are forward kinematics of the predicted rotations: the bones keep their length.
+    const auto position = [](const relia_frame& frame, int j) {
+        return Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
+    };
+    for (int j = 1; j < kJointCount; ++j)
+        EXPECT_NEAR((position(between, j) - position(between, kParents[j])).norm(),
+                    (position(stepped, j) - position(stepped, kParents[j])).norm(), 1e-5)
+            << "joint " << j;
 }
 
 // A driver that yields NaN heads, far-away hands and good right hands, on

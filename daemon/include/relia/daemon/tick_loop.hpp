@@ -1,6 +1,10 @@
-// The fixed-rate loop: each tick takes the newest sample of every tracker,
-// rejects bad ones, runs the animator and publishes the body. It never
-// allocates, never blocks on a driver or a consumer, and never publishes NaN.
+// The fixed-rate loop: each step takes the newest sample of every tracker,
+// rejects bad ones and runs the animator at the model's rate (frame_rate);
+// each output tick publishes the body at the output rate (output_rate, e.g. a
+// 90 Hz headset's), predicted to the tick's own time from the last two steps.
+// At one rate every tick is a step and publishes the step's body as it is.
+// It never allocates, never blocks on a driver or a consumer, and never
+// publishes NaN.
 #pragma once
 
 #include "relia/daemon/config.hpp"
@@ -42,14 +46,20 @@ public:
     TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
              LoopStats& stats, std::vector<FrameOutput*> outputs = {});
 
-    // One tick scheduled at `tick_time_ns`.
+    // One model step scheduled at `step_time_ns`, then its body published.
     void tick(std::int64_t tick_time_ns);
-    // Ticks on absolute CLOCK_MONOTONIC deadlines, the first at
-    // `first_tick_ns`, until `stop` is set. A tick that wakes a period or more
-    // late is counted as an overrun and the deadlines are re-based on now.
+    // One model step: samples in, the animator run, the body kept for output.
+    void step(std::int64_t step_time_ns);
+    // One output tick: the last step's body, predicted to `output_time_ns`
+    // (from the last two steps; not past one step period), published.
+    void publish(std::int64_t output_time_ns);
+    // Steps and output ticks on absolute CLOCK_MONOTONIC deadlines, the first
+    // of both at `first_tick_ns`, until `stop` is set. Waking a step period or
+    // more late is counted as an overrun and the deadlines are re-based on now.
     void run(std::int64_t first_tick_ns, const std::atomic<bool>& stop);
 
     std::int64_t period_ns() const { return period_ns_; }
+    std::int64_t output_period_ns() const { return output_period_ns_; }
     // The animator's input of the last tick (what the model saw).
     const model::TrackerInput& last_input() const { return input_; }
 
@@ -59,8 +69,12 @@ private:
     // The published tracker poses; `oldest_sample_ns` of the roles the model used.
     void fill_trackers(std::int64_t& oldest_sample_ns);
     void fill_body(const model::BodyPose& body);
-    // A joint of `body` moved faster than kMaxJointSpeed since the last published body.
+    // A joint of `body` moved faster than kMaxJointSpeed since the last stepped body.
     bool too_fast(const model::BodyPose& body, std::int64_t tick_time_ns) const;
+    // output_ = frame_'s body moved on by `ahead` of the last step's motion
+    // (previous_ to frame_): rotations extrapolated on the sphere, the
+    // positions by forward kinematics from them.
+    void predict(float ahead);
 
     // Output plausibility beyond finiteness: no joint of a person moves faster
     // than this (a fast punch's fist is about 10 m/s); such a body is held, at
@@ -73,15 +87,22 @@ private:
     TrackerInputs& inputs_;
     model::InputStage stage_;
     float scale_;  // user height / the model's mean-shape height
-    double period_;
-    std::int64_t period_ns_;
+    double period_, output_period_;
+    std::int64_t period_ns_, output_period_ns_;
+    Skeleton skeleton_;  // the user's (scaled), for predicted frames
 
     std::array<TrackerSample, kTrackerRoleCount> samples_{};
     std::array<std::int64_t, kTrackerRoleCount> sample_times_ns_{};
     model::TrackerInput input_;
     model::PlacedTrackers placed_;
-    relia_frame frame_{};
+    relia_frame frame_{};     // the last step's
+    relia_frame previous_{};  // the step before it
+    relia_frame output_{};    // a predicted frame
     bool have_body_ = false;  // frame_ holds a good body to fall back on
+    bool can_predict_ = false;  // frame_ and previous_ are consecutive good bodies
+    std::int64_t step_time_ns_ = 0, previous_step_time_ns_ = 0;
+    LocalPose predicted_local_;
+    GlobalPose predicted_global_;
     int held_jumps_ = 0;      // ticks in a row held as too fast
     std::int64_t last_body_tick_ns_ = 0;
     LoopStats& stats_;
