@@ -2,5 +2,6 @@
 #define RELIA_KERNEL_NAMESPACE avx2
 #define RELIA_KERNEL_LANES 8
 #define RELIA_KERNEL_ROWS 6
+#define RELIA_KERNEL_PAIR_ROWS 0
 #define RELIA_KERNEL_HALF
 #include "gemm_kernel.inc"

@@ -1,7 +1,8 @@
 // The body of gemm(), included by one file per instruction set with
 // RELIA_KERNEL_NAMESPACE (the namespace to define it in), RELIA_KERNEL_LANES
-// (floats per vector register) and RELIA_KERNEL_ROWS (rows per block: as many
-// accumulators as the registers hold) defined. GCC's vector extension writes
+// (floats per vector register), RELIA_KERNEL_ROWS (rows per block against one
+// panel: as many accumulators as the registers hold) and
+// RELIA_KERNEL_PAIR_ROWS (rows per block against two panels; 0: never two) defined. GCC's vector extension writes
 // the kernel once; a 16-float panel row is 16 / LANES registers. With
 // RELIA_KERNEL_HALF defined, the half-precision-weight variant is built too,
 // on F16C's conversion. No header with out-of-line inline functions may be
@@ -42,7 +43,7 @@ inline Vec load(const Half* p)
 
 // The result row of one panel: bias, ReLU, residual, then stored to its
 // valid lanes (whole registers unless the panel is the last, partial one).
-inline void finish(Vec (&acc)[kParts], const float* bias, float* c, int lanes, int flags)
+inline void finish(Vec* acc, const float* bias, float* c, int lanes, int flags)  // acc: kParts registers
 {
     for (int p = 0; p < kParts; ++p) {
         acc[p] += load(bias + p * kLanes);
@@ -67,70 +68,99 @@ inline void finish(Vec (&acc)[kParts], const float* bias, float* c, int lanes, i
         for (int i = 0; i < lanes; ++i) c[i] = values[i];
 }
 
-// One block of ROWS rows against one panel of weights of type W.
-template <int ROWS, typename W>
-inline void block(const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc, int lanes,
-                  int flags)
+// One row (a vector) against one panel: four chains over k hide the FMA latency.
+template <typename W>
+inline void vector_block(const float* a, const W* panel, const float* bias, int depth, float* c, int lanes, int flags)
 {
-    if constexpr (ROWS == 1) {
-        // A single row (a vector): four chains over k hide the FMA latency.
-        constexpr int kChains = 4;
-        Vec acc[kChains][kParts] = {};
-        int k = 0;
-        for (; k + kChains <= depth; k += kChains)
+    constexpr int kChains = 4;
+    Vec acc[kChains][kParts] = {};
+    int k = 0;
+    for (; k + kChains <= depth; k += kChains)
 #pragma GCC unroll 4
-            for (int u = 0; u < kChains; ++u)
+        for (int u = 0; u < kChains; ++u)
 #pragma GCC unroll 4
-                for (int p = 0; p < kParts; ++p)
-                    acc[u][p] += load(panel + (k + u) * kPanelWidth + p * kLanes) * a[k + u];
-        for (; k < depth; ++k)
+            for (int p = 0; p < kParts; ++p) acc[u][p] += load(panel + (k + u) * kPanelWidth + p * kLanes) * a[k + u];
+    for (; k < depth; ++k)
 #pragma GCC unroll 4
-            for (int p = 0; p < kParts; ++p) acc[0][p] += load(panel + k * kPanelWidth + p * kLanes) * a[k];
-        for (int p = 0; p < kParts; ++p) acc[0][p] = (acc[0][p] + acc[1][p]) + (acc[2][p] + acc[3][p]);
-        finish(acc[0], bias, c, lanes, flags);
-    } else {
-        Vec acc[ROWS][kParts] = {};
-        for (int k = 0; k < depth; ++k) {
-            Vec w[kParts];
+        for (int p = 0; p < kParts; ++p) acc[0][p] += load(panel + k * kPanelWidth + p * kLanes) * a[k];
+    for (int p = 0; p < kParts; ++p) acc[0][p] = (acc[0][p] + acc[1][p]) + (acc[2][p] + acc[3][p]);
+    finish(acc[0], bias, c, lanes, flags);
+}
+
+// ROWS rows against PANELS neighbouring panels (weights of type W): each
+// input value, broadcast once, meets PANELS x 16 weights. The last panel may
+// be partial (`last_lanes`).
+template <int ROWS, int PANELS, typename W>
+inline void block(const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc,
+                  int last_lanes, int flags)
+{
+    constexpr int kVectors = PANELS * kParts;
+    Vec acc[ROWS][kVectors] = {};
+    for (int k = 0; k < depth; ++k) {
+        Vec w[kVectors];
+#pragma GCC unroll 8
+        for (int q = 0; q < PANELS; ++q)
 #pragma GCC unroll 4
-            for (int p = 0; p < kParts; ++p) w[p] = load(panel + k * kPanelWidth + p * kLanes);
+            for (int p = 0; p < kParts; ++p) w[q * kParts + p] = load(panel + (q * depth + k) * kPanelWidth + p * kLanes);
 #pragma GCC unroll 16
-            for (int r = 0; r < ROWS; ++r) {
-                const float x = a[r * lda + k];
-#pragma GCC unroll 4
-                for (int p = 0; p < kParts; ++p) acc[r][p] += w[p] * x;
-            }
+        for (int r = 0; r < ROWS; ++r) {
+            const float x = a[r * lda + k];
+#pragma GCC unroll 8
+            for (int i = 0; i < kVectors; ++i) acc[r][i] += w[i] * x;
         }
+    }
 #pragma GCC unroll 16
-        for (int r = 0; r < ROWS; ++r) finish(acc[r], bias, c + r * ldc, lanes, flags);
+    for (int r = 0; r < ROWS; ++r)
+#pragma GCC unroll 8
+        for (int q = 0; q < PANELS; ++q)
+            finish(&acc[r][q * kParts], bias + q * kPanelWidth,
+                   c + r * ldc + q * kPanelWidth, q == PANELS - 1 ? last_lanes : kPanelWidth, flags);
+}
+
+// The last rows of a column of blocks: a block of each possible size below ROWS.
+template <int ROWS, int PANELS, typename W>
+inline void tail(int rows, const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc,
+                 int last_lanes, int flags)
+{
+    if constexpr (ROWS > 0) {
+        if (rows == ROWS) return block<ROWS, PANELS>(a, lda, panel, bias, depth, c, ldc, last_lanes, flags);
+        tail<ROWS - 1, PANELS>(rows, a, lda, panel, bias, depth, c, ldc, last_lanes, flags);
     }
 }
 
-// The last rows % RELIA_KERNEL_ROWS rows: a block of each possible size.
-template <int ROWS, typename W>
-inline void tail(int rows, const float* a, int lda, const W* panel, const float* bias, int depth, float* c, int ldc,
-                 int lanes, int flags)
+// Every row against PANELS panels from output `first`.
+template <int ROWS, int PANELS, typename W>
+inline void panel_column(const float* a, int rows, int lda, const W* panels, const float* bias, int depth,
+                         int outputs, float* c, int ldc, int first, int flags)
 {
-    if constexpr (ROWS > 0) {
-        if (rows == ROWS) return block<ROWS>(a, lda, panel, bias, depth, c, ldc, lanes, flags);
-        tail<ROWS - 1>(rows, a, lda, panel, bias, depth, c, ldc, lanes, flags);
-    }
+    const W* panel = panels + first * depth;
+    const int last_first = first + (PANELS - 1) * kPanelWidth;
+    const int last_lanes = outputs - last_first < kPanelWidth ? outputs - last_first : kPanelWidth;
+    int r = 0;
+    for (; r + ROWS <= rows; r += ROWS)
+        block<ROWS, PANELS>(a + r * lda, lda, panel, bias + first, depth, c + r * ldc + first, ldc, last_lanes, flags);
+    tail<ROWS - 1, PANELS>(rows - r, a + r * lda, lda, panel, bias + first, depth, c + r * ldc + first, ldc,
+                           last_lanes, flags);
 }
 
 template <typename W>
 void multiply(const float* a, int rows, int lda, const W* panels, const float* bias, int depth, int outputs, float* c,
               int ldc, int flags)
 {
-    constexpr int kRows = RELIA_KERNEL_ROWS;
-    for (int first = 0; first < outputs; first += kPanelWidth) {
-        const W* panel = panels + first * depth;
-        const int lanes = outputs - first < kPanelWidth ? outputs - first : kPanelWidth;
-        int r = 0;
-        for (; r + kRows <= rows; r += kRows)
-            block<kRows>(a + r * lda, lda, panel, bias + first, depth, c + r * ldc + first, ldc, lanes, flags);
-        tail<kRows - 1>(rows - r, a + r * lda, lda, panel, bias + first, depth, c + r * ldc + first, ldc, lanes,
-                        flags);
+    int first = 0;
+    if (rows == 1) {  // a vector: the weights' bandwidth is all that counts
+        for (; first < outputs; first += kPanelWidth)
+            vector_block(a, panels + first * depth, bias + first, depth, c + first,
+                         outputs - first < kPanelWidth ? outputs - first : kPanelWidth, flags);
+        return;
     }
+    // Panel pairs where the registers hold them, then single panels.
+    constexpr int kPairRows = RELIA_KERNEL_PAIR_ROWS;
+    if constexpr (kPairRows > 0)
+        for (; first + kPanelWidth < outputs; first += 2 * kPanelWidth)
+            panel_column<kPairRows, 2>(a, rows, lda, panels, bias, depth, outputs, c, ldc, first, flags);
+    for (; first < outputs; first += kPanelWidth)
+        panel_column<RELIA_KERNEL_ROWS, 1>(a, rows, lda, panels, bias, depth, outputs, c, ldc, first, flags);
 }
 
 }  // namespace

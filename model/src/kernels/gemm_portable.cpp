@@ -2,4 +2,5 @@
 #define RELIA_KERNEL_NAMESPACE portable
 #define RELIA_KERNEL_LANES 4
 #define RELIA_KERNEL_ROWS 2
+#define RELIA_KERNEL_PAIR_ROWS 0
 #include "gemm_kernel.inc"
