@@ -79,7 +79,7 @@ torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, con
     const std::int64_t head_width = w / heads;
     const double scale = 1.0 / std::sqrt(static_cast<double>(head_width));
     const auto linear = [&](const torch::Tensor& x, const std::string& name) {
-        return torch::matmul(x, p(names::join(name, names::kWeight)).t()) + p(names::join(name, names::kBias));
+        return torch::linear(x, p(names::join(name, names::kWeight)), p(names::join(name, names::kBias)));
     };
     const auto norm = [&](const torch::Tensor& x, const std::string& name) {
         return torch::layer_norm(x, {w}, p(names::join(name, names::kWeight)), p(names::join(name, names::kBias)),
@@ -148,17 +148,22 @@ model::Weights TorchNetwork::to_weights() const
 
 torch::Tensor TorchNetwork::linear(const torch::Tensor& x, std::string_view module) const
 {
-    return torch::matmul(x, p(names::join(module, names::kWeight)).t()) + p(names::join(module, names::kBias));
+    return torch::linear(x, p(names::join(module, names::kWeight)), p(names::join(module, names::kBias)));
 }
 
-torch::Tensor TorchNetwork::sparse(const torch::Tensor& x, std::string_view module,
-                                   const std::vector<model::SparseBlock>& blocks) const
+// The blocks lie back to back along both the inputs and the outputs
+// (network_config.cpp), so the sparse FC is their block-diagonal matrix.
+torch::Tensor TorchNetwork::block_diagonal(std::string_view module, const std::vector<model::SparseBlock>& blocks) const
 {
     std::vector<torch::Tensor> parts;
-    for (std::size_t i = 0; i < blocks.size(); ++i)
-        parts.push_back(
-            torch::matmul(x.narrow(1, blocks[i].in_offset, blocks[i].in_size), p(names::block(module, i)).t()));
-    return torch::cat(parts, 1) + p(names::join(module, names::kBias));
+    for (std::size_t i = 0; i < blocks.size(); ++i) parts.push_back(p(names::block(module, i)));
+    return torch::block_diag(parts);
+}
+
+torch::Tensor TorchNetwork::sparse(const torch::Tensor& x, const torch::Tensor& block_diagonal,
+                                   std::string_view module) const
+{
+    return torch::linear(x.narrow(1, 0, block_diagonal.size(1)), block_diagonal, p(names::join(module, names::kBias)));
 }
 
 torch::Tensor TorchNetwork::gru(const torch::Tensor& x, const torch::Tensor& h, std::string_view module) const
@@ -171,7 +176,7 @@ torch::Tensor TorchNetwork::gru(const torch::Tensor& x, const torch::Tensor& h, 
 torch::Tensor TorchNetwork::regression_tokens(const torch::Tensor& x, Recurrence& state) const
 {
     const std::int64_t batch = x.size(0), t = config_.trackers, d = config_.width;
-    const torch::Tensor tokens = sparse(x, names::kRegressionSfc, regression_blocks_).view({batch, t, d});
+    const torch::Tensor tokens = sparse(x, state.regression_sfc, names::kRegressionSfc).view({batch, t, d});
     const torch::Tensor validity = x.narrow(1, t * model::kTrackerFeatures, t).unsqueeze(2);
     state.tracker_hidden =
         gru(torch::cat({tokens, validity}, 2).view({batch * t, d + 1}), state.tracker_hidden, names::kRegressionGru);
@@ -211,7 +216,7 @@ torch::Tensor TorchNetwork::feedback(const Recurrence& state, const torch::Tenso
 torch::Tensor TorchNetwork::prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const
 {
     const std::int64_t batch = feedback_features.size(0), d = config_.width;
-    state.prediction_hidden = gru(sparse(feedback_features, names::kPredictionSfc, prediction_blocks_),
+    state.prediction_hidden = gru(sparse(feedback_features, state.prediction_sfc, names::kPredictionSfc),
                                   state.prediction_hidden, names::kPredictionGru);
     return linear(state.prediction_hidden, names::kExpand).view({batch, kJointCount, d});
 }
@@ -233,6 +238,8 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
     Recurrence state;
     state.tracker_hidden = torch::zeros({batch * config_.trackers, config_.width}, options);
     state.prediction_hidden = torch::zeros({batch, config_.width}, options);
+    state.regression_sfc = block_diagonal(names::kRegressionSfc, regression_blocks_);
+    state.prediction_sfc = block_diagonal(names::kPredictionSfc, prediction_blocks_);
     std::vector<torch::Tensor> rotations, positions, decoded;
     for (std::int64_t step = 0; step < length; ++step) {
         const torch::Tensor x = input.features.select(1, step);

@@ -52,12 +52,15 @@ private:
         torch::Tensor previous_rotations, earlier_rotations;  // [B, 22, 3, 3]: root in the world, others local
         torch::Tensor previous_positions, earlier_positions;  // [B, 22, 3], world
         int history = 0;                                      // outputs available for feedback (0, 1 or 2)
+        // The sparse FCs' blocks as one block-diagonal matrix each, built once
+        // a pass: one product a step instead of one per block.
+        torch::Tensor regression_sfc, prediction_sfc;
     };
 
     const torch::Tensor& p(const std::string& name) const;
     torch::Tensor linear(const torch::Tensor& x, std::string_view module) const;
-    torch::Tensor sparse(const torch::Tensor& x, std::string_view module,
-                         const std::vector<model::SparseBlock>& blocks) const;
+    torch::Tensor block_diagonal(std::string_view module, const std::vector<model::SparseBlock>& blocks) const;
+    torch::Tensor sparse(const torch::Tensor& x, const torch::Tensor& block_diagonal, std::string_view module) const;
     torch::Tensor gru(const torch::Tensor& x, const torch::Tensor& h, std::string_view module) const;
     torch::Tensor regression_tokens(const torch::Tensor& x, Recurrence& state) const;
     torch::Tensor feedback(const Recurrence& state, const torch::Tensor& frame_rotation,
