@@ -27,7 +27,7 @@ target_link_libraries(relia_model PUBLIC relia_core PRIVATE ZLIB::ZLIB)
 # -Wno-maybe-uninitialized: GCC 12's false positive inside avx512fintrin.h's _mm512_cvtph_ps.
 set_source_files_properties(src/kernels/gemm_portable.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
 set_source_files_properties(src/kernels/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c;-ffp-contract=fast;-Wno-psabi")
-set_source_files_properties(src/kernels/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-mf16c;-ffp-contract=fast;-Wno-maybe-uninitialized")
+set_source_files_properties(src/kernels/gemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma;-mf16c;-ffp-contract=fast;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 # The shipped models: found installed, or else in this source tree.
 target_compile_definitions(relia_model PRIVATE
   RELIA_INSTALLED_MODELS="${CMAKE_INSTALL_FULL_DATADIR}/relia/models"

@@ -217,6 +217,11 @@ add_test(NAME daemon.reliad_links_only_what_it_runs
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/reliad_links_test.sh $<TARGET_FILE:reliad>)
 set_tests_properties(daemon.reliad_links_only_what_it_runs PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "reliad links only")
+add_test(NAME model.kernel_objects_define_only_their_own_functions
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model/kernel_symbols_test.sh "$<TARGET_OBJECTS:relia_model>"
+  COMMAND_EXPAND_LISTS)
+set_tests_properties(model.kernel_objects_define_only_their_own_functions PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "define only their own")
 add_test(NAME cli.reliad_checks_example_config COMMAND reliad --check --config ${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml)
 set_tests_properties(cli.reliad_checks_example_config PROPERTIES PASS_REGULAR_EXPRESSION "configuration is valid")
 add_test(NAME install.layout_and_c_consumer
