@@ -66,9 +66,8 @@ int main(int argc, char** argv)
     const std::string name = "relia-bench-" + std::to_string(getpid());
     const std::filesystem::path config = std::filesystem::temp_directory_path() / (name + ".toml");
     const double published_rate = output_rate > 0 ? output_rate : rate;
-    std::ofstream(config) << "frame_rate = " << rate << "\noutput_rate = " << published_rate
-                          << "\n[output]\nname = \"" << name
-                          << "\"\n[realtime]\nenabled = " << (realtime ? "true" : "false")
+    std::ofstream(config) << "frame_rate = " << rate << "\noutput_rate = " << published_rate << "\n[output]\nname = \""
+                          << name << "\"\n[realtime]\nenabled = " << (realtime ? "true" : "false")
                           << "\n[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsource = \"replay\"\n"
                              "[roles.left_hand]\nsource = \"replay\"\n[roles.right_hand]\nsource = \"replay\"\n";
     relia::test::ChildProcess daemon({RELIAD_PATH, "--config", config.string()});
@@ -82,8 +81,9 @@ int main(int argc, char** argv)
     relia_frame frame;
     const std::int64_t give_up =
         relia_now_ns() + static_cast<std::int64_t>((static_cast<double>(frames) / published_rate + 30) * 1e9);
-    std::printf("reliad stepping at %.0f Hz, publishing at %.0f Hz (realtime %s), reading %ld frames (about %.0f s)...\n",
-                rate, published_rate, realtime ? "on" : "off", frames, static_cast<double>(frames) / published_rate);
+    std::printf(
+        "reliad stepping at %.0f Hz, publishing at %.0f Hz (realtime %s), reading %ld frames (about %.0f s)...\n", rate,
+        published_rate, realtime ? "on" : "off", frames, static_cast<double>(frames) / published_rate);
     std::fflush(stdout);
     while (static_cast<long>(end_to_end.size()) < frames && relia_now_ns() < give_up) {
         // A consumer polling every 50 us: that is the resolution of the end-to-end figure.

@@ -283,12 +283,11 @@ TEST(TickLoop, AtAHeadsetRateFramesBetweenStepsArePredictedToTheirOwnTime)
         EXPECT_NEAR(between.root_translation[a],
                     stepped.root_translation[a] + 0.5f * (stepped.root_translation[a] - before.root_translation[a]),
                     1e-5f);
-    const auto q = [](const float (&v)[4]) { return Eigen::Quaternionf(v[3], v[0], v[1], v[2]); };
+    const auto q = [](const float(&v)[4]) { return Eigen::Quaternionf(v[3], v[0], v[1], v[2]); };
     double turned = 0;
     for (int j = 0; j < kJointCount; ++j) {
         const double step_turn = q(before.local_rotations[j]).angularDistance(q(stepped.local_rotations[j]));
-        EXPECT_NEAR(q(stepped.local_rotations[j]).angularDistance(q(between.local_rotations[j])), 0.5 * step_turn,
-                    1e-4)
+        EXPECT_NEAR(q(stepped.local_rotations[j]).angularDistance(q(between.local_rotations[j])), 0.5 * step_turn, 1e-4)
             << "joint " << j;
         turned += step_turn;
     }

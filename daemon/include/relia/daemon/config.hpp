@@ -85,7 +85,7 @@ struct RoleBinding {
 struct DaemonConfig {
     std::string origin;  // the file it came from, for messages; "built-in defaults" otherwise
     LogLevel log_level = LogLevel::Info;
-    double frame_rate = 60.0;   // Hz: the model steps at this rate (it is trained at 60 Hz)
+    double frame_rate = 60.0;  // Hz: the model steps at this rate (it is trained at 60 Hz)
     // Hz: frames are published at this rate, each predicted to its own tick's
     // time from the last two steps (docs/daemon.md); 0: at frame_rate.
     double output_rate = 0.0;

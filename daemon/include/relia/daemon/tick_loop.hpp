@@ -95,15 +95,15 @@ private:
     std::array<std::int64_t, kTrackerRoleCount> sample_times_ns_{};
     model::TrackerInput input_;
     model::PlacedTrackers placed_;
-    relia_frame frame_{};     // the last step's
-    relia_frame previous_{};  // the step before it
-    relia_frame output_{};    // a predicted frame
-    bool have_body_ = false;  // frame_ holds a good body to fall back on
+    relia_frame frame_{};       // the last step's
+    relia_frame previous_{};    // the step before it
+    relia_frame output_{};      // a predicted frame
+    bool have_body_ = false;    // frame_ holds a good body to fall back on
     bool can_predict_ = false;  // frame_ and previous_ are consecutive good bodies
     std::int64_t step_time_ns_ = 0, previous_step_time_ns_ = 0;
     LocalPose predicted_local_;
     GlobalPose predicted_global_;
-    int held_jumps_ = 0;      // ticks in a row held as too fast
+    int held_jumps_ = 0;  // ticks in a row held as too fast
     std::int64_t last_body_tick_ns_ = 0;
     LoopStats& stats_;
     std::vector<FrameOutput*> outputs_;
