@@ -102,6 +102,42 @@ TEST(Kernels, HalfPrecisionWeightsAreStoredAtHalfTheBytesOnlyWhereThePathHasThem
     }
 }
 
+TEST(Kernels, ActivationWeightsLoadByRowsOrByColumnsInPlace)
+{
+    // Attention's keys (a row per output) and values (a row per input), 22 tokens, a head of 20.
+    constexpr int kTokens = 22, kWidth = 20, kStride = 70;
+    std::mt19937 rng(3);
+    std::normal_distribution<float> normal;
+    std::vector<float> source(kTokens * kStride), in(kTokens * kTokens);
+    for (float& v : source) v = normal(rng);
+    for (float& v : in) v = normal(rng);
+    for (KernelPath path : supported_kernel_paths()) {
+        PackedLinear keys = PackedLinear::for_activations(kTokens, kWidth, path);
+        PackedLinear values = PackedLinear::for_activations(kWidth, kTokens, path);
+        for (int round = 0; round < 2; ++round) {  // loading again replaces the weights
+            const float* rows = source.data() + round * 7;
+            keys.load(rows, kStride);
+            values.load_transposed(rows, kStride);
+            std::vector<float> scores(kTokens * kTokens), sums(kTokens * kWidth);
+            keys.apply(in.data(), kTokens, kTokens, scores.data(), kTokens);  // in: kTokens rows of kWidth used
+            values.apply(in.data(), kTokens, kTokens, sums.data(), kWidth);
+            for (int r = 0; r < kTokens; ++r) {
+                for (int o = 0; o < kTokens; ++o) {
+                    double v = 0;
+                    for (int k = 0; k < kWidth; ++k) v += double(rows[o * kStride + k]) * in[r * kTokens + k];
+                    ASSERT_NEAR(scores[r * kTokens + o], v, 1e-4)
+                        << kernel_path_name(path) << " keys " << r << "," << o;
+                }
+                for (int o = 0; o < kWidth; ++o) {
+                    double v = 0;
+                    for (int k = 0; k < kTokens; ++k) v += double(rows[k * kStride + o]) * in[r * kTokens + k];
+                    ASSERT_NEAR(sums[r * kWidth + o], v, 1e-4) << kernel_path_name(path) << " values " << r << "," << o;
+                }
+            }
+        }
+    }
+}
+
 TEST(Kernels, ThePortablePathRunsEverywhereAndTheBestIsSupported)
 {
     EXPECT_TRUE(kernel_path_supported(KernelPath::Portable));

@@ -2,6 +2,8 @@
 
 #include "gemm.hpp"
 
+#include <algorithm>
+
 namespace relia::model {
 namespace {
 
@@ -108,6 +110,32 @@ PackedLinear::PackedLinear(const float* weights, const float* bias, int outputs,
     half_panels_.resize(panels.size());
     for (std::size_t row = 0; row < panels.size(); ++row)
         half.to_half(panels[row].values, half_panels_[row].values, kPanelWidth);
+}
+
+PackedLinear PackedLinear::for_activations(int outputs, int depth, KernelPath path)
+{
+    const std::vector<float> zeros(static_cast<std::size_t>(outputs) * depth + outputs, 0.0f);
+    return PackedLinear(zeros.data(), zeros.data(), outputs, depth, {path, WeightPrecision::Float32});
+}
+
+void PackedLinear::load(const float* source, int stride)
+{
+    for (int o = 0; o < outputs_; ++o) {
+        PanelRow* panel = &panels_[static_cast<std::size_t>(o / kPanelWidth) * depth_];
+        const float* row = source + static_cast<std::ptrdiff_t>(o) * stride;
+        for (int k = 0; k < depth_; ++k) panel[k].values[o % kPanelWidth] = row[k];
+    }
+}
+
+void PackedLinear::load_transposed(const float* source, int stride)
+{
+    for (int k = 0; k < depth_; ++k) {
+        const float* row = source + static_cast<std::ptrdiff_t>(k) * stride;
+        for (int first = 0; first < outputs_; first += kPanelWidth) {
+            const int lanes = std::min(kPanelWidth, outputs_ - first);
+            std::copy_n(row + first, lanes, panels_[static_cast<std::size_t>(first / kPanelWidth) * depth_ + k].values);
+        }
+    }
 }
 
 void PackedLinear::apply(const float* in, int rows, int in_stride, float* out, int out_stride, Epilogue epilogue) const

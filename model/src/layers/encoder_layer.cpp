@@ -23,24 +23,28 @@ EncoderLayer::EncoderLayer(const Weights& weights, std::string_view layer, int h
     attention_.setZero(tokens, width);
     ffn_hidden_.setZero(tokens, ffn_in_.outputs());
     scores_.setZero(tokens, tokens);
+    const int head_width = width / heads;
+    keys_ = PackedLinear::for_activations(tokens, head_width, kernels.path);
+    values_ = PackedLinear::for_activations(head_width, tokens, kernels.path);
 }
 
 void EncoderLayer::attend()
 {
+    const int tokens = static_cast<int>(qkv_.rows()), stride = static_cast<int>(qkv_.cols());
     const int width = static_cast<int>(attention_.cols());
     const int head_width = width / heads_;
     const float scale = 1.0f / std::sqrt(static_cast<float>(head_width));
     for (int h = 0; h < heads_; ++h) {
-        const auto q = qkv_.middleCols(h * head_width, head_width);
-        const auto k = qkv_.middleCols(width + h * head_width, head_width);
-        const auto v = qkv_.middleCols(2 * width + h * head_width, head_width);
-        scores_.noalias() = q * k.transpose();
+        const float* q = qkv_.data() + h * head_width;
+        keys_.load(q + width, stride);
+        keys_.apply(q, tokens, stride, scores_.data(), tokens);
         for (Eigen::Index i = 0; i < scores_.rows(); ++i) {
             const float top = scores_.row(i).maxCoeff();
             scores_.row(i) = ((scores_.row(i).array() - top) * scale).exp().matrix();
             scores_.row(i) /= scores_.row(i).sum();
         }
-        attention_.middleCols(h * head_width, head_width).noalias() = scores_ * v;
+        values_.load_transposed(q + 2 * width, stride);
+        values_.apply(scores_.data(), tokens, tokens, attention_.data() + h * head_width, width);
     }
 }
 

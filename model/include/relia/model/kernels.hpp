@@ -53,6 +53,14 @@ public:
     PackedLinear() = default;
     PackedLinear(const float* weights, const float* bias, int outputs, int depth, KernelChoice choice);
 
+    // Float weights that change every frame (attention's keys and values):
+    // `outputs` x `depth`, no bias, filled by load() or load_transposed().
+    static PackedLinear for_activations(int outputs, int depth, KernelPath path);
+    // Lays out W[o][k] = source[o * stride + k] (a row per output). Allocates nothing.
+    void load(const float* source, int stride);
+    // Lays out W[o][k] = source[k * stride + o] (a row per input). Allocates nothing.
+    void load_transposed(const float* source, int stride);
+
     int outputs() const { return outputs_; }
     int depth() const { return depth_; }
 

@@ -28,6 +28,10 @@ private:
     LayerNorm norm1_, norm2_;
     Linear attention_in_, attention_out_, ffn_in_, ffn_out_;
     int heads_;
+    // One head's keys (tokens x head width) and values (head width x tokens),
+    // laid out each frame for the kernels: the scores and the weighted sum are
+    // products like the projections.
+    PackedLinear keys_, values_;
     Matrix normed_, qkv_, attention_, ffn_hidden_, scores_;  // scratch
 };
 
