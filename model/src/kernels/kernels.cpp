@@ -3,6 +3,7 @@
 #include "gemm.hpp"
 
 #include <algorithm>
+#include <cpuid.h>
 
 namespace relia::model {
 namespace {
@@ -26,6 +27,14 @@ HalfKernels half_kernels_for(KernelPath path)
 {
     if (path == KernelPath::Avx512) return {kernels::avx512::gemm_half, kernels::avx512::to_half};
     return {kernels::avx2::gemm_half, kernels::avx2::to_half};
+}
+
+// F16C (the half-to-float conversion the fp16 kernels use): every AVX2 CPU
+// known has it, but it is its own CPUID bit (leaf 1, ECX bit 29).
+bool has_f16c()
+{
+    unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+    return __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C);
 }
 
 int flags_for(Epilogue epilogue)
@@ -77,7 +86,8 @@ std::string_view weight_precision_name(WeightPrecision precision)
 
 WeightPrecision KernelChoice::effective_weights() const
 {
-    return path == KernelPath::Portable ? WeightPrecision::Float32 : weights;
+    static const bool f16c = has_f16c();
+    return path == KernelPath::Portable || !f16c ? WeightPrecision::Float32 : weights;
 }
 
 std::string KernelChoice::describe() const

@@ -34,7 +34,7 @@ struct KernelChoice {
     KernelPath path = best_kernel_path();
     WeightPrecision weights = WeightPrecision::Float32;
 
-    // Float16 on the portable path falls back to Float32.
+    // Float16 on the portable path, or on a CPU without F16C, falls back to Float32.
     WeightPrecision effective_weights() const;
     std::string describe() const;  // "avx512, fp32 weights"
 };
