@@ -15,6 +15,26 @@ using replay::ReplaySource;
 
 namespace {
 
+// Every recording has its own loss stream from the seed, whoever runs it.
+std::uint64_t recording_seed(std::uint64_t seed, std::size_t recording) { return seed * 1000003ull + recording; }
+
+// `work(partial, first, stride)` on `threads` threads, each over recordings
+// first, first + stride, ... into its own partial result; the partials merged.
+template <typename Result, typename Work>
+Result split_over_threads(std::size_t recordings, int threads, const Work& work)
+{
+    threads = std::max(1, std::min<int>(threads, static_cast<int>(recordings)));
+    std::vector<Result> partial(static_cast<std::size_t>(threads));
+    std::vector<std::thread> workers;
+    for (int t = 0; t < threads; ++t)
+        workers.emplace_back(
+            [&, t] { work(partial[static_cast<std::size_t>(t)], static_cast<std::size_t>(t), threads); });
+    for (std::thread& w : workers) w.join();
+    Result result;
+    for (const Result& p : partial) result.merge(p);
+    return result;
+}
+
 constexpr int kRecoveryAfterLost = 10;  // frames lost before a return counts as a recovery
 constexpr int kRecoveryBefore = 2, kRecoveryAfter = 10;
 
@@ -178,22 +198,12 @@ std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings,
 ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
                         std::uint64_t seed, int threads)
 {
-    threads = std::max(1, std::min<int>(threads, static_cast<int>(recordings.size())));
-    std::vector<ScenarioResult> partial(static_cast<std::size_t>(threads));
-    std::vector<std::thread> workers;
-    for (int t = 0; t < threads; ++t)
-        workers.emplace_back([&, t] {
+    return split_over_threads<ScenarioResult>(
+        recordings.size(), threads, [&](ScenarioResult& partial, std::size_t first, int stride) {
             std::unique_ptr<model::FrameModel> model = make();
-            // Every recording has its own loss stream from the seed, whoever runs it.
-            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size();
-                 i += static_cast<std::size_t>(threads))
-                evaluate_recording(*model, recordings[i], loss, seed * 1000003ull + i,
-                                   partial[static_cast<std::size_t>(t)]);
+            for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride))
+                evaluate_recording(*model, recordings[i], loss, recording_seed(seed, i), partial);
         });
-    for (std::thread& w : workers) w.join();
-    ScenarioResult result;
-    for (const ScenarioResult& p : partial) result.merge(p);
-    return result;
 }
 
 void PoseDifference::merge(const PoseDifference& other)
@@ -209,18 +219,14 @@ PoseDifference compare_models(const ModelFactory& reference, const ModelFactory&
                               const std::vector<TestRecording>& recordings, const LossSpec& loss, std::uint64_t seed,
                               int threads)
 {
-    threads = std::max(1, std::min<int>(threads, static_cast<int>(recordings.size())));
-    std::vector<PoseDifference> partial(static_cast<std::size_t>(threads));
-    std::vector<std::thread> workers;
-    for (int t = 0; t < threads; ++t)
-        workers.emplace_back([&, t] {
+    return split_over_threads<PoseDifference>(
+        recordings.size(), threads, [&](PoseDifference& d, std::size_t first, int stride) {
             std::unique_ptr<model::FrameModel> a = reference(), b = candidate();
-            PoseDifference& d = partial[static_cast<std::size_t>(t)];
-            for (std::size_t i = static_cast<std::size_t>(t); i < recordings.size();
-                 i += static_cast<std::size_t>(threads)) {
-                const std::uint64_t recording_seed = seed * 1000003ull + i;  // as evaluate() draws it
-                const std::vector<model::BodyPose> ours = stream_poses(*a, recordings[i], loss, recording_seed);
-                const std::vector<model::BodyPose> theirs = stream_poses(*b, recordings[i], loss, recording_seed);
+            for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride)) {
+                const std::vector<model::BodyPose> ours =
+                    stream_poses(*a, recordings[i], loss, recording_seed(seed, i));
+                const std::vector<model::BodyPose> theirs =
+                    stream_poses(*b, recordings[i], loss, recording_seed(seed, i));
                 for (std::size_t f = 0; f < ours.size(); ++f)
                     for (int j = 0; j < kJointCount; ++j) {
                         const double mm = 1000.0 * (ours[f].positions[j] - theirs[f].positions[j]).norm();
@@ -234,10 +240,6 @@ PoseDifference compare_models(const ModelFactory& reference, const ModelFactory&
                     }
             }
         });
-    for (std::thread& w : workers) w.join();
-    PoseDifference result;
-    for (const PoseDifference& p : partial) result.merge(p);
-    return result;
 }
 
 std::vector<model::BodyPose> stream_poses(model::FrameModel& model, const TestRecording& recording,

@@ -1,6 +1,8 @@
 // One Animator::step() per config and kernel path, and the project's libtorch
 // network at batch 1 on the same weights, in one run (Google Benchmark):
 //   ./build/tests/relia_bench
+// and single dense-layer products on each kernel path against Eigen's
+// (--benchmark_filter=Product).
 // After the benchmarks, a table: frames/s, the share of the 60 Hz frame
 // budget, achieved GFLOP/s and weight bytes per frame, and the ratio against
 // libtorch from the same run.
@@ -15,6 +17,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cstdio>
 #include <map>
 #include <string>
@@ -93,6 +96,45 @@ void AnimatorStep(benchmark::State& state, const char* name, KernelChoice choice
     }
     state.counters["frames/s"] =
         benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+// One dense layer's product alone, rows x depth -> outputs, weights in cache:
+// the kernel on one path, or Eigen's product built with this build's flags.
+constexpr int kProductShapes[][3] = {{22, 128, 384}, {22, 512, 1536}, {1, 768, 5632}};
+
+void KernelProduct(benchmark::State& state, std::array<int, 3> shape, KernelPath path)
+{
+    if (!kernel_path_supported(path)) {
+        state.SkipWithError("this CPU lacks the instruction set");
+        return;
+    }
+    const auto [rows, depth, outputs] = shape;
+    const std::vector<float> weights(static_cast<std::size_t>(outputs) * depth, 0.01f), bias(outputs, 0.1f),
+        in(static_cast<std::size_t>(rows) * depth, 0.5f);
+    std::vector<float> out(static_cast<std::size_t>(rows) * outputs);
+    const PackedLinear packed(weights.data(), bias.data(), outputs, depth, {path, WeightPrecision::Float32});
+    for (auto _ : state) {
+        packed.apply(in.data(), rows, depth, out.data(), outputs);
+        benchmark::DoNotOptimize(out.data());
+    }
+    state.counters["GFLOP/s"] =
+        benchmark::Counter(2.0 * rows * depth * outputs * state.iterations() * 1e-9, benchmark::Counter::kIsRate);
+}
+
+void EigenProduct(benchmark::State& state, std::array<int, 3> shape)
+{
+    using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const auto [rows, depth, outputs] = shape;
+    const Matrix weights = Matrix::Constant(outputs, depth, 0.01f), in = Matrix::Constant(rows, depth, 0.5f);
+    const Eigen::RowVectorXf bias = Eigen::RowVectorXf::Constant(outputs, 0.1f);
+    Matrix out(rows, outputs);
+    for (auto _ : state) {
+        out.noalias() = in * weights.transpose();
+        out.rowwise() += bias;
+        benchmark::DoNotOptimize(out.data());
+    }
+    state.counters["GFLOP/s"] =
+        benchmark::Counter(2.0 * rows * depth * outputs * state.iterations() * 1e-9, benchmark::Counter::kIsRate);
 }
 
 #ifdef RELIA_HAVE_TORCH
@@ -179,6 +221,17 @@ int main(int argc, char** argv)
         benchmark::RegisterBenchmark((std::string("TorchForward/") + name).c_str(), TorchForward, name)
             ->Unit(benchmark::kMillisecond);
 #endif
+    }
+    for (const auto& shape : kProductShapes) {
+        const std::array<int, 3> dims{shape[0], shape[1], shape[2]};
+        const std::string size =
+            std::to_string(shape[0]) + "x" + std::to_string(shape[1]) + "x" + std::to_string(shape[2]);
+        for (KernelPath path : kKernelPaths)
+            benchmark::RegisterBenchmark(("KernelProduct/" + size + "/" + std::string(kernel_path_name(path))).c_str(),
+                                         KernelProduct, dims, path)
+                ->Unit(benchmark::kMicrosecond);
+        benchmark::RegisterBenchmark(("EigenProduct/" + size).c_str(), EigenProduct, dims)
+            ->Unit(benchmark::kMicrosecond);
     }
     std::printf("kernel path: %s (this CPU runs:", std::string(kernel_path_name(best_kernel_path())).c_str());
     for (KernelPath path : supported_kernel_paths()) std::printf(" %s", std::string(kernel_path_name(path)).c_str());

@@ -13,6 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const Result<daemon::DaemonConfig> config = daemon::parse_config(text, "fuzz.toml");
     if (fuzz::refused(config, "fuzz.toml")) return 0;
     fuzz::check(config->frame_rate >= 1.0 && config->frame_rate <= 1000.0);
+    fuzz::check(config->output_rate == 0.0 || (config->output_rate >= 1.0 && config->output_rate <= 1000.0));
+    fuzz::check(config->published_rate() >= 1.0 && config->published_rate() <= 1000.0);
+    fuzz::check(config->weight_precision == model::WeightPrecision::Float32 ||
+                config->weight_precision == model::WeightPrecision::Float16);
     fuzz::check(std::isfinite(config->height) && config->height > 0.0f);
     fuzz::check((config->output.mode & 0022) == 0 && (config->output.mode & 0200) != 0);
     fuzz::check(!config->output.name.empty() && config->output.name != "." && config->output.name != "..");

@@ -425,14 +425,13 @@ double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const C
     const Skeleton skeleton;
     eval::ErrorTotals totals(60.0);
     GlobalPose truth;
+    const int trackers = animator.uses_pelvis() ? kTrackerRoleCount : static_cast<int>(kHeadAndHandRoles.size());
     for (const Clip* clip : clips) {
         animator.reset();
         totals.restart_sequence();
         for (const LocalPose& frame : clip->frames) {
             skeleton.forward(frame, truth);
             model::TrackerInput in;
-            const int trackers =
-                animator.uses_pelvis() ? kTrackerRoleCount : static_cast<int>(kHeadAndHandRoles.size());
             for (int r = 0; r < trackers; ++r) {
                 in.poses[r] = truth.joint(kTrackerJoint[r]);
                 in.valid_mask |= role_bit(r);
