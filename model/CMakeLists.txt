@@ -3,6 +3,7 @@
 relia_add_library(relia_model
   src/anchoring.cpp
   src/animator.cpp
+  src/dropout_bridge.cpp
   src/features.cpp
   src/frame_model.cpp
   src/kernels/gemm_avx2.cpp

@@ -14,6 +14,7 @@ add_executable(relia_tests
   core/tracker_frame_test.cpp
   model/anchoring_test.cpp
   model/animator_test.cpp
+  model/dropout_bridge_test.cpp
   model/kernels_test.cpp
   replay/loss_test.cpp
   replay/recording_test.cpp

@@ -55,6 +55,7 @@ Animator::Animator(const Weights& w, KernelChoice kernels)
 void Animator::reset()
 {
     features_.reset();
+    dropout_bridge_.reset();
     transition_blend_.reset();
     anchoring_.reset();
     tracker_hidden_.setZero(config_.trackers, config_.width);
@@ -136,8 +137,16 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
 
 const BodyPose& Animator::step(const TrackerInput& input)
 {
+    // Before the network and outside its recurrence, like the corrections after it.
+    const TrackerInput* fed = &input;
+    std::uint8_t bridged = 0;
+    if (corrections_on_) {
+        bridged_input_ = input;
+        bridged = dropout_bridge_.apply(bridged_input_);
+        fed = &bridged_input_;
+    }
     CanonicalFrame frame;
-    const std::uint8_t usable = features_.push(input, input_features_.data(), frame);
+    const std::uint8_t usable = features_.push(*fed, input_features_.data(), frame);
     if (!features_.has_frame()) {
         // No head pose yet: nothing places the body, so the network waits
         // (its state stays as reset) and the rest pose stands at the origin.
@@ -149,11 +158,12 @@ const BodyPose& Animator::step(const TrackerInput& input)
     build_feedback(frame);
     encode_prediction();
     run_transformer();
-    decode(frame, std::popcount(static_cast<unsigned>(usable)));
+    // A bridged tracker fed the network but measured nothing: the frame counts it as lost.
+    decode(frame, std::popcount(static_cast<unsigned>(usable & ~bridged)));
     // After the network and outside its recurrence: the feedback stays the network's own output.
     if (corrections_on_) {
         transition_blend_.apply(usable, pose_);
-        anchoring_.apply(input, usable, pose_);
+        anchoring_.apply(*fed, usable, pose_);
     }
     return pose_;
 }

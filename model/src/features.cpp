@@ -37,9 +37,7 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
     constexpr int kHead = static_cast<int>(TrackerRole::Head);
     std::uint8_t usable = 0;
     for (int r = 0; r < trackers_; ++r) {
-        const RigidPose& pose = input.poses[r];
-        if (input.valid(r) && pose.position.allFinite() && is_unit_quaternion(pose.orientation))
-            usable |= static_cast<std::uint8_t>(1u << r);
+        if (input.usable(r)) usable |= static_cast<std::uint8_t>(1u << r);
     }
     if (usable & (1u << kHead)) {
         frame_ = CanonicalFrame::from_head(input.poses[kHead]);

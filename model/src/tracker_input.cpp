@@ -2,6 +2,11 @@
 
 namespace relia::model {
 
+bool TrackerInput::usable(int role) const
+{
+    return valid(role) && poses[role].position.allFinite() && is_unit_quaternion(poses[role].orientation);
+}
+
 void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& samples, TrackerInput& input,
                        PlacedTrackers& placed) const
 {

@@ -67,7 +67,7 @@ extern "C" {
 #define RELIA_SOURCE_FINISHED 3u  /* a recording reached its end */
 
 /* relia_frame.flags */
-#define RELIA_FRAME_PREDICTED 1u /* no tracker was valid: the model's prediction path alone */
+#define RELIA_FRAME_PREDICTED 1u /* no tracker measured: the model's prediction alone */
 #define RELIA_FRAME_HELD 2u      /* the model's output was unusable; the previous body is repeated */
 
 /* Return values. */

@@ -6,6 +6,7 @@
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
 #include "relia/model/anchoring.hpp"
+#include "relia/model/dropout_bridge.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
 #include "relia/model/kernels.hpp"
@@ -39,9 +40,9 @@ public:
     void reset() override;
     bool uses_pelvis() const override { return config_.trackers > kHeadAndHandRoles.size(); }
 
-    // The corrections after the network (model/transition_blend.hpp, then
-    // model/anchoring.hpp): on unless switched off, e.g. to evaluate or test
-    // the network alone.
+    // The corrections around the network (model/dropout_bridge.hpp before it,
+    // model/transition_blend.hpp then model/anchoring.hpp after it): on
+    // unless switched off, e.g. to evaluate or test the network alone.
     void set_corrections(bool on) { corrections_on_ = on; }
     bool corrections() const { return corrections_on_; }
 
@@ -79,6 +80,7 @@ private:
     std::vector<layers::EncoderLayer> encoder_layers_;
     layers::LayerNorm final_norm_;
     layers::JointDecoder decoder_;
+    DropoutBridge dropout_bridge_;
     TransitionBlend transition_blend_;
     Anchoring anchoring_;
     bool corrections_on_ = true;
@@ -91,6 +93,7 @@ private:
     std::array<Eigen::Vector3f, kJointCount> previous_positions_, earlier_positions_;  // decoded, world
 
     // Scratch, sized once.
+    TrackerInput bridged_input_;
     Vector input_features_, tracker_tokens_, feedback_, prediction_token_;
     Matrix gru_inputs_;  // a row per tracker: its token and validity
     Vector regression_joint_tokens_, prediction_joint_tokens_;

@@ -21,8 +21,8 @@ struct BodyPose {
     std::array<Eigen::Vector3f, kJointCount> positions;            // world, by forward kinematics
     std::array<Eigen::Quaternionf, kJointCount> global_rotations;  // world
     Eigen::Vector3f root_translation = Eigen::Vector3f::Zero();    // world position of the pelvis
-    int valid_trackers = 0;  // how many trackers fed the regression path this frame
-    bool predicted = false;  // no tracker was valid: the prediction path alone drove this frame
+    int valid_trackers = 0;  // how many trackers measured this frame (and fed the regression path)
+    bool predicted = false;  // no tracker measured: the body is the model's prediction
 
     // The mean-shape rest pose standing at the origin.
     static BodyPose rest();

@@ -24,6 +24,8 @@ struct TrackerInput {
     std::uint8_t valid_mask = 0;
 
     bool valid(int role) const { return (valid_mask >> role) & 1u; }
+    // Valid and fit to use: finite, with a unit quaternion (core/tracker_frame.hpp).
+    bool usable(int role) const;
 };
 
 struct InputCalibration {

@@ -1,0 +1,42 @@
+// Brief drop-outs bridged by prediction (issue 14). A tracker that misses a
+// frame or a few (a radio packet lost, a controller occluded for a moment)
+// has not gone anywhere: it is where its last measured pose, carried on by
+// its last velocity, says, as a VR runtime predicts poses. For up to
+// kMaxBridgedFrames the lost tracker's predicted pose stands in, marked
+// valid, for the network and the anchoring, so the body neither jumps to the
+// network's guess nor back; a longer loss is left to the network, which was
+// trained for it. The velocity (linear and angular, per frame) is the step
+// between the last two measured poses, over however many frames lay between
+// them. Constant velocity measured better than a decaying one (0.9 or 0.95
+// a frame): the network, fed a body that slows, carries on a slowing body
+// once the bridge ends. Allocates nothing; never predicts from a pose the
+// plausibility rule refuses.
+#pragma once
+
+#include "relia/model/tracker_input.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace relia::model {
+
+class DropoutBridge {
+public:
+    static constexpr int kMaxBridgedFrames = 6;  // 0.1 s at the model's 60 Hz
+
+    void reset() { tracks_.fill(Track{}); }
+    // Fills the lost roles of `input` that can be bridged with their predicted
+    // poses and marks them valid; returns the roles it filled.
+    std::uint8_t apply(TrackerInput& input);
+
+private:
+    struct Track {
+        RigidPose last;                                      // the last measured pose
+        Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame, world
+        Eigen::Vector3f spin = Eigen::Vector3f::Zero();      // world angle-axis per frame
+        int frames_since = -1;                               // since `last` was measured; -1: never
+    };
+    std::array<Track, kTrackerRoleCount> tracks_{};
+};
+
+}  // namespace relia::model

@@ -1,0 +1,103 @@
+#include "relia/model/dropout_bridge.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+using namespace relia;
+using namespace relia::model;
+
+namespace {
+
+constexpr int kLeftRole = 1;
+
+// A hand moving at constant linear and angular velocity: frame t of it.
+RigidPose swinging_hand(int t)
+{
+    const float s = static_cast<float>(t);
+    RigidPose pose;
+    pose.position = Eigen::Vector3f(0.3f, 1.2f, 0.1f) + s * Eigen::Vector3f(0.02f, -0.01f, 0.005f);
+    pose.orientation =
+        Eigen::Quaternionf(Eigen::AngleAxisf(0.05f * s, Eigen::Vector3f(0.3f, 1.0f, -0.2f).normalized()));
+    return pose;
+}
+
+TrackerInput left_hand_only(const RigidPose& pose, bool valid)
+{
+    TrackerInput input;
+    input.poses[kLeftRole] = pose;
+    input.valid_mask = valid ? role_bit(kLeftRole) : 0;
+    return input;
+}
+
+}  // namespace
+
+TEST(DropoutBridge, ABriefDropOutIsCarriedOnAtTheLastVelocity)
+{
+    DropoutBridge bridge;
+    for (int t = 0; t < 5; ++t) {
+        TrackerInput input = left_hand_only(swinging_hand(t), true);
+        EXPECT_EQ(bridge.apply(input), 0u) << "a measured tracker is left as it is";
+        EXPECT_TRUE(input.poses[kLeftRole].position.isApprox(swinging_hand(t).position));
+    }
+    for (int t = 5; t < 5 + DropoutBridge::kMaxBridgedFrames; ++t) {
+        TrackerInput input = left_hand_only(RigidPose{}, false);
+        EXPECT_EQ(bridge.apply(input), role_bit(kLeftRole)) << t;
+        EXPECT_TRUE(input.valid(kLeftRole));
+        EXPECT_LT((input.poses[kLeftRole].position - swinging_hand(t).position).norm(), 1e-5f) << t;
+        EXPECT_GT(std::abs(input.poses[kLeftRole].orientation.dot(swinging_hand(t).orientation)), 1.0f - 1e-6f) << t;
+    }
+    TrackerInput beyond = left_hand_only(RigidPose{}, false);
+    EXPECT_EQ(bridge.apply(beyond), 0u) << "a longer loss is the network's";
+    EXPECT_FALSE(beyond.valid(kLeftRole));
+}
+
+TEST(DropoutBridge, TheVelocityAcrossABridgedGapIsTheStepOverTheFramesBetween)
+{
+    DropoutBridge bridge;
+    TrackerInput input = left_hand_only(swinging_hand(0), true);
+    bridge.apply(input);
+    for (int t = 1; t < 4; ++t) {  // lost at 1 to 3, measured again at 4
+        input = left_hand_only(RigidPose{}, false);
+        bridge.apply(input);
+    }
+    input = left_hand_only(swinging_hand(4), true);
+    bridge.apply(input);
+    input = left_hand_only(RigidPose{}, false);
+    ASSERT_EQ(bridge.apply(input), role_bit(kLeftRole));
+    EXPECT_LT((input.poses[kLeftRole].position - swinging_hand(5).position).norm(), 1e-5f);
+}
+
+TEST(DropoutBridge, NothingIsPredictedFromAPoseTheRuleRefusesOrBeforeAnyMeasurement)
+{
+    DropoutBridge bridge;
+    TrackerInput input = left_hand_only(RigidPose{}, false);
+    EXPECT_EQ(bridge.apply(input), 0u) << "never measured: nothing to carry on";
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    RigidPose broken = swinging_hand(1);
+    broken.position.x() = nan;
+    input = left_hand_only(broken, true);
+    EXPECT_EQ(bridge.apply(input), 0u);
+    input = left_hand_only(RigidPose{}, false);
+    EXPECT_EQ(bridge.apply(input), 0u) << "the NaN pose was not taken as a measurement";
+
+    input = left_hand_only(swinging_hand(2), true);
+    bridge.apply(input);
+    RigidPose unnormalised = swinging_hand(3);
+    unnormalised.orientation.coeffs().setZero();
+    input = left_hand_only(unnormalised, true);  // marked valid, but refused: bridged instead
+    EXPECT_EQ(bridge.apply(input), role_bit(kLeftRole));
+    EXPECT_TRUE(input.poses[kLeftRole].position.allFinite());
+    EXPECT_NEAR(input.poses[kLeftRole].orientation.norm(), 1.0f, 1e-5f);
+}
+
+TEST(DropoutBridge, ResetForgetsTheTrackers)
+{
+    DropoutBridge bridge;
+    TrackerInput input = left_hand_only(swinging_hand(0), true);
+    bridge.apply(input);
+    bridge.reset();
+    input = left_hand_only(RigidPose{}, false);
+    EXPECT_EQ(bridge.apply(input), 0u);
+}
