@@ -64,6 +64,22 @@ TEST(Trainer, LossFallsOnATinyConfigAndTheRunResumes)
     EXPECT_NE(train::load_run(dir).error().message.find("cannot read the checkpoint"), std::string::npos);
 }
 
+TEST(Trainer, GradientsAreClippedToTheGivenNorm)
+{
+    // Clipped to a norm far below Adam's epsilon, the steps vanish and the
+    // loss stays where it started (unclipped it falls by a third in 60
+    // iterations: the test above).
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-clip-test-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    auto options = tiny_options(dir, 60);
+    options.max_grad_norm = 1e-14;
+    auto clipped = train::train(sample_clips(), options);
+    ASSERT_TRUE(clipped) << clipped.error().message;
+    EXPECT_GT(clipped->last.total, 0.9 * clipped->first.total)
+        << "first " << clipped->first.total << ", last " << clipped->last.total;
+    fs::remove_all(dir);
+}
+
 TEST(Trainer, SimulatedLossTreatments)
 {
     std::mt19937_64 rng(1);

@@ -129,6 +129,9 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--length", o->length, "frames per sequence (L)")->capture_default_str();
     cmd->add_option("--lr", o->learning_rate, "initial learning rate")->capture_default_str();
     cmd->add_option("--halve-every", o->halve_every, "halve the learning rate every N iterations (0: iterations/6)");
+    cmd->add_option("--max-grad-norm", o->max_grad_norm,
+                    "clip the gradients to this total norm each iteration, against blow-ups over long sequences (0: "
+                    "no clipping)");
     cmd->add_option("--validate-every", o->validate_every, "validation MPJPE every N iterations")
         ->capture_default_str();
     cmd->add_option("--seed", o->seed, "seed")->capture_default_str();

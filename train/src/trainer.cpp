@@ -581,6 +581,8 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             terms = {values[0], values[1], values[2], values[3], values[4], values[5]};
         }
         window.add(terms);
+        // After averaging, so that every rank clips the same gradients alike.
+        if (o.max_grad_norm > 0.0) torch::nn::utils::clip_grad_norm_(net->parameters(), o.max_grad_norm);
         optimizer.step();
 
         const int done = it + 1;

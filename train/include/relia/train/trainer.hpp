@@ -37,6 +37,7 @@ struct TrainOptions {
     int halve_every = 0;               // 0: iterations / 6, the paper's 15k of 90k scaled to the run
     double instantaneous_p = 0.1;      // the paper's
     double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
+    double max_grad_norm = 0.0;        // above 0: the averaged gradients clipped to this total norm
     int validate_every = 250;          // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
