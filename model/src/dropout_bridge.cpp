@@ -18,6 +18,19 @@ Eigen::Quaternionf turned_by(const Eigen::Vector3f& spin)
 
 }  // namespace
 
+RigidPose DropoutBridge::Track::predicted() const
+{
+    const float frames = static_cast<float>(frames_since);
+    return {last.position + frames * velocity, (turned_by(frames * spin) * last.orientation).normalized()};
+}
+
+RigidPose DropoutBridge::Track::eased(const RigidPose& pose)
+{
+    position_error *= kReturnErrorKept;
+    turn_error = Eigen::Quaternionf::Identity().slerp(kReturnErrorKept, turn_error);
+    return {pose.position + position_error, (turn_error * pose.orientation).normalized()};
+}
+
 std::uint8_t DropoutBridge::apply(TrackerInput& input)
 {
     std::uint8_t bridged = 0;
@@ -25,26 +38,36 @@ std::uint8_t DropoutBridge::apply(TrackerInput& input)
         Track& track = tracks_[r];
         if (track.frames_since >= 0) ++track.frames_since;
         if (input.usable(r)) {
-            const RigidPose& now = input.poses[r];
-            const Eigen::Quaternionf orientation = now.orientation.normalized();
+            const RigidPose measured{input.poses[r].position, input.poses[r].orientation.normalized()};
+            if (track.bridged) {
+                const RigidPose guess = track.predicted();
+                track.position_error += guess.position - measured.position;
+                track.turn_error =
+                    (track.turn_error * guess.orientation * measured.orientation.conjugate()).normalized();
+            }
+            input.poses[r] = track.eased(measured);
             if (track.frames_since > 0 && track.frames_since <= kMaxVelocityGap) {
                 const float frames = static_cast<float>(track.frames_since);
-                track.velocity = (now.position - track.last.position) / frames;
+                track.velocity = (measured.position - track.last.position) / frames;
                 // Eigen takes the shorter way round (an angle of at most pi).
-                const Eigen::AngleAxisf turn(orientation * track.last.orientation.conjugate());
+                const Eigen::AngleAxisf turn(measured.orientation * track.last.orientation.conjugate());
                 track.spin = turn.axis() * (turn.angle() / frames);
             } else {
                 track.velocity.setZero();
                 track.spin.setZero();
             }
-            track.last = {now.position, orientation};
+            track.last = measured;
             track.frames_since = 0;
+            track.bridged = false;
             continue;
         }
-        if (track.frames_since < 1 || track.frames_since > kMaxBridgedFrames) continue;
-        const float carried = static_cast<float>(track.frames_since);  // frames at the last velocity
-        input.poses[r].position = track.last.position + carried * track.velocity;
-        input.poses[r].orientation = (turned_by(carried * track.spin) * track.last.orientation).normalized();
+        track.bridged = track.frames_since >= 1 && track.frames_since <= kMaxBridgedFrames;
+        if (!track.bridged) {
+            track.position_error.setZero();
+            track.turn_error = Eigen::Quaternionf::Identity();
+            continue;
+        }
+        input.poses[r] = track.eased(track.predicted());
         input.valid_mask |= role_bit(r);
         bridged |= role_bit(r);
     }

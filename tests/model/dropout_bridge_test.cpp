@@ -56,17 +56,39 @@ TEST(DropoutBridge, ABriefDropOutIsCarriedOnAtTheLastVelocity)
 TEST(DropoutBridge, TheVelocityAcrossABridgedGapIsTheStepOverTheFramesBetween)
 {
     DropoutBridge bridge;
-    TrackerInput input = left_hand_only(swinging_hand(0), true);
-    bridge.apply(input);
-    for (int t = 1; t < 4; ++t) {  // lost at 1 to 3, measured again at 4
-        input = left_hand_only(RigidPose{}, false);
+    const auto feed = [&](int t, bool measured) {
+        TrackerInput input = left_hand_only(measured ? swinging_hand(t) : RigidPose{}, measured);
         bridge.apply(input);
+        return input.poses[kLeftRole];
+    };
+    feed(0, true);
+    feed(1, true);
+    for (int t = 2; t < 5; ++t) feed(t, false);  // lost at 2 to 4, measured again at 5
+    EXPECT_LT((feed(5, true).position - swinging_hand(5).position).norm(), 1e-5f)
+        << "predicted right: no error to ease";
+    EXPECT_LT((feed(6, false).position - swinging_hand(6).position).norm(), 1e-5f);
+}
+
+TEST(DropoutBridge, AReturnEasesThePredictionsErrorOutInsteadOfJumping)
+{
+    DropoutBridge bridge;
+    const Eigen::Vector3f still(0.3f, 1.2f, 0.1f), moved = still + Eigen::Vector3f(0.05f, 0.0f, 0.0f);
+    const auto feed = [&](const Eigen::Vector3f& position, bool measured) {
+        TrackerInput input = left_hand_only({position, Eigen::Quaternionf::Identity()}, measured);
+        bridge.apply(input);
+        return input.poses[kLeftRole].position;
+    };
+    feed(still, true);
+    feed(still, true);
+    EXPECT_TRUE(feed(still, false).isApprox(still)) << "a still hand is predicted still";
+    // It had moved 5 cm meanwhile: the fed hand gets there, the error shrinking by kReturnErrorKept a frame.
+    float error = (moved - still).norm();
+    for (int frame = 0; frame < 20; ++frame) {
+        const float left = (feed(moved, true) - moved).norm();
+        error *= DropoutBridge::kReturnErrorKept;
+        EXPECT_NEAR(left, error, 1e-6f) << frame;
     }
-    input = left_hand_only(swinging_hand(4), true);
-    bridge.apply(input);
-    input = left_hand_only(RigidPose{}, false);
-    ASSERT_EQ(bridge.apply(input), role_bit(kLeftRole));
-    EXPECT_LT((input.poses[kLeftRole].position - swinging_hand(5).position).norm(), 1e-5f);
+    EXPECT_LT(error, 1e-7f);
 }
 
 TEST(DropoutBridge, NothingIsPredictedFromAPoseTheRuleRefusesOrBeforeAnyMeasurement)
