@@ -138,15 +138,11 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
 const BodyPose& Animator::step(const TrackerInput& input)
 {
     // Before the network and outside its recurrence, like the corrections after it.
-    const TrackerInput* fed = &input;
-    std::uint8_t bridged = 0;
-    if (corrections_on_) {
-        bridged_input_ = input;
-        bridged = dropout_bridge_.apply(bridged_input_);
-        fed = &bridged_input_;
-    }
+    TrackerInput bridged_input = input;
+    const std::uint8_t bridged = corrections_on_ ? dropout_bridge_.apply(bridged_input) : 0;
+    const TrackerInput& fed = corrections_on_ ? bridged_input : input;
     CanonicalFrame frame;
-    const std::uint8_t usable = features_.push(*fed, input_features_.data(), frame);
+    const std::uint8_t usable = features_.push(fed, input_features_.data(), frame);
     if (!features_.has_frame()) {
         // No head pose yet: nothing places the body, so the network waits
         // (its state stays as reset) and the rest pose stands at the origin.
@@ -163,7 +159,7 @@ const BodyPose& Animator::step(const TrackerInput& input)
     // After the network and outside its recurrence: the feedback stays the network's own output.
     if (corrections_on_) {
         transition_blend_.apply(usable, pose_);
-        anchoring_.apply(*fed, usable, pose_);
+        anchoring_.apply(fed, usable, pose_);
     }
     return pose_;
 }

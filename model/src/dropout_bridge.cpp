@@ -39,7 +39,7 @@ std::uint8_t DropoutBridge::apply(TrackerInput& input)
         if (track.frames_since >= 0) ++track.frames_since;
         if (input.usable(r)) {
             const RigidPose measured{input.poses[r].position, input.poses[r].orientation.normalized()};
-            if (track.bridged) {
+            if (track.back_from_bridge()) {
                 const RigidPose guess = track.predicted();
                 track.position_error += guess.position - measured.position;
                 track.turn_error =
@@ -58,11 +58,9 @@ std::uint8_t DropoutBridge::apply(TrackerInput& input)
             }
             track.last = measured;
             track.frames_since = 0;
-            track.bridged = false;
             continue;
         }
-        track.bridged = track.frames_since >= 1 && track.frames_since <= kMaxBridgedFrames;
-        if (!track.bridged) {
+        if (track.frames_since < 1 || track.frames_since > kMaxBridgedFrames) {
             track.position_error.setZero();
             track.turn_error = Eigen::Quaternionf::Identity();
             continue;

@@ -61,12 +61,16 @@ TEST(DropoutBridge, TheVelocityAcrossABridgedGapIsTheStepOverTheFramesBetween)
         bridge.apply(input);
         return input.poses[kLeftRole];
     };
-    feed(0, true);
-    feed(1, true);
-    for (int t = 2; t < 5; ++t) feed(t, false);  // lost at 2 to 4, measured again at 5
-    EXPECT_LT((feed(5, true).position - swinging_hand(5).position).norm(), 1e-5f)
-        << "predicted right: no error to ease";
-    EXPECT_LT((feed(6, false).position - swinging_hand(6).position).norm(), 1e-5f);
+    feed(0, true);                               // one measurement: no velocity yet, so the
+    for (int t = 1; t < 4; ++t) feed(t, false);  // bridge holds the hand at 1 to 3
+    feed(4, true);
+    // The velocity is the step from 0 to 4 over 4 frames; the prediction's
+    // error at 4 (the hand held at 0) is eased out, kReturnErrorKept of it a frame.
+    const Eigen::Vector3f step = swinging_hand(1).position - swinging_hand(0).position;
+    const float kept = DropoutBridge::kReturnErrorKept * DropoutBridge::kReturnErrorKept;
+    const Eigen::Vector3f expected =
+        swinging_hand(4).position + step + kept * (swinging_hand(0).position - swinging_hand(4).position);
+    EXPECT_LT((feed(5, false).position - expected).norm(), 1e-5f);
 }
 
 TEST(DropoutBridge, AReturnEasesThePredictionsErrorOutInsteadOfJumping)

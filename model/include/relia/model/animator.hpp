@@ -93,7 +93,6 @@ private:
     std::array<Eigen::Vector3f, kJointCount> previous_positions_, earlier_positions_;  // decoded, world
 
     // Scratch, sized once.
-    TrackerInput bridged_input_;
     Vector input_features_, tracker_tokens_, feedback_, prediction_token_;
     Matrix gru_inputs_;  // a row per tracker: its token and validity
     Vector regression_joint_tokens_, prediction_joint_tokens_;

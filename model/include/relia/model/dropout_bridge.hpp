@@ -39,11 +39,12 @@ private:
         Eigen::Vector3f velocity = Eigen::Vector3f::Zero();  // metres per frame, world
         Eigen::Vector3f spin = Eigen::Vector3f::Zero();      // world angle-axis per frame
         int frames_since = -1;                               // since `last` was measured; -1: never
-        bool bridged = false;                                // the last frame was predicted
         // What is fed minus what was measured or predicted, fading to nothing.
         Eigen::Vector3f position_error = Eigen::Vector3f::Zero();
         Eigen::Quaternionf turn_error = Eigen::Quaternionf::Identity();
 
+        // Measured now after the bridge predicted the frame before.
+        bool back_from_bridge() const { return frames_since >= 2 && frames_since <= kMaxBridgedFrames + 1; }
         RigidPose predicted() const;             // `last` carried on for frames_since frames
         RigidPose eased(const RigidPose& pose);  // `pose` with the error left, which then fades
     };
