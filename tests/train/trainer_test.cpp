@@ -80,6 +80,51 @@ TEST(Trainer, GradientsAreClippedToTheGivenNorm)
     fs::remove_all(dir);
 }
 
+TEST(Trainer, TheNetworkIsFedItsInputsThroughTheDropoutBridgeAsAtRunTime)
+{
+    // A left hand moving and turning at constant velocity, lost for 1 frame
+    // (10) and for 10 (20-29): the bridge predicts it exactly for its first 6
+    // lost frames, so what the network is fed there is what it would be fed
+    // measured; from the 7th the hand is lost to the network.
+    constexpr int kTrackers = 3;
+    const int features = model::feature_count(kTrackers);
+    const int left = static_cast<int>(TrackerRole::LeftHand);
+    const int left_validity = kTrackers * model::kTrackerFeatures + left;
+    const auto input_at = [](int t) {
+        model::TrackerInput in;
+        in.poses[0].position = {0.0f, 1.7f, 0.0f};
+        in.poses[1].position = {0.3f + 0.01f * t, 1.0f, 0.2f - 0.005f * t};
+        in.poses[1].orientation = Eigen::Quaternionf(Eigen::AngleAxisf(0.02f * t, Eigen::Vector3f::UnitX()));
+        in.poses[2].position = {-0.3f, 1.0f, 0.2f};
+        in.valid_mask = kHeadAndHands;
+        return in;
+    };
+    const auto lost_at = [](int t) { return t == 10 || (t >= 20 && t < 30); };
+    train::TrainingFeed measured(kTrackers, true), bridged(kTrackers, true), unbridged(kTrackers, false);
+    std::vector<float> a(features), b(features), c(features);
+    model::CanonicalFrame frame;
+    for (int t = 0; t < 40; ++t) {
+        model::TrackerInput in = input_at(t), lost = in;
+        if (lost_at(t)) lost.valid_mask &= static_cast<std::uint8_t>(~role_bit(TrackerRole::LeftHand));
+        measured.push(in, a.data(), frame);
+        bridged.push(lost, b.data(), frame);
+        unbridged.push(lost, c.data(), frame);
+        const bool predicted = lost_at(t) && !(t >= 26 && t < 30);
+        if (!lost_at(t) || predicted) {
+            // Velocities need two frames measured or bridged in a row.
+            if (t == 30) continue;
+            for (int k = 0; k < features; ++k) {
+                ASSERT_NEAR(b[k], a[k], 1e-5f) << "frame " << t << ", feature " << k;
+            }
+        } else {
+            EXPECT_EQ(b[left_validity], 0.0f) << "frame " << t;
+        }
+        if (lost_at(t)) {
+            EXPECT_EQ(c[left_validity], 0.0f) << "frame " << t;
+        }
+    }
+}
+
 TEST(Trainer, SimulatedLossTreatments)
 {
     std::mt19937_64 rng(1);

@@ -139,6 +139,9 @@ void add_train_commands(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--loss-p-max", o->instantaneous_p_max,
                     "draw each sequence's probability uniformly from [--loss-p, this] (0: always --loss-p)");
+    cmd->add_flag("!--no-bridge", o->dropout_bridge,
+                  "feed lost trackers to the network as lost, without the dropout bridge the animator runs (how the "
+                  "shipped model's stages 1-5 were trained)");
     cmd->add_option("--augment", *augment,
                     "augmentations drawn per sequence: none, all, or a comma-separated list of " +
                         std::string(train::Augmentation::kNames))

@@ -36,8 +36,8 @@ struct Batch {
 // canonical frames) are of the last length - context, the ones the network
 // predicts. Forward kinematics runs here, per sequence, on the augmented pose.
 Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int context, int trackers, double p, double p_max, const Augmentation& augmentation,
-                 std::mt19937_64& rng)
+                 int context, int trackers, double p, double p_max, bool dropout_bridge,
+                 const Augmentation& augmentation, std::mt19937_64& rng)
 {
     const int features = model::feature_count(trackers);
     std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
@@ -59,7 +59,7 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
         std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
         // A session's network starts at its first head pose (model/features.hpp): so does a sequence.
         lost[0] &= static_cast<std::uint8_t>(~role_bit(TrackerRole::Head));
-        model::FeatureBuilder builder(trackers);
+        TrainingFeed feed(trackers, dropout_bridge);
         for (int t = 0; t < length; ++t) {
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
             const LocalPose local = a.apply(resampled[t]);
@@ -70,7 +70,7 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
                 if (!(lost[t] & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
             }
             model::CanonicalFrame frame;
-            builder.push(in, f.data() + i * features, frame);
+            feed.push(in, f.data() + i * features, frame);
             const Eigen::Matrix3f rc = frame.rotation();
             Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + i * 9) = rc;
             Eigen::Map<Eigen::Vector3f>(origin.data() + i * 3) = frame.origin;
@@ -566,8 +566,9 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
         // Every rank draws the same global batch and trains its slice of it.
-        const Batch global = make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(),
-                                        o.instantaneous_p, o.instantaneous_p_max, o.augmentation, rng);
+        const Batch global =
+            make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(), o.instantaneous_p,
+                       o.instantaneous_p_max, o.dropout_bridge && !o.windowed, o.augmentation, rng);
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();

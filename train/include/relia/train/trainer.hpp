@@ -5,6 +5,8 @@
 
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/model/dropout_bridge.hpp"
+#include "relia/model/features.hpp"
 #include "relia/model/network_config.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/train/augmentation.hpp"
@@ -38,6 +40,10 @@ struct TrainOptions {
     double instantaneous_p = 0.1;      // the paper's
     double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
     double max_grad_norm = 0.0;        // above 0: the averaged gradients clipped to this total norm
+    // The network is fed its inputs through the dropout bridge, as Animator::step
+    // feeds them (off: lost trackers as lost, as the shipped model's stages 1-5
+    // were trained). The windowed baseline runs without one, and trains so.
+    bool dropout_bridge = true;
     int validate_every = 250;          // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
@@ -65,6 +71,25 @@ struct TrainResult {
     LossTerms last;   // mean over the last log interval
     double validation_mpjpe_cm = 0;
     double seconds = 0;
+};
+
+// The network's input in training, frame by frame, built as Animator::step
+// builds it at run time: the tracker poses through the dropout bridge (if on),
+// then the features. One per sequence.
+class TrainingFeed {
+public:
+    TrainingFeed(int trackers, bool dropout_bridge) : builder_(trackers), bridge_on_(dropout_bridge) {}
+    // Writes model::feature_count(trackers) values and the canonical frame they are in.
+    void push(model::TrackerInput input, float* features, model::CanonicalFrame& frame)
+    {
+        if (bridge_on_) bridge_.apply(input);
+        builder_.push(input, features, frame);
+    }
+
+private:
+    model::FeatureBuilder builder_;
+    model::DropoutBridge bridge_;
+    bool bridge_on_;
 };
 
 // Trains (or resumes from run_dir/checkpoint) until options.iterations.
