@@ -151,6 +151,46 @@ TEST(Trainer, SimulatedLossTreatments)
     EXPECT_NEAR(lost / double(slots), 0.1, 0.01);
 }
 
+TEST(Trainer, TheProlongedTreatmentWithReturnsGivesTheTrackersBack)
+{
+    // Spans of 10 to 60 lost frames (all trackers, both hands or one), each
+    // followed by at least 10 measured frames unless the sequence ends first;
+    // the second half is not simply lost.
+    std::mt19937_64 rng(2);
+    const std::uint8_t hands = kHeadAndHands & ~role_bit(TrackerRole::Head);
+    int spans = 0, all = 0, returns = 0, longest = 0;
+    for (int i = 0; i < 3000; ++i) {
+        // With p = 0 the instantaneous treatment loses nothing: a loss is the prolonged one's.
+        const auto mask = train::simulated_loss(160, 0.0, rng, true);
+        EXPECT_EQ(mask[0], 0);
+        for (std::size_t t = 0; t < mask.size();) {
+            if (mask[t] == 0) {
+                ++t;
+                continue;
+            }
+            const std::uint8_t roles = mask[t];
+            ASSERT_TRUE(roles == kAllRoles || roles == hands || roles == role_bit(TrackerRole::LeftHand) ||
+                        roles == role_bit(TrackerRole::RightHand))
+                << int(roles);
+            std::size_t end = t;
+            while (end < mask.size() && mask[end] == roles) ++end;
+            const int length = static_cast<int>(end - t);
+            ++spans;
+            all += roles == kAllRoles;
+            longest = std::max(longest, length);
+            if (end == mask.size()) break;
+            EXPECT_GE(length, 10);
+            EXPECT_LE(length, 60);
+            for (std::size_t k = end; k < std::min(mask.size(), end + 10); ++k) ASSERT_EQ(mask[k], 0) << "frame " << k;
+            ++returns;
+            t = end;
+        }
+    }
+    EXPECT_GT(returns, 2000);
+    EXPECT_EQ(longest, 60);
+    EXPECT_NEAR(all / double(spans), 0.5, 0.05);
+}
+
 TEST(WindowedBaseline, TrainsAndItsBatchedRunMatchesStepping)
 {
     const fs::path dir = fs::temp_directory_path() / ("relia-window-" + std::to_string(::getpid()));

@@ -139,6 +139,9 @@ void add_train_commands(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--loss-p-max", o->instantaneous_p_max,
                     "draw each sequence's probability uniformly from [--loss-p, this] (0: always --loss-p)");
+    cmd->add_flag("--loss-returns", o->loss_returns,
+                  "the prolonged treatment loses trackers for spans of 10 to min(60, L/2) frames (all, both hands or "
+                  "one) and gives them back between, instead of losing all for the second half");
     cmd->add_flag("!--no-bridge", o->dropout_bridge,
                   "feed lost trackers to the network as lost, without the dropout bridge the animator runs (how the "
                   "shipped model's stages 1-5 were trained)");

@@ -23,6 +23,10 @@ constexpr double kLossWeights[5] = {0.02, 1.0, 1.0, 1.0, 0.5};  // ori, rot, SMP
 
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
+// The prolonged treatment with returns (TrainOptions::loss_returns), in frames.
+constexpr int kShortestLostSpan = 10, kLongestLostSpan = 60;  // at most half the sequence
+constexpr std::pair<int, int> kFirstSpanStart{8, 24}, kValidBetweenSpans{10, 40};
+
 struct Batch {
     SequenceInput features;         // every frame, for the network
     SequenceInput input;            // the predicted frames' canonical frames (features unused)
@@ -36,7 +40,7 @@ struct Batch {
 // canonical frames) are of the last length - context, the ones the network
 // predicts. Forward kinematics runs here, per sequence, on the augmented pose.
 Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int context, int trackers, double p, double p_max, bool dropout_bridge,
+                 int context, int trackers, double p, double p_max, bool loss_returns, bool dropout_bridge,
                  const Augmentation& augmentation, std::mt19937_64& rng)
 {
     const int features = model::feature_count(trackers);
@@ -56,7 +60,7 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
         const Skeleton skeleton(a.scale);
         scales[b] = a.scale;
         const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
-        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng);
+        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng, loss_returns);
         // A session's network starts at its first head pose (model/features.hpp): so does a sequence.
         lost[0] &= static_cast<std::uint8_t>(~role_bit(TrackerRole::Head));
         TrainingFeed feed(trackers, dropout_bridge);
@@ -405,7 +409,7 @@ void append_history(std::ofstream& history, int done, const LossTerms& mean, con
 
 }  // namespace
 
-std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng)
+std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng, bool returns)
 {
     std::vector<std::uint8_t> lost(length, 0);
     const double treatment = uniform(rng);
@@ -416,7 +420,23 @@ std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& 
                 if (uniform(rng) < p) m |= role_bit(r);
         return lost;
     }
-    for (int t = length / 2; t < length; ++t) lost[t] = kAllRoles;  // prolonged: the second half
+    if (!returns) {
+        for (int t = length / 2; t < length; ++t) lost[t] = kAllRoles;  // prolonged: the second half
+        return lost;
+    }
+    // Prolonged with returns: spans lost and given back, so that the network
+    // learns the return too (and a hand occluded while the head tracks).
+    const int longest = std::max(kShortestLostSpan, std::min(kLongestLostSpan, length / 2));
+    const auto draw = [&](int low, int high) { return low + static_cast<int>(uniform(rng) * (high - low + 1)); };
+    for (int t = draw(kFirstSpanStart.first, kFirstSpanStart.second); t < length;) {
+        const double who = uniform(rng);
+        const std::uint8_t roles = who < 0.5    ? kAllRoles
+                                   : who < 0.75 ? static_cast<std::uint8_t>(kHeadAndHands & ~role_bit(TrackerRole::Head))
+                                   : role_bit(uniform(rng) < 0.5 ? TrackerRole::LeftHand : TrackerRole::RightHand);
+        const int end = std::min(length, t + draw(kShortestLostSpan, longest));
+        for (; t < end; ++t) lost[t] = roles;
+        t += draw(kValidBetweenSpans.first, kValidBetweenSpans.second);
+    }
     return lost;
 }
 
@@ -568,7 +588,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         // Every rank draws the same global batch and trains its slice of it.
         const Batch global =
             make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(), o.instantaneous_p,
-                       o.instantaneous_p_max, o.dropout_bridge && !o.windowed, o.augmentation, rng);
+                       o.instantaneous_p_max, o.loss_returns, o.dropout_bridge && !o.windowed, o.augmentation, rng);
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();

@@ -39,6 +39,10 @@ struct TrainOptions {
     int halve_every = 0;               // 0: iterations / 6, the paper's 15k of 90k scaled to the run
     double instantaneous_p = 0.1;      // the paper's
     double instantaneous_p_max = 0.0;  // above instantaneous_p: each sequence draws p uniformly from [p, p_max]
+    // The prolonged treatment loses trackers for spans of 10 to min(60, L / 2)
+    // frames (all of them, both hands or one) and gives them back between,
+    // instead of losing all of them for the second half (the paper's).
+    bool loss_returns = false;
     double max_grad_norm = 0.0;        // above 0: the averaged gradients clipped to this total norm
     // The network is fed its inputs through the dropout bridge, as Animator::step
     // feeds them (off: lost trackers as lost, as the shipped model's stages 1-5
@@ -108,7 +112,8 @@ double streaming_mpjpe_cm(model::FrameModel& model, const std::vector<const Clip
 
 // Simulation treatment of one training sequence (paper 3.4): standard,
 // instantaneous (each tracker lost with p per frame) or prolonged (the second
-// half lost), each with probability 1/3. Returns the lost mask per frame.
-std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng);
+// half lost; with `returns`, spans lost and given back: TrainOptions::loss_returns),
+// each with probability 1/3. Returns the lost mask per frame.
+std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng, bool returns = false);
 
 }  // namespace relia::train
