@@ -26,6 +26,7 @@ double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) *
 // The prolonged treatment with returns (TrainOptions::loss_returns), in frames.
 constexpr int kShortestLostSpan = 10, kLongestLostSpan = 60;  // at most half the sequence
 constexpr std::pair<int, int> kFirstSpanStart{8, 24}, kValidBetweenSpans{10, 40};
+constexpr std::uint8_t kBothHands = role_bit(TrackerRole::LeftHand) | role_bit(TrackerRole::RightHand);
 
 struct Batch {
     SequenceInput features;         // every frame, for the network
@@ -430,9 +431,10 @@ std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& 
     const auto draw = [&](int low, int high) { return low + static_cast<int>(uniform(rng) * (high - low + 1)); };
     for (int t = draw(kFirstSpanStart.first, kFirstSpanStart.second); t < length;) {
         const double who = uniform(rng);
-        const std::uint8_t roles = who < 0.5    ? kAllRoles
-                                   : who < 0.75 ? static_cast<std::uint8_t>(kHeadAndHands & ~role_bit(TrackerRole::Head))
-                                   : role_bit(uniform(rng) < 0.5 ? TrackerRole::LeftHand : TrackerRole::RightHand);
+        const std::uint8_t roles = who < 0.5 ? kAllRoles
+                                   : who < 0.75
+                                       ? kBothHands
+                                       : role_bit(uniform(rng) < 0.5 ? TrackerRole::LeftHand : TrackerRole::RightHand);
         const int end = std::min(length, t + draw(kShortestLostSpan, longest));
         for (; t < end; ++t) lost[t] = roles;
         t += draw(kValidBetweenSpans.first, kValidBetweenSpans.second);

@@ -43,12 +43,12 @@ struct TrainOptions {
     // frames (all of them, both hands or one) and gives them back between,
     // instead of losing all of them for the second half (the paper's).
     bool loss_returns = false;
-    double max_grad_norm = 0.0;        // above 0: the averaged gradients clipped to this total norm
+    double max_grad_norm = 0.0;  // above 0: the averaged gradients clipped to this total norm
     // The network is fed its inputs through the dropout bridge, as Animator::step
     // feeds them (off: lost trackers as lost, as the shipped model's stages 1-5
     // were trained). The windowed baseline runs without one, and trains so.
     bool dropout_bridge = true;
-    int validate_every = 250;          // validation MPJPE on held-out clips, through the Eigen animator
+    int validate_every = 250;  // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
     int validation_share = 20;  // every 20th clip is held out
