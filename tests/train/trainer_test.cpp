@@ -125,6 +125,31 @@ TEST(Trainer, TheNetworkIsFedItsInputsThroughTheDropoutBridgeAsAtRunTime)
     }
 }
 
+TEST(Trainer, AResumedRunKeepsWhatTheNetworkIsFed)
+{
+    // A run trained without returns is not resumed with them: the error names
+    // the file and says what to do; the same flags resume it.
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-recipe-test-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const auto clips = sample_clips();
+    ASSERT_TRUE(train::train(clips, tiny_options(dir, 10)));
+    auto changed = tiny_options(dir, 20);
+    changed.loss_returns = true;
+    auto refused = train::train(clips, changed);
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find((dir / "recipe.txt").string() + ": this run was trained with"),
+              std::string::npos)
+        << refused.error().message;
+    EXPECT_NE(refused.error().message.find("--loss-returns"), std::string::npos) << refused.error().message;
+    auto bridge_off = tiny_options(dir, 20);
+    bridge_off.dropout_bridge = false;
+    EXPECT_FALSE(train::train(clips, bridge_off));
+    auto same = train::train(clips, tiny_options(dir, 20));
+    ASSERT_TRUE(same) << same.error().message;
+    EXPECT_EQ(same->iterations_done, 20);
+    fs::remove_all(dir);
+}
+
 TEST(Trainer, SimulatedLossTreatments)
 {
     std::mt19937_64 rng(1);

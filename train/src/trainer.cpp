@@ -220,12 +220,22 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
             decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
 }
 
-std::string read_config_text(const fs::path& run_dir)
+std::string read_first_line(const fs::path& file)
 {
-    std::ifstream in(run_dir / "config.txt");
+    std::ifstream in(file);
     std::string line;
     std::getline(in, line);
     return line;
+}
+
+std::string read_config_text(const fs::path& run_dir) { return read_first_line(run_dir / "config.txt"); }
+
+// What the network is fed, which a resumed run must keep (kept in recipe.txt;
+// runs from before it have none, and resume as they are).
+std::string recipe_line(const TrainOptions& o)
+{
+    return std::string("prolonged treatment ") + (o.loss_returns ? "with returns" : "second half lost") +
+           ", dropout bridge " + (o.dropout_bridge && !o.windowed ? "on" : "off");
 }
 
 Result<model::NetworkConfig> read_config(const fs::path& run_dir)
@@ -531,6 +541,11 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     if (checkpoint.exists()) {
         if (read_config_text(o.run_dir) != net->config_line())
             return Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
+        if (const std::string recorded = read_first_line(o.run_dir / "recipe.txt");
+            !recorded.empty() && recorded != recipe_line(o))
+            return Error{(o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
+                         recipe_line(o) +
+                         "; resume it with the same --loss-returns and --no-bridge, or use a new folder"};
         Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
         if (!restored) return restored.error();
         start = *restored;
@@ -548,9 +563,10 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
                 net->parameters()[i].copy_(initial.parameters()[i]);
             log("starting from " + o.initial_weights->string());
         }
-        if (Status s = lead ? write_text_atomically(o.run_dir / "config.txt", net->config_line() + "\n") : Status(Ok{});
-            !s)
-            return s.error();
+        for (const auto& [file, text] :
+             {std::pair<const char*, std::string>{"config.txt", net->config_line()}, {"recipe.txt", recipe_line(o)}})
+            if (Status s = lead ? write_text_atomically(o.run_dir / file, text + "\n") : Status(Ok{}); !s)
+                return s.error();
     }
     if (group) {
         // The same network, data and resume point everywhere, and rank 0's weights to start from.
@@ -558,6 +574,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         for (const Clip* c : training) data += " " + std::to_string(c->frames.size());
         for (const auto& [what, text] :
              {std::pair<std::string, std::string>{"config", net->config_line()},
+              {"loss simulation", recipe_line(o)},
               {"training data", data},
               {"resume point (copy rank 0's run folder to every machine)", std::to_string(start)}})
             if (Status s = group->agree(what, text); !s) return s.error();
