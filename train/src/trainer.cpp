@@ -40,10 +40,16 @@ struct Batch {
 // Sequences of `length` frames, each augmented as drawn; the truth (and the
 // canonical frames) are of the last length - context, the ones the network
 // predicts. Forward kinematics runs here, per sequence, on the augmented pose.
-Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double>& cumulative, int batch, int length,
-                 int context, int trackers, double p, double p_max, bool loss_returns, bool dropout_bridge,
-                 const Augmentation& augmentation, std::mt19937_64& rng)
+// The network is fed through the dropout bridge where it runs behind one: the windowed baseline does not.
+bool fed_through_bridge(const TrainOptions& o) { return o.dropout_bridge && !o.windowed; }
+
+// `o` gives the batch size, the loss simulation and the augmentation; `length`
+// is the frames per sequence, the network's `context` and the predicted ones.
+Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double>& cumulative, const TrainOptions& o,
+                 int length, int context, int trackers, std::mt19937_64& rng)
 {
+    const int batch = o.batch;
+    const double p = o.instantaneous_p, p_max = o.instantaneous_p_max;
     const int features = model::feature_count(trackers);
     std::vector<float> f(static_cast<std::size_t>(batch) * length * features), rot(batch * length * 9),
         origin(batch * length * 3), sixd(batch * length * 22 * 6), canonical(batch * length * 22 * 3),
@@ -54,17 +60,17 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
         const double u = uniform(rng) * cumulative.back();
         const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
         const Clip& clip = *clips[std::min(c, clips.size() - 1)];
-        const SequenceAugmentation a = SequenceAugmentation::draw(augmentation, rng);
+        const SequenceAugmentation a = SequenceAugmentation::draw(o.augmentation, rng);
         const int needed = source_frames_for(length, a.speed);
         const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.frames.size() - needed + 1));
         change_speed(std::span(clip.frames).subspan(start, needed), a.speed, resampled);
         const Skeleton skeleton(a.scale);
         scales[b] = a.scale;
         const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
-        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng, loss_returns);
+        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng, o.loss_returns);
         // A session's network starts at its first head pose (model/features.hpp): so does a sequence.
         lost[0] &= static_cast<std::uint8_t>(~role_bit(TrackerRole::Head));
-        TrainingFeed feed(trackers, dropout_bridge);
+        TrainingFeed feed(trackers, fed_through_bridge(o));
         for (int t = 0; t < length; ++t) {
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
             const LocalPose local = a.apply(resampled[t]);
@@ -235,7 +241,7 @@ std::string read_config_text(const fs::path& run_dir) { return read_first_line(r
 std::string recipe_line(const TrainOptions& o)
 {
     return std::string("prolonged treatment ") + (o.loss_returns ? "with returns" : "second half lost") +
-           ", dropout bridge " + (o.dropout_bridge && !o.windowed ? "on" : "off");
+           ", dropout bridge " + (fed_through_bridge(o) ? "on" : "off");
 }
 
 Result<model::NetworkConfig> read_config(const fs::path& run_dir)
@@ -605,9 +611,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
         std::mt19937_64 rng(o.seed * 1000003ull + static_cast<std::uint64_t>(it));  // resumable: fixed by the iteration
         // Every rank draws the same global batch and trains its slice of it.
-        const Batch global =
-            make_batch(training, cumulative, o.batch, frames, net->context(), net->trackers(), o.instantaneous_p,
-                       o.instantaneous_p_max, o.loss_returns, o.dropout_bridge && !o.windowed, o.augmentation, rng);
+        const Batch global = make_batch(training, cumulative, o, frames, net->context(), net->trackers(), rng);
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();
