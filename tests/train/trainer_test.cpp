@@ -144,10 +144,43 @@ TEST(Trainer, AResumedRunKeepsWhatTheNetworkIsFed)
     auto bridge_off = tiny_options(dir, 20);
     bridge_off.dropout_bridge = false;
     EXPECT_FALSE(train::train(clips, bridge_off));
+    auto smoother = tiny_options(dir, 20);
+    smoother.acceleration_weight = 1.0;
+    EXPECT_FALSE(train::train(clips, smoother));
     auto same = train::train(clips, tiny_options(dir, 20));
     ASSERT_TRUE(same) << same.error().message;
     EXPECT_EQ(same->iterations_done, 20);
     fs::remove_all(dir);
+}
+
+TEST(Trainer, TheAccelerationLossAddsToTheTotalAndSmoothsTheBody)
+{
+    // The first iteration's losses come before any step: the same batch and
+    // weights, so the weighted term is all that differs.
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-acceleration-test-" + std::to_string(::getpid()));
+    const auto clips = sample_clips();
+    const auto run = [&](double weight, int iterations) {
+        fs::remove_all(dir);
+        auto o = tiny_options(dir, iterations);
+        o.acceleration_weight = weight;
+        o.log_every = 1;
+        auto result = train::train(clips, o);
+        fs::remove_all(dir);
+        return result;
+    };
+    constexpr double kWeight = 20.0;
+    const auto plain = run(0.0, 1), weighted = run(kWeight, 1);
+    ASSERT_TRUE(plain && weighted);
+    EXPECT_GT(plain->first.acceleration, 0.0);
+    EXPECT_DOUBLE_EQ(weighted->first.acceleration, plain->first.acceleration);
+    EXPECT_DOUBLE_EQ(weighted->first.fk_position, plain->first.fk_position);
+    EXPECT_NEAR(weighted->first.total, plain->first.total + kWeight * plain->first.acceleration, 1e-6);
+
+    // Trained with it, the body's acceleration is nearer the truth's than trained without.
+    constexpr int kIterations = 40;
+    const auto plain_run = run(0.0, kIterations), weighted_run = run(kWeight, kIterations);
+    ASSERT_TRUE(plain_run && weighted_run);
+    EXPECT_LT(weighted_run->last.acceleration, plain_run->last.acceleration);
 }
 
 TEST(Trainer, SimulatedLossTreatments)

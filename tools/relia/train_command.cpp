@@ -145,6 +145,9 @@ void add_train_commands(CLI::App& app)
     cmd->add_flag("!--no-bridge", o->dropout_bridge,
                   "feed lost trackers to the network as lost, without the dropout bridge the animator runs (how the "
                   "shipped model's stages 1-5 were trained)");
+    cmd->add_option("--acceleration-loss", o->acceleration_weight,
+                    "weight of a loss on the joints' acceleration against the truth's, against a jerky body (0: none)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--augment", *augment,
                     "augmentations drawn per sequence: none, all, or a comma-separated list of " +
                         std::string(train::Augmentation::kNames))

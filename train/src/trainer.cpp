@@ -202,7 +202,8 @@ Batch slice(const Batch& b, std::int64_t from, std::int64_t count)
             part(b.scale)};
 }
 
-LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, torch::Tensor& total)
+LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets,
+                         double acceleration_weight, torch::Tensor& total)
 {
     const SequenceOutput out = net.forward(batch.features);
     const torch::Tensor sixd = sixd_from_matrix(out.rotations);
@@ -219,11 +220,16 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     const auto velocity_of = [](const torch::Tensor& p) {
         return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
     };
-    const torch::Tensor velocity = torch::l1_loss(velocity_of(fk_world), velocity_of(batch.truth_world));
+    const torch::Tensor predicted_velocity = velocity_of(fk_world), true_velocity = velocity_of(batch.truth_world);
+    const torch::Tensor velocity = torch::l1_loss(predicted_velocity, true_velocity);
     total = kLossWeights[0] * orientation + kLossWeights[1] * rotation + kLossWeights[2] * fk_position +
             kLossWeights[3] * decoded_position + kLossWeights[4] * velocity;
+    // Logged always, so that runs with and without its weight compare.
+    const torch::Tensor acceleration = torch::l1_loss(velocity_of(predicted_velocity), velocity_of(true_velocity));
+    if (acceleration_weight > 0) total = total + acceleration_weight * acceleration;
     return {orientation.item<double>(),      rotation.item<double>(), fk_position.item<double>(),
-            decoded_position.item<double>(), velocity.item<double>(), total.item<double>()};
+            decoded_position.item<double>(), velocity.item<double>(), acceleration.item<double>(),
+            total.item<double>()};
 }
 
 std::string read_first_line(const fs::path& file)
@@ -240,8 +246,11 @@ std::string read_config_text(const fs::path& run_dir) { return read_first_line(r
 // runs from before it have none, and resume as they are).
 std::string recipe_line(const TrainOptions& o)
 {
-    return std::string("prolonged treatment ") + (o.loss_returns ? "with returns" : "second half lost") +
-           ", dropout bridge " + (fed_through_bridge(o) ? "on" : "off");
+    std::string line = std::string("prolonged treatment ") + (o.loss_returns ? "with returns" : "second half lost") +
+                       ", dropout bridge " + (fed_through_bridge(o) ? "on" : "off");
+    // Only when asked for, so that the runs from before resume as they did.
+    if (o.acceleration_weight > 0) line += ", acceleration loss " + std::to_string(o.acceleration_weight);
+    return line;
 }
 
 Result<model::NetworkConfig> read_config(const fs::path& run_dir)
@@ -387,6 +396,7 @@ struct LossWindow {
         sum.fk_position += t.fk_position;
         sum.decoded_position += t.decoded_position;
         sum.velocity += t.velocity;
+        sum.acceleration += t.acceleration;
         sum.total += t.total;
         ++count;
     }
@@ -394,24 +404,25 @@ struct LossWindow {
     {
         const auto n = static_cast<double>(count);
         const LossTerms mean{sum.orientation / n,      sum.rotation / n, sum.fk_position / n,
-                             sum.decoded_position / n, sum.velocity / n, sum.total / n};
+                             sum.decoded_position / n, sum.velocity / n, sum.acceleration / n,
+                             sum.total / n};
         *this = {};
         return mean;
     }
 };
 
 constexpr std::string_view kLogHeader =
-    "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\ttotal\tval_mpjpe_cm\n";
+    "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\tacceleration\ttotal\tval_mpjpe_cm\n";
 
 std::string progress_line(int done, int iterations, const LossTerms& mean, double lr, double rate,
                           const double* validation)
 {
     char line[320];
     std::snprintf(line, sizeof line,
-                  "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f)  lr %.2g  "
+                  "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f acc %.5f)  lr %.2g  "
                   "%.2f it/s  ETA %.0f min%s",
                   done, iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
-                  mean.decoded_position, mean.velocity, lr, rate, (iterations - done) / rate / 60.0,
+                  mean.decoded_position, mean.velocity, mean.acceleration, lr, rate, (iterations - done) / rate / 60.0,
                   validation ? ("  val MPJPE " + std::to_string(*validation).substr(0, 5) + " cm").c_str() : "");
     return line;
 }
@@ -419,7 +430,7 @@ std::string progress_line(int done, int iterations, const LossTerms& mean, doubl
 void append_history(std::ofstream& history, int done, const LossTerms& mean, const double* validation)
 {
     history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
-            << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.total << '\t'
+            << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.acceleration << '\t' << mean.total << '\t'
             << (validation ? std::to_string(*validation) : "") << '\n';
     history.flush();
 }
@@ -551,7 +562,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             !recorded.empty() && recorded != recipe_line(o))
             return Error{(o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
                          recipe_line(o) +
-                         "; resume it with the same --loss-returns and --no-bridge, or use a new folder"};
+                         "; resume it with the same --loss-returns, --no-bridge and --acceleration-loss, or use a new folder"};
         Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
         if (!restored) return restored.error();
         start = *restored;
@@ -615,14 +626,15 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();
-        LossTerms terms = compute_losses(*net, batch, offsets, total);
+        LossTerms terms = compute_losses(*net, batch, offsets, o.acceleration_weight, total);
         total.backward();
         if (group) {
             if (Status s = group->average_gradients(net->parameters()); !s) return s.error();
             std::vector<double> values{terms.orientation,      terms.rotation, terms.fk_position,
-                                       terms.decoded_position, terms.velocity, terms.total};
+                                       terms.decoded_position, terms.velocity, terms.acceleration,
+                                       terms.total};
             if (Status s = group->average(values); !s) return s.error();
-            terms = {values[0], values[1], values[2], values[3], values[4], values[5]};
+            terms = {values[0], values[1], values[2], values[3], values[4], values[5], values[6]};
         }
         window.add(terms);
         // After averaging, so that every rank clips the same gradients alike.

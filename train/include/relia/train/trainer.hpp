@@ -48,6 +48,10 @@ struct TrainOptions {
     // feeds them (off: lost trackers as lost, as the shipped model's stages 1-5
     // were trained). The windowed baseline runs without one, and trains so.
     bool dropout_bridge = true;
+    // Above 0: the weight of a loss on the joints' acceleration (the second
+    // difference of their world positions) against the truth's, which a
+    // jerky output, at a return above all, pays for.
+    double acceleration_weight = 0.0;
     int validate_every = 250;  // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
@@ -66,7 +70,7 @@ struct TrainOptions {
 };
 
 struct LossTerms {
-    double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, total = 0;
+    double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, acceleration = 0, total = 0;
 };
 
 struct TrainResult {
