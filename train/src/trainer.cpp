@@ -227,8 +227,9 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     // Logged always, so that runs with and without its weight compare.
     const torch::Tensor acceleration = torch::l1_loss(velocity_of(predicted_velocity), velocity_of(true_velocity));
     if (acceleration_weight > 0) total = total + acceleration_weight * acceleration;
-    return {orientation.item<double>(),      rotation.item<double>(), fk_position.item<double>(),
-            decoded_position.item<double>(), velocity.item<double>(), acceleration.item<double>(),
+    return {orientation.item<double>(), rotation.item<double>(),
+            fk_position.item<double>(), decoded_position.item<double>(),
+            velocity.item<double>(),    acceleration.item<double>(),
             total.item<double>()};
 }
 
@@ -403,9 +404,8 @@ struct LossWindow {
     LossTerms take()
     {
         const auto n = static_cast<double>(count);
-        const LossTerms mean{sum.orientation / n,      sum.rotation / n, sum.fk_position / n,
-                             sum.decoded_position / n, sum.velocity / n, sum.acceleration / n,
-                             sum.total / n};
+        const LossTerms mean{sum.orientation / n, sum.rotation / n,     sum.fk_position / n, sum.decoded_position / n,
+                             sum.velocity / n,    sum.acceleration / n, sum.total / n};
         *this = {};
         return mean;
     }
@@ -560,9 +560,10 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             return Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
         if (const std::string recorded = read_first_line(o.run_dir / "recipe.txt");
             !recorded.empty() && recorded != recipe_line(o))
-            return Error{(o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
-                         recipe_line(o) +
-                         "; resume it with the same --loss-returns, --no-bridge and --acceleration-loss, or use a new folder"};
+            return Error{
+                (o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
+                recipe_line(o) +
+                "; resume it with the same --loss-returns, --no-bridge and --acceleration-loss, or use a new folder"};
         Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
         if (!restored) return restored.error();
         start = *restored;
@@ -630,9 +631,8 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         total.backward();
         if (group) {
             if (Status s = group->average_gradients(net->parameters()); !s) return s.error();
-            std::vector<double> values{terms.orientation,      terms.rotation, terms.fk_position,
-                                       terms.decoded_position, terms.velocity, terms.acceleration,
-                                       terms.total};
+            std::vector<double> values{terms.orientation, terms.rotation,     terms.fk_position, terms.decoded_position,
+                                       terms.velocity,    terms.acceleration, terms.total};
             if (Status s = group->average(values); !s) return s.error();
             terms = {values[0], values[1], values[2], values[3], values[4], values[5], values[6]};
         }

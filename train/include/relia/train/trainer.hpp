@@ -70,7 +70,8 @@ struct TrainOptions {
 };
 
 struct LossTerms {
-    double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, acceleration = 0, total = 0;
+    double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, acceleration = 0,
+           total = 0;
 };
 
 struct TrainResult {
