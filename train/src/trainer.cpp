@@ -8,6 +8,8 @@
 #include "relia/model/weights.hpp"
 #include "relia/train/initial_weights.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -217,15 +219,17 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     const torch::Tensor fk_world =
         torch::matmul(fk.unsqueeze(-2), batch.input.rotation.transpose(-1, -2).unsqueeze(2)).squeeze(-2) +
         batch.input.origin.unsqueeze(2);
-    const auto velocity_of = [](const torch::Tensor& p) {
+    const auto per_frame_change = [](const torch::Tensor& p) {
         return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
     };
-    const torch::Tensor predicted_velocity = velocity_of(fk_world), true_velocity = velocity_of(batch.truth_world);
+    const torch::Tensor predicted_velocity = per_frame_change(fk_world),
+                        true_velocity = per_frame_change(batch.truth_world);
     const torch::Tensor velocity = torch::l1_loss(predicted_velocity, true_velocity);
     total = kLossWeights[0] * orientation + kLossWeights[1] * rotation + kLossWeights[2] * fk_position +
             kLossWeights[3] * decoded_position + kLossWeights[4] * velocity;
     // Logged always, so that runs with and without its weight compare.
-    const torch::Tensor acceleration = torch::l1_loss(velocity_of(predicted_velocity), velocity_of(true_velocity));
+    const torch::Tensor acceleration =
+        torch::l1_loss(per_frame_change(predicted_velocity), per_frame_change(true_velocity));
     if (acceleration_weight > 0) total = total + acceleration_weight * acceleration;
     return {orientation.item<double>(), rotation.item<double>(),
             fk_position.item<double>(), decoded_position.item<double>(),
@@ -387,25 +391,19 @@ ClipSplit split_clips(const std::vector<Clip>& clips, const TrainOptions& o)
 
 // Mean loss terms over the iterations since the last progress line.
 struct LossWindow {
-    LossTerms sum;
+    std::array<double, LossTerms::kCount> sum{};
     int count = 0;
 
     void add(const LossTerms& t)
     {
-        sum.orientation += t.orientation;
-        sum.rotation += t.rotation;
-        sum.fk_position += t.fk_position;
-        sum.decoded_position += t.decoded_position;
-        sum.velocity += t.velocity;
-        sum.acceleration += t.acceleration;
-        sum.total += t.total;
+        const auto values = t.values();
+        for (std::size_t i = 0; i < values.size(); ++i) sum[i] += values[i];
         ++count;
     }
     LossTerms take()
     {
-        const auto n = static_cast<double>(count);
-        const LossTerms mean{sum.orientation / n, sum.rotation / n,     sum.fk_position / n, sum.decoded_position / n,
-                             sum.velocity / n,    sum.acceleration / n, sum.total / n};
+        for (double& v : sum) v /= count;
+        const LossTerms mean = LossTerms::from(sum);
         *this = {};
         return mean;
     }
@@ -631,10 +629,11 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         total.backward();
         if (group) {
             if (Status s = group->average_gradients(net->parameters()); !s) return s.error();
-            std::vector<double> values{terms.orientation, terms.rotation,     terms.fk_position, terms.decoded_position,
-                                       terms.velocity,    terms.acceleration, terms.total};
+            std::array<double, LossTerms::kCount> mine = terms.values();
+            std::vector<double> values(mine.begin(), mine.end());
             if (Status s = group->average(values); !s) return s.error();
-            terms = {values[0], values[1], values[2], values[3], values[4], values[5], values[6]};
+            std::copy(values.begin(), values.end(), mine.begin());
+            terms = LossTerms::from(mine);
         }
         window.add(terms);
         // After averaging, so that every rank clips the same gradients alike.

@@ -14,6 +14,7 @@
 #include "relia/train/torch_network.hpp"
 #include "relia/train/windowed_network.hpp"
 
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -72,6 +73,14 @@ struct TrainOptions {
 struct LossTerms {
     double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, acceleration = 0,
            total = 0;
+
+    // The terms in the order above, for the sums and exchanges that treat them alike.
+    static constexpr std::size_t kCount = 7;
+    std::array<double, kCount> values() const
+    {
+        return {orientation, rotation, fk_position, decoded_position, velocity, acceleration, total};
+    }
+    static LossTerms from(const std::array<double, kCount>& v) { return {v[0], v[1], v[2], v[3], v[4], v[5], v[6]}; }
 };
 
 struct TrainResult {
