@@ -257,6 +257,7 @@ Status read_source(TableReader& reader, SourceConfig& source)
     if (Status s = reader.string("driver", source.driver); !s) return s;
     if (source.driver.empty())
         return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: " + driver_list() + ")"};
+    if (Status s = reader.number("max_sample_age_ms", source.max_sample_age_ms, 1.0, 1000.0); !s) return s;
     if (const std::optional<drivers::DeviceKind> kind = drivers::device_kind_named(source.driver)) {
         source.device.emplace().kind = *kind;
         return read_device(reader, *source.device);

@@ -2,11 +2,16 @@
 
 #include "slimevr_bridge.pb.h"
 
+#include <algorithm>
+
 namespace relia::daemon {
 namespace {
 
 // The driver's tracker_role values (feeder.c) for the devices Relia uses.
 constexpr int kHmd = 19, kLeftController = 13, kRightController = 14;
+// SlimeVR's bridge TrackerStatus values: only OK is tracked (0 DISCONNECTED,
+// 2 BUSY, 3 ERROR, 4 OCCLUDED are not).
+constexpr int kStatusOk = 1;
 // The runtime's messages are small; a larger one is not the driver's.
 constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
 // Beyond any play space: the rule for a pose that is garbage (the loop's
@@ -55,7 +60,11 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             const int id = added.tracker_id();
             if (id < 0 || id >= static_cast<int>(role_of_id_.size())) continue;
             const std::optional<TrackerRole> role = role_of(added.tracker_role());
+            const int previous = role_of_id_[id];
             role_of_id_[id] = role ? static_cast<int>(*role) + 1 : 0;
+            // Re-announced as another device (or one Relia does not use): the role it fed has no device now.
+            if (previous != 0 && previous != role_of_id_[id])
+                devices_.set(static_cast<TrackerRole>(previous - 1), std::nullopt);
         } else if (message.has_position()) {
             const auto& p = message.position();
             const int id = p.tracker_id();
@@ -74,7 +83,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
         } else if (message.has_tracker_status()) {
             const auto& s = message.tracker_status();
             const int id = s.tracker_id();
-            if (id >= 0 && id < static_cast<int>(role_of_id_.size()) && role_of_id_[id] != 0 && s.status() == 0)
+            if (id >= 0 && id < static_cast<int>(role_of_id_.size()) && role_of_id_[id] != 0 && s.status() != kStatusOk)
                 devices_.set(static_cast<TrackerRole>(role_of_id_[id] - 1), std::nullopt);
         }
     }
@@ -86,11 +95,12 @@ void RuntimeDevices::set(TrackerRole role, const std::optional<RigidPose>& pose)
 {
     {
         std::lock_guard lock(mutex_);
-        TrackerSample& sample = frame_[role];
+        TrackerSample& sample = snapshot_.frame[role];
         sample.flags = pose ? kTrackerValid : 0u;
         if (pose) sample.pose = *pose;
-        frame_.timestamp_ns = monotonic_now_ns();
-        ++frame_.sequence;
+        const auto r = static_cast<std::size_t>(role);
+        snapshot_.measured_ns[r] = monotonic_now_ns();
+        snapshot_.reported_at[r] = ++snapshot_.frame.sequence;
     }
     changed_.notify_all();
 }
@@ -107,22 +117,34 @@ bool RuntimeDevices::connected() const
     return feeds_ > 0;
 }
 
-std::optional<TrackerFrame> RuntimeDevices::wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout)
+std::optional<RuntimeDevices::Snapshot> RuntimeDevices::wait_newer(std::uint64_t sequence,
+                                                                   std::chrono::nanoseconds timeout)
 {
     std::unique_lock lock(mutex_);
-    if (!changed_.wait_for(lock, timeout, [&] { return frame_.sequence > sequence; })) return std::nullopt;
-    return frame_;
+    if (!changed_.wait_for(lock, timeout, [&] { return snapshot_.frame.sequence > sequence; })) return std::nullopt;
+    return snapshot_;
 }
 
 drivers::PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
 {
-    const std::optional<TrackerFrame> newer = devices_->wait_newer(sequence_, timeout);
+    const std::optional<RuntimeDevices::Snapshot> newer = devices_->wait_newer(sequence_, timeout);
     if (!newer) return drivers::PollResult::Timeout;
-    sequence_ = newer->sequence;
-    frame.timestamp_ns = newer->timestamp_ns;
-    frame.sequence = newer->sequence;
-    for (int r = 0; r < kTrackerRoleCount; ++r)
-        frame.trackers[r] = device_of_role_[r] ? (*newer)[*device_of_role_[r]] : TrackerSample{};
+    // Only the roles whose device reported since the last poll are new; the
+    // others keep their own age in the loop, so a silent device goes lost.
+    frame.updated_mask = 0;
+    frame.timestamp_ns = 0;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        frame.trackers[r] = TrackerSample{};
+        if (!device_of_role_[r]) continue;
+        const auto device = static_cast<std::size_t>(*device_of_role_[r]);
+        frame.trackers[r] = newer->frame.trackers[device];
+        if (newer->reported_at[device] <= sequence_) continue;
+        frame.updated_mask |= role_bit(r);
+        frame.timestamp_ns = std::max(frame.timestamp_ns, newer->measured_ns[device]);
+    }
+    sequence_ = newer->frame.sequence;
+    frame.sequence = newer->frame.sequence;
+    if (!frame.updated_mask) return drivers::PollResult::Timeout;  // a device no role of this source uses
     return drivers::PollResult::Frame;
 }
 

@@ -89,7 +89,8 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
         if (!source) return source.error();
         pipeline->sources.push_back(
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
-                                           static_cast<std::uint32_t>(pipeline->sources.size())));
+                                           static_cast<std::uint32_t>(pipeline->sources.size()),
+                                           std::llround(config.sources[s].max_sample_age_ms * 1e6)));
     }
     std::vector<FrameOutput*> outputs;
     const auto add = [&](auto opened) -> Status {

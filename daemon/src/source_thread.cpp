@@ -9,7 +9,8 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
-                           std::string name, Publisher* status_out, std::uint32_t index)
+                           std::string name, Publisher* status_out, std::uint32_t index,
+                           std::int64_t max_sample_age_ns)
     : source_(std::move(source)),
       roles_(roles),
       inputs_(inputs),
@@ -18,6 +19,7 @@ SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::
       index_(index),
       status_(source_->status())
 {
+    windows_.fill(SampleWindow(max_sample_age_ns));
 }
 
 void SourceThread::report(const drivers::DeviceStatus& status)
@@ -71,8 +73,9 @@ void SourceThread::run(std::stop_token stop)
         bool mask_changed = false;
         if (result == drivers::PollResult::Frame) {
             for (int r = 0; r < kTrackerRoleCount; ++r) {
-                if (!(roles_ & role_bit(r))) continue;
-                inputs_[r].publish({frame.trackers[r], frame.timestamp_ns});
+                // A role the frame did not measure anew keeps its last sample, which ages.
+                if (!(roles_ & frame.updated_mask & role_bit(r))) continue;
+                inputs_[r].publish({frame.trackers[r], frame.timestamp_ns, windows_[r].next(frame.timestamp_ns)});
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
                 first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);

@@ -64,17 +64,11 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
     for (int r = 0; r < kTrackerRoleCount; ++r) store(Eigen::Quaternionf::Identity(), frame_.trackers[r].orientation);
 }
 
-void TickLoop::take_samples()
+void TickLoop::take_samples(std::int64_t step_time_ns)
 {
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        TrackerReading reading;
-        // No fresh sample this tick: invalid for the model, whatever came before.
-        if (!inputs_[r].take(reading) || !reading.sample.valid()) {
-            samples_[r] = {};
-            continue;
-        }
-        samples_[r] = reading.sample;
-        sample_times_ns_[r] = reading.timestamp_ns;
+        inputs_[r].take(readings_[r]);  // nothing new leaves the last one, which ages
+        samples_[r] = readings_[r].fresh_at(step_time_ns) ? readings_[r].sample : TrackerSample{};
     }
 }
 
@@ -83,7 +77,7 @@ void TickLoop::fill_trackers(std::int64_t& oldest_sample_ns)
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         if (placed_.rejected_mask & (1u << r)) stats_.rejected[r].fetch_add(1, std::memory_order_relaxed);
         if (input_.valid(r)) {
-            oldest_sample_ns = std::min(oldest_sample_ns, sample_times_ns_[r]);
+            oldest_sample_ns = std::min(oldest_sample_ns, readings_[r].timestamp_ns);
             store(placed_.joints[r].position, frame_.trackers[r].position);
             store(placed_.joints[r].orientation, frame_.trackers[r].orientation);
         } else {
@@ -126,7 +120,7 @@ void TickLoop::step(std::int64_t tick_time_ns)
     previous_step_time_ns_ = step_time_ns_;
     const bool previous_good = have_body_ && !(frame_.flags & RELIA_FRAME_HELD);
     std::int64_t oldest_sample_ns = INT64_MAX;
-    take_samples();
+    take_samples(tick_time_ns);
     stage_.apply(samples_, input_, placed_);
     fill_trackers(oldest_sample_ns);
 

@@ -473,9 +473,10 @@ TEST_F(DaemonProcess, AHardwareSourceFeedsTheHandsAndGoesLostAtItsEnd)
         // The head stays on the replay (once both sources have delivered).
         if (frames > 10 && !(frame.validity_mask & 1u)) ++head_missed;
     }
-    // The replay and the loop both run at 60 Hz on their own clocks: now and
-    // then a tick finds no fresh head sample (the model bridges it), but no more.
-    EXPECT_LE(head_missed, frames / 10) << "of " << frames << " frames";
+    // The replay and the loop both run at 60 Hz on their own clocks; a head
+    // sample stays good for its window, so a tick that comes a moment before
+    // the next sample never loses the head.
+    EXPECT_EQ(head_missed, 0) << "of " << frames << " frames";
     relia_source_status hydra{};
     ASSERT_EQ(relia_read_source(&client, 0, &hydra), RELIA_OK);  // sources in table order: hydra, replay
     EXPECT_STREQ(hydra.name, "hydra");

@@ -4,6 +4,7 @@
 // flatc-generated readers (with the Verifier) to decode what comes back.
 #include "relia/daemon/runtime_devices.hpp"
 #include "relia/daemon/solarxr_server.hpp"
+#include "relia/daemon/source_thread.hpp"
 
 #include "solarxr_runtime.hpp"
 
@@ -299,7 +300,7 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
         EXPECT_EQ(source.poll(frame, std::chrono::milliseconds(10)), drivers::PollResult::Timeout);
 
         // The runtime says the left controller is gone.
-        const auto gone = feeder.status(1, false);
+        const auto gone = feeder.status(1, FeederStream::kDisconnected);
         ASSERT_TRUE(feed.consume(gone, error));
         ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
         EXPECT_FALSE(frame[TrackerRole::LeftHand].valid());
@@ -322,4 +323,67 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
     ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
     EXPECT_FALSE(frame[TrackerRole::Head].valid());
     EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
+}
+
+// Each device keeps its own age: the runtime's messages about one device
+// never refresh another's sample (a headset that falls silent while the
+// controllers stream goes lost), and a device whose id is re-announced as
+// something else, or reported not tracked, takes its role with it.
+TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
+{
+    FeederStream feeder;
+    auto devices = std::make_shared<RuntimeDevices>();
+    RuntimeSource::DeviceOfRole device_of_role{};
+    device_of_role[0] = TrackerRole::Head;
+    device_of_role[1] = TrackerRole::LeftHand;
+    device_of_role[2] = TrackerRole::RightHand;
+    TrackerInputs inputs;
+    RuntimeDevices::Feed feed(*devices);
+    std::string error;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
+    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+    send(feeder.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
+    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
+    const Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+    const auto stream_all = [&](int id_from) {
+        for (int id = id_from; id < 3; ++id) send(feeder.position(id, q, Eigen::Vector3f(0.1f * id, 1.2f, 0)));
+    };
+
+    SourceThread thread(std::make_unique<RuntimeSource>(devices, device_of_role, "runtime"), kHeadAndHands, inputs);
+    thread.start();
+    for (int i = 0; i < 5; ++i) {
+        stream_all(0);
+        std::this_thread::sleep_for(std::chrono::milliseconds(11));
+    }
+    // Then the headset falls silent while the controllers go on at 90 Hz for 300 ms.
+    const std::int64_t silent_from = monotonic_now_ns();
+    for (int i = 0; i < 27; ++i) {
+        stream_all(1);
+        std::this_thread::sleep_for(std::chrono::milliseconds(11));
+    }
+    TrackerReading head, left;
+    ASSERT_TRUE(inputs[0].take(head));
+    ASSERT_TRUE(inputs[1].take(left));
+    const std::int64_t now = monotonic_now_ns();
+    EXPECT_LT(head.timestamp_ns, silent_from) << "the controllers' messages refreshed the headset";
+    EXPECT_FALSE(head.fresh_at(now)) << "a silent headset stays valid";
+    EXPECT_TRUE(left.fresh_at(now));
+
+    // Id 1 re-announced as a generic tracker, then closed: no ghost left hand.
+    send(feeder.tracker_added(1, 21, "puck", "A generic tracker"));
+    send(feeder.status(1, FeederStream::kDisconnected));
+    send(feeder.position(2, q, Eigen::Vector3f(0.2f, 1.2f, 0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    ASSERT_TRUE(inputs[1].take(left));
+    EXPECT_FALSE(left.sample.valid()) << "a re-announced id kept its old role";
+
+    // Every status but OK is not tracked: BUSY, ERROR, OCCLUDED.
+    for (int status : {2, 3, FeederStream::kOccluded}) {
+        send(feeder.position(2, q, Eigen::Vector3f(0.2f, 1.2f, 0)));
+        send(feeder.status(2, status));
+        std::this_thread::sleep_for(std::chrono::milliseconds(30));
+        TrackerReading right;
+        ASSERT_TRUE(inputs[2].take(right));
+        EXPECT_FALSE(right.sample.valid()) << "status " << status;
+    }
 }

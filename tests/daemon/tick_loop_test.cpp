@@ -99,17 +99,32 @@ TEST(TickLoop, PublishesTheBodyOfValidTrackers)
     EXPECT_EQ(f.stats_.ticks.load(), 30u);
 }
 
-TEST(TickLoop, ATrackerWithoutAFreshSampleIsInvalid)
+TEST(TickLoop, ASampleStaysValidForItsWindowAndNoLonger)
 {
     LoopFixture f;
-    f.feed_recording_frame(0, 10);
+    constexpr std::int64_t kWindow = 25'000'000;
+    GlobalPose global;
+    Skeleton().forward(LocalPose::rest(Eigen::Vector3f(0.0f, 0.95f, 0.0f)), global);
+    for (int r = 0; r < 3; ++r) f.inputs_[r].publish({{global.joint(kTrackerJoint[r]), kTrackerValid}, 10, kWindow});
     EXPECT_EQ(f.tick(20).validity_mask, 0b111u);
-    const relia_frame stale = f.tick(40);  // nothing new since
+    // Nothing new since, but within its window: a tick that comes before the
+    // device's next sample (clocks that beat) keeps the tracker.
+    const relia_frame kept = f.tick(10 + kWindow);
+    EXPECT_EQ(kept.validity_mask, 0b111u);
+    EXPECT_EQ(kept.sample_time_ns, 10) << "the sample's own time, not the tick's";
+    // Past its window the device is silent: lost, whatever came before.
+    const relia_frame stale = f.tick(10 + kWindow + 1);
     EXPECT_EQ(stale.validity_mask, 0u);
     EXPECT_EQ(stale.flags, RELIA_FRAME_PREDICTED);
-    EXPECT_EQ(stale.sample_time_ns, 40) << "no sample: the tick's own time";
+    EXPECT_EQ(stale.sample_time_ns, 10 + kWindow + 1) << "no sample: the tick's own time";
     EXPECT_EQ(stale.trackers[0].position[1], 0.0f) << "a lost tracker carries no pose";
     EXPECT_TRUE(all_finite(stale));
+    // Each role ages on its own: a fresh head alone is the only valid one.
+    f.inputs_[0].publish({{global.joint(kTrackerJoint[0]), kTrackerValid}, 100'000'000, kWindow});
+    EXPECT_EQ(f.tick(100'000'000 + kWindow).validity_mask, 0b001u);
+    // An invalid sample is lost at once, within any window.
+    f.inputs_[0].publish({{global.joint(kTrackerJoint[0]), 0}, 100'000'001, kWindow});
+    EXPECT_EQ(f.tick(100'000'002).validity_mask, 0u);
 }
 
 TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)

@@ -181,11 +181,13 @@ public:
         varint_field(inner, 9, 3);  // FULL
         return framed(1, inner);
     }
-    std::vector<std::uint8_t> status(int id, bool ok) const
+    // The bridge's TrackerStatus: 0 DISCONNECTED, 1 OK, 2 BUSY, 3 ERROR, 4 OCCLUDED.
+    static constexpr int kDisconnected = 0, kOk = 1, kOccluded = 4;
+    std::vector<std::uint8_t> status(int id, int value) const
     {
         std::vector<std::uint8_t> inner;
         varint_field(inner, 1, static_cast<std::uint32_t>(id));
-        varint_field(inner, 2, ok ? 1 : 0);
+        varint_field(inner, 2, static_cast<std::uint32_t>(value));
         return framed(4, inner);
     }
 

@@ -638,6 +638,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         window.add(terms);
         // After averaging, so that every rank clips the same gradients alike.
         if (o.max_grad_norm > 0.0) torch::nn::utils::clip_grad_norm_(net->parameters(), o.max_grad_norm);
+        if (o.on_gradients) o.on_gradients(it, net->parameters());
         optimizer.step();
 
         const int done = it + 1;

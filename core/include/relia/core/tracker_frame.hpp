@@ -51,6 +51,10 @@ struct TrackerFrame {
     std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when the poses were measured
     std::uint64_t sequence = 0;     // frame counter of the source
     std::array<TrackerSample, kTrackerRoleCount> trackers{};
+    // The roles this frame measured anew. A source of several devices that
+    // report one at a time (the runtime's headset and controllers) clears the
+    // others' bits, so that a silent device's last sample keeps its own age.
+    std::uint8_t updated_mask = kAllRoles;
 
     TrackerSample& operator[](TrackerRole role) { return trackers[static_cast<int>(role)]; }
     const TrackerSample& operator[](TrackerRole role) const { return trackers[static_cast<int>(role)]; }

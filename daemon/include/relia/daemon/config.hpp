@@ -63,6 +63,9 @@ struct RealtimeConfig {
 struct SourceConfig {
     std::string name;    // the table name, referred to by roles
     std::string driver;  // "replay", or a device: "hydra", "wintracker", "latus", "can"
+    // How long a sample stays good for the loop, from its own timestamp; 0:
+    // about one period of its device's own rate (SampleWindow), learned as it streams.
+    double max_sample_age_ms = 0.0;
     // driver = "replay":
     std::filesystem::path file;
     bool loop = true;

@@ -39,8 +39,15 @@ public:
         std::array<int, 64> role_of_id_{};  // tracker id -> TrackerRole + 1; 0: not one Relia uses
     };
 
-    // The newest frame after `sequence`, waiting at most `timeout`.
-    std::optional<TrackerFrame> wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout);
+    // Every device's newest sample, and the change count at each one's last
+    // report: a device that reported after `sequence` is newer than it.
+    struct Snapshot {
+        TrackerFrame frame;  // its sequence counts every report of any device
+        std::array<std::uint64_t, kTrackerRoleCount> reported_at{};
+        std::array<std::int64_t, kTrackerRoleCount> measured_ns{};  // CLOCK_MONOTONIC, at its last report
+    };
+    // The snapshot once some device reported after `sequence`, waiting at most `timeout`.
+    std::optional<Snapshot> wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout);
     bool connected() const;
 
 private:
@@ -49,7 +56,7 @@ private:
 
     mutable std::mutex mutex_;
     std::condition_variable changed_;
-    TrackerFrame frame_;
+    Snapshot snapshot_;
     int feeds_ = 0;
 };
 

@@ -22,9 +22,12 @@ public:
     // `status_out`, when given, gets every change of the source's status as
     // source number `index` of the shared output (relia watch shows them).
     // The source has placed its sensors into its frames' role slots; it feeds
-    // the roles in `roles` (a tracker mask).
+    // the roles in `roles` (a tracker mask). Each sample is good for the loop
+    // for `max_sample_age_ns` when above 0, otherwise for a window learned
+    // from its own device's rate (SampleWindow).
     SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
-                 std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0);
+                 std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0,
+                 std::int64_t max_sample_age_ns = 0);
     ~SourceThread();  // stops and joins
     SourceThread(const SourceThread&) = delete;
     SourceThread& operator=(const SourceThread&) = delete;
@@ -47,6 +50,7 @@ private:
     std::string name_;
     Publisher* status_out_;
     std::uint32_t index_;
+    std::array<SampleWindow, kTrackerRoleCount> windows_;  // one per role: each device keeps its own rate
     std::atomic<std::int64_t> first_sample_ns_{0};
     mutable std::mutex status_mutex_;
     drivers::DeviceStatus status_;

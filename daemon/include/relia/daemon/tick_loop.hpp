@@ -11,6 +11,7 @@
 #include "relia/daemon/frame_output.hpp"
 #include "relia/daemon/latest_value.hpp"
 #include "relia/daemon/publisher.hpp"
+#include "relia/daemon/sample_window.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/tracker_input.hpp"
 
@@ -25,6 +26,12 @@ namespace relia::daemon {
 struct TrackerReading {
     TrackerSample sample;           // world frame, with the driver's validity
     std::int64_t timestamp_ns = 0;  // CLOCK_MONOTONIC, when measured
+    // Good for the loop until timestamp_ns + this: the source's SampleWindow
+    // (by default the window of a device whose rate is not known yet).
+    std::int64_t valid_for_ns = SampleWindow::kLongestPeriodNs;
+
+    // Valid, and measured no longer than its window before `now_ns`.
+    bool fresh_at(std::int64_t now_ns) const { return sample.valid() && now_ns - timestamp_ns <= valid_for_ns; }
 };
 
 using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>;
@@ -64,8 +71,9 @@ public:
     const model::TrackerInput& last_input() const { return input_; }
 
 private:
-    // The newest sample of every role; a role with nothing new is invalid.
-    void take_samples();
+    // The newest sample of every role; a role whose newest sample is invalid,
+    // or older than its window at `step_time_ns`, is invalid.
+    void take_samples(std::int64_t step_time_ns);
     // The published tracker poses; `oldest_sample_ns` of the roles the model used.
     void fill_trackers(std::int64_t& oldest_sample_ns);
     void fill_body(const model::BodyPose& body);
@@ -91,8 +99,8 @@ private:
     std::int64_t period_ns_, output_period_ns_;
     Skeleton skeleton_;  // the user's (scaled), for predicted frames
 
-    std::array<TrackerSample, kTrackerRoleCount> samples_{};
-    std::array<std::int64_t, kTrackerRoleCount> sample_times_ns_{};
+    std::array<TrackerReading, kTrackerRoleCount> readings_{};  // the newest of every role
+    std::array<TrackerSample, kTrackerRoleCount> samples_{};    // what this step uses
     model::TrackerInput input_;
     model::PlacedTrackers placed_;
     relia_frame frame_{};       // the last step's

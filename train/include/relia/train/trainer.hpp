@@ -68,6 +68,10 @@ struct TrainOptions {
     // evenly over the ranks. Rank 0 alone logs, validates and checkpoints.
     std::optional<DistributedOptions> distributed;
     std::function<void(const std::string&)> log;
+    // Set: called each iteration with the parameters once their gradients are
+    // the ones the optimizer applies next (averaged over the ranks, clipped),
+    // before the step: to inspect or record what a run trains on.
+    std::function<void(int iteration, const std::vector<torch::Tensor>& parameters)> on_gradients;
 };
 
 struct LossTerms {
