@@ -12,7 +12,11 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 struct Service::Pipeline {
-    std::vector<std::unique_ptr<FrameOutput>> outputs;  // before the loop: it holds pointers to them
+    // Before the loop: it holds pointers to them. Shared: a reload that keeps
+    // the SolarXR server's sockets hands it (and the runtime's devices) on.
+    std::vector<std::shared_ptr<FrameOutput>> outputs;
+    std::shared_ptr<SolarxrServer> solarxr;
+    std::shared_ptr<RuntimeDevices> runtime;
     std::unique_ptr<TickLoop> loop;
     std::vector<std::unique_ptr<SourceThread>> sources;
     std::atomic<bool> stop{false};
@@ -76,8 +80,19 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
                     " Hz, but the model was trained at 60 Hz: expect worse motion");
 
     auto pipeline = std::make_unique<Pipeline>();
+    // A running server on the same sockets goes on serving (its runtime stays
+    // connected: the driver connects once a session); binding them again
+    // would find it listening there.
+    if (config.solarxr && pipeline_ && pipeline_->solarxr) {
+        const Result<std::filesystem::path> dir = solarxr_socket_dir(*config.solarxr);
+        if (dir && *dir == pipeline_->solarxr->rpc_path().parent_path()) {
+            pipeline->solarxr = pipeline_->solarxr;
+            pipeline->runtime = pipeline_->runtime;
+        }
+    }
     // The runtime's headset and controllers, from the SolarXR server to a solarxr source.
-    const auto runtime = config.solarxr ? std::make_shared<RuntimeDevices>() : nullptr;
+    if (config.solarxr && !pipeline->runtime) pipeline->runtime = std::make_shared<RuntimeDevices>();
+    const std::shared_ptr<RuntimeDevices>& runtime = pipeline->runtime;
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
         const int index = static_cast<int>(s);
         const std::uint8_t roles = roles_fed_by(config, index);
@@ -93,16 +108,21 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
                                            std::llround(config.sources[s].max_sample_age_ms * 1e6)));
     }
     std::vector<FrameOutput*> outputs;
-    const auto add = [&](auto opened) -> Status {
-        if (!opened) return opened.error();
-        outputs.push_back(opened->get());
-        pipeline->outputs.push_back(std::move(*opened));
-        return Ok{};
+    const auto add = [&](std::shared_ptr<FrameOutput> output) {
+        outputs.push_back(output.get());
+        pipeline->outputs.push_back(std::move(output));
     };
-    for (const OscOutputConfig& output_config : config.osc_outputs)
-        if (Status s = add(OscOutput::open(output_config, config.height)); !s) return s.error();
-    if (config.solarxr)
-        if (Status s = add(SolarxrServer::open(*config.solarxr, config.height, runtime)); !s) return s.error();
+    for (const OscOutputConfig& output_config : config.osc_outputs) {
+        Result<std::unique_ptr<OscOutput>> opened = OscOutput::open(output_config, config.height);
+        if (!opened) return opened.error();
+        add(std::move(*opened));
+    }
+    if (config.solarxr && !pipeline->solarxr) {
+        Result<std::unique_ptr<SolarxrServer>> opened = SolarxrServer::open(*config.solarxr, config.height, runtime);
+        if (!opened) return opened.error();
+        pipeline->solarxr = std::move(*opened);
+    }
+    if (pipeline->solarxr) add(pipeline->solarxr);
     pipeline->loop =
         std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
     return pipeline;
@@ -174,6 +194,7 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
     if (!outcome) return outcome.error();
     halt();
     pipeline_ = std::move(next);
+    if (pipeline_->solarxr) pipeline_->solarxr->set_height(applied.height);
     publisher_.set_configured_mask(applied.configured_mask());
     config_ = applied;
     set_log_level(config_.log_level);

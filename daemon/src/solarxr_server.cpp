@@ -1,5 +1,6 @@
 #include "relia/daemon/solarxr_server.hpp"
 
+#include "relia/core/clock.hpp"
 #include "relia/core/unique_fd.hpp"
 #include "relia/daemon/log.hpp"
 #include "solarxr_protocol.hpp"
@@ -21,10 +22,19 @@ namespace {
 
 constexpr const char* kRpcSocket = "SlimeVRRpc";
 constexpr const char* kInputSocket = "SlimeVRInput";
-// Runtimes connected at once (one per headset session; more is a leak).
-constexpr std::size_t kMaxClients = 8;
+// Clients connected at once on each socket (one runtime per headset session;
+// more is a leak or a flood). Each socket has its own, so neither can fill the other's.
+constexpr std::size_t kMaxClientsPerSocket = 4;
+// A client that has said nothing the server understands this long after
+// connecting (no handshake on SlimeVRRpc, no message on SlimeVRInput) is not a runtime: drop it.
+constexpr std::int64_t kHandshakeDeadlineNs = 5'000'000'000;
 // A client that has not taken this much queued output is not reading: drop it.
 constexpr std::size_t kMaxPendingBytes = 1 << 20;
+// Bytes read from one client per pass: a fast writer cannot hold the thread
+// (and the frames it streams) while the socket stays full.
+constexpr std::size_t kReadBudgetBytes = 64 * 1024;
+// Connection lines at most this often per socket; the rest are counted into the next.
+constexpr std::int64_t kConnectionLogIntervalNs = 1'000'000'000;
 
 Result<sockaddr_un> address_of(const std::filesystem::path& path)
 {
@@ -38,7 +48,9 @@ Result<sockaddr_un> address_of(const std::filesystem::path& path)
 }
 
 // A listening socket at `path`: a stale socket file (nobody answers) is
-// replaced; a live one (SlimeVR Server, another reliad) or any other file is an error.
+// replaced; a live one (SlimeVR Server, another reliad) or any other file is
+// an error. It is bound under a private name, given its mode, and only then
+// renamed into place, so that the name never stands for a socket others may open.
 Result<UniqueFd> listen_at(const std::filesystem::path& path)
 {
     Result<sockaddr_un> address = address_of(path);
@@ -53,22 +65,55 @@ Result<UniqueFd> listen_at(const std::filesystem::path& path)
                          ": another SolarXR server (SlimeVR Server?) is listening there; stop it first"};
         unlink(path.c_str());  // stale: left by a server that died
     }
+    std::filesystem::path staging = path;
+    staging.replace_filename("." + path.filename().string() + "." + std::to_string(getpid()));
+    Result<sockaddr_un> staging_address = address_of(staging);
+    if (!staging_address) return staging_address.error();
+    unlink(staging.c_str());  // left by a reliad of this pid that died mid-way
     UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
     if (!fd) return Error{std::string("solarxr: socket: ") + std::strerror(errno)};
-    if (bind(fd.get(), reinterpret_cast<const sockaddr*>(&*address), sizeof *address) != 0)
+    if (bind(fd.get(), reinterpret_cast<const sockaddr*>(&*staging_address), sizeof *staging_address) != 0)
         return Error{path.string() + ": cannot bind: " + std::strerror(errno)};
-    chmod(path.c_str(), 0600);  // the runtime runs as this user
-    if (listen(fd.get(), 4) != 0) return Error{path.string() + ": cannot listen: " + std::strerror(errno)};
+    // The runtime runs as this user.
+    if (chmod(staging.c_str(), 0600) != 0 || listen(fd.get(), 4) != 0 || rename(staging.c_str(), path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        unlink(staging.c_str());
+        return Error{path.string() + ": cannot listen: " + why};
+    }
     return fd;
 }
+
+// At most one line a second for a kind of event, with the count of those not logged.
+class RateLimitedLog {
+public:
+    void operator()(LogLevel level, const std::string& message)
+    {
+        const std::int64_t now = monotonic_now_ns();
+        if (last_ns_ != 0 && now - last_ns_ < kConnectionLogIntervalNs) {
+            ++suppressed_;
+            return;
+        }
+        log(level, suppressed_ ? message + " (and " + std::to_string(suppressed_) + " more like it since the last line)"
+                               : message);
+        last_ns_ = now;
+        suppressed_ = 0;
+    }
+
+private:
+    std::int64_t last_ns_ = 0;
+    std::uint64_t suppressed_ = 0;
+};
 
 struct Client {
     UniqueFd fd;
     bool rpc = true;                             // false: a SlimeVRInput feeder
     std::unique_ptr<RuntimeDevices::Feed> feed;  // its poses, for a solarxr source; null: drained
-    bool greeted = false;                        // its first bundle was answered: it gets every frame from now on
-    std::vector<std::uint8_t> in;                // a message being reassembled
-    std::vector<std::uint8_t> out;               // bytes the socket has not taken yet
+    // SlimeVRRpc: its first bundle was answered, and it gets every frame from
+    // now on; SlimeVRInput: it has written. Either way, a runtime and not an idle connection.
+    bool greeted = false;
+    std::int64_t connected_ns = 0;  // CLOCK_MONOTONIC, for the handshake deadline
+    std::vector<std::uint8_t> in;   // a message being reassembled
+    std::vector<std::uint8_t> out;  // bytes the socket has not taken yet
 };
 
 }  // namespace
@@ -85,10 +130,13 @@ struct SolarxrServer::Impl {
     std::atomic<bool> stop{false};
     std::atomic<std::uint64_t> updates{0}, skipped{0}, dropped{0};
     std::atomic<std::uint32_t> connected{0};
+    std::atomic<float> height;  // the body's; a reload may change it
+    float mapped_height;        // the mapper's, on the server's thread
+    RateLimitedLog rpc_log, input_log, refused_log, deadline_log;
     std::thread thread;
 
     // Until the first tick, the rest pose at the origin: a runtime may connect before it.
-    explicit Impl(float height) : mapper(height)
+    explicit Impl(float height_m) : mapper(height_m), height(height_m), mapped_height(height_m)
     {
         const Skeleton rest;
         for (int j = 0; j < kJointCount; ++j) {
@@ -99,6 +147,10 @@ struct SolarxrServer::Impl {
 
     std::vector<std::uint8_t> update_bytes()
     {
+        if (const float wanted = height.load(std::memory_order_relaxed); wanted != mapped_height) {
+            mapper = solarxr::BodyMapper(wanted);
+            mapped_height = wanted;
+        }
         solarxr::Body body;
         mapper.map(frame, body);
         return solarxr::encode_update(body);
@@ -124,15 +176,18 @@ struct SolarxrServer::Impl {
         return client.out.size() <= kMaxPendingBytes;
     }
 
-    // Reads what the client sent; false when it must be dropped (closed, or a bad message).
+    // Reads what the client sent, at most kReadBudgetBytes (the rest waits for
+    // the next pass); false when it must be dropped (closed, or a bad message).
     bool receive(Client& client)
     {
         std::uint8_t buffer[4096];
-        while (true) {
+        for (std::size_t read_bytes = 0; read_bytes < kReadBudgetBytes;) {
             const ssize_t n = recv(client.fd.get(), buffer, sizeof buffer, MSG_DONTWAIT);
             if (n == 0) return false;
             if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK;
+            read_bytes += static_cast<std::size_t>(n);
             if (!client.rpc) {
+                client.greeted = true;
                 std::string error;
                 if (client.feed && !client.feed->consume(std::span(buffer, static_cast<std::size_t>(n)), error)) {
                     log_warning("solarxr: the runtime sent " + error + "; dropped that connection");
@@ -143,6 +198,7 @@ struct SolarxrServer::Impl {
             client.in.insert(client.in.end(), buffer, buffer + n);
             if (!handle_messages(client)) return false;
         }
+        return true;
     }
 
     bool handle_messages(Client& client)
@@ -176,19 +232,52 @@ struct SolarxrServer::Impl {
         return true;
     }
 
+    // Makes room on a full socket for a newcomer: the oldest client that has
+    // not greeted goes (a driver connects once, so it must not be the one refused).
+    bool make_room(bool rpc)
+    {
+        std::size_t on_socket = 0;
+        Client* oldest_idle = nullptr;
+        for (Client& c : clients) {
+            if (!c.fd || c.rpc != rpc) continue;
+            ++on_socket;
+            if (!c.greeted && (!oldest_idle || c.connected_ns < oldest_idle->connected_ns)) oldest_idle = &c;
+        }
+        if (on_socket < kMaxClientsPerSocket) return true;
+        if (!oldest_idle) return false;
+        oldest_idle->fd.reset();
+        dropped.fetch_add(1, std::memory_order_relaxed);
+        return true;
+    }
+
     void accept_from(int listener, bool rpc)
     {
+        const char* socket_name = rpc ? kRpcSocket : kInputSocket;
         while (true) {
             UniqueFd fd(accept4(listener, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
             if (!fd) return;
-            if (clients.size() >= kMaxClients) {
-                log_warning("solarxr: " + std::to_string(kMaxClients) + " clients already; refused another");
+            if (!make_room(rpc)) {
+                refused_log(LogLevel::Warning, "solarxr: " + std::to_string(kMaxClientsPerSocket) +
+                                                   " runtimes already on " + socket_name + "; refused another");
                 continue;
             }
-            log_info(std::string("solarxr: a runtime connected on ") + (rpc ? kRpcSocket : kInputSocket));
+            (rpc ? rpc_log : input_log)(LogLevel::Info, std::string("solarxr: a client connected on ") + socket_name);
             std::unique_ptr<RuntimeDevices::Feed> feed;
             if (!rpc && runtime) feed = std::make_unique<RuntimeDevices::Feed>(*runtime);
-            clients.push_back(Client{std::move(fd), rpc, std::move(feed), false, {}, {}});
+            clients.push_back(Client{std::move(fd), rpc, std::move(feed), false, monotonic_now_ns(), {}, {}});
+        }
+    }
+
+    // Drops the clients that never greeted within the deadline.
+    void enforce_deadline()
+    {
+        const std::int64_t now = monotonic_now_ns();
+        for (Client& c : clients) {
+            if (!c.fd || c.greeted || now - c.connected_ns < kHandshakeDeadlineNs) continue;
+            deadline_log(LogLevel::Warning, std::string("solarxr: a client on ") + (c.rpc ? kRpcSocket : kInputSocket) +
+                                                " said nothing within 5 s; dropped it");
+            c.fd.reset();
+            dropped.fetch_add(1, std::memory_order_relaxed);
         }
     }
 
@@ -235,11 +324,14 @@ struct SolarxrServer::Impl {
                     client.fd.reset();
                 }
             }
+            enforce_deadline();
             std::erase_if(clients, [](const Client& c) { return !c.fd; });
             if (fds[1].revents & POLLIN) accept_from(rpc_listener.get(), true);
             if (fds[2].revents & POLLIN) accept_from(input_listener.get(), false);
+            std::erase_if(clients, [](const Client& c) { return !c.fd; });
+            // Runtimes: the clients that did the driver's handshake, not every connection.
             std::uint32_t runtimes = 0;
-            for (const Client& c : clients) runtimes += c.rpc ? 1 : 0;
+            for (const Client& c : clients) runtimes += c.rpc && c.greeted ? 1 : 0;
             connected.store(runtimes, std::memory_order_relaxed);
         }
     }
@@ -262,8 +354,7 @@ ino_t inode_of(const std::filesystem::path& path)
 
 }  // namespace
 
-Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& config, float height,
-                                                           std::shared_ptr<RuntimeDevices> runtime)
+Result<std::filesystem::path> solarxr_socket_dir(const SolarxrConfig& config)
 {
     std::filesystem::path dir = config.socket_dir;
     if (dir.empty()) {
@@ -271,13 +362,25 @@ Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& 
         if (!runtime_dir || !*runtime_dir)
             return Error{
                 "outputs.solarxr: XDG_RUNTIME_DIR is not set, so the runtime's socket folder is unknown: run "
-                "reliad as the user who runs Monado/WiVRn, or set outputs.solarxr.socket_dir"};
+                "reliad as the user who runs Monado/WiVRn (the user service, systemctl --user), or set "
+                "outputs.solarxr.socket_dir"};
         dir = runtime_dir;
     }
+    for (const char* name : {kRpcSocket, kInputSocket})
+        if (Result<sockaddr_un> address = address_of(dir / name); !address)
+            return Error{"outputs.solarxr: " + address.error().message + "; set outputs.solarxr.socket_dir shorter"};
+    return dir;
+}
+
+Result<std::unique_ptr<SolarxrServer>> SolarxrServer::open(const SolarxrConfig& config, float height,
+                                                           std::shared_ptr<RuntimeDevices> runtime)
+{
+    Result<std::filesystem::path> dir = solarxr_socket_dir(config);
+    if (!dir) return dir.error();
     auto impl = std::make_unique<Impl>(height);
     impl->runtime = std::move(runtime);
-    impl->rpc_path = dir / kRpcSocket;
-    impl->input_path = dir / kInputSocket;
+    impl->rpc_path = *dir / kRpcSocket;
+    impl->input_path = *dir / kInputSocket;
     Result<UniqueFd> rpc = listen_at(impl->rpc_path);
     if (!rpc) return rpc.error();
     impl->rpc_listener = std::move(*rpc);
@@ -332,5 +435,7 @@ std::string SolarxrServer::describe() const
 }
 
 const std::filesystem::path& SolarxrServer::rpc_path() const { return impl_->rpc_path; }
+
+void SolarxrServer::set_height(float height) { impl_->height.store(height, std::memory_order_relaxed); }
 
 }  // namespace relia::daemon

@@ -621,7 +621,53 @@ TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
     bool matched = false;
     for (const auto& p : pelvis) matched = matched || Eigen::Vector3f(p[0], p[1], p[2]) == *hips;
     EXPECT_TRUE(matched) << hips->transpose();
-    EXPECT_NE(log_text().find("solarxr: a runtime connected on SlimeVRRpc"), std::string::npos) << log_text();
+    EXPECT_NE(log_text().find("solarxr: a client connected on SlimeVRRpc"), std::string::npos) << log_text();
+    relia_close(&client);
+}
+
+// A reload with the SolarXR output on keeps the running server: the runtime
+// (which connects once a session) stays connected and streaming, and the
+// server never takes its own socket for SlimeVR Server's.
+TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
+{
+    std::ifstream in(write_config(60, 64));
+    std::string text(std::istreambuf_iterator<char>(in), {});
+    text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
+    write_file(config_path(), text);
+    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    relia_client client;
+    relia_frame frame;
+    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
+    namespace sx = relia::testing::solarxr;
+    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+    sx::Runtime runtime;
+    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
+    for (int reload = 0; reload < 2; ++reload) {
+        daemon.signal(SIGHUP);
+        const auto until = std::chrono::steady_clock::now() + 5s;
+        const std::string done = "<6>reloaded the configuration";
+        while (std::chrono::steady_clock::now() < until) {
+            const std::string log = log_text();
+            std::size_t count = 0;
+            for (std::size_t at = log.find(done); at != std::string::npos; at = log.find(done, at + 1)) ++count;
+            if (count > static_cast<std::size_t>(reload) || log.find("reload failed") != std::string::npos) break;
+            std::this_thread::sleep_for(10ms);
+        }
+    }
+    const std::string log = log_text();
+    EXPECT_EQ(log.find("reload failed"), std::string::npos) << log;
+    EXPECT_NE(log.find("<6>reloaded the configuration"), std::string::npos) << log;
+    // The same connection goes on receiving the body after both reloads.
+    int updates = 0;
+    for (int received = 0; received < 30 && updates < 20; ++received)  // the handshake's settings may be queued first
+        if (const auto message = runtime.receive(); message && sx::update_of(sx::verified(*message))) ++updates;
+    EXPECT_EQ(updates, 20) << log_text();
+    // One connection in all (no probe of its own socket), and it is the runtime.
+    std::size_t connections = 0;
+    for (std::size_t at = log.find("a client connected on SlimeVRRpc"); at != std::string::npos;
+         at = log.find("a client connected on SlimeVRRpc", at + 1))
+        ++connections;
+    EXPECT_EQ(connections, 1u) << log;
     relia_close(&client);
 }
 

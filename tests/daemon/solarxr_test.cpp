@@ -11,12 +11,17 @@
 #include <gtest/gtest.h>
 
 #include <poll.h>
+#include <fcntl.h>
+#include <sys/inotify.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <fstream>
 #include <cstring>
 #include <filesystem>
 #include <numbers>
@@ -385,5 +390,140 @@ TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
         TrackerReading right;
         ASSERT_TRUE(inputs[2].take(right));
         EXPECT_FALSE(right.sample.valid()) << "status " << status;
+    }
+}
+
+// Idle connections (no handshake) never lock the real runtime out: each
+// socket has its own few places, a newcomer takes an idle one's, and an idle
+// one goes after the handshake deadline.
+TEST_F(Solarxr, IdleConnectionsNeverLockTheRuntimeOut)
+{
+    const auto server = start();
+    std::vector<std::unique_ptr<Runtime>> idle;
+    for (int i = 0; i < 8; ++i) {
+        idle.push_back(std::make_unique<Runtime>());
+        idle.push_back(std::make_unique<Runtime>("SlimeVRInput"));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_EQ(server->counts().clients, 0u) << "a connection is not a runtime until its handshake";
+    Runtime runtime;
+    ASSERT_TRUE(handshake(runtime));
+    const auto counted = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (server->counts().clients == 0 && std::chrono::steady_clock::now() < counted)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    EXPECT_EQ(server->counts().clients, 1u);
+    Runtime feeder("SlimeVRInput");
+    FeederStream stream;
+    feeder.send_bytes(stream.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+    // The idle ones go once the deadline has passed; the runtime and the feeder stay.
+    std::this_thread::sleep_for(std::chrono::milliseconds(5600));
+    for (auto& connection : idle) EXPECT_TRUE(connection->closed_by_server());
+    relia_frame frame = facing_forward();
+    server->offer(frame);
+    bool updated = false;
+    for (int i = 0; i < 5 && !updated; ++i)
+        if (const auto message = runtime.receive()) updated = update_of(verified(*message)) != nullptr;
+    EXPECT_TRUE(updated);
+    feeder.send_bytes(stream.position(0, Eigen::Quaternionf::Identity(), Eigen::Vector3f(0, 1.6f, 0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_LE(server->counts().dropped, 16u) << "the runtime or its feeder was dropped";
+    EXPECT_EQ(server->counts().clients, 1u);
+}
+
+// One client writing as fast as it can on SlimeVRInput does not slow the
+// body's stream to the runtime: each client is read a bounded amount a pass.
+TEST_F(Solarxr, AFastWriterDoesNotStarveTheRuntimesStream)
+{
+    const auto server = start();
+    Runtime runtime;
+    ASSERT_TRUE(handshake(runtime));
+    Runtime flood("SlimeVRInput");
+    std::atomic<bool> stop{false};
+    std::thread writer([&] {
+        const std::vector<std::uint8_t> chunk(64 * 1024, 0x42);
+        while (!stop.load()) send(flood.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL);
+    });
+    // 60 frames at 60 Hz while the writer floods.
+    std::thread offering([&] {
+        relia_frame frame = facing_forward();
+        for (int i = 0; i < 60; ++i) {
+            server->offer(frame);
+            std::this_thread::sleep_for(std::chrono::microseconds(16667));
+        }
+    });
+    int updates = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1300);
+    while (std::chrono::steady_clock::now() < until && updates < 60) {
+        const auto message = runtime.receive();
+        if (!message) break;
+        updates += update_of(verified(*message)) != nullptr;
+    }
+    offering.join();
+    stop.store(true);
+    shutdown(flood.fd(), SHUT_RDWR);
+    writer.join();
+    // Before the read budget, the same flood left 24 of 60 (the audit's figure).
+    EXPECT_GE(updates, 55) << "of 60 frames offered";
+    std::printf("updates to the runtime under a flood: %d of 60\n", updates);
+}
+
+// A connection storm leaves a few log lines with counts, not one per connection.
+TEST_F(Solarxr, AConnectionStormIsLoggedAtARateWithACount)
+{
+    const std::filesystem::path log_file = dir_ / "stderr.log";
+    const int saved = dup(STDERR_FILENO);
+    const int file = open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    ASSERT_GE(file, 0);
+    dup2(file, STDERR_FILENO);
+    {
+        const auto server = start();
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+        int connections = 0;
+        while (std::chrono::steady_clock::now() < until) {
+            Runtime storm;
+            ++connections;
+        }
+        EXPECT_GT(connections, 100);
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    dup2(saved, STDERR_FILENO);
+    close(saved);
+    close(file);
+    std::ifstream in(log_file);
+    int connected_lines = 0, counted = 0;
+    for (std::string line; std::getline(in, line);) {
+        if (line.find("a client connected on SlimeVRRpc") == std::string::npos) continue;
+        ++connected_lines;
+        counted += line.find("more like it since the last line") != std::string::npos;
+    }
+    EXPECT_LE(connected_lines, 3);  // one a second over 1.5 s
+    EXPECT_GE(counted, 1);
+}
+
+// The sockets are never reachable under their names with a mode other than
+// 0600, whatever the umask: they are bound under another name and renamed.
+TEST_F(Solarxr, TheSocketsAppearOnlyOwnerOnly)
+{
+    const int watch = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+    ASSERT_GE(watch, 0);
+    ASSERT_GE(inotify_add_watch(watch, dir_.c_str(), IN_CREATE | IN_MOVED_TO), 0);
+    const mode_t old_umask = umask(0);
+    const auto server = start();
+    umask(old_umask);
+    alignas(inotify_event) char buffer[4096];
+    std::vector<std::string> created, moved_in;
+    for (ssize_t n; (n = read(watch, buffer, sizeof buffer)) > 0;)
+        for (char* at = buffer; at < buffer + n;) {
+            const auto* event = reinterpret_cast<const inotify_event*>(at);
+            if (event->len) (event->mask & IN_CREATE ? created : moved_in).push_back(event->name);
+            at += sizeof(inotify_event) + event->len;
+        }
+    close(watch);
+    for (const char* name : {"SlimeVRRpc", "SlimeVRInput"}) {
+        EXPECT_EQ(std::count(created.begin(), created.end(), name), 0) << name << " was created in place";
+        EXPECT_EQ(std::count(moved_in.begin(), moved_in.end(), name), 1) << name;
+        struct stat st {};
+        ASSERT_EQ(lstat((dir_ / name).c_str(), &st), 0);
+        EXPECT_EQ(st.st_mode & 0777, 0600u) << name;
     }
 }

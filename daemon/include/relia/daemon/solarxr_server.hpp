@@ -10,7 +10,10 @@
 // and always reads it (an unread socket would block the runtime's writer),
 // feeding them to a `solarxr` tracker source when one is configured.
 // Everything runs on its own thread; a client that sends garbage or stops
-// reading is dropped or skipped, never waited for.
+// reading is dropped or skipped, never waited for. Each socket admits a few
+// clients of its own, drops those that say nothing within a deadline (and
+// the oldest such one when a newcomer finds it full), and reads each client
+// a bounded amount per pass, so that no client can lock out or starve the runtime.
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -25,6 +28,10 @@
 #include <thread>
 
 namespace relia::daemon {
+
+// The folder the sockets go in (socket_dir, or $XDG_RUNTIME_DIR); an error
+// when it is unknown or makes a socket path too long.
+Result<std::filesystem::path> solarxr_socket_dir(const SolarxrConfig& config);
 
 class SolarxrServer final : public FrameOutput {
 public:
@@ -42,12 +49,14 @@ public:
     std::string_view name() const override { return "solarxr"; }
     bool connected() const override { return counts().clients > 0; }
     const std::filesystem::path& rpc_path() const;
+    // The body's height for what it streams from now on (a reload that keeps the server).
+    void set_height(float height);
 
     struct Counts {
         std::uint64_t updates = 0;  // DataFeedUpdates sent
         std::uint64_t skipped = 0;  // not sent: the client had not taken the previous one yet
         std::uint64_t dropped = 0;  // clients dropped for a bad message or a closed socket
-        std::uint32_t clients = 0;  // runtimes connected now
+        std::uint32_t clients = 0;  // runtimes connected now (that did the handshake)
     };
     Counts counts() const;
 
