@@ -136,7 +136,7 @@ void announce(const DaemonConfig& config, const Service& service, const Notifier
     const Publisher& publisher = service.publisher();
     char epoch[32];
     std::snprintf(epoch, sizeof epoch, "%016llx", static_cast<unsigned long long>(publisher.epoch()));
-    log_info("publishing /dev/shm" + publisher.path() + " (epoch " + epoch + ") with the model " +
+    log_info("publishing " + publisher.path() + " (epoch " + epoch + ") with the model " +
              config.model_file().string() + " (kernels: " + config.kernels().describe() + ")");
     notifier.send("READY=1\nMAINPID=" + std::to_string(getpid()) + "\nSTATUS=" + service.status_line());
 }
@@ -152,6 +152,12 @@ int run(const Options& options)
         return 1;
     }
     if (options.check) {
+        // The file is valid; can this environment (this user, the unit's sandbox) give what it asks for?
+        if (relia::Status ready = check_environment(*config); !ready) {
+            std::fprintf(stderr, "%s: valid, but cannot start here:\n%s\n", config->origin.c_str(),
+                         ready.error().message.c_str());
+            return 1;
+        }
         std::printf("%s: configuration is valid\n", config->origin.c_str());
         return 0;
     }

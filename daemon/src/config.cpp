@@ -188,10 +188,12 @@ Status read_output(TableReader& reader, OutputConfig& output)
     std::string mode;
     if (Status s = reader.string("mode", mode); !s) return s;
     if (!mode.empty()) {
+        // Octal digits only: strtoul alone would also take spaces and a sign.
+        const bool digits = mode.size() <= 4 && mode.find_first_not_of("01234567") == std::string::npos;
         char* end = nullptr;
         const unsigned long value = std::strtoul(mode.c_str(), &end, 8);
         const auto& where = reader.table().get("mode")->source();
-        if (*end != '\0' || value > 0777)
+        if (!digits || *end != '\0' || value > 0777)
             return reader.error_at(where, "mode", "must be an octal mode such as \"0640\" (got \"" + mode + "\")");
         if (value & 0022)
             return reader.error_at(where, "mode",

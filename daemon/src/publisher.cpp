@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
+#include <filesystem>
 #include <grp.h>
 #include <sys/mman.h>
 #include <sys/random.h>
@@ -20,10 +22,12 @@ namespace {
 std::string errno_text() { return std::strerror(errno); }
 
 // The process holding a write lock on the segment, or 0 when none does.
+// Asked as a read lock, only a write lock conflicts: a reader's read lock
+// (which anyone who can read the segment may take) never counts.
 pid_t lock_holder(int fd)
 {
     struct flock lock {};
-    lock.l_type = F_WRLCK;
+    lock.l_type = F_RDLCK;
     lock.l_whence = SEEK_SET;
     if (fcntl(fd, F_GETLK, &lock) != 0 || lock.l_type == F_UNLCK) return 0;
     return lock.l_pid > 0 ? lock.l_pid : -1;  // -1: an OFD lock, holder unknown
@@ -43,15 +47,38 @@ Result<gid_t> group_id(const std::string& name)
 
 constexpr int kStartingDaemonLooks = 10;  // 10 x 10 ms
 
+// `dir` is a real folder (not a link) of this user's that no one else may
+// write in, made (0755 for the system's, 0700 for a user's) when missing and
+// `create`; without `create`, a missing one is fine (it will be made).
+Status own_folder(const std::filesystem::path& dir, mode_t mode, bool create)
+{
+    if (create && mkdir(dir.c_str(), mode) != 0 && errno != EEXIST)
+        return Error{"cannot create " + dir.string() + ": " + errno_text()};
+    struct stat st {};
+    if (lstat(dir.c_str(), &st) != 0) {
+        if (!create && errno == ENOENT) return Ok{};
+        return Error{"cannot read " + dir.string() + ": " + errno_text()};
+    }
+    if (!S_ISDIR(st.st_mode) || st.st_uid != geteuid() || (st.st_mode & (S_IWGRP | S_IWOTH)))
+        return Error{dir.string() + " must be a folder of uid " + std::to_string(geteuid()) +
+                     " that no one else may write in (it is " + (S_ISDIR(st.st_mode) ? "a folder" : "not a folder") +
+                     " of uid " + std::to_string(st.st_uid) + ", mode " + std::to_string(st.st_mode & 0777) +
+                     " in decimal): remove it, or let the service's RuntimeDirectory=relia make it"};
+    return Ok{};
+}
+
 // Opens the segment exclusively, owner-only, replacing one that no live daemon holds.
-Result<int> create_segment(const std::string& path)
+Result<int> create_segment(const std::filesystem::path& path)
 {
     for (int attempt = 0; attempt < 2; ++attempt) {
-        const int fd = shm_open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+        const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
         if (fd >= 0) return fd;
-        if (errno != EEXIST) return Error{"cannot create /dev/shm" + path + ": " + errno_text()};
-        const int old = shm_open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0);
-        if (old >= 0) {
+        if (errno != EEXIST) return Error{"cannot create " + path.string() + ": " + errno_text()};
+        const int old = open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+        struct stat st {};
+        // Only a segment of this user's can be a running reliad's: anything
+        // else in its folder (which only this user may write in) is removed.
+        if (old >= 0 && fstat(old, &st) == 0 && S_ISREG(st.st_mode) && st.st_uid == geteuid()) {
             // A daemon starting at the same moment locks its segment right
             // after creating it: give it that moment before calling it stale.
             pid_t holder = 0;
@@ -61,29 +88,53 @@ Result<int> create_segment(const std::string& path)
             }
             close(old);
             if (holder != 0)
-                return Error{"/dev/shm" + path + " is published by a running reliad" +
+                return Error{path.string() + " is published by a running reliad" +
                              (holder > 0 ? " (pid " + std::to_string(holder) + ")" : std::string()) +
                              ": stop it, or set output.name to another name"};
+        } else if (old >= 0) {
+            close(old);
         }
         // Left behind by a daemon that died: readers still mapping it see it
         // dead (no lock) and re-attach to the new one by name.
-        if (shm_unlink(path.c_str()) != 0 && errno != ENOENT) {
-            struct stat info {};
-            const std::string owner = stat(("/dev/shm" + path).c_str(), &info) == 0
-                                          ? " (owned by uid " + std::to_string(info.st_uid) + ")"
-                                          : std::string();
-            return Error{"cannot remove /dev/shm" + path + owner + ": " + errno_text() +
-                         "; another user may be squatting the name: remove it as root, or set output.name"};
-        }
+        if (unlink(path.c_str()) != 0 && errno != ENOENT)
+            return Error{"cannot remove " + path.string() + ": " + errno_text()};
     }
-    return Error{"cannot create /dev/shm" + path + ": another process keeps creating it"};
+    return Error{"cannot create " + path.string() + ": another process keeps creating it"};
 }
 
 }  // namespace
 
+Result<std::filesystem::path> segment_folder(bool create)
+{
+    // Root and the service user (whose RuntimeDirectory it is) publish in the system's folder.
+    struct stat st {};
+    if (geteuid() == 0 || (lstat(RELIA_SYSTEM_DIR, &st) == 0 && st.st_uid == geteuid())) {
+        if (Status s = own_folder(RELIA_SYSTEM_DIR, 0755, create); !s) return s.error();
+        return std::filesystem::path(RELIA_SYSTEM_DIR);
+    }
+    const char* runtime_dir = std::getenv("XDG_RUNTIME_DIR");
+    if (!runtime_dir || runtime_dir[0] != '/')
+        return Error{std::string("no folder to publish the output in: ") + RELIA_SYSTEM_DIR +
+                     " is not this user's and XDG_RUNTIME_DIR is not set; run reliad as the relia service, or in "
+                     "a desktop session (the user service)"};
+    const std::filesystem::path dir = std::filesystem::path(runtime_dir) / RELIA_USER_SUBDIR;
+    if (Status s = own_folder(dir, 0700, create); !s) return s.error();
+    return dir;
+}
+
+Status check_output(const OutputConfig& output)
+{
+    if (!output.group.empty())
+        if (Result<gid_t> gid = group_id(output.group); !gid) return gid.error();
+    if (Result<std::filesystem::path> folder = segment_folder(false); !folder) return folder.error();
+    return Ok{};
+}
+
 Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask)
 {
-    const std::string path = "/" + output.name;
+    Result<std::filesystem::path> folder = segment_folder();
+    if (!folder) return folder.error();
+    const std::string path = (*folder / output.name).string();
     Result<int> fd = create_segment(path);
     if (!fd) return fd.error();
     // From here on the publisher owns the fd and unlinks the segment on error.
@@ -94,22 +145,22 @@ Result<Publisher> Publisher::create(const OutputConfig& output, double frame_rat
     struct flock lock {};
     lock.l_type = F_WRLCK;
     lock.l_whence = SEEK_SET;
-    if (fcntl(*fd, F_OFD_SETLK, &lock) != 0) return Error{"cannot lock /dev/shm" + path + ": " + errno_text()};
+    if (fcntl(*fd, F_OFD_SETLK, &lock) != 0) return Error{"cannot lock " + path + ": " + errno_text()};
     // Created owner-only; the group is set before the mode opens it to that
     // group, so the creator's primary group never gets a window to open it.
     if (!output.group.empty()) {
         Result<gid_t> gid = group_id(output.group);
         if (!gid) return gid.error();
         if (fchown(*fd, static_cast<uid_t>(-1), *gid) != 0)
-            return Error{"cannot give /dev/shm" + path + " to group '" + output.group + "': " + errno_text() +
+            return Error{"cannot give " + path + " to group '" + output.group + "': " + errno_text() +
                          " (run as root or as a member of the group)"};
     }
-    // shm_open's mode passes through the umask; set it exactly.
-    if (fchmod(*fd, output.mode) != 0) return Error{"cannot set the mode of /dev/shm" + path + ": " + errno_text()};
+    // open's mode passes through the umask; set it exactly.
+    if (fchmod(*fd, output.mode) != 0) return Error{"cannot set the mode of " + path + ": " + errno_text()};
     if (ftruncate(*fd, static_cast<off_t>(size)) != 0)
-        return Error{"cannot size /dev/shm" + path + " to " + std::to_string(size) + " bytes: " + errno_text()};
+        return Error{"cannot size " + path + " to " + std::to_string(size) + " bytes: " + errno_text()};
     void* map = mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, *fd, 0);
-    if (map == MAP_FAILED) return Error{"cannot map /dev/shm" + path + ": " + errno_text()};
+    if (map == MAP_FAILED) return Error{"cannot map " + path + ": " + errno_text()};
     publisher.map_ = map;
     publisher.header_ = static_cast<relia_header*>(map);
     publisher.slot_count_ = output.slots;
@@ -162,9 +213,9 @@ Publisher::~Publisher()
     // name still is this segment (not one a newer daemon made after ours was removed).
     struct stat mine {
     }, named{};
-    if (fstat(fd_, &mine) == 0 && stat(("/dev/shm" + path_).c_str(), &named) == 0 && mine.st_ino == named.st_ino &&
+    if (fstat(fd_, &mine) == 0 && stat(path_.c_str(), &named) == 0 && mine.st_ino == named.st_ino &&
         mine.st_dev == named.st_dev)
-        shm_unlink(path_.c_str());
+        unlink(path_.c_str());
     if (map_) munmap(map_, size_);
     close(fd_);
 }

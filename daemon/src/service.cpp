@@ -54,6 +54,21 @@ constexpr std::int64_t kStartWaitNs = 500'000'000;
 
 }  // namespace
 
+Status check_environment(const DaemonConfig& config)
+{
+    std::string problems;
+    const auto note = [&](const Status& s) {
+        if (!s) problems += (problems.empty() ? "" : "\n") + s.error().message;
+    };
+    note(check_output(config.output));
+    if (config.solarxr) {
+        const Result<std::filesystem::path> dir = solarxr_socket_dir(*config.solarxr);
+        note(dir ? Status(Ok{}) : Status(dir.error()));
+    }
+    if (!problems.empty()) return Error{problems};
+    return Ok{};
+}
+
 Result<std::unique_ptr<Service>> Service::start(const DaemonConfig& config)
 {
     Result<Publisher> publisher = Publisher::create(config.output, config.published_rate(), config.configured_mask());
@@ -168,10 +183,8 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
     if (config.output.name != config_.output.name || config.output.mode != config_.output.mode ||
         config.output.group != config_.output.group || config.output.slots != config_.output.slots ||
         config.frame_rate != config_.frame_rate || config.output_rate != config_.output_rate)
-        log_warning(
-            "reload: [output], frame_rate and output_rate changes take effect at the next restart; keeping "
-            "/dev/shm" +
-            publisher_.path());
+        log_warning("reload: [output], frame_rate and output_rate changes take effect at the next restart; keeping " +
+                    publisher_.path());
     DaemonConfig applied = config;
     applied.output = config_.output;
     applied.frame_rate = config_.frame_rate;
@@ -214,8 +227,8 @@ void Service::publish_output_status()
 
 std::string Service::status_line() const
 {
-    std::string line = std::to_string(static_cast<int>(std::lround(config_.published_rate()))) + " Hz to /dev/shm" +
-                       publisher_.path() + ":";
+    std::string line =
+        std::to_string(static_cast<int>(std::lround(config_.published_rate()))) + " Hz to " + publisher_.path() + ":";
     const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
     const std::uint32_t configured = config_.configured_mask();
     for (int r = 0; r < kTrackerRoleCount; ++r) {

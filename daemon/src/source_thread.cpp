@@ -9,8 +9,7 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
-                           std::string name, Publisher* status_out, std::uint32_t index,
-                           std::int64_t max_sample_age_ns)
+                           std::string name, Publisher* status_out, std::uint32_t index, std::int64_t max_sample_age_ns)
     : source_(std::move(source)),
       roles_(roles),
       inputs_(inputs),

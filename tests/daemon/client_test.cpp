@@ -25,6 +25,7 @@ using namespace std::chrono_literals;
 using relia::test::FakePublisher;
 using relia::test::header_of;
 using relia::test::kSegmentSize;
+using relia::test::segment_path;
 
 std::string segment_name(const char* what) { return "relia-client-test-" + std::to_string(getpid()) + "-" + what; }
 
@@ -118,7 +119,7 @@ TEST(HostileSegment, ASegmentOfAnotherUserIsNotBelieved)
     const std::string name = segment_name("foreign");
     FakePublisher publisher(name, [](unsigned char*) {});
     ASSERT_TRUE(publisher.started());
-    ASSERT_EQ(chown(("/dev/shm/" + name).c_str(), 4242, 4242), 0);
+    ASSERT_EQ(chown(segment_path(name).c_str(), 4242, 4242), 0);
     relia_client client;
     EXPECT_EQ(relia_open(&client, name.c_str()), RELIA_UNTRUSTED);
     relia_frame frame;
@@ -129,7 +130,7 @@ TEST(HostileSegment, ASegmentOfAnotherUserIsNotBelieved)
 TEST(HostileSegment, AFifoUnderTheNameDoesNotHangOpen)
 {
     const std::string name = segment_name("fifo");
-    const std::string path = "/dev/shm/" + name;
+    const std::string path = segment_path(name);
     ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
     relia_client client;
     EXPECT_EQ(bounded([&] { return relia_open(&client, name.c_str()); }), RELIA_INCOMPATIBLE);
@@ -176,6 +177,10 @@ TEST(HungDaemon, NoStaleFrameIsEverOk)
         std::this_thread::sleep_for(1ms);
     EXPECT_EQ(state, RELIA_OK);
     relia_close(&client);
+    // A clean stop, so that the test leaves no segment behind (kill -9 would).
+    daemon.signal(SIGTERM);
+    EXPECT_EQ(daemon.wait(5s), std::optional<int>(0));
+    EXPECT_FALSE(std::filesystem::exists(segment_path(name))) << "the test left its segment behind";
     std::filesystem::remove_all(dir);
 }
 

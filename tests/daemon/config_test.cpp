@@ -37,6 +37,12 @@ TEST(Config, ExampleFileIsTheBuiltInDefault)
     EXPECT_EQ(file->configured_mask(), defaults.configured_mask());
     EXPECT_EQ(file->configured_mask(), 0b0111u);
     EXPECT_EQ(file->log_level, LogLevel::Info);
+    // The defaults have no outputs besides the shared memory, so the example
+    // starts under the system service too (which has no XDG_RUNTIME_DIR).
+    EXPECT_TRUE(file->osc_outputs.empty());
+    EXPECT_FALSE(file->solarxr.has_value());
+    EXPECT_EQ(file->osc_outputs.size(), defaults.osc_outputs.size());
+    EXPECT_EQ(file->solarxr.has_value(), defaults.solarxr.has_value());
 }
 
 TEST(Config, ReadsEveryKey)
@@ -142,6 +148,12 @@ TEST(Config, BadValuesNameTheKeyLineAndValue)
     // A group member who may write could forge poses or redirect the daemon's writes.
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nmode = \"0660\"\n"),
               "test.toml:7: 'output.mode' must let only the daemon write: no group or other w (got \"0660\")");
+    // Octal digits only: no spaces, signs or other text that strtoul would take.
+    for (const char* mode : {" 0640", "+0640", "-0640", "0640 ", "06400"})
+        EXPECT_EQ(
+            error_of(std::string(kMinimal) + "[output]\nmode = \"" + mode + "\"\n"),
+            std::string("test.toml:7: 'output.mode' must be an octal mode such as \"0640\" (got \"") + mode + "\")")
+            << mode;
     EXPECT_EQ(error_of(std::string(kMinimal) + "[output]\nslots = 2.5\n"),
               "test.toml:7: 'output.slots' must be a number from 4 to 4096 (got 2.5)");
     for (const char* dots : {".", ".."})
@@ -228,8 +240,8 @@ TEST(Config, HardwareSourceErrorsSayWhatFits)
               "test.toml: [roles.head] needs 'sensor': it must be a sensor number of the Razer Hydra (USB HID "
               "1532:0300), 0 to 1");
     EXPECT_EQ(error_of(hydra + "loop = true\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
-              "test.toml:3: unknown key 'sources.hydra.loop' (known here: driver, device, base_position, "
-              "base_rotation, recording)");
+              "test.toml:3: unknown key 'sources.hydra.loop' (known here: driver, max_sample_age_ms, device, "
+              "base_position, base_rotation, recording)");
     EXPECT_EQ(error_of(hydra + "recording = \"/nonexistent.rdev\"\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
               "test.toml:3: 'sources.hydra.recording' names a file that does not exist (got \"/nonexistent.rdev\")");
     EXPECT_EQ(error_of("[sources.c]\ndriver = \"can\"\nbase_id = 4000\n[roles.head]\nsource = \"c\"\nsensor = 0\n"),

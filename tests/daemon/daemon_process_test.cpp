@@ -1,6 +1,7 @@
 // reliad as a real process: readers in other processes, kill -9 and restart,
 // the notify protocol on a socket this test listens on, configuration errors.
 #include "child_process.hpp"
+#include "fake_publisher.hpp"
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
 #include "relia/model/kernels.hpp"
@@ -44,7 +45,7 @@ protected:
     void TearDown() override
     {
         std::filesystem::remove_all(dir_);
-        shm_unlink(("/" + name_).c_str());  // what a killed daemon leaves behind
+        unlink(relia::test::segment_path(name_).c_str());  // what a killed daemon leaves behind
     }
 
     std::string write_config(double rate, int slots, const std::string& loss = "none", const std::string& extra = "")
@@ -247,7 +248,8 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     const std::vector<std::string> startup = notify.until("READY=1", 10s);
     ASSERT_FALSE(startup.empty()) << log_text();
     EXPECT_NE(startup.back().find("MAINPID=" + std::to_string(daemon.pid())), std::string::npos) << startup.back();
-    EXPECT_NE(startup.back().find("STATUS=60 Hz to /dev/shm/" + name_), std::string::npos) << startup.back();
+    EXPECT_NE(startup.back().find("STATUS=60 Hz to " + relia::test::segment_path(name_)), std::string::npos)
+        << startup.back();
     // The log says which kernels the animator runs on (relia/model/kernels.hpp).
     const std::string kernels =
         " (kernels: " + std::string(relia::model::kernel_path_name(relia::model::best_kernel_path())) +
@@ -290,7 +292,7 @@ TEST_F(DaemonProcess, SpeaksTheNotifyProtocolAndReloadsOnSighup)
     daemon.signal(SIGTERM);
     EXPECT_FALSE(notify.until("STOPPING=1", 5s).empty());
     EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
-    EXPECT_FALSE(std::filesystem::exists("/dev/shm/" + name_)) << "a clean stop removes the output";
+    EXPECT_FALSE(std::filesystem::exists(relia::test::segment_path(name_))) << "a clean stop removes the output";
     relia_close(&client);
 }
 
@@ -511,6 +513,42 @@ TEST_F(DaemonProcess, BadConfigurationStopsWithTheDocumentedError)
 
 // reliad as configured by a user: the body goes out over VMC and VRChat OSC
 // to real receivers while it is published, and a reload removes an output.
+// `--check` says what the environment cannot give, as the system service
+// would meet it (no XDG_RUNTIME_DIR): the example starts there; SolarXR
+// without a socket folder, a missing group or a socket path too long for
+// AF_UNIX are each named.
+TEST_F(DaemonProcess, CheckSaysWhatTheEnvironmentCannotGive)
+{
+    constexpr const char* kMinimalConfig = "[sources.replay]\ndriver = \"replay\"\n[roles.head]\nsource = \"replay\"\n";
+    const auto check = [&](const std::string& config_text) {
+        write_file(config_path(), config_text);
+        std::filesystem::remove(log_path());
+        ChildProcess checking(
+            {"/usr/bin/env", "-u", "XDG_RUNTIME_DIR", RELIAD_PATH, "--check", "--config", config_path()}, {},
+            log_path());
+        return checking.wait(10s);
+    };
+    std::ifstream in(RELIA_EXAMPLE_CONFIG);
+    const std::string example(std::istreambuf_iterator<char>(in), {});
+    EXPECT_EQ(check(example), std::optional<int>(0)) << log_text();
+    EXPECT_NE(log_text().find("configuration is valid"), std::string::npos) << log_text();
+
+    std::string solarxr = example;
+    solarxr.replace(solarxr.find("[outputs.solarxr]\nenabled = false"), 33, "[outputs.solarxr]\nenabled = true");
+    EXPECT_EQ(check(solarxr), std::optional<int>(1));
+    EXPECT_NE(log_text().find("valid, but cannot start here"), std::string::npos) << log_text();
+    EXPECT_NE(log_text().find("XDG_RUNTIME_DIR is not set"), std::string::npos) << log_text();
+
+    EXPECT_EQ(check(std::string(kMinimalConfig) + "[output]\ngroup = \"no-such-group-relia\"\n"),
+              std::optional<int>(1));
+    EXPECT_NE(log_text().find("output.group 'no-such-group-relia': no such group"), std::string::npos) << log_text();
+
+    const std::string deep = "/tmp/" + std::string(120, 'd');
+    EXPECT_EQ(check(std::string(kMinimalConfig) + "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + deep + "\"\n"),
+              std::optional<int>(1));
+    EXPECT_NE(log_text().find("too long for a socket path"), std::string::npos) << log_text();
+}
+
 TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
 {
     relia::testing::OscReceiver vmc, vrchat;
@@ -724,8 +762,8 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
     relia_close(&client);
 }
 
-// The example configuration as a user copies it serves all three outputs at
-// once from the replay demo (only the names and ports changed, to the test's).
+// The example configuration with its three outputs turned on serves them all
+// at once from the replay demo (the names and ports changed to the test's).
 TEST_F(DaemonProcess, TheExampleConfigurationServesAllThreeOutputsAtOnce)
 {
     namespace sx = relia::testing::solarxr;
@@ -741,6 +779,8 @@ TEST_F(DaemonProcess, TheExampleConfigurationServesAllThreeOutputsAtOnce)
     replace("port = 39539", "port = " + std::to_string(vmc.port()));
     replace("port = 9000", "port = " + std::to_string(vrchat.port()));
     replace("socket_dir = \"\"", "socket_dir = \"" + dir_.string() + "\"");
+    for (const char* output : {"[outputs.vmc]", "[outputs.vrchat]", "[outputs.solarxr]"})
+        replace(std::string(output) + "\nenabled = false", std::string(output) + "\nenabled = true");
     replace("[realtime]\nenabled = true", "[realtime]\nenabled = false");
     write_file(config_path(), text);
     ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());

@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include <poll.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/inotify.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -21,9 +21,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <fstream>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <optional>
 #include <thread>

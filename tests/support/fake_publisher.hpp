@@ -3,6 +3,7 @@
 // lie or die.
 #pragma once
 
+#include "relia/daemon/publisher.hpp"
 #include "relia/relia_client.h"
 
 #include <sys/mman.h>
@@ -15,6 +16,9 @@
 #include <string>
 
 namespace relia::test {
+
+// Where a segment named `name` lives for this process (what reliad would use).
+inline std::string segment_path(const std::string& name) { return (*relia::daemon::segment_folder() / name).string(); }
 
 inline constexpr std::size_t kSlots = 4;
 inline constexpr std::size_t kSegmentSize = sizeof(relia_header) + kSlots * sizeof(relia_slot);
@@ -43,14 +47,14 @@ class FakePublisher {
 public:
     FakePublisher(const std::string& name, const std::function<void(unsigned char*)>& spoil,
                   std::size_t size = kSegmentSize, mode_t mode = 0600)
-        : name_("/" + name)
+        : path_(segment_path(name))
     {
         int ready[2];
         if (pipe(ready) != 0) return;
         pid_ = fork();
         if (pid_ == 0) {
-            shm_unlink(name_.c_str());
-            const int fd = shm_open(name_.c_str(), O_RDWR | O_CREAT | O_EXCL, mode);
+            unlink(path_.c_str());
+            const int fd = open(path_.c_str(), O_RDWR | O_CREAT | O_EXCL, mode);
             if (fd < 0 || ftruncate(fd, static_cast<off_t>(kSegmentSize)) != 0) _exit(1);
             fchmod(fd, mode);
             auto* map =
@@ -85,7 +89,7 @@ public:
     ~FakePublisher()
     {
         die();
-        shm_unlink(name_.c_str());
+        unlink(path_.c_str());
     }
     // As kill -9 of a daemon: the lock goes, the segment stays.
     void die()
@@ -99,7 +103,7 @@ public:
     bool started() const { return started_; }
 
 private:
-    std::string name_;
+    std::string path_;
     pid_t pid_ = -1;
     bool started_ = false;
 };

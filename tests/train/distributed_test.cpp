@@ -14,8 +14,8 @@
 
 #include <chrono>
 #include <cstring>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 
 using namespace relia;
 using relia::testing::sample_clips;
@@ -59,7 +59,8 @@ Gradients copy_gradients(const std::vector<torch::Tensor>& parameters)
 {
     Gradients out;
     for (const torch::Tensor& p : parameters) {
-        const torch::Tensor g = p.grad().defined() ? p.grad().detach().contiguous().reshape(-1) : torch::zeros({p.numel()});
+        const torch::Tensor g =
+            p.grad().defined() ? p.grad().detach().contiguous().reshape(-1) : torch::zeros({p.numel()});
         out.emplace_back(g.data_ptr<float>(), g.data_ptr<float>() + g.numel());
     }
     return out;

@@ -59,7 +59,7 @@ int watch(const WatchOptions& options)
         if (options.seconds > 0 && now - start >= std::chrono::duration<double>(options.seconds)) break;
         const int state = relia_read_latest(&client, &frame);
         if (state == RELIA_INCOMPATIBLE || state == RELIA_UNTRUSTED) {
-            std::fprintf(stderr, "relia watch: /dev/shm/%s is %s\n", options.name.c_str(), attach_problem(state));
+            std::fprintf(stderr, "relia watch: the output '%s' is %s\n", options.name.c_str(), attach_problem(state));
             relia_close(&client);
             return 1;
         }
@@ -84,7 +84,9 @@ int watch(const WatchOptions& options)
                     for (const std::string& row : skeleton_view(frame)) text += row + "\n";
                 std::printf("%s%s", terminal ? "\033[H\033[J" : "", text.c_str());
             } else if (state != last_state) {
-                std::printf("/dev/shm/%s: %s\n", options.name.c_str(), attach_problem(state));
+                std::printf("the output '%s' (%s/%s, or $XDG_RUNTIME_DIR/%s/%s): %s\n", options.name.c_str(),
+                            RELIA_SYSTEM_DIR, options.name.c_str(), RELIA_USER_SUBDIR, options.name.c_str(),
+                            attach_problem(state));
             }
             std::fflush(stdout);
             last_state = state;
@@ -103,7 +105,8 @@ void add_watch_command(CLI::App& app)
 {
     auto options = std::make_shared<WatchOptions>();
     CLI::App* command = app.add_subcommand("watch", "show reliad's live output: rate, latency, trackers, joints");
-    command->add_option("--name", options->name, "output name (/dev/shm/NAME)")->capture_default_str();
+    command->add_option("--name", options->name, "output name (/run/relia/NAME, or $XDG_RUNTIME_DIR/relia/NAME)")
+        ->capture_default_str();
     command->add_option("--frames", options->frames, "stop after this many frames (default: never)");
     command->add_option("--seconds", options->seconds, "stop after this many seconds (default: never)");
     command->add_flag("--view", options->view, "draw the body, from the front and the side");

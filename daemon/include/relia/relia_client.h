@@ -3,7 +3,7 @@
  * Clang. No library to link: `pkg-config --cflags relia-client`.
  *
  *   relia_client client;
- *   relia_open(&client, NULL);            // "relia": /dev/shm/relia
+ *   relia_open(&client, NULL);            // "relia": /run/relia/relia
  *   relia_frame frame;
  *   if (relia_read_latest(&client, &frame) == RELIA_OK) { ... }
  *   relia_close(&client);
@@ -20,7 +20,7 @@
 #ifndef RELIA_CLIENT_H
 #define RELIA_CLIENT_H
 
-/* POSIX (shm_open, clock_gettime, fcntl locks) in strict ISO C modes too;
+/* POSIX (open, mmap, clock_gettime, fcntl locks) in strict ISO C modes too;
  * include this header first, or define _POSIX_C_SOURCE yourself. */
 #if !defined(_POSIX_C_SOURCE) && !defined(_GNU_SOURCE) && !defined(_DEFAULT_SOURCE)
 #define _POSIX_C_SOURCE 200809L
@@ -31,6 +31,8 @@
 #include <pwd.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -55,6 +57,14 @@ extern "C" {
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
+/* Where segments live: folders in which only their owner can create files,
+ * so that no other user can squat a segment's name. The system service (and
+ * root) publish in RELIA_SYSTEM_DIR (the unit's RuntimeDirectory), a reliad
+ * of a desktop user in $XDG_RUNTIME_DIR/RELIA_USER_SUBDIR; readers look in
+ * that order, by name alone. */
+#define RELIA_SYSTEM_DIR "/run/relia"
+#define RELIA_USER_SUBDIR "relia"
+#define RELIA_SEGMENT_FOLDERS 2
 #define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
 
 #define RELIA_MAX_SOURCES 8
@@ -202,7 +212,9 @@ static inline int relia_publisher_alive_(int fd)
 {
     struct flock lock;
     memset(&lock, 0, sizeof lock);
-    lock.l_type = F_WRLCK;
+    /* Asked as a read lock, only a write lock conflicts: the daemon's, which
+     * only a writer can hold, and never another reader's read lock. */
+    lock.l_type = F_RDLCK;
     lock.l_whence = SEEK_SET;
     if (fcntl(fd, F_GETLK, &lock) != 0) return 0; /* sees the daemon's OFD lock too */
     return lock.l_type != F_UNLCK;
@@ -234,13 +246,34 @@ static inline int relia_trusted_owner_(const relia_client* c, uid_t owner)
     return owner == 0 || owner == geteuid() || (c->has_service_uid && owner == c->service_uid);
 }
 
+/* The path of segment `name` in folder `folder` of the lookup order (0: the
+ * system's, 1: this user's); 0 when that folder is unknown (no
+ * XDG_RUNTIME_DIR) or the path does not fit in `size`. */
+static inline int relia_segment_path(int folder, const char* name, char* out, size_t size)
+{
+    int n = -1;
+    if (folder == 0) {
+        n = snprintf(out, size, "%s/%s", RELIA_SYSTEM_DIR, name);
+    } else if (folder == 1) {
+        const char* runtime_dir = getenv("XDG_RUNTIME_DIR");
+        if (runtime_dir && runtime_dir[0] == '/')
+            n = snprintf(out, size, "%s/%s/%s", runtime_dir, RELIA_USER_SUBDIR, name);
+    }
+    return n > 0 && (size_t)n < size;
+}
+
 static inline int relia_attach_(relia_client* c)
 {
-    char path[80] = "/";
-    strncat(path, c->name, sizeof path - 2);
-    /* O_NONBLOCK: a FIFO planted under the name must not hang the open. */
-    int fd = shm_open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK, 0);
-    if (fd < 0) return errno == EACCES ? RELIA_PERMISSION : errno == ELOOP ? RELIA_INCOMPATIBLE : RELIA_NOT_FOUND;
+    char path[4096];
+    int fd = -1;
+    for (int folder = 0; folder < RELIA_SEGMENT_FOLDERS && fd < 0; ++folder) {
+        if (!relia_segment_path(folder, c->name, path, sizeof path)) continue;
+        /* O_NONBLOCK: a FIFO planted under the name must not hang the open. */
+        fd = open(path, O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC);
+        if (fd < 0 && errno != ENOENT && errno != ENOTDIR)
+            return errno == EACCES ? RELIA_PERMISSION : errno == ELOOP ? RELIA_INCOMPATIBLE : RELIA_NOT_FOUND;
+    }
+    if (fd < 0) return RELIA_NOT_FOUND;
     struct stat st;
     if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || (st.st_mode & (S_IWGRP | S_IWOTH))) {
         close(fd);

@@ -21,7 +21,7 @@ namespace relia::daemon {
 enum class LogLevel : std::uint8_t { Error = 3, Warning = 4, Info = 6, Debug = 7 };  // syslog priorities
 
 struct OutputConfig {
-    std::string name = "relia";  // the segment is /dev/shm/<name>
+    std::string name = "relia";  // the segment is <segment_folder()>/<name>, e.g. /run/relia/relia
     std::uint32_t mode = 0640;
     std::string group;  // empty: the daemon's own group
     std::uint32_t slots = 64;

@@ -8,16 +8,28 @@
 #include "relia/relia_client.h"
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 namespace relia::daemon {
 
+// The folder this process publishes its segment in (relia_client.h's lookup
+// order): RELIA_SYSTEM_DIR for root and the service user, whose folder it is;
+// $XDG_RUNTIME_DIR/relia for anyone else. Made when missing (and `create`);
+// an error when it is not this user's alone, or there is none.
+Result<std::filesystem::path> segment_folder(bool create = true);
+
+// What Publisher::create needs of this machine, checked without creating
+// anything: the group exists, and there is a folder to publish in.
+Status check_output(const OutputConfig& output);
+
 class Publisher {
 public:
-    // Creates /dev/shm/<name> with exactly `output.mode` and `output.group`,
-    // holding a lock on it for as long as the publisher lives (readers see a
-    // dead daemon by the lock). A segment left by a crashed daemon is
-    // replaced; one that a live daemon holds is an error.
+    // Creates <segment_folder()>/<name> with exactly `output.mode` and
+    // `output.group`, holding a write lock on it for as long as the publisher
+    // lives (readers see a dead daemon by the lock). A segment left by a
+    // crashed daemon, or any file there that is not this user's, is replaced;
+    // one that a live daemon holds is an error.
     static Result<Publisher> create(const OutputConfig& output, double frame_rate, std::uint32_t configured_mask);
 
     Publisher(Publisher&& other) noexcept;
@@ -51,7 +63,7 @@ private:
     int fd_ = -1;
     void* map_ = nullptr;
     std::size_t size_ = 0;
-    std::string path_;  // "/name" as shm_open takes it
+    std::string path_;  // the segment's file
     relia_header* header_ = nullptr;
     // The ring's size, kept here: never read back from the shared memory,
     // which a group member with write access could change under us.

@@ -19,6 +19,12 @@
 
 namespace relia::daemon {
 
+// What starting `config` needs of the environment it runs in, beyond the
+// file (for `reliad --check`): the output's group and folder, the SolarXR
+// socket folder ($XDG_RUNTIME_DIR, which the system service has not) and its
+// path length. Every problem, one a line.
+Status check_environment(const DaemonConfig& config);
+
 class Service {
 public:
     // Loads the model, opens the sources, creates the output and starts
