@@ -67,6 +67,22 @@ protected:
         std::ifstream in(log_path());
         return std::string(std::istreambuf_iterator<char>(in), {});
     }
+    // How often `text` stands in the log.
+    std::size_t log_count(const std::string& text) const
+    {
+        const std::string log = log_text();
+        std::size_t count = 0;
+        for (std::size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++count;
+        return count;
+    }
+    // The replay configuration with the SolarXR output on, its sockets in dir_.
+    void write_config_with_solarxr()
+    {
+        std::ifstream in(write_config(60, 64));
+        std::string text(std::istreambuf_iterator<char>(in), {});
+        text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
+        write_file(config_path(), text);
+    }
 
     // Reads until a frame arrives (true) or `timeout` passes.
     static bool wait_for_frame(relia_client& client, relia_frame& frame, std::chrono::milliseconds timeout)
@@ -630,10 +646,7 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
 // stream whose hips are a published frame's pelvis.
 TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
 {
-    std::ifstream in(write_config(60, 64));
-    std::string text(std::istreambuf_iterator<char>(in), {});
-    text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
-    write_file(config_path(), text);
+    write_config_with_solarxr();
     ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
     relia_client client;
     relia_frame frame;
@@ -668,10 +681,7 @@ TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
 // server never takes its own socket for SlimeVR Server's.
 TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
 {
-    std::ifstream in(write_config(60, 64));
-    std::string text(std::istreambuf_iterator<char>(in), {});
-    text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
-    write_file(config_path(), text);
+    write_config_with_solarxr();
     ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
     relia_client client;
     relia_frame frame;
@@ -680,17 +690,12 @@ TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
     setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
     sx::Runtime runtime;
     ASSERT_TRUE(sx::handshake(runtime)) << log_text();
-    for (int reload = 0; reload < 2; ++reload) {
+    for (std::size_t reload = 0; reload < 2; ++reload) {
         daemon.signal(SIGHUP);
         const auto until = std::chrono::steady_clock::now() + 5s;
-        const std::string done = "<6>reloaded the configuration";
-        while (std::chrono::steady_clock::now() < until) {
-            const std::string log = log_text();
-            std::size_t count = 0;
-            for (std::size_t at = log.find(done); at != std::string::npos; at = log.find(done, at + 1)) ++count;
-            if (count > static_cast<std::size_t>(reload) || log.find("reload failed") != std::string::npos) break;
+        while (log_count("<6>reloaded the configuration") == reload && log_count("reload failed") == 0 &&
+               std::chrono::steady_clock::now() < until)
             std::this_thread::sleep_for(10ms);
-        }
     }
     const std::string log = log_text();
     EXPECT_EQ(log.find("reload failed"), std::string::npos) << log;
@@ -701,11 +706,7 @@ TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
         if (const auto message = runtime.receive(); message && sx::update_of(sx::verified(*message))) ++updates;
     EXPECT_EQ(updates, 20) << log_text();
     // One connection in all (no probe of its own socket), and it is the runtime.
-    std::size_t connections = 0;
-    for (std::size_t at = log.find("a client connected on SlimeVRRpc"); at != std::string::npos;
-         at = log.find("a client connected on SlimeVRRpc", at + 1))
-        ++connections;
-    EXPECT_EQ(connections, 1u) << log;
+    EXPECT_EQ(log_count("a client connected on SlimeVRRpc"), 1u) << log;
     relia_close(&client);
 }
 

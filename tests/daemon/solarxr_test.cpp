@@ -260,14 +260,19 @@ TEST_F(Solarxr, TheSocketFilesGoWithTheServer)
     EXPECT_NE(server.error().message.find("set outputs.solarxr.socket_dir"), std::string::npos);
 }
 
+// The headset feeds the head, the controllers the hands.
+RuntimeSource::DeviceOfRole each_device_its_own_role()
+{
+    RuntimeSource::DeviceOfRole device_of_role{};
+    for (TrackerRole role : kHeadAndHandRoles) device_of_role[static_cast<int>(role)] = role;
+    return device_of_role;
+}
+
 TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
 {
     FeederStream feeder;
     auto devices = std::make_shared<RuntimeDevices>();
-    RuntimeSource::DeviceOfRole device_of_role{};
-    device_of_role[0] = TrackerRole::Head;
-    device_of_role[1] = TrackerRole::LeftHand;
-    device_of_role[2] = TrackerRole::RightHand;
+    const RuntimeSource::DeviceOfRole device_of_role = each_device_its_own_role();
     RuntimeSource source(devices, device_of_role, "runtime");
     EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
 
@@ -338,10 +343,7 @@ TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
 {
     FeederStream feeder;
     auto devices = std::make_shared<RuntimeDevices>();
-    RuntimeSource::DeviceOfRole device_of_role{};
-    device_of_role[0] = TrackerRole::Head;
-    device_of_role[1] = TrackerRole::LeftHand;
-    device_of_role[2] = TrackerRole::RightHand;
+    const RuntimeSource::DeviceOfRole device_of_role = each_device_its_own_role();
     TrackerInputs inputs;
     RuntimeDevices::Feed feed(*devices);
     std::string error;
