@@ -147,6 +147,11 @@ add_test(NAME cli.replay_sample_summary
   COMMAND relia replay ${sample} --fast --summary --loss instantaneous:0.5 --seed 7)
 set_tests_properties(cli.replay_sample_summary PROPERTIES
   PASS_REGULAR_EXPRESSION "frames replayed. lost: head (4[5-9]|5[0-5])\\.[0-9]% left_hand (4[5-9]|5[0-5])\\.[0-9]%")
+# Samples past the distance limit are counted by role and cause, with a warning.
+add_test(NAME cli.replay_counts_refused_samples
+  COMMAND relia replay ${sample} --fast --summary --animate --max-tracker-distance 1)
+set_tests_properties(cli.replay_counts_refused_samples PROPERTIES
+  PASS_REGULAR_EXPRESSION "WARNING: the input stage refused [0-9]+ samples \\(head [0-9]+ too far[^)]*\\); they count as lost trackers")
 add_test(NAME cli.replay_rejects_bad_loss COMMAND relia replay ${sample} --loss sometimes)
 set_tests_properties(cli.replay_rejects_bad_loss PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.replay_rejects_absurd_rate COMMAND relia replay ${sample} --fast --summary --rate 1e-12)

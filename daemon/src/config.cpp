@@ -260,6 +260,10 @@ Status read_source(TableReader& reader, SourceConfig& source)
     if (source.driver.empty())
         return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: " + driver_list() + ")"};
     if (Status s = reader.number("max_sample_age_ms", source.max_sample_age_ms, 1.0, 1000.0); !s) return s;
+    float limit = 0.0f;
+    if (Status s = reader.number("max_tracker_distance", limit, 0.0, 1000.0, " m (0: no limit)"); !s) return s;
+    if (reader.table().get("max_tracker_distance")) source.max_tracker_distance = limit;
+    if (Status s = reader.vector3("play_space_centre", source.play_space_centre, 1000.0); !s) return s;
     if (const std::optional<drivers::DeviceKind> kind = drivers::device_kind_named(source.driver)) {
         source.device.emplace().kind = *kind;
         return read_device(reader, *source.device);
@@ -384,7 +388,8 @@ Status read_top(TableReader& top, DaemonConfig& config)
     int precision = 0;
     if (Status s = top.choice("weight_precision", {"fp32", "fp16"}, precision); !s) return s;
     config.weight_precision = precision ? model::WeightPrecision::Float16 : model::WeightPrecision::Float32;
-    if (Status s = top.number("max_tracker_distance", config.max_tracker_distance, 0.5, 1000.0, " m"); !s) return s;
+    if (Status s = top.number("max_tracker_distance", config.max_tracker_distance, 0.0, 1000.0, " m (0: no limit)"); !s)
+        return s;
 
     Status status = Ok{};
     if (const toml::table* t = top.subtable("output", status)) {
@@ -483,7 +488,12 @@ model::InputCalibration DaemonConfig::input_calibration() const
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (roles[r]) calibration.offsets[r] = roles[r]->offset;
     calibration.configured_mask = static_cast<std::uint8_t>(configured_mask());
-    calibration.max_distance = max_tracker_distance;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const SourceConfig* source = roles[r] ? &sources[static_cast<std::size_t>(roles[r]->source)] : nullptr;
+        calibration.limits[r].max_distance =
+            source && source->max_tracker_distance ? *source->max_tracker_distance : max_tracker_distance;
+        if (source) calibration.limits[r].centre = source->play_space_centre;
+    }
     calibration.height = height;
     return calibration;
 }

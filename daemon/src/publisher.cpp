@@ -248,6 +248,16 @@ void Publisher::heartbeat(std::int64_t now_ns)
 
 void Publisher::add_overrun() { std::atomic_ref(header_->overruns).fetch_add(1, std::memory_order_relaxed); }
 
+static_assert(static_cast<int>(Refusal::NotFinite) - 1 == RELIA_REFUSED_NOT_FINITE &&
+              static_cast<int>(Refusal::TooFar) - 1 == RELIA_REFUSED_TOO_FAR &&
+              static_cast<int>(Refusal::NotARotation) - 1 == RELIA_REFUSED_NOT_A_ROTATION &&
+              kRefusalCauses == RELIA_REFUSAL_CAUSES);
+
+void Publisher::add_refusal(int role, Refusal cause)
+{
+    std::atomic_ref(header_->refused[role][static_cast<int>(cause) - 1]).fetch_add(1, std::memory_order_relaxed);
+}
+
 void Publisher::set_configured_mask(std::uint32_t mask)
 {
     std::atomic_ref(header_->configured_mask).store(mask, std::memory_order_relaxed);

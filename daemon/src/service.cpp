@@ -237,6 +237,7 @@ std::string Service::status_line() const
     }
     line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
     if (const std::uint64_t held = stats_.held_frames.load()) line += ", held " + std::to_string(held);
+    if (const std::string refused = stats_.describe_refusals(); !refused.empty()) line += "; refused " + refused;
     if (pipeline_) {
         for (const auto& output : pipeline_->outputs) line += "; " + output->describe();
         for (const auto& source : pipeline_->sources) {

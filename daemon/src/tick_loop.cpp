@@ -46,6 +46,21 @@ bool finite_body(const model::BodyPose& body)
 
 }  // namespace
 
+std::uint64_t LoopStats::refused_total(int role) const
+{
+    std::uint64_t sum = 0;
+    for (const auto& count : refused[role]) sum += count.load(std::memory_order_relaxed);
+    return sum;
+}
+
+std::string LoopStats::describe_refusals() const
+{
+    RefusalCounts counts;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        for (int c = 0; c < kRefusalCauses; ++c) counts.counts[r][c] = refused[r][c].load(std::memory_order_relaxed);
+    return counts.describe();
+}
+
 TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
                    LoopStats& stats, std::vector<FrameOutput*> outputs)
     : animator_(std::move(animator)),
@@ -75,7 +90,10 @@ void TickLoop::take_samples(std::int64_t step_time_ns)
 void TickLoop::fill_trackers(std::int64_t& oldest_sample_ns)
 {
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (placed_.rejected_mask & (1u << r)) stats_.rejected[r].fetch_add(1, std::memory_order_relaxed);
+        if (const Refusal refusal = placed_.refusals[r]; refusal != Refusal::None) {
+            stats_.refused[r][static_cast<int>(refusal) - 1].fetch_add(1, std::memory_order_relaxed);
+            publisher_.add_refusal(r, refusal);
+        }
         if (input_.valid(r)) {
             oldest_sample_ns = std::min(oldest_sample_ns, readings_[r].timestamp_ns);
             store(placed_.joints[r].position, frame_.trackers[r].position);

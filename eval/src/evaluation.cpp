@@ -40,11 +40,16 @@ constexpr int kRecoveryBefore = 2, kRecoveryAfter = 10;
 
 // One recording through one model, added to `result`.
 void evaluate_recording(model::FrameModel& model, const TestRecording& recording, const LossSpec& loss,
-                        std::uint64_t seed, ScenarioResult& result)
+                        std::uint64_t seed, const model::InputStage& stage, ScenarioResult& result)
 {
     std::vector<std::size_t> shown;  // recording frame of each replayed frame
+    RefusalCounts refused;
     const std::vector<model::TrackerInput> inputs =
-        stream_inputs(recording, loss, seed, model.uses_pelvis(), model::InputStage{}, shown);
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), stage, shown, &refused);
+    if (refused.total()) {
+        result.refusals.merge(refused);
+        result.refused_recordings.push_back(recording.name + ": " + refused.describe());
+    }
     std::vector<model::BodyPose> poses;
     model.run(inputs, poses);
     result.totals.restart_sequence();
@@ -108,7 +113,7 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
 
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
                                                bool with_pelvis, const model::InputStage& stage,
-                                               std::vector<std::size_t>& shown)
+                                               std::vector<std::size_t>& shown, RefusalCounts* refusals)
 {
     ReplayOptions options;
     options.with_pelvis = with_pelvis;
@@ -119,7 +124,7 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
     std::vector<model::TrackerInput> inputs;
     TrackerFrame frame;
     while (source.poll(frame, std::chrono::nanoseconds(0)) == drivers::PollResult::Frame) {
-        inputs.push_back(stage.apply(frame));
+        inputs.push_back(stage.apply(frame, refusals));
         shown.push_back(source.recording_frame(frame.sequence));
     }
     return inputs;
@@ -178,6 +183,9 @@ void ScenarioResult::merge(const ScenarioResult& other)
     recovery_peak_jerk_sum += other.recovery_peak_jerk_sum;
     truth_recovery_peak_jerk_sum += other.truth_recovery_peak_jerk_sum;
     recoveries += other.recoveries;
+    refusals.merge(other.refusals);
+    refused_recordings.insert(refused_recordings.end(), other.refused_recordings.begin(),
+                              other.refused_recordings.end());
 }
 
 std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names)
@@ -196,14 +204,17 @@ std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings,
 }
 
 ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
-                        std::uint64_t seed, int threads)
+                        std::uint64_t seed, int threads, const model::InputStage& stage)
 {
-    return split_over_threads<ScenarioResult>(
+    ScenarioResult result = split_over_threads<ScenarioResult>(
         recordings.size(), threads, [&](ScenarioResult& partial, std::size_t first, int stride) {
             std::unique_ptr<model::FrameModel> model = make();
             for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride))
-                evaluate_recording(*model, recordings[i], loss, recording_seed(seed, i), partial);
+                evaluate_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, partial);
         });
+    // In recording order, whichever thread ran each.
+    std::sort(result.refused_recordings.begin(), result.refused_recordings.end());
+    return result;
 }
 
 void PoseDifference::merge(const PoseDifference& other)

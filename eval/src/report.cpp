@@ -247,6 +247,16 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
         for (const std::string& why : t.skipped) md += "- " + why + "\n";
         md += "\n";
     }
+    if (const ScenarioResult* r = t.refusal_result(); r && r->refusals.total()) {
+        md += "**The input stage refused " + std::to_string(r->refusals.total()) + " tracker samples (" +
+              r->refusals.describe() + ") in " + std::to_string(r->refused_recordings.size()) + " recording(s), " +
+              t.scenarios[0].name + " scenario; the distance limit was " +
+              (t.max_tracker_distance > 0 ? fixed(t.max_tracker_distance, 1) + " m" : std::string("off")) +
+              ". Refused samples count as lost trackers, so these recordings' figures are not the model's alone "
+              "(for long runs across a large hall: `--max-tracker-distance 0`):**\n\n";
+        for (const std::string& line : r->refused_recordings) md += "- " + line + "\n";
+        md += "\n";
+    }
     md +=
         "MPJRE: degrees, geodesic (the angle of R_pred^-1 R_true) over the 22 local rotations. MPJPE, hand (H-PE), "
         "upper-body (U-PE) and lower-body (L-PE, pelvis included) position errors: cm. MPJVE: cm/s. Jitter: mean "

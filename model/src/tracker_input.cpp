@@ -13,6 +13,7 @@ void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& sampl
     const float scale = calibration_.scale();
     input.valid_mask = 0;
     placed.rejected_mask = 0;
+    placed.refusals.fill(Refusal::None);
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         const std::uint8_t bit = role_bit(r);
         const TrackerSample& sample = samples[r];
@@ -21,8 +22,11 @@ void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& sampl
         RigidPose joint;
         joint.position = sample.pose.position + sample.pose.orientation * offset.position;
         joint.orientation = sample.pose.orientation * offset.orientation;
-        if (!make_plausible(joint, calibration_.max_distance)) {
+        const DistanceLimit& limit = calibration_.limits[r];
+        if (const Refusal refusal = check_plausible(joint, limit.max_distance, limit.centre);
+            refusal != Refusal::None) {
             placed.rejected_mask |= bit;
+            placed.refusals[r] = refusal;
             continue;
         }
         placed.joints[r] = joint;
@@ -31,11 +35,13 @@ void InputStage::apply(const std::array<TrackerSample, kTrackerRoleCount>& sampl
     }
 }
 
-TrackerInput InputStage::apply(const TrackerFrame& frame) const
+TrackerInput InputStage::apply(const TrackerFrame& frame, RefusalCounts* refusals) const
 {
     TrackerInput input;
     PlacedTrackers placed;
     apply(frame.trackers, input, placed);
+    if (refusals)
+        for (int r = 0; r < kTrackerRoleCount; ++r) refusals->add(r, placed.refusals[r]);
     return input;
 }
 

@@ -111,7 +111,7 @@ TEST(TickLoop, TickAllocatesNothing)
         ASSERT_EQ(allocations.load(), 0) << "tick " << f;
     }
     EXPECT_EQ(publisher->frames_published(), 400u);
-    EXPECT_GT(stats.rejected[0].load(), 0u);
+    EXPECT_GT(stats.refused_total(0), 0u);
     const auto counts = outputs[0]->counts();
     EXPECT_GT(counts.sent + counts.failed, 0u);  // the output thread did its work beside the loop
     solarxr->reset();

@@ -240,8 +240,8 @@ TEST(Config, HardwareSourceErrorsSayWhatFits)
               "test.toml: [roles.head] needs 'sensor': it must be a sensor number of the Razer Hydra (USB HID "
               "1532:0300), 0 to 1");
     EXPECT_EQ(error_of(hydra + "loop = true\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
-              "test.toml:3: unknown key 'sources.hydra.loop' (known here: driver, max_sample_age_ms, device, "
-              "base_position, base_rotation, recording)");
+              "test.toml:3: unknown key 'sources.hydra.loop' (known here: driver, max_sample_age_ms, "
+              "max_tracker_distance, play_space_centre, device, base_position, base_rotation, recording)");
     EXPECT_EQ(error_of(hydra + "recording = \"/nonexistent.rdev\"\n[roles.head]\nsource = \"hydra\"\nsensor = 0\n"),
               "test.toml:3: 'sources.hydra.recording' names a file that does not exist (got \"/nonexistent.rdev\")");
     EXPECT_EQ(error_of("[sources.c]\ndriver = \"can\"\nbase_id = 4000\n[roles.head]\nsource = \"c\"\nsensor = 0\n"),
@@ -275,6 +275,64 @@ TEST(Config, MissingFileSaysSo)
     const Result<DaemonConfig> config = load_config("/nonexistent/reliad.toml");
     ASSERT_FALSE(config.ok());
     EXPECT_NE(config.error().message.find("/nonexistent/reliad.toml"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace relia::daemon
+
+namespace relia::daemon {
+namespace {
+
+// The distance limit is measured from each source's play-space centre, with
+// the source's own limit where it sets one (0: none), the top-level one otherwise.
+TEST(Config, TheDistanceLimitIsPerSourceFromItsPlaySpaceCentre)
+{
+    const Result<DaemonConfig> config = parse_config(R"(
+max_tracker_distance = 40
+[sources.arena]
+driver = "replay"
+play_space_centre = [30.0, 0.0, -5.0]
+max_tracker_distance = 20
+[sources.hands]
+driver = "replay"
+[sources.free]
+driver = "replay"
+max_tracker_distance = 0
+[roles.head]
+source = "arena"
+[roles.left_hand]
+source = "hands"
+[roles.right_hand]
+source = "free"
+)",
+                                                     "test.toml");
+    ASSERT_TRUE(config.ok()) << config.error().message;
+    const model::InputCalibration calibration = config->input_calibration();
+    EXPECT_TRUE(calibration.limits[0].centre.isApprox(Eigen::Vector3f(30.0f, 0.0f, -5.0f)));
+    EXPECT_EQ(calibration.limits[0].max_distance, 20.0f);
+    EXPECT_EQ(calibration.limits[1].max_distance, 40.0f);
+    EXPECT_EQ(calibration.limits[2].max_distance, 0.0f);
+    EXPECT_EQ(default_config().input_calibration().limits[0].max_distance, kDefaultMaxTrackerDistance);
+
+    // 45 m from the room's origin but 15 m from the arena's centre: good; 25 m from it: too far.
+    const model::InputStage stage(calibration);
+    std::array<TrackerSample, kTrackerRoleCount> samples{};
+    for (auto& s : samples) s.flags = kTrackerValid;
+    samples[0].pose.position = Eigen::Vector3f(45.0f, 1.6f, -5.0f);
+    samples[1].pose.position = Eigen::Vector3f(39.0f, 1.0f, 0.0f);
+    samples[2].pose.position = Eigen::Vector3f(900.0f, 1.0f, 0.0f);  // no limit for this source
+    model::TrackerInput input;
+    model::PlacedTrackers placed;
+    stage.apply(samples, input, placed);
+    EXPECT_EQ(input.valid_mask, 0b111u);
+    samples[0].pose.position = Eigen::Vector3f(55.0f, 1.6f, -5.0f);
+    samples[1].pose.position = Eigen::Vector3f(41.0f, 1.0f, 0.0f);
+    samples[2].pose.orientation.coeffs() << 0, 0, 0, 0;
+    stage.apply(samples, input, placed);
+    EXPECT_EQ(input.valid_mask, 0u);
+    EXPECT_EQ(placed.refusals[0], Refusal::TooFar);
+    EXPECT_EQ(placed.refusals[1], Refusal::TooFar);
+    EXPECT_EQ(placed.refusals[2], Refusal::NotARotation);
 }
 
 }  // namespace

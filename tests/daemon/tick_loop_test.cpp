@@ -143,9 +143,16 @@ TEST(TickLoop, NaNAndAbsurdPosesNeverReachTheModelOrTheOutput)
         ASSERT_EQ(frame.validity_mask, 0b100u) << "frame " << i;
         ASSERT_TRUE(all_finite(frame)) << "frame " << i;
     }
-    EXPECT_EQ(f.stats_.rejected[0].load(), 20u);
-    EXPECT_EQ(f.stats_.rejected[1].load(), 20u);
-    EXPECT_EQ(f.stats_.rejected[2].load(), 0u);
+    EXPECT_EQ(f.stats_.refused_total(0), 20u);
+    EXPECT_EQ(f.stats_.refused_total(1), 20u);
+    EXPECT_EQ(f.stats_.refused_total(2), 0u);
+    // By cause, as the STATUS line and the shared memory give them.
+    EXPECT_EQ(f.stats_.describe_refusals(), "head 20 not finite, left_hand 20 too far");
+    std::uint64_t refused[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES];
+    ASSERT_EQ(relia_read_refusals(&f.client_, refused), RELIA_OK);
+    EXPECT_EQ(refused[0][RELIA_REFUSED_NOT_FINITE], 20u);
+    EXPECT_EQ(refused[1][RELIA_REFUSED_TOO_FAR], 20u);
+    EXPECT_EQ(refused[2][RELIA_REFUSED_TOO_FAR], 0u);
 }
 
 TEST(TickLoop, OffsetsAndHeightApply)
@@ -361,8 +368,8 @@ TEST(TickLoop, ANaNProducingDriverNeverReachesTheOutput)
     loop.join();
     EXPECT_GT(seen, 10u);
     EXPECT_GT(right_valid, 0u);
-    EXPECT_GT(f.stats_.rejected[0].load(), 0u);
-    EXPECT_GT(f.stats_.rejected[1].load(), 0u);
+    EXPECT_GT(f.stats_.refused_total(0), 0u);
+    EXPECT_GT(f.stats_.refused_total(1), 0u);
 }
 
 }  // namespace

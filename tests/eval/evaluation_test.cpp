@@ -4,7 +4,10 @@
 #include "relia/eval/metrics.hpp"
 #include "relia/eval/reference_models.hpp"
 #include "relia/eval/report.hpp"
+#include "relia/model/animator.hpp"
 #include "relia/model/frame_model.hpp"
+#include "relia/model/weights.hpp"
+#include "relia/replay/recording.hpp"
 
 #include <gtest/gtest.h>
 
@@ -207,6 +210,83 @@ TEST(Report, RendersFromATinyRun)
     }
     EXPECT_NE(read("skeletons.svg").find("<line"), std::string::npos);
     EXPECT_NE(format_table(table).find("prolonged M=40"), std::string::npos);
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace relia::eval
+
+namespace relia::eval {
+namespace {
+
+// The last `frames` frames' MPJPE of `model` on `recording` (standard scenario).
+double final_mpjpe_cm(model::FrameModel& model, const TestRecording& recording, std::size_t frames)
+{
+    const std::vector<model::BodyPose> poses = stream_poses(model, recording, {}, 1);
+    double sum = 0;
+    for (std::size_t i = poses.size() - frames; i < poses.size(); ++i)
+        sum += mpjpe_cm(poses[i].positions, recording.truth[i].positions);
+    return sum / static_cast<double>(frames);
+}
+
+// A run across a large hall: the bundled recording drifting 1.2 m/s to the
+// side, 24 m from where it began after 20 s. With the default limit the body
+// follows all the way, as in place; past a limit the samples are refused,
+// counted by role and cause, and the recording is named for the report.
+TEST(Evaluation, ALongRunIsFollowedAllTheWayAndRefusalsAreCounted)
+{
+    replay::Recording in_place = *replay::read_recording(replay::default_recording_path());
+    in_place.frames.resize(1200);
+    replay::Recording run = in_place;
+    for (std::size_t i = 0; i < run.frames.size(); ++i)
+        run.frames[i].root_position.x() += 0.02f * static_cast<float>(i);
+    const std::vector<TestRecording> set = prepare_recordings({in_place, run}, {"in place", "long run"});
+    const ModelFactory shipped = [] {
+        return std::make_unique<model::Animator>(*model::Animator::load(model::default_weights_path()));
+    };
+    const ScenarioResult placed = evaluate(shipped, {set[0]}, {}, 1, 1);
+    const ScenarioResult running = evaluate(shipped, {set[1]}, {}, 1, 1);
+    EXPECT_EQ(running.refusals.total(), 0u);
+    EXPECT_TRUE(running.refused_recordings.empty());
+    EXPECT_LT(running.totals.mpjpe_cm(), 1.5 * placed.totals.mpjpe_cm() + 1.0)
+        << "in place " << placed.totals.mpjpe_cm();
+    // Its last second, 23 m out, as close as the same second in place (a body
+    // left behind where a limit was crossed would be metres off).
+    auto animator = shipped();
+    const double in_place_last = final_mpjpe_cm(*animator, set[0], 60);
+    const double run_last = final_mpjpe_cm(*animator, set[1], 60);
+    EXPECT_LT(run_last, 1.5 * in_place_last + 2.0) << "in place " << in_place_last;
+    std::printf("MPJPE in place %.2f cm, the run %.2f cm; last second %.2f and %.2f cm\n", placed.totals.mpjpe_cm(),
+                running.totals.mpjpe_cm(), in_place_last, run_last);
+
+    // The former 10 m limit: the run's samples are refused once past it.
+    model::InputCalibration ten_metres;
+    ten_metres.limit_all({Eigen::Vector3f::Zero(), 10.0f});
+    const ScenarioResult limited = evaluate(shipped, set, {}, 1, 2, model::InputStage(ten_metres));
+    const int too_far = static_cast<int>(Refusal::TooFar) - 1;
+    EXPECT_GT(limited.refusals.counts[0][too_far], 500u);
+    EXPECT_EQ(
+        limited.refusals.counts[0][too_far] + limited.refusals.counts[1][too_far] + limited.refusals.counts[2][too_far],
+        limited.refusals.total())
+        << "every refusal is for distance";
+    ASSERT_EQ(limited.refused_recordings.size(), 1u);
+    EXPECT_EQ(limited.refused_recordings[0].rfind("long run: head ", 0), 0u) << limited.refused_recordings[0];
+    EXPECT_GT(limited.totals.mpjpe_cm(), 3.0 * placed.totals.mpjpe_cm()) << "the refusals cost nothing?";
+
+    // The report names the recording and the cause.
+    EvaluationTable table;
+    table.scenarios = {paper_scenarios()[0]};
+    table.models = {"relia"};
+    table.results = {{limited}};
+    table.max_tracker_distance = 10.0f;
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("relia-refusal-report-" + std::to_string(getpid()));
+    ASSERT_TRUE(write_report(table, {}, dir));
+    std::ifstream in(dir / "report.md");
+    const std::string report(std::istreambuf_iterator<char>(in), {});
+    EXPECT_NE(report.find("The input stage refused"), std::string::npos);
+    EXPECT_NE(report.find("- long run: head "), std::string::npos) << report.substr(0, 2000);
+    EXPECT_NE(report.find("the distance limit was 10.0 m"), std::string::npos);
     std::filesystem::remove_all(dir);
 }
 

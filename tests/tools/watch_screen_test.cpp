@@ -33,6 +33,34 @@ TEST(WatchScreen, ADaemonThatDiesMidScreenDoesNotCrashIt)
     relia_close(&client);
 }
 
+// Samples reliad refused show, by role and cause, with a warning; none, no line.
+TEST(WatchScreen, RefusedSamplesAreShownWithTheirCause)
+{
+    const std::string name = "relia-watch-refusals-" + std::to_string(getpid());
+    relia::test::FakePublisher publisher(name, [](unsigned char* map) {
+        relia::test::publish_one_frame(map);
+        relia::test::header_of(map)->refused[0][RELIA_REFUSED_TOO_FAR] = 7;
+        relia::test::header_of(map)->refused[2][RELIA_REFUSED_NOT_FINITE] = 2;
+    });
+    ASSERT_TRUE(publisher.started());
+    relia_client client;
+    ASSERT_EQ(relia_open(&client, name.c_str()), RELIA_OK);
+    relia_frame frame;
+    ASSERT_EQ(relia_read_latest(&client, &frame), RELIA_OK);
+    const std::string screen = relia::cli::watch_screen(client, frame, 60.0, 1.0);
+    EXPECT_NE(screen.find("WARNING: samples refused: head 7 too far, right_hand 2 not finite"), std::string::npos)
+        << screen;
+    relia_close(&client);
+
+    const std::string clean_name = name + "-none";
+    relia::test::FakePublisher clean(clean_name, [](unsigned char* map) { relia::test::publish_one_frame(map); });
+    ASSERT_TRUE(clean.started());
+    ASSERT_EQ(relia_open(&client, clean_name.c_str()), RELIA_OK);
+    ASSERT_EQ(relia_read_latest(&client, &frame), RELIA_OK);
+    EXPECT_EQ(relia::cli::watch_screen(client, frame, 60.0, 1.0).find("refused"), std::string::npos);
+    relia_close(&client);
+}
+
 }  // namespace
 
 TEST(SkeletonView, DrawsAStandingBodyFromTheFrontAndTheSide)

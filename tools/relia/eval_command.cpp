@@ -32,6 +32,7 @@ struct EvalOptions {
     int every = 1;  // every Nth recording (a quick look)
     std::string weights = "fp32";
     bool compare_weights = false;
+    float max_tracker_distance = kDefaultMaxTrackerDistance;
     std::string command;
 };
 
@@ -209,6 +210,10 @@ int run_eval(const EvalOptions& o)
 
     const auto begin = std::chrono::steady_clock::now();
     eval::EvaluationTable table;
+    table.max_tracker_distance = o.max_tracker_distance;
+    model::InputCalibration calibration;  // reliad's input stage, with the limit asked for
+    calibration.limit_all({Eigen::Vector3f::Zero(), o.max_tracker_distance});
+    const model::InputStage stage(calibration);
     const std::vector<eval::TestRecording> recordings = load_test_set(o.data, o.every, table.skipped);
     table.scenarios = chosen_scenarios(o.scenarios);
     table.recordings = recordings.size();
@@ -223,7 +228,7 @@ int run_eval(const EvalOptions& o)
         for (const eval::Scenario& s : table.scenarios) {
             eval::ScenarioResult merged;
             for (std::uint64_t seed : s.seeds)
-                merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads));
+                merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads, stage));
             table.results.back().push_back(merged);
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             std::printf("  %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(), s.name.c_str(),
@@ -243,7 +248,8 @@ int run_eval(const EvalOptions& o)
             h.results.emplace_back();
             for (const eval::Scenario& s : table.scenarios) {
                 eval::ScenarioResult merged;
-                for (std::uint64_t seed : s.seeds) merged.merge(eval::evaluate(m.make, held, s.loss, seed, o.threads));
+                for (std::uint64_t seed : s.seeds)
+                    merged.merge(eval::evaluate(m.make, held, s.loss, seed, o.threads, stage));
                 h.results.back().push_back(merged);
                 const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
                 std::printf("  held out: %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(),
@@ -258,6 +264,16 @@ int run_eval(const EvalOptions& o)
         if (Status s = eval::write_report(table, make_strip(models, recordings), o.report); !s)
             fail_eval(s.error().message);
         std::printf("report: %s\n", (o.report / "report.md").c_str());
+    }
+    if (const eval::ScenarioResult* r = table.refusal_result(); r && r->refusals.total()) {
+        std::fflush(stdout);
+        std::fprintf(stderr,
+                     "relia eval: WARNING: the input stage refused %llu tracker samples (%s) in %zu recording(s); "
+                     "they count as lost trackers:\n",
+                     static_cast<unsigned long long>(r->refusals.total()), r->refusals.describe().c_str(),
+                     r->refused_recordings.size());
+        for (const std::string& line : r->refused_recordings) std::fprintf(stderr, "  %s\n", line.c_str());
+        std::fprintf(stderr, "  (long runs across a large hall: --max-tracker-distance 0 turns the limit off)\n");
     }
     if (!table.skipped.empty()) {
         std::fflush(stdout);
@@ -299,12 +315,20 @@ void add_eval_command(CLI::App& app)
         ->capture_default_str();
     cmd->add_option("--scenarios", o->scenarios, "all, or a list of standard, instantaneous, prolonged, hand-gaps")
         ->capture_default_str();
+    cmd->add_option("--max-tracker-distance", o->max_tracker_distance,
+                    "metres from the recording's origin beyond which a tracker sample is refused, as reliad "
+                    "refuses it; 0: no limit (long runs across a large hall)")
+        ->check(CLI::Range(0.0f, 1000.0f))
+        ->capture_default_str();
     cmd->callback([o] {
         o->command = "relia eval " + o->model + " --data " + o->data.string() +
                      (o->held_out.empty() ? "" : " --held-out " + o->held_out.string()) +
                      (o->models != "relia,window,hold,rest" ? " --models " + o->models : "") +
                      (o->scenarios != "all" ? " --scenarios " + o->scenarios : "") +
                      (o->every > 1 ? " --every " + std::to_string(o->every) : "") +
+                     (o->max_tracker_distance != kDefaultMaxTrackerDistance
+                          ? " --max-tracker-distance " + std::to_string(o->max_tracker_distance)
+                          : "") +
                      (o->report.empty() ? "" : " --report " + o->report.string());
         if (const int code = run_eval(*o)) throw CLI::RuntimeError(code);
     });

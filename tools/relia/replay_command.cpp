@@ -29,7 +29,8 @@ struct ReplayCommandOptions {
     unsigned every = 6;
     double rate = rp::kModelFrameRate;
     bool animate = false;
-    std::string model;  // empty: the shipped default
+    std::string model;                                        // empty: the shipped default
+    float max_tracker_distance = kDefaultMaxTrackerDistance;  // metres from the recording's origin; 0: none
 };
 
 void print_trackers(const TrackerFrame& frame, std::int64_t start_ns, int roles)
@@ -84,7 +85,10 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
     std::uint64_t lost[kTrackerRoleCount] = {};
     std::int64_t start_ns = 0;
     TrackerFrame frame;
-    const model::InputStage stage;  // reliad's input stage, on its defaults
+    model::InputCalibration calibration;  // reliad's input stage, with the limit asked for
+    calibration.limit_all({Eigen::Vector3f::Zero(), o.max_tracker_distance});
+    const model::InputStage stage(calibration);
+    RefusalCounts refused;
     totals.restart_sequence();
     for (;;) {
         const drv::PollResult result = source.poll(frame, std::chrono::seconds(1));
@@ -96,7 +100,7 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
         const bool show = print_stream && frame.sequence % o.every == 0;
         if (show) print_trackers(frame, start_ns, roles);
         if (animator) {
-            const model::BodyPose& pose = animator->step(stage.apply(frame));
+            const model::BodyPose& pose = animator->step(stage.apply(frame, &refused));
             const LocalPose& expected = source.recording().frames[source.recording_frame(frame.sequence)];
             skeleton.forward(expected, truth);
             totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
@@ -112,6 +116,11 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
     for (int r = 0; r < roles; ++r)
         std::printf(" %s %.1f%%", std::string(kTrackerRoleNames[r]).c_str(), frames ? 100.0 * lost[r] / frames : 0.0);
     std::printf("\n");
+    if (refused.total())
+        std::printf(
+            "# WARNING: the input stage refused %llu samples (%s); they count as lost trackers%s\n",
+            static_cast<unsigned long long>(refused.total()), refused.describe().c_str(),
+            refused.counts[0][static_cast<int>(Refusal::TooFar) - 1] ? " (--max-tracker-distance 0: no limit)" : "");
     if (animator) print_errors("body error", file_totals);
 }
 
@@ -178,6 +187,11 @@ void add_replay_command(CLI::App& app)
         ->check(CLI::Range(rp::kMinFrameRate, rp::kMaxFrameRate));
     cmd->add_flag("--animate", o->animate, "run the animator on the stream and print the body and its error");
     cmd->add_option("--model", o->model, "weights file for --animate (default: the shipped model)");
+    cmd->add_option("--max-tracker-distance", o->max_tracker_distance,
+                    "with --animate: metres from the recording's origin beyond which a sample is refused, as "
+                    "reliad refuses it; 0: no limit")
+        ->check(CLI::Range(0.0f, 1000.0f))
+        ->capture_default_str();
     cmd->callback([o] { finish(run_replay(*o)); });
 }
 

@@ -1,6 +1,7 @@
 #include "watch_screen.hpp"
 
 #include "relia/core/skeleton.hpp"
+#include "relia/core/tracker_frame.hpp"
 
 #include <cstdio>
 
@@ -79,6 +80,19 @@ std::string describe_outputs(relia_client& client)
     return out;
 }
 
+// The samples reliad refused, by role and cause, with a warning; nothing when none.
+std::string describe_refusals(relia_client& client)
+{
+    RefusalCounts counts;
+    static_assert(sizeof counts.counts == sizeof(std::uint64_t) * RELIA_TRACKER_COUNT * RELIA_REFUSAL_CAUSES);
+    if (relia_read_refusals(&client, reinterpret_cast<std::uint64_t(*)[RELIA_REFUSAL_CAUSES]>(counts.counts.data())) !=
+            RELIA_OK ||
+        counts.total() == 0)
+        return {};
+    return "WARNING: samples refused: " + counts.describe() +
+           " (too far: beyond max_tracker_distance of its play space)\n";
+}
+
 }  // namespace
 
 std::string watch_screen(relia_client& client, const relia_frame& frame, double rate, double latency_ms)
@@ -88,6 +102,7 @@ std::string watch_screen(relia_client& client, const relia_frame& frame, double 
     std::string screen = describe(frame, header, rate, latency_ms);
     screen += describe_sources(client);
     screen += describe_outputs(client);
+    screen += describe_refusals(client);
     return screen;
 }
 

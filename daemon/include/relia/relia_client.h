@@ -53,7 +53,7 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-#define RELIA_ABI_MINOR 2                 /* bumped when fields are appended (1.1: source status, 1.2: outputs) */
+#define RELIA_ABI_MINOR 3 /* bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals) */
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
@@ -66,6 +66,12 @@ extern "C" {
 #define RELIA_USER_SUBDIR "relia"
 #define RELIA_SEGMENT_FOLDERS 2
 #define RELIA_COORDINATES_Y_UP_RIGHT_HANDED_METRES 1u
+
+/* Why the input stage refused a tracker sample (relia_header.refused). */
+#define RELIA_REFUSED_NOT_FINITE 0
+#define RELIA_REFUSED_TOO_FAR 1 /* farther from its play space's centre than max_tracker_distance */
+#define RELIA_REFUSED_NOT_A_ROTATION 2
+#define RELIA_REFUSAL_CAUSES 3
 
 #define RELIA_MAX_SOURCES 8
 #define RELIA_MAX_OUTPUTS 8 /* VMC, VRChat, SolarXR... */
@@ -164,6 +170,9 @@ typedef struct relia_header {
     uint32_t output_count;
     uint32_t reserved2_;
     relia_source_status outputs[RELIA_MAX_OUTPUTS];
+    /* ABI 1.3: tracker samples the input stage refused since the daemon
+     * started, per role and RELIA_REFUSED_* cause, counted atomically. */
+    uint64_t refused[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES];
 } __attribute__((aligned(64))) relia_header;
 
 typedef struct relia_client {
@@ -220,11 +229,13 @@ static inline int relia_publisher_alive_(int fd)
     return lock.l_type != F_UNLCK;
 }
 
-/* The header a publisher of ABI 1.`minor` writes at least: 1.1 publishers
- * (without the outputs table) are still read. */
+/* The header a publisher of ABI 1.`minor` writes at least: 1.1 and 1.2
+ * publishers (without the outputs table, without the refusals) are still read. */
 static inline size_t relia_header_size_(uint16_t minor)
 {
-    return minor >= 2 ? sizeof(relia_header) : offsetof(relia_header, output_count);
+    return minor >= 3   ? sizeof(relia_header)
+           : minor == 2 ? offsetof(relia_header, refused)
+                        : offsetof(relia_header, output_count);
 }
 
 /* RELIA_OK when the header describes a ring that fits `size` bytes. */
@@ -448,10 +459,23 @@ static inline int relia_read_output(relia_client* c, uint32_t index, relia_sourc
 {
     int state = relia_check(c);
     if (state != RELIA_OK) return state;
-    if (c->header->abi_minor < 2 || c->header_size < sizeof(relia_header) || index >= c->header->output_count ||
-        index >= RELIA_MAX_OUTPUTS)
+    if (c->header->abi_minor < 2 || c->header_size < offsetof(relia_header, refused) ||
+        index >= c->header->output_count || index >= RELIA_MAX_OUTPUTS)
         return RELIA_NO_FRAME;
     return relia_copy_status_(&c->header->outputs[index], out);
+}
+
+/* The samples refused so far, per role and RELIA_REFUSED_* cause (ABI 1.3;
+ * RELIA_NO_FRAME from an older publisher). */
+static inline int relia_read_refusals(relia_client* c, uint64_t out[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES])
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    if (c->header->abi_minor < 3 || c->header_size < sizeof(relia_header)) return RELIA_NO_FRAME;
+    for (int r = 0; r < RELIA_TRACKER_COUNT; ++r)
+        for (int k = 0; k < RELIA_REFUSAL_CAUSES; ++k)
+            out[r][k] = __atomic_load_n(&c->header->refused[r][k], __ATOMIC_RELAXED);
+    return RELIA_OK;
 }
 
 #ifdef __cplusplus

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 
 namespace relia {
 
@@ -21,6 +22,36 @@ inline constexpr float kUnitQuaternionTolerance = 0.01f;
 bool is_unit_quaternion(const Eigen::Quaternionf& q);
 // True when `pose` passes the rule; its quaternion is then normalised.
 bool make_plausible(RigidPose& pose, float max_distance);
+
+// Why the rule refused a pose, for the counts people see (relia replay and
+// eval, the STATUS line, relia watch).
+enum class Refusal : std::uint8_t { None, NotFinite, TooFar, NotARotation };
+inline constexpr int kRefusalCauses = 3;  // the causes after None
+inline constexpr std::array<const char*, kRefusalCauses> kRefusalNames = {"not finite", "too far",
+                                                                          "not a unit quaternion"};
+// The rule with the distance measured from `centre` (a play space's), and
+// why it refused; `max_distance` 0 or below: no distance limit.
+Refusal check_plausible(RigidPose& pose, float max_distance, const Eigen::Vector3f& centre);
+
+// Refused samples, by role and cause.
+struct RefusalCounts {
+    std::array<std::array<std::uint64_t, kRefusalCauses>, kTrackerRoleCount> counts{};
+
+    void add(int role, Refusal refusal);  // None adds nothing
+    void merge(const RefusalCounts& other);
+    std::uint64_t total() const;
+    // "head 120 too far, left_hand 3 not finite"; empty when none.
+    std::string describe() const;
+};
+
+// The loop's and the evaluation's distance limit unless a source says
+// otherwise: a sample this far from its play space's centre is garbage, not
+// a person. Room-scale setups reach 10 m across (four SteamVR 2.0 base
+// stations, a Quest boundary), free-roam arenas about 40 x 20 m (half of
+// that across, 22 m, from their centre) and a straight run across a motion
+// capture hall 17 m; 50 m passes them all and still refuses a pose in the
+// wrong unit (a 1.7 m head in cm is 170 m) and uninitialised values.
+inline constexpr float kDefaultMaxTrackerDistance = 50.0f;  // metres
 
 // Tracker masks (TrackerFrame::validity_mask, TrackerInput::valid_mask, the
 // shared memory's masks): bit r stands for the tracker of role r.

@@ -66,6 +66,10 @@ struct SourceConfig {
     // How long a sample stays good for the loop, from its own timestamp; 0:
     // about one period of its device's own rate (SampleWindow), learned as it streams.
     double max_sample_age_ms = 0.0;
+    // Where its play space's centre is in the room (the distance limit is
+    // measured from it), and its own limit instead of the top-level one (0: none).
+    Eigen::Vector3f play_space_centre = Eigen::Vector3f::Zero();
+    std::optional<float> max_tracker_distance;
     // driver = "replay":
     std::filesystem::path file;
     bool loop = true;
@@ -98,7 +102,8 @@ struct DaemonConfig {
     // Half precision halves the bytes the animator streams a frame but moves
     // the body up to a few mm under long losses (docs/measured.md): float by default.
     model::WeightPrecision weight_precision = model::WeightPrecision::Float32;
-    float max_tracker_distance = 10.0f;  // metres from the origin; farther is a bad sample
+    // Metres from the play-space centre of a tracker's source; farther is a bad sample (0: no limit).
+    float max_tracker_distance = kDefaultMaxTrackerDistance;
     OutputConfig output;
     std::vector<OscOutputConfig> osc_outputs;  // the enabled ones
     std::optional<SolarxrConfig> solarxr;      // when enabled

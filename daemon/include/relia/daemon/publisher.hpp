@@ -43,6 +43,8 @@ public:
     void publish(relia_frame& frame);
     void heartbeat(std::int64_t now_ns);
     void add_overrun();
+    // One more sample of `role` refused for `cause` (not None), in the header (ABI 1.3).
+    void add_refusal(int role, Refusal cause);
     void set_configured_mask(std::uint32_t mask);
     // Source `index` (below RELIA_MAX_SOURCES) is in `status`; one writer per
     // index. Names and messages are cut to fit. Sources from `count` on are dropped.

@@ -18,6 +18,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace relia::daemon {
@@ -42,7 +43,11 @@ struct LoopStats {
     std::atomic<std::uint64_t> overruns{0};
     std::atomic<std::uint64_t> implausible_frames{0};  // of those, a joint moved faster than a person can
     std::atomic<std::uint64_t> held_frames{0};         // the model's output was not finite, or implausible
-    std::array<std::atomic<std::uint64_t>, kTrackerRoleCount> rejected{};  // NaN, too far, not a rotation
+    // Samples the input stage refused, per role and cause (Refusal after None).
+    std::array<std::array<std::atomic<std::uint64_t>, kRefusalCauses>, kTrackerRoleCount> refused{};
+    std::uint64_t refused_total(int role) const;
+    // "head 120 too far, ..." as RefusalCounts says it; empty when none.
+    std::string describe_refusals() const;
     std::atomic<std::uint32_t> last_mask{0};
 };
 

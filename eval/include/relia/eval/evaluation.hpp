@@ -51,6 +51,10 @@ struct ScenarioResult {
     static constexpr int kTrackedJoints = static_cast<int>(kHeadAndHandRoles.size());
     std::array<double, kTrackedJoints> tracked_position_sum{}, tracked_rotation_sum{};
     std::array<long, kTrackedJoints> tracked_frames{};
+    // Samples the input stage refused (too far, not finite, not a rotation),
+    // and "NAME: what" for each recording that had any.
+    RefusalCounts refusals;
+    std::vector<std::string> refused_recordings;
 
     double after_loss_cm(int k) const;  // NaN when no loss lasted k frames
     double recovery_peak_jerk() const { return recoveries ? recovery_peak_jerk_sum / recoveries : 0.0; }
@@ -77,16 +81,18 @@ struct TestRecording {
 std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names);
 
 // One model over every recording under one scenario and seed, on `threads`
-// threads (each with its own model from the factory).
+// threads (each with its own model from the factory), through `stage` (reliad's
+// input stage on its defaults unless given: the distance limit among them).
 ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
-                        std::uint64_t seed, int threads);
+                        std::uint64_t seed, int threads, const model::InputStage& stage = model::InputStage());
 
 // What the replay driver delivers for `recording` under `loss`, through the
 // model's input stage (the same one reliad's loop runs), and the recording
-// frame each input shows; the pelvis tracker too when `with_pelvis`.
+// frame each input shows; the pelvis tracker too when `with_pelvis`. The
+// samples the stage refused are counted into `refusals` when given.
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
                                                bool with_pelvis, const model::InputStage& stage,
-                                               std::vector<std::size_t>& shown);
+                                               std::vector<std::size_t>& shown, RefusalCounts* refusals = nullptr);
 
 // How far one model's published poses stray from another's on the same
 // inputs: every joint of every frame, world positions (mm) and world

@@ -19,9 +19,17 @@ struct EvaluationTable {
     std::size_t recordings = 0;
     long frames = 0;  // per scenario and seed
     double seconds = 0;
-    std::string command;               // what produced it, for the report
-    std::vector<std::string> skipped;  // files left out, each "FILE: why"
-    std::string data;                  // the test set's folder
+    std::string command;                                      // what produced it, for the report
+    std::vector<std::string> skipped;                         // files left out, each "FILE: why"
+    std::string data;                                         // the test set's folder
+    float max_tracker_distance = kDefaultMaxTrackerDistance;  // the input stage's limit, metres; 0: none
+
+    // What the input stage refused on the first model's first scenario (the
+    // standard one unless others were chosen), where every sample is streamed.
+    const ScenarioResult* refusal_result() const
+    {
+        return results.empty() || results[0].empty() ? nullptr : &results[0][0];
+    }
 
     // The same models and scenarios on recordings kept out of training (a
     // cross-dataset check), when asked for.

@@ -28,12 +28,21 @@ struct TrackerInput {
     bool usable(int role) const;
 };
 
+// How far from its source's play-space centre a role's joint may be.
+struct DistanceLimit {
+    Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // world frame
+    float max_distance = kDefaultMaxTrackerDistance;   // metres; 0: no limit
+};
+
 struct InputCalibration {
     // joint = device * offset, per role (a controller's origin is not the wrist).
     std::array<RigidPose, kTrackerRoleCount> offsets{};
-    std::uint8_t configured_mask = kAllRoles;   // roles some source feeds
-    float max_distance = 10.0f;                 // metres from the origin
+    std::uint8_t configured_mask = kAllRoles;  // roles some source feeds
+    std::array<DistanceLimit, kTrackerRoleCount> limits{};
     float height = Skeleton::kMeanShapeHeight;  // the user's, metres
+
+    // The same limit for every role.
+    void limit_all(const DistanceLimit& limit) { limits.fill(limit); }
 
     float scale() const { return height / Skeleton::kMeanShapeHeight; }
 };
@@ -41,6 +50,7 @@ struct InputCalibration {
 struct PlacedTrackers {
     std::array<RigidPose, kTrackerRoleCount> joints{};  // world, user size; valid roles only
     std::uint8_t rejected_mask = 0;                     // valid samples the plausibility rule refused
+    std::array<Refusal, kTrackerRoleCount> refusals{};  // and why, per role (None where not refused)
 };
 
 class InputStage {
@@ -51,7 +61,8 @@ public:
     // sample per role; allocates nothing.
     void apply(const std::array<TrackerSample, kTrackerRoleCount>& samples, TrackerInput& input,
                PlacedTrackers& placed) const;
-    TrackerInput apply(const TrackerFrame& frame) const;
+    // One frame's input; the refusals counted into `refusals` when given.
+    TrackerInput apply(const TrackerFrame& frame, RefusalCounts* refusals = nullptr) const;
 
     const InputCalibration& calibration() const { return calibration_; }
 
