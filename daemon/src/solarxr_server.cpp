@@ -47,6 +47,14 @@ Result<sockaddr_un> address_of(const std::filesystem::path& path)
     return address;
 }
 
+// Where the socket for `path` is bound before it is renamed into place (below).
+std::filesystem::path staging_path(const std::filesystem::path& path)
+{
+    std::filesystem::path staging = path;
+    staging.replace_filename("." + path.filename().string() + "." + std::to_string(getpid()));
+    return staging;
+}
+
 // A listening socket at `path`: a stale socket file (nobody answers) is
 // replaced; a live one (SlimeVR Server, another reliad) or any other file is
 // an error. It is bound under a private name, given its mode, and only then
@@ -65,8 +73,7 @@ Result<UniqueFd> listen_at(const std::filesystem::path& path)
                          ": another SolarXR server (SlimeVR Server?) is listening there; stop it first"};
         unlink(path.c_str());  // stale: left by a server that died
     }
-    std::filesystem::path staging = path;
-    staging.replace_filename("." + path.filename().string() + "." + std::to_string(getpid()));
+    const std::filesystem::path staging = staging_path(path);
     Result<sockaddr_un> staging_address = address_of(staging);
     if (!staging_address) return staging_address.error();
     unlink(staging.c_str());  // left by a reliad of this pid that died mid-way
@@ -367,7 +374,7 @@ Result<std::filesystem::path> solarxr_socket_dir(const SolarxrConfig& config)
         dir = runtime_dir;
     }
     for (const char* name : {kRpcSocket, kInputSocket})
-        if (Result<sockaddr_un> address = address_of(dir / name); !address)
+        if (Result<sockaddr_un> address = address_of(staging_path(dir / name)); !address)
             return Error{"outputs.solarxr: " + address.error().message + "; set outputs.solarxr.socket_dir shorter"};
     return dir;
 }
