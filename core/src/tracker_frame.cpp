@@ -58,7 +58,7 @@ std::uint8_t TrackerFrame::validity_mask() const
 {
     std::uint8_t mask = 0;
     for (int r = 0; r < kTrackerRoleCount; ++r)
-        if (trackers[r].valid()) mask |= static_cast<std::uint8_t>(1u << r);
+        if (trackers[r].valid()) mask |= role_bit(r);
     return mask;
 }
 

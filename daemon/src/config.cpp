@@ -220,7 +220,7 @@ Status rotation(TableReader& reader, const std::string& key, Eigen::Quaternionf&
 {
     Eigen::Vector3f degrees = Eigen::Vector3f::Zero();
     if (Status s = reader.vector3(key, degrees, 360.0); !s) return s;
-    const Eigen::Vector3f radians = degrees * static_cast<float>(std::numbers::pi / 180.0);
+    const Eigen::Vector3f radians = degrees * static_cast<float>(kRadiansPerDegree);
     out = Eigen::AngleAxisf(radians.x(), Eigen::Vector3f::UnitX()) *
           Eigen::AngleAxisf(radians.y(), Eigen::Vector3f::UnitY()) *
           Eigen::AngleAxisf(radians.z(), Eigen::Vector3f::UnitZ());
@@ -471,7 +471,7 @@ std::uint32_t DaemonConfig::configured_mask() const
 {
     std::uint32_t mask = 0;
     for (int r = 0; r < kTrackerRoleCount; ++r)
-        if (roles[r]) mask |= 1u << r;
+        if (roles[r]) mask |= role_bit(r);
     return mask;
 }
 

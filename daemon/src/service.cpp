@@ -232,8 +232,8 @@ std::string Service::status_line() const
     const std::uint32_t mask = stats_.last_mask.load(std::memory_order_relaxed);
     const std::uint32_t configured = config_.configured_mask();
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (!(configured & (1u << r))) continue;
-        line += " " + std::string(kTrackerRoleNames[r]) + ((mask & (1u << r)) ? " ok" : " lost");
+        if (!(configured & role_bit(r))) continue;
+        line += " " + std::string(kTrackerRoleNames[r]) + ((mask & role_bit(r)) ? " ok" : " lost");
     }
     line += "; frames " + std::to_string(stats_.ticks.load()) + ", overruns " + std::to_string(stats_.overruns.load());
     if (const std::uint64_t held = stats_.held_frames.load()) line += ", held " + std::to_string(held);

@@ -3,6 +3,7 @@
 #include "relia/replay/recording.hpp"
 
 #include "relia/core/file_io.hpp"
+#include "relia/core/rotations.hpp"
 
 #include <cctype>
 #include <charconv>
@@ -94,7 +95,6 @@ void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations,
     rotations.resize(joints.size());
     positions.resize(joints.size());
     const double* v = frame(f);
-    constexpr double kDeg = std::numbers::pi / 180.0;
     for (std::size_t i = 0; i < joints.size(); ++i) {
         const BvhJoint& joint = joints[i];
         Eigen::Vector3d translation = joint.offset;
@@ -107,13 +107,13 @@ void BvhMotion::forward(int f, std::vector<Eigen::Quaterniond>& rotations,
                 case BvhChannel::Yposition: translation.y() = base.y() + x; break;
                 case BvhChannel::Zposition: translation.z() = base.z() + x; break;
                 case BvhChannel::Xrotation:
-                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitX());
+                    local = local * Eigen::AngleAxisd(x * kRadiansPerDegree, Eigen::Vector3d::UnitX());
                     break;
                 case BvhChannel::Yrotation:
-                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitY());
+                    local = local * Eigen::AngleAxisd(x * kRadiansPerDegree, Eigen::Vector3d::UnitY());
                     break;
                 case BvhChannel::Zrotation:
-                    local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitZ());
+                    local = local * Eigen::AngleAxisd(x * kRadiansPerDegree, Eigen::Vector3d::UnitZ());
                     break;
             }
         }

@@ -13,7 +13,6 @@
 namespace relia::data {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // Past this, a joint's axes are worth a `rotate` in the suggested map line.
 constexpr double kOffAxisDeg = 10.0;
 
@@ -32,7 +31,8 @@ std::string nearest_direction(const Eigen::Vector3d& v)
     }
     const double along = (best % 2 ? -1.0 : 1.0) * u[best / 2];
     char text[40];
-    std::snprintf(text, sizeof text, "%s %.0f", kDirections[best], std::acos(std::clamp(along, -1.0, 1.0)) * kRadToDeg);
+    std::snprintf(text, sizeof text, "%s %.0f", kDirections[best],
+                  std::acos(std::clamp(along, -1.0, 1.0)) * kDegreesPerRadian);
     return text;
 }
 
@@ -92,7 +92,8 @@ std::string suggested_line(int joint, const std::string& source, const Eigen::Ma
     }
     if (axes.determinant() < 0) return text + "   (axes mirrored: check this joint by hand)";
     const Eigen::Matrix3d rotate = axes.transpose() * a;
-    const double off = rotation_angle_between(Eigen::Quaterniond(rotate), Eigen::Quaterniond::Identity()) * kRadToDeg;
+    const double off =
+        rotation_angle_between(Eigen::Quaterniond(rotate), Eigen::Quaterniond::Identity()) * kDegreesPerRadian;
     if (off > kOffAxisDeg) {
         // rotate = Rz(c) * Ry(b) * Rx(a) (degrees about x, then y, then z),
         // with b in [-90, 90] so that a small rotation reads as small angles.
@@ -100,7 +101,8 @@ std::string suggested_line(int joint, const std::string& source, const Eigen::Ma
         const double a = std::atan2(rotate(2, 1), rotate(2, 2));
         const double c = std::atan2(rotate(1, 0), rotate(0, 0));
         char extra[80];
-        std::snprintf(extra, sizeof extra, " rotate %.0f %.0f %.0f", a * kRadToDeg, b * kRadToDeg, c * kRadToDeg);
+        std::snprintf(extra, sizeof extra, " rotate %.0f %.0f %.0f", a * kDegreesPerRadian, b * kDegreesPerRadian,
+                      c * kDegreesPerRadian);
         text += extra;
     }
     char tail[60];

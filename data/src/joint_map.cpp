@@ -1,6 +1,7 @@
 #include "relia/data/joint_map.hpp"
 
 #include "builtin_maps.hpp"
+#include "relia/core/rotations.hpp"
 
 #include <cctype>
 #include <charconv>
@@ -12,7 +13,6 @@
 namespace relia::data {
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr std::string_view kUtf8ByteOrderMark = "\xEF\xBB\xBF";
 
 struct NamedUnit {
@@ -86,9 +86,9 @@ std::optional<std::string> parse_joint_options(std::span<const std::string_view>
                     return "expected \"rotate X-DEGREES Y-DEGREES Z-DEGREES\" (finite numbers)";
                 ++i;
             }
-            entry.rotate = (Eigen::AngleAxisd(angle[2] * kDegToRad, Eigen::Vector3d::UnitZ()) *
-                            Eigen::AngleAxisd(angle[1] * kDegToRad, Eigen::Vector3d::UnitY()) *
-                            Eigen::AngleAxisd(angle[0] * kDegToRad, Eigen::Vector3d::UnitX()))
+            entry.rotate = (Eigen::AngleAxisd(angle[2] * kRadiansPerDegree, Eigen::Vector3d::UnitZ()) *
+                            Eigen::AngleAxisd(angle[1] * kRadiansPerDegree, Eigen::Vector3d::UnitY()) *
+                            Eigen::AngleAxisd(angle[0] * kRadiansPerDegree, Eigen::Vector3d::UnitX()))
                                .toRotationMatrix();
         } else if (option == "exact") {
             entry.exact = true;

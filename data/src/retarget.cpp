@@ -18,7 +18,6 @@ using replay::Recording;
 using replay::resample;
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // The two legs, hip to knee to ankle: their length sets the root translation scale.
 constexpr int kLegs[2][3] = {{joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle},
                              {joints::kRightHip, joints::kRightKnee, joints::kRightAnkle}};
@@ -224,7 +223,7 @@ Eigen::Matrix3d mapped_axes(const JointMapEntry& entry, int j, const Skeleton& s
         if (kParents[c] == j) child = c;
     const Eigen::Vector3d bone =
         child >= 0 ? smpl.bone_offset(child).cast<double>() : smpl.bone_offset(j).cast<double>();
-    return axes * Eigen::AngleAxisd(entry.twist_deg / kRadToDeg, bone.normalized()).toRotationMatrix();
+    return axes * Eigen::AngleAxisd(entry.twist_deg / kDegreesPerRadian, bone.normalized()).toRotationMatrix();
 }
 
 // The pelvis is aligned by its hip line (and its up axis) unless the map says
@@ -351,7 +350,7 @@ void score_bones(const GlobalPose& fk, const std::vector<Eigen::Vector3d>& pos, 
         const Eigen::Vector3d smpl_bone = (fk.positions[bone.to] - fk.positions[bone.from]).cast<double>();
         const Eigen::Vector3d source_bone = pos[source[bone.to]] - pos[source[bone.from]];
         if (source_bone.norm() < 1e-9) continue;
-        const double angle = angle_between(smpl_bone, source_bone) * kRadToDeg;
+        const double angle = angle_between(smpl_bone, source_bone) * kDegreesPerRadian;
         bone.mean_deg += angle;
         bone.max_deg = std::max(bone.max_deg, angle);
         ++bone.frames;

@@ -9,7 +9,6 @@
 namespace relia::data {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 // A frame counts as standing when the spine is within this of vertical.
 constexpr double kStandingDeg = 20.0;
 // A hinge axis is measured only where the limb is bent at least this much.
@@ -90,7 +89,7 @@ std::optional<Eigen::Matrix3d> body_frame(const Eigen::Vector3d& left_point, con
 
 double frame_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b)
 {
-    return rotation_angle_between(Eigen::Quaterniond(a), Eigen::Quaterniond(b)) * kRadToDeg;
+    return rotation_angle_between(Eigen::Quaterniond(a), Eigen::Quaterniond(b)) * kDegreesPerRadian;
 }
 
 // The angle between two directions seen along `axis` (their parts across it).
@@ -99,7 +98,7 @@ std::optional<double> angle_about(const Eigen::Vector3d& a, const Eigen::Vector3
     const Eigen::Vector3d n = axis.normalized();
     const Eigen::Vector3d pa = a - a.dot(n) * n, pb = b - b.dot(n) * n;
     if (pa.norm() < 1e-9 || pb.norm() < 1e-9) return std::nullopt;
-    return angle_between(pa, pb) * kRadToDeg;
+    return angle_between(pa, pb) * kDegreesPerRadian;
 }
 
 // The 10th percentile: how close the mapped frame comes to the source's
@@ -149,7 +148,8 @@ void RetargetChecks::add_frame(const std::vector<Eigen::Vector3d>& p,
             shoulders = body_frame(*s(kLeftShoulder), *s(kRightShoulder), mid, *s(kNeck));
     }
     if (hips && rest_hips_) {
-        const double lean_deg = angle_between(Eigen::Vector3d(hips->col(1)), Eigen::Vector3d(0, 1, 0)) * kRadToDeg;
+        const double lean_deg =
+            angle_between(Eigen::Vector3d(hips->col(1)), Eigen::Vector3d(0, 1, 0)) * kDegreesPerRadian;
         add_sample(kUpright, lean_deg);
         if (lean_deg < kStandingDeg) {
             add_sample(kPelvisFrame, frame_angle_deg(frame(kPelvis) * *rest_hips_, *hips));
@@ -164,7 +164,7 @@ void RetargetChecks::add_frame(const std::vector<Eigen::Vector3d>& p,
         const Eigen::Vector3d source_hips = 0.5 * (*s(kLeftHip) + *s(kRightHip));
         add_sample(kHeadDirection, angle_between(Eigen::Vector3d(fk.positions[kHead].cast<double>() - smpl_hips),
                                                  Eigen::Vector3d(*s(kHead) - source_hips)) *
-                                       kRadToDeg);
+                                       kDegreesPerRadian);
     }
 
     struct Arm {
@@ -182,7 +182,8 @@ void RetargetChecks::add_frame(const std::vector<Eigen::Vector3d>& p,
         // In SMPL's rest pose the hand frame is the identity, so its rest
         // forearm direction is where the mapped hand should point.
         const Eigen::Vector3d rest_forearm = rest_point(arm.wrist) - rest_point(arm.elbow);
-        add_sample(arm.along, angle_between(Eigen::Vector3d(frame(arm.wrist) * rest_forearm), forearm) * kRadToDeg);
+        add_sample(arm.along,
+                   angle_between(Eigen::Vector3d(frame(arm.wrist) * rest_forearm), forearm) * kDegreesPerRadian);
         if (const auto thumb = angle_about(frame(arm.wrist).col(2), frame(arm.elbow).col(2), forearm))
             add_sample(arm.thumb, *thumb);
         add_hinge(p, global, arm.shoulder, arm.elbow, arm.wrist, arm.hinge, arm.hinge_upper, arm.hinge_fore);
@@ -198,10 +199,13 @@ void RetargetChecks::add_hinge(const std::vector<Eigen::Vector3d>& p,
     if (source_[root] < 0 || source_[middle] < 0 || source_[end] < 0) return;
     const Eigen::Vector3d upper = p[source_[middle]] - p[source_[root]];
     const Eigen::Vector3d lower = p[source_[end]] - p[source_[middle]];
-    if (upper.norm() < 1e-9 || lower.norm() < 1e-9 || angle_between(upper, lower) * kRadToDeg < kBentDeg) return;
+    if (upper.norm() < 1e-9 || lower.norm() < 1e-9 || angle_between(upper, lower) * kDegreesPerRadian < kBentDeg)
+        return;
     const Eigen::Vector3d hinge = upper.cross(lower).normalized();
-    add_sample(in_upper, angle_between(Eigen::Vector3d(global[root].conjugate() * hinge), expected) * kRadToDeg);
-    add_sample(in_lower, angle_between(Eigen::Vector3d(global[middle].conjugate() * hinge), expected) * kRadToDeg);
+    add_sample(in_upper,
+               angle_between(Eigen::Vector3d(global[root].conjugate() * hinge), expected) * kDegreesPerRadian);
+    add_sample(in_lower,
+               angle_between(Eigen::Vector3d(global[middle].conjugate() * hinge), expected) * kDegreesPerRadian);
 }
 
 std::vector<RetargetReport::Check> RetargetChecks::results() const

@@ -1,5 +1,6 @@
 #include "relia/eval/evaluation.hpp"
 
+#include "relia/core/rotations.hpp"
 #include "relia/replay/replay_source.hpp"
 
 #include <algorithm>
@@ -73,7 +74,7 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
             const int joint = kTrackerJoint[r];
             result.tracked_position_sum[r] += 100.0 * (pose.positions[joint] - truth.positions[joint]).norm();
             result.tracked_rotation_sum[r] +=
-                180.0 / 3.14159265358979 * pose.global_rotations[joint].angularDistance(truth.rotations[joint]);
+                kDegreesPerRadian * pose.global_rotations[joint].angularDistance(truth.rotations[joint]);
             ++result.tracked_frames[r];
         }
 
@@ -241,7 +242,7 @@ PoseDifference compare_models(const ModelFactory& reference, const ModelFactory&
                 for (std::size_t f = 0; f < ours.size(); ++f)
                     for (int j = 0; j < kJointCount; ++j) {
                         const double mm = 1000.0 * (ours[f].positions[j] - theirs[f].positions[j]).norm();
-                        const double deg = 180.0 / 3.14159265358979 *
+                        const double deg = kDegreesPerRadian *
                                            ours[f].global_rotations[j].angularDistance(theirs[f].global_rotations[j]);
                         d.max_position_mm = std::max(d.max_position_mm, mm);
                         d.max_rotation_deg = std::max(d.max_rotation_deg, deg);

@@ -19,7 +19,7 @@ double mpjre_deg(const JointRotations& predicted, const JointRotations& truth)
     double sum = 0.0;
     for (int j = 0; j < kJointCount; ++j)
         sum += rotation_angle_between(predicted[j].cast<double>(), truth[j].cast<double>());
-    return sum / kJointCount * 180.0 / std::numbers::pi;
+    return sum / kJointCount * kDegreesPerRadian;
 }
 
 double mpjve_cm_s(const JointPositions& predicted, const JointPositions& predicted_before, const JointPositions& truth,

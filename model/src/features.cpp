@@ -37,7 +37,7 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
     constexpr int kHead = static_cast<int>(TrackerRole::Head);
     std::uint8_t usable = 0;
     for (int r = 0; r < trackers_; ++r) {
-        if (input.usable(r)) usable |= static_cast<std::uint8_t>(1u << r);
+        if (input.usable(r)) usable |= role_bit(r);
     }
     if (usable & (1u << kHead)) {
         frame_ = CanonicalFrame::from_head(input.poses[kHead]);
@@ -48,7 +48,7 @@ std::uint8_t FeatureBuilder::push(const TrackerInput& input, float* features, Ca
     const Eigen::Matrix3f to_canonical = frame_.rotation().transpose();
     for (int r = 0; r < trackers_; ++r) {
         float* out = features + r * kTrackerFeatures;
-        if (!(usable & (1u << r))) {
+        if (!(usable & role_bit(r))) {
             for (int k = 0; k < kTrackerFeatures; ++k) out[k] = 0.0f;
             features[trackers_ * kTrackerFeatures + r] = 0.0f;
             continue;

@@ -25,7 +25,7 @@ using relia::testing::OscReceiver;
 
 namespace {
 
-constexpr float kDeg = std::numbers::pi_v<float> / 180.0f;
+constexpr auto kDegree = static_cast<float>(kRadiansPerDegree);  // one degree, in radians
 const Eigen::Matrix3f kFlipZ = Eigen::Vector3f(1, 1, -1).asDiagonal();
 const Eigen::Matrix3f kMirrorX = Eigen::Vector3f(-1, 1, 1).asDiagonal();
 
@@ -46,10 +46,11 @@ void set(float (&out)[3], const Eigen::Vector3f& v)
 relia_frame body_frame(float yaw_deg, const Eigen::Vector3f& root)
 {
     LocalPose pose = LocalPose::rest(root);
-    pose.rotations[joints::kPelvis] = Eigen::Quaternionf(Eigen::AngleAxisf(yaw_deg * kDeg, Eigen::Vector3f::UnitY()));
+    pose.rotations[joints::kPelvis] =
+        Eigen::Quaternionf(Eigen::AngleAxisf(yaw_deg * kDegree, Eigen::Vector3f::UnitY()));
     pose.rotations[joints::kLeftShoulder] =
-        Eigen::Quaternionf(Eigen::AngleAxisf(40 * kDeg, Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized()));
-    pose.rotations[joints::kLeftKnee] = Eigen::Quaternionf(Eigen::AngleAxisf(60 * kDeg, Eigen::Vector3f::UnitX()));
+        Eigen::Quaternionf(Eigen::AngleAxisf(40 * kDegree, Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized()));
+    pose.rotations[joints::kLeftKnee] = Eigen::Quaternionf(Eigen::AngleAxisf(60 * kDegree, Eigen::Vector3f::UnitX()));
     const GlobalPose global = Skeleton().forward(pose);
     relia_frame f{};
     for (int j = 0; j < kJointCount; ++j) {
@@ -67,7 +68,7 @@ Eigen::Quaternionf from_floats(const std::vector<float>& v, std::size_t at)
     return Eigen::Quaternionf(v[at + 3], v[at], v[at + 1], v[at + 2]);
 }
 
-float angle_deg(const Eigen::Quaternionf& a, const Eigen::Quaternionf& b) { return a.angularDistance(b) / kDeg; }
+float angle_deg(const Eigen::Quaternionf& a, const Eigen::Quaternionf& b) { return a.angularDistance(b) / kDegree; }
 
 std::unique_ptr<OscOutput> open_output(OscOutputConfig::Protocol protocol, int port, OscOutputConfig config = {})
 {
@@ -91,9 +92,9 @@ TEST(UnityFrame, ConversionsMatchTheMatrixForms)
     EXPECT_LT(angle_deg(unity::bone_rotation(facing_minus_z), Eigen::Quaternionf::Identity()), 1e-3f);
     EXPECT_EQ(unity::world_position({1, 2, 3}), Eigen::Vector3f(1, 2, -3));
     // Unity's Quaternion.Euler(x, y, z) is Y * X * Z: the angles come back.
-    const Eigen::Quaternionf euler = Eigen::AngleAxisf(20 * kDeg, Eigen::Vector3f::UnitY()) *
-                                     Eigen::AngleAxisf(10 * kDeg, Eigen::Vector3f::UnitX()) *
-                                     Eigen::AngleAxisf(30 * kDeg, Eigen::Vector3f::UnitZ());
+    const Eigen::Quaternionf euler = Eigen::AngleAxisf(20 * kDegree, Eigen::Vector3f::UnitY()) *
+                                     Eigen::AngleAxisf(10 * kDegree, Eigen::Vector3f::UnitX()) *
+                                     Eigen::AngleAxisf(30 * kDegree, Eigen::Vector3f::UnitZ());
     EXPECT_TRUE(unity::euler_degrees(euler).isApprox(Eigen::Vector3f(10, 20, 30), 1e-4f))
         << unity::euler_degrees(euler);
 }
@@ -114,7 +115,7 @@ TEST(OscOutput, VmcSendsTheBodyInUnitysFrame)
     // The hips carry the world pose: position z flipped, rotation Z G X.
     const auto& hips = receiver.floats("/VMC/Ext/Bone/Pos Hips");
     EXPECT_TRUE(Eigen::Vector3f(hips[0], hips[1], hips[2]).isApprox(Eigen::Vector3f(1.0f, 0.9f, -2.0f)));
-    const Eigen::Matrix3f g0 = Eigen::AngleAxisf(150 * kDeg, Eigen::Vector3f::UnitY()).toRotationMatrix();
+    const Eigen::Matrix3f g0 = Eigen::AngleAxisf(150 * kDegree, Eigen::Vector3f::UnitY()).toRotationMatrix();
     EXPECT_LT(angle_deg(from_floats(hips, 3), Eigen::Quaternionf(Eigen::Matrix3f(kFlipZ * g0 * kMirrorX))), 0.01f);
 
     // Other bones: SMPL's local rotation mirrored in x, SMPL's rest offset mirrored in x.
@@ -153,11 +154,11 @@ TEST(OscOutput, VrchatSendsTheChosenTrackersAndTheHead)
     // Rotations as Unity Euler angles: Quaternion.Euler(x, y, z) = Y X Z must
     // rebuild Z G X, here for the hip (G0) and the knee slot (the thigh, G1).
     const auto unity_euler = [](const std::vector<float>& e) {
-        return Eigen::Quaternionf(Eigen::AngleAxisf(e[1] * kDeg, Eigen::Vector3f::UnitY()) *
-                                  Eigen::AngleAxisf(e[0] * kDeg, Eigen::Vector3f::UnitX()) *
-                                  Eigen::AngleAxisf(e[2] * kDeg, Eigen::Vector3f::UnitZ()));
+        return Eigen::Quaternionf(Eigen::AngleAxisf(e[1] * kDegree, Eigen::Vector3f::UnitY()) *
+                                  Eigen::AngleAxisf(e[0] * kDegree, Eigen::Vector3f::UnitX()) *
+                                  Eigen::AngleAxisf(e[2] * kDegree, Eigen::Vector3f::UnitZ()));
     };
-    const Eigen::Matrix3f g0 = Eigen::AngleAxisf(150 * kDeg, Eigen::Vector3f::UnitY()).toRotationMatrix();
+    const Eigen::Matrix3f g0 = Eigen::AngleAxisf(150 * kDegree, Eigen::Vector3f::UnitY()).toRotationMatrix();
     EXPECT_LT(angle_deg(unity_euler(receiver.floats("/tracking/trackers/1/rotation")),
                         Eigen::Quaternionf(Eigen::Matrix3f(kFlipZ * g0 * kMirrorX))),
               0.05f);

@@ -232,10 +232,9 @@ TEST(Retarget, RotateMapsAJointThatSitsOffEveryAxis)
     // triple or twist can say so, `rotate` can.
     std::mt19937 rng(13);
     SyntheticRig rig = SyntheticRig::bandai();
-    constexpr double kDeg = std::numbers::pi / 180.0;
-    const Eigen::Matrix3d off = (Eigen::AngleAxisd(25 * kDeg, Eigen::Vector3d::UnitZ()) *
-                                 Eigen::AngleAxisd(-12 * kDeg, Eigen::Vector3d::UnitY()) *
-                                 Eigen::AngleAxisd(21 * kDeg, Eigen::Vector3d::UnitX()))
+    const Eigen::Matrix3d off = (Eigen::AngleAxisd(25 * kRadiansPerDegree, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(-12 * kRadiansPerDegree, Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(21 * kRadiansPerDegree, Eigen::Vector3d::UnitX()))
                                     .toRotationMatrix();
     rig.axes[joints::kRightWrist] = rig.axes[joints::kRightWrist] * off;
     const auto poses = relia::testing::anatomical_poses(rig, 20, rng);
@@ -368,9 +367,9 @@ TEST(Describe, SuggestsTheAxesOfAStandingRig)
     // axes in body directions and suggests the map lines that describe the
     // rig (within a degree: SMPL's mean shape does not stand quite square).
     SyntheticRig rig = SyntheticRig::bandai();
-    constexpr double kDeg = std::numbers::pi / 180.0;
     rig.axes[joints::kLeftWrist] =
-        rig.axes[joints::kLeftWrist] * Eigen::AngleAxisd(23 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+        rig.axes[joints::kLeftWrist] *
+        Eigen::AngleAxisd(23 * kRadiansPerDegree, Eigen::Vector3d::UnitY()).toRotationMatrix();
     LocalPose standing = LocalPose::rest(Eigen::Vector3f(0.0f, 0.95f, 0.0f));
     standing.rotations[joints::kLeftShoulder] =
         Eigen::Quaternionf(Eigen::AngleAxisf(-1.5708f, Eigen::Vector3f::UnitZ()));

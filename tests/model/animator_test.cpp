@@ -33,7 +33,7 @@ std::vector<TrackerInput> body_stream(int frames, const Eigen::Vector3f& shift, 
         for (int r = 0; r < 3; ++r) {
             in.poses[r] = {turn * g.positions[kTrackerJoint[r]] + shift, turn * g.rotations[kTrackerJoint[r]]};
             const bool lost = lose && ((f % 7 == 3 && r == 1) || (f >= 40 && f < 55));
-            if (!lost) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            if (!lost) in.valid_mask |= role_bit(r);
         }
         stream.push_back(in);
     }

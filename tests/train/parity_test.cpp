@@ -31,7 +31,7 @@ std::vector<model::TrackerInput> tracker_stream(int trackers)
         const std::uint8_t lost = f > 120 && f < 160 ? 0x0F : loss.next_lost_mask();  // and a prolonged gap
         for (int r = 0; r < trackers; ++r) {
             in.poses[r] = g.joint(kTrackerJoint[r]);
-            if (!(lost & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+            if (!(lost & role_bit(r))) in.valid_mask |= role_bit(r);
         }
         stream.push_back(in);
     }

@@ -48,8 +48,8 @@ std::string describe(const relia_frame& frame, const relia_header& header, doubl
     out += line;
     out += "trackers:";
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        const bool configured = header.configured_mask & (1u << r);
-        const bool valid = frame.validity_mask & (1u << r);
+        const bool configured = header.configured_mask & role_bit(r);
+        const bool valid = frame.validity_mask & role_bit(r);
         out += "  " + std::string(kTrackerRoleNames[r]) + (configured ? (valid ? " ok" : " LOST") : " -");
     }
     std::snprintf(line, sizeof line, "   confidence %.2f%s%s\n", frame.confidence,

@@ -1,5 +1,7 @@
 #include "relia/train/augmentation.hpp"
 
+#include "relia/core/rotations.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -100,7 +102,7 @@ SequenceAugmentation SequenceAugmentation::draw(const Augmentation& a, std::mt19
                                  uniform(rng, -Augmentation::kRoomHalfWidth, Augmentation::kRoomHalfWidth));
     std::array<RigidPose, kTrackerRoleCount> calibration{};
     for (RigidPose& c : calibration) {
-        const double angle = uniform(rng) * Augmentation::kCalibrationDegrees * std::numbers::pi / 180.0;
+        const double angle = uniform(rng) * Augmentation::kCalibrationDegrees * kRadiansPerDegree;
         c.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(angle), random_direction(rng)));
         c.position = random_direction(rng) * static_cast<float>(uniform(rng) * Augmentation::kCalibrationMetres);
     }

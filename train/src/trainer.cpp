@@ -80,7 +80,7 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
             model::TrackerInput in;
             for (int r = 0; r < trackers; ++r) {
                 in.poses[r] = a.tracker(r, g.joint(kTrackerJoint[r]));
-                if (!(lost[t] & (1u << r))) in.valid_mask |= static_cast<std::uint8_t>(1u << r);
+                if (!(lost[t] & role_bit(r))) in.valid_mask |= role_bit(r);
             }
             model::CanonicalFrame frame;
             feed.push(in, f.data() + i * features, frame);

@@ -9,8 +9,13 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <numbers>
 
 namespace relia {
+
+// Degrees and radians, spelled once (multiply by them).
+inline constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
+inline constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
 
 template <class S>
 using Vec6 = Eigen::Matrix<S, 6, 1>;

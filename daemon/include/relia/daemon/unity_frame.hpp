@@ -13,6 +13,8 @@
 // follows: Z G_parent X * X L X = Z G_child X.
 #pragma once
 
+#include "relia/core/rotations.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -35,12 +37,12 @@ inline Eigen::Quaternionf bone_rotation(const Eigen::Quaternionf& g)
 // rotation is Y * X * Z (Quaternion.Euler's order), which VRChat reads.
 inline Eigen::Vector3f euler_degrees(const Eigen::Quaternionf& q)
 {
-    constexpr float kDeg = 57.29577951308232f;
+    constexpr auto kToDegrees = static_cast<float>(kDegreesPerRadian);
     const float x = q.x(), y = q.y(), z = q.z(), w = q.w();
     const float ex = std::asin(std::clamp(2.0f * (w * x - y * z), -1.0f, 1.0f));
     const float ey = std::atan2(2.0f * (x * z + w * y), 1.0f - 2.0f * (x * x + y * y));
     const float ez = std::atan2(2.0f * (x * y + w * z), 1.0f - 2.0f * (x * x + z * z));
-    return {ex * kDeg, ey * kDeg, ez * kDeg};
+    return {ex * kToDegrees, ey * kToDegrees, ez * kToDegrees};
 }
 
 }  // namespace relia::daemon::unity
