@@ -4,6 +4,7 @@
 
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
+#include "relia/daemon/log.hpp"
 #include "relia/drivers/devices.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/tracker_input.hpp"
@@ -17,8 +18,6 @@
 #include <vector>
 
 namespace relia::daemon {
-
-enum class LogLevel : std::uint8_t { Error = 3, Warning = 4, Info = 6, Debug = 7 };  // syslog priorities
 
 struct OutputConfig {
     std::string name = "relia";  // the segment is <segment_folder()>/<name>, e.g. /run/relia/relia

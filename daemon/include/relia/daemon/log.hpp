@@ -3,11 +3,12 @@
 // formats strings; the loop counts events and the supervisor logs them.
 #pragma once
 
-#include "relia/daemon/config.hpp"
-
+#include <cstdint>
 #include <string_view>
 
 namespace relia::daemon {
+
+enum class LogLevel : std::uint8_t { Error = 3, Warning = 4, Info = 6, Debug = 7 };  // syslog priorities
 
 void set_log_level(LogLevel level);
 void log(LogLevel level, std::string_view message);
