@@ -21,7 +21,7 @@ Refusal check_plausible(RigidPose& pose, float max_distance, const Eigen::Vector
 
 bool make_plausible(RigidPose& pose, float max_distance)
 {
-    return max_distance > 0.0f && check_plausible(pose, max_distance, Eigen::Vector3f::Zero()) == Refusal::None;
+    return check_plausible(pose, max_distance, Eigen::Vector3f::Zero()) == Refusal::None;
 }
 
 void RefusalCounts::add(int role, Refusal refusal)

@@ -35,6 +35,23 @@ TEST(PlausibilityRule, RefusesWhatIsNoPoseAndNormalisesWhatNearlyIs)
     RigidPose zero;
     zero.orientation.coeffs().setZero();
     EXPECT_FALSE(make_plausible(zero, 10.0f));
+
+    // Why, and the distance from a play space's centre; 0: no distance limit.
+    const Eigen::Vector3f arena(30.0f, 0.0f, 0.0f);
+    RigidPose in_arena;
+    in_arena.position = Eigen::Vector3f(35.0f, 1.6f, 0.0f);
+    EXPECT_EQ(check_plausible(in_arena, 10.0f, arena), Refusal::None);
+    EXPECT_EQ(check_plausible(in_arena, 10.0f, Eigen::Vector3f::Zero()), Refusal::TooFar);
+    EXPECT_EQ(check_plausible(in_arena, 0.0f, Eigen::Vector3f::Zero()), Refusal::None);
+    EXPECT_EQ(check_plausible(poisoned, 0.0f, Eigen::Vector3f::Zero()), Refusal::NotFinite);
+    EXPECT_EQ(check_plausible(zero, 0.0f, Eigen::Vector3f::Zero()), Refusal::NotARotation);
+    RefusalCounts counts;
+    counts.add(0, Refusal::TooFar);
+    counts.add(0, Refusal::TooFar);
+    counts.add(2, Refusal::NotFinite);
+    counts.add(1, Refusal::None);
+    EXPECT_EQ(counts.total(), 3u);
+    EXPECT_EQ(counts.describe(), "head 2 too far, right_hand 1 not finite");
 }
 
 TEST(TrackerFrame, ValidityMaskHasABitPerValidRole)

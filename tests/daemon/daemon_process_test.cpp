@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -75,13 +76,23 @@ protected:
         for (std::size_t at = log.find(text); at != std::string::npos; at = log.find(text, at + 1)) ++count;
         return count;
     }
-    // The replay configuration with the SolarXR output on, its sockets in dir_.
-    void write_config_with_solarxr()
+    // reliad on the replay configuration with the SolarXR output on (its
+    // sockets in dir_), publishing (`client` attached, `frame` its first), and
+    // `runtime` connected to it after the driver's handshake. Null when it
+    // did not come up.
+    std::unique_ptr<ChildProcess> serve_solarxr(relia_client& client, relia_frame& frame,
+                                                std::optional<relia::testing::solarxr::Runtime>& runtime)
     {
         std::ifstream in(write_config(60, 64));
         std::string text(std::istreambuf_iterator<char>(in), {});
         text += "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + dir_.string() + "\"\n";
         write_file(config_path(), text);
+        auto daemon = std::make_unique<ChildProcess>(std::vector<std::string>{RELIAD_PATH, "--config", config_path()},
+                                                     std::vector<std::string>{}, log_path());
+        if (!attach_and_wait(client, frame)) return nullptr;
+        setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+        runtime.emplace();
+        return relia::testing::solarxr::handshake(*runtime) ? std::move(daemon) : nullptr;
     }
 
     // Reads until a frame arrives (true) or `timeout` passes.
@@ -646,21 +657,18 @@ TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)
 // stream whose hips are a published frame's pelvis.
 TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
 {
-    write_config_with_solarxr();
-    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
-    relia_client client;
-    relia_frame frame;
-    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
     // The driver's handshake, then what it reads: one DataFeedUpdate (and the
     // settings), then a stream whose hips are published frames' pelvis.
     namespace sx = relia::testing::solarxr;
-    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
-    sx::Runtime runtime;
-    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
+    relia_client client;
+    relia_frame frame;
+    std::optional<sx::Runtime> runtime;
+    const auto daemon = serve_solarxr(client, frame, runtime);
+    ASSERT_TRUE(daemon) << log_text();
     std::vector<std::array<float, 3>> pelvis;
     std::optional<Eigen::Vector3f> hips;
     for (int received = 0; received < 30; ++received) {
-        auto message = runtime.receive();
+        auto message = runtime->receive();
         ASSERT_TRUE(message) << log_text();
         while (relia_read_latest(&client, &frame) == RELIA_OK &&
                (pelvis.empty() || pelvis.back()[0] != frame.positions[0][0]))
@@ -681,17 +689,14 @@ TEST_F(DaemonProcess, ServesAnOpenXrRuntimeOverSolarxr)
 // server never takes its own socket for SlimeVR Server's.
 TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
 {
-    write_config_with_solarxr();
-    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
+    namespace sx = relia::testing::solarxr;
     relia_client client;
     relia_frame frame;
-    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
-    namespace sx = relia::testing::solarxr;
-    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
-    sx::Runtime runtime;
-    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
+    std::optional<sx::Runtime> runtime;
+    const auto daemon = serve_solarxr(client, frame, runtime);
+    ASSERT_TRUE(daemon) << log_text();
     for (std::size_t reload = 0; reload < 2; ++reload) {
-        daemon.signal(SIGHUP);
+        daemon->signal(SIGHUP);
         const auto until = std::chrono::steady_clock::now() + 5s;
         while (log_count("<6>reloaded the configuration") == reload && log_count("reload failed") == 0 &&
                std::chrono::steady_clock::now() < until)
@@ -703,7 +708,7 @@ TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
     // The same connection goes on receiving the body after both reloads.
     int updates = 0;
     for (int received = 0; received < 30 && updates < 20; ++received)  // the handshake's settings may be queued first
-        if (const auto message = runtime.receive(); message && sx::update_of(sx::verified(*message))) ++updates;
+        if (const auto message = runtime->receive(); message && sx::update_of(sx::verified(*message))) ++updates;
     EXPECT_EQ(updates, 20) << log_text();
     // One connection in all (no probe of its own socket), and it is the runtime.
     EXPECT_EQ(log_count("a client connected on SlimeVRRpc"), 1u) << log;

@@ -3,6 +3,7 @@
 #include "relia/core/skeleton.hpp"
 #include "relia/core/tracker_frame.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace relia::cli {
@@ -83,12 +84,12 @@ std::string describe_outputs(relia_client& client)
 // The samples reliad refused, by role and cause, with a warning; nothing when none.
 std::string describe_refusals(relia_client& client)
 {
+    std::uint64_t refused[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES];
+    if (relia_read_refusals(&client, refused) != RELIA_OK) return {};
     RefusalCounts counts;
-    static_assert(sizeof counts.counts == sizeof(std::uint64_t) * RELIA_TRACKER_COUNT * RELIA_REFUSAL_CAUSES);
-    if (relia_read_refusals(&client, reinterpret_cast<std::uint64_t(*)[RELIA_REFUSAL_CAUSES]>(counts.counts.data())) !=
-            RELIA_OK ||
-        counts.total() == 0)
-        return {};
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        std::copy(refused[r], refused[r] + kRefusalCauses, counts.counts[r].begin());
+    if (counts.total() == 0) return {};
     return "WARNING: samples refused: " + counts.describe() +
            " (too far: beyond max_tracker_distance of its play space)\n";
 }

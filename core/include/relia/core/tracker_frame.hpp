@@ -20,7 +20,8 @@ namespace relia {
 inline constexpr float kUnitQuaternionTolerance = 0.01f;
 
 bool is_unit_quaternion(const Eigen::Quaternionf& q);
-// True when `pose` passes the rule; its quaternion is then normalised.
+// True when `pose` passes the rule (distance from the origin, 0: no limit);
+// its quaternion is then normalised.
 bool make_plausible(RigidPose& pose, float max_distance);
 
 // Why the rule refused a pose, for the counts people see (relia replay and
