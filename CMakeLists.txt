@@ -58,7 +58,8 @@ function(relia_add_library name)
 endfunction()
 
 # Dependencies point one way (README, "Layout"):
-# core <- model, drivers <- replay <- data, eval, train <- daemon, tools/relia.
+# core <- model, drivers <- replay <- data, eval, train; model, drivers <-
+# outputs <- daemon <- tools/relia.
 add_subdirectory(core)
 add_subdirectory(model)
 add_subdirectory(drivers)
@@ -68,6 +69,7 @@ add_subdirectory(eval)
 if(Torch_FOUND AND GLOO_INCLUDE_DIR)
   add_subdirectory(train)
 endif()
+add_subdirectory(outputs)
 add_subdirectory(daemon)
 add_subdirectory(tools/relia)
 add_subdirectory(systemd)

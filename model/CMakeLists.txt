@@ -1,7 +1,9 @@
 # relia_model: the animator runtime only (the ReliaAvatar network in Eigen,
-# its input stage and its weights file).
+# its input stage, its weights file, and the stages after it that reliad and
+# the evaluation share: the speed hold and the output-rate prediction).
 relia_add_library(relia_model
   src/anchoring.cpp
+  src/body_stream.cpp
   src/animator.cpp
   src/dropout_bridge.cpp
   src/features.cpp

@@ -5,7 +5,7 @@ relia_add_library(relia_replay
   src/recording.cpp
   src/replay_source.cpp
 )
-target_link_libraries(relia_replay PUBLIC relia_drivers relia_core PRIVATE Threads::Threads)
+target_link_libraries(relia_replay PUBLIC relia_core PRIVATE Threads::Threads)
 # The bundled sample recording: found installed, or else in this source tree.
 target_compile_definitions(relia_replay PRIVATE
   RELIA_INSTALLED_RECORDING="${CMAKE_INSTALL_FULL_DATADIR}/relia/recordings/bandai-sample.rrec"

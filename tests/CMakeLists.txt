@@ -186,10 +186,10 @@ add_executable(relia_daemon_tests
   daemon/client_test.cpp
   daemon/config_test.cpp
   daemon/daemon_process_test.cpp
-  daemon/osc_output_test.cpp
   daemon/publisher_test.cpp
-  daemon/solarxr_test.cpp
   daemon/tick_loop_test.cpp
+  outputs/osc_output_test.cpp
+  outputs/solarxr_test.cpp
 )
 target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval relia_watch_screen PkgConfig::LIBLO
   relia_solarxr_schema GTest::gtest_main)
@@ -223,6 +223,15 @@ add_test(NAME daemon.reliad_links_only_what_it_runs
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/reliad_links_test.sh $<TARGET_FILE:reliad>)
 set_tests_properties(daemon.reliad_links_only_what_it_runs PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "reliad links only")
+# relia_tests links replay, data and eval; relia_torch_tests the trainer.
+set(RELIA_DEVICE_FREE_LINKS ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/relia_tests.dir/link.txt)
+if(TARGET relia_torch_tests)
+  list(APPEND RELIA_DEVICE_FREE_LINKS ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/relia_torch_tests.dir/link.txt)
+endif()
+add_test(NAME replay.recordings_are_read_without_device_libraries
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay/device_free_links_test.sh ${RELIA_DEVICE_FREE_LINKS})
+set_tests_properties(replay.recordings_are_read_without_device_libraries PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "none of them links")
 add_test(NAME model.kernel_objects_define_only_their_own_functions
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/model/kernel_symbols_test.sh "$<TARGET_OBJECTS:relia_model>"
   COMMAND_EXPAND_LISTS)

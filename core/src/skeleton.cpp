@@ -6,7 +6,7 @@ namespace relia {
 namespace {
 
 // SMPL neutral body, betas = 0, rest-pose joint locations in metres
-// (../shared/reference/smpl22-skeleton.md).
+// (the SMPL model, smpl.is.tue.mpg.de; docs/conventions.md).
 constexpr float kSmplRestJoints[kJointCount][3] = {
     {-0.001795f, -0.223333f, 0.028219f}, {0.067725f, -0.314740f, 0.021404f},  {-0.069466f, -0.313855f, 0.023899f},
     {-0.004328f, -0.114370f, 0.001523f}, {0.102001f, -0.689938f, 0.016908f},  {-0.107756f, -0.696424f, 0.015049f},

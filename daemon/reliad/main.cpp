@@ -1,7 +1,7 @@
 // reliad: the tracking daemon. Reads the configuration, publishes the body
 // over shared memory at a fixed rate, speaks the systemd notify protocol;
 // SIGTERM/SIGINT stop it, SIGHUP reloads the configuration.
-#include "relia/daemon/log.hpp"
+#include "relia/core/log.hpp"
 #include "relia/daemon/notify.hpp"
 #include "relia/daemon/service.hpp"
 #include "relia/model/kernels.hpp"
@@ -17,6 +17,7 @@
 
 namespace {
 
+using namespace relia;
 using namespace relia::daemon;
 using namespace std::chrono_literals;
 

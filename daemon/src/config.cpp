@@ -5,6 +5,7 @@
 #include "relia/model/weights.hpp"
 #include "relia/replay/loss.hpp"
 #include "relia/replay/recording.hpp"
+#include "table_reader.hpp"
 
 #include <toml++/toml.h>
 
@@ -15,151 +16,6 @@
 
 namespace relia::daemon {
 namespace {
-
-// Reads one table: every lookup records the key as known, so that finish()
-// can reject the keys nobody asked for.
-class TableReader {
-public:
-    TableReader(const toml::table& table, std::string file, std::string path)
-        : table_(table),
-          file_(std::move(file)),
-          path_(std::move(path))
-    {
-    }
-
-    Error error_at(const toml::source_region& where, const std::string& key, const std::string& what) const
-    {
-        return Error{file_ + ":" + std::to_string(where.begin.line) + ": '" + qualified(key) + "' " + what};
-    }
-    std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-
-    const toml::node* find(const std::string& key)
-    {
-        known_.push_back(key);
-        return table_.get(key);
-    }
-
-    template <class T>
-    Status number(const std::string& key, T& out, double low, double high, const char* unit = "")
-    {
-        const toml::node* node = find(key);
-        if (!node) return Ok{};
-        const std::optional<double> value = node->is_number() ? node->value<double>() : std::nullopt;
-        if (!value || !std::isfinite(*value) || *value < low || *value > high)
-            return error_at(node->source(), key,
-                            "must be a number from " + format(low) + " to " + format(high) + unit + " (got " +
-                                describe(*node) + ")");
-        if constexpr (std::is_integral_v<T>) {
-            if (!node->is_integer())
-                return error_at(node->source(), key, "must be a whole number (got " + describe(*node) + ")");
-        }
-        out = static_cast<T>(*value);
-        return Ok{};
-    }
-
-    Status boolean(const std::string& key, bool& out)
-    {
-        const toml::node* node = find(key);
-        if (!node) return Ok{};
-        if (!node->is_boolean())
-            return error_at(node->source(), key, "must be true or false (got " + describe(*node) + ")");
-        out = *node->value<bool>();
-        return Ok{};
-    }
-
-    Status string(const std::string& key, std::string& out)
-    {
-        const toml::node* node = find(key);
-        if (!node) return Ok{};
-        if (!node->is_string()) return error_at(node->source(), key, "must be a string (got " + describe(*node) + ")");
-        out = *node->value<std::string>();
-        return Ok{};
-    }
-
-    // One of `choices`; its index.
-    Status choice(const std::string& key, std::initializer_list<std::string_view> choices, int& out)
-    {
-        std::string text;
-        if (Status s = string(key, text); !s) return s;
-        if (!table_.get(key)) return Ok{};
-        int index = 0;
-        std::string listed;
-        for (std::string_view c : choices) {
-            if (c == text) {
-                out = index;
-                return Ok{};
-            }
-            listed += (index++ ? ", " : "") + std::string(c);
-        }
-        return error_at(table_.get(key)->source(), key, "must be one of " + listed + " (got \"" + text + "\")");
-    }
-
-    // A 3-vector of numbers.
-    Status vector3(const std::string& key, Eigen::Vector3f& out, double limit)
-    {
-        const toml::node* node = find(key);
-        if (!node) return Ok{};
-        const toml::array* array = node->as_array();
-        bool good = array && array->size() == 3;
-        for (std::size_t i = 0; good && i < 3; ++i) {
-            const std::optional<double> v = (*array)[i].is_number() ? (*array)[i].value<double>() : std::nullopt;
-            good = v && std::isfinite(*v) && std::abs(*v) <= limit;
-            if (good) out[static_cast<int>(i)] = static_cast<float>(*v);
-        }
-        if (!good)
-            return error_at(node->source(), key,
-                            "must be three numbers within +-" + format(limit) + " (got " + describe(*node) + ")");
-        return Ok{};
-    }
-
-    const toml::table* subtable(const std::string& key, Status& status)
-    {
-        const toml::node* node = find(key);
-        if (!node) return nullptr;
-        if (!node->is_table()) status = error_at(node->source(), key, "must be a table ([" + qualified(key) + "])");
-        return node->as_table();
-    }
-
-    // Every key not asked for is an error.
-    Status finish() const
-    {
-        for (auto&& [key, node] : table_) {
-            const std::string name(key.str());
-            bool known = false;
-            for (const std::string& k : known_) known = known || k == name;
-            if (!known) {
-                std::string listed;
-                for (const std::string& k : known_) listed += (listed.empty() ? "" : ", ") + k;
-                return Error{file_ + ":" + std::to_string(key.source().begin.line) + ": unknown key '" +
-                             qualified(name) + "'" + (listed.empty() ? "" : " (known here: " + listed + ")")};
-            }
-        }
-        return Ok{};
-    }
-
-    const std::string& file() const { return file_; }
-    const std::string& path() const { return path_; }
-    const toml::table& table() const { return table_; }
-
-private:
-    static std::string format(double v)
-    {
-        std::string s = std::to_string(v);
-        s.erase(s.find_last_not_of('0') + 1);
-        if (!s.empty() && s.back() == '.') s.pop_back();
-        return s;
-    }
-    static std::string describe(const toml::node& node)
-    {
-        std::ostringstream out;
-        node.visit([&](auto&& n) { out << n; });
-        return out.str();
-    }
-
-    const toml::table& table_;
-    std::string file_, path_;
-    std::vector<std::string> known_;
-};
 
 Result<int> role_named(std::string_view name)
 {
@@ -247,39 +103,48 @@ Status read_device(TableReader& reader, drivers::DeviceOptions& device)
     return reader.finish();
 }
 
+// The source drivers besides the devices' own names (drivers::kDeviceKinds).
+constexpr std::string_view kReplayDriver = "replay", kRuntimeDriver = "solarxr";
+
 std::string driver_list()
 {
-    std::string out = "replay";
+    std::string out(kReplayDriver);
     for (drivers::DeviceKind kind : drivers::kDeviceKinds) out += ", " + std::string(drivers::device_kind_name(kind));
-    return out + ", solarxr";
+    return out + ", " + std::string(kRuntimeDriver);
 }
 
 Status read_source(TableReader& reader, SourceConfig& source)
 {
-    if (Status s = reader.string("driver", source.driver); !s) return s;
-    if (source.driver.empty())
+    std::string driver;
+    if (Status s = reader.string("driver", driver); !s) return s;
+    if (driver.empty())
         return Error{reader.file() + ": [" + reader.path() + "] needs 'driver' (supported: " + driver_list() + ")"};
     if (Status s = reader.number("max_sample_age_ms", source.max_sample_age_ms, 1.0, 1000.0); !s) return s;
     float limit = 0.0f;
     if (Status s = reader.number("max_tracker_distance", limit, 0.0, 1000.0, " m (0: no limit)"); !s) return s;
     if (reader.table().get("max_tracker_distance")) source.max_tracker_distance = limit;
     if (Status s = reader.vector3("play_space_centre", source.play_space_centre, 1000.0); !s) return s;
-    if (const std::optional<drivers::DeviceKind> kind = drivers::device_kind_named(source.driver)) {
-        source.device.emplace().kind = *kind;
-        return read_device(reader, *source.device);
+    if (const std::optional<drivers::DeviceKind> kind = drivers::device_kind_named(driver)) {
+        drivers::DeviceOptions& device = source.kind.emplace<drivers::DeviceOptions>();
+        device.kind = *kind;
+        return read_device(reader, device);
     }
-    if (source.driver == "solarxr") return reader.finish();  // the runtime's devices: no keys of its own
-    if (source.driver != "replay")
+    if (driver == kRuntimeDriver) {
+        source.kind = RuntimeSettings{};
+        return reader.finish();
+    }
+    if (driver != kReplayDriver)
         return reader.error_at(reader.table().get("driver")->source(), "driver",
-                               "must be one of " + driver_list() + " (got \"" + source.driver + "\")");
+                               "must be one of " + driver_list() + " (got \"" + driver + "\")");
+    ReplaySettings& replay = source.kind.emplace<ReplaySettings>();
     std::string file;
     if (Status s = reader.string("file", file); !s) return s;
-    source.file = file.empty() ? replay::default_recording_path() : std::filesystem::path(file);
-    if (Status s = reader.boolean("loop", source.loop); !s) return s;
-    if (Status s = reader.string("loss", source.loss); !s) return s;
-    if (const auto spec = replay::parse_loss_spec(source.loss); !spec)
+    replay.file = file.empty() ? replay::default_recording_path() : std::filesystem::path(file);
+    if (Status s = reader.boolean("loop", replay.loop); !s) return s;
+    if (Status s = reader.string("loss", replay.loss); !s) return s;
+    if (const auto spec = replay::parse_loss_spec(replay.loss); !spec)
         return reader.error_at(reader.table().get("loss")->source(), "loss", spec.error().message);
-    if (Status s = reader.number("seed", source.seed, 0, 9.0e15); !s) return s;
+    if (Status s = reader.number("seed", replay.seed, 0, 9.0e15); !s) return s;
     return reader.finish();
 }
 
@@ -298,7 +163,7 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
         if (!node) return Error{reader.file() + ": [" + reader.path() + "] needs 'source': it " + what};
         return reader.error_at(node->source(), "source", what + ", got \"" + source + "\"");
     }
-    if (const std::optional<drivers::DeviceOptions>& device = sources[binding.source].device) {
+    if (const drivers::DeviceOptions* device = sources[binding.source].device()) {
         const drivers::SensorRange range = drivers::sensor_range(device->kind);
         const toml::node* node = reader.find("sensor");
         const std::string what = "must be a sensor number of the " +
@@ -317,7 +182,7 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
             return reader.error_at(reader.table().get("sensor")->source(), "sensor",
                                    "must be one of " + role_list() + " for a replay source (got \"" + sensor + "\")");
         binding.sensor = static_cast<TrackerRole>(*sensor_role);
-        if (sources[binding.source].driver == "solarxr" && binding.sensor == TrackerRole::Pelvis) {
+        if (sources[binding.source].runtime() && binding.sensor == TrackerRole::Pelvis) {
             const std::string what =
                 "is head, left_hand or right_hand for a solarxr source (the runtime reports a "
                 "headset and two controllers)";
@@ -329,49 +194,6 @@ Status read_role(TableReader& reader, const std::vector<SourceConfig>& sources, 
     if (Status s = reader.vector3("offset_position", binding.offset.position, 1.0); !s) return s;
     if (Status s = rotation(reader, "offset_rotation", binding.offset.orientation); !s) return s;
     return reader.finish();
-}
-
-// [outputs.vmc] or [outputs.vrchat]; `enabled` false (the default) adds nothing.
-Status read_osc_output(TableReader& reader, OscOutputConfig::Protocol protocol, std::vector<OscOutputConfig>& out)
-{
-    OscOutputConfig output;
-    output.protocol = protocol;
-    output.port = protocol == OscOutputConfig::Protocol::Vmc ? 39539 : 9000;
-    bool enabled = false;
-    if (Status s = reader.boolean("enabled", enabled); !s) return s;
-    if (Status s = reader.string("host", output.host); !s) return s;
-    if (output.host.empty() || output.host.size() > 253 ||
-        output.host.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-.:") !=
-            std::string::npos)
-        return reader.error_at(reader.table().get("host")->source(), "host",
-                               "must be a host name or an IP address (got \"" + output.host + "\")");
-    if (Status s = reader.number("port", output.port, 1, 65535); !s) return s;
-    if (Status s = reader.number("every", output.every, 1, 1000, " frames"); !s) return s;
-    if (protocol == OscOutputConfig::Protocol::Vrchat) {
-        if (const toml::node* node = reader.find("trackers")) {
-            const toml::array* array = node->as_array();
-            std::string listed;
-            for (std::string_view n : kVrchatTrackerNames) listed += (listed.empty() ? "" : ", ") + std::string(n);
-            if (!array)
-                return reader.error_at(node->source(), "trackers", "must be a list of tracker names (" + listed + ")");
-            output.vrchat_trackers = 0;
-            for (const toml::node& item : *array) {
-                const std::optional<std::string> name = item.value<std::string>();
-                int slot = -1;
-                for (int i = 0; name && i < static_cast<int>(kVrchatTrackerNames.size()); ++i)
-                    if (kVrchatTrackerNames[i] == *name) slot = i;
-                if (slot < 0)
-                    return reader.error_at(item.source(), "trackers",
-                                           "names an unknown tracker (the trackers are " + listed + ")");
-                output.vrchat_trackers |= 1u << slot;
-            }
-        }
-        if (Status s = reader.boolean("head_position", output.head_position); !s) return s;
-        if (Status s = reader.boolean("head_yaw", output.head_yaw); !s) return s;
-    }
-    if (Status s = reader.finish(); !s) return s;
-    if (enabled) out.push_back(std::move(output));
-    return Ok{};
 }
 
 Status read_top(TableReader& top, DaemonConfig& config)
@@ -399,26 +221,7 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (!status) return status;
     if (const toml::table* t = top.subtable("outputs", status)) {
         TableReader outputs(*t, top.file(), "outputs");
-        for (const auto& [name, protocol] : {std::pair{"vmc", OscOutputConfig::Protocol::Vmc},
-                                             std::pair{"vrchat", OscOutputConfig::Protocol::Vrchat}}) {
-            const toml::table* table = outputs.subtable(name, status);
-            if (!status) return status;
-            if (!table) continue;
-            TableReader reader(*table, top.file(), std::string("outputs.") + name);
-            if (Status s = read_osc_output(reader, protocol, config.osc_outputs); !s) return s;
-        }
-        const toml::table* table = outputs.subtable("solarxr", status);
-        if (!status) return status;
-        if (table) {
-            TableReader reader(*table, top.file(), "outputs.solarxr");
-            bool enabled = false;
-            std::string dir;
-            if (Status s = reader.boolean("enabled", enabled); !s) return s;
-            if (Status s = reader.string("socket_dir", dir); !s) return s;
-            if (Status s = reader.finish(); !s) return s;
-            if (enabled) config.solarxr = SolarxrConfig{dir};
-        }
-        if (Status s = outputs.finish(); !s) return s;
+        if (Status s = read_outputs(outputs, config.outputs); !s) return s;
     }
     if (!status) return status;
     if (const toml::table* t = top.subtable("realtime", status)) {
@@ -456,7 +259,7 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (!status) return status;
     if (Status s = top.finish(); !s) return s;
     for (const SourceConfig& source : config.sources)
-        if (source.driver == "solarxr" && !config.solarxr)
+        if (source.runtime() && !config.solarxr())
             return Error{top.file() + ": [sources." + source.name +
                          "] reads the runtime's headset and controllers through the SolarXR server: add "
                          "[outputs.solarxr] with enabled = true"};
@@ -466,6 +269,13 @@ Status read_top(TableReader& top, DaemonConfig& config)
 }
 
 }  // namespace
+
+const outputs::SolarxrConfig* DaemonConfig::solarxr() const
+{
+    for (const OutputSettings& settings : outputs)
+        if (const auto* solarxr = std::get_if<outputs::SolarxrConfig>(&settings)) return solarxr;
+    return nullptr;
+}
 
 std::uint32_t DaemonConfig::configured_mask() const
 {
@@ -504,8 +314,7 @@ DaemonConfig default_config()
     config.origin = "built-in defaults";
     SourceConfig& source = config.sources.emplace_back();
     source.name = "replay";
-    source.driver = "replay";
-    source.file = replay::default_recording_path();
+    source.kind = ReplaySettings{replay::default_recording_path()};
     for (TrackerRole role : {TrackerRole::Head, TrackerRole::LeftHand, TrackerRole::RightHand})
         config.roles[static_cast<int>(role)] = RoleBinding{0, role, -1, {}};
     return config;

@@ -1,6 +1,6 @@
 #include "relia/daemon/publisher.hpp"
 
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/core/tracker_source.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -226,8 +226,48 @@ relia_slot& Publisher::slot(std::uint64_t frame_number)
     return *reinterpret_cast<relia_slot*>(base + (frame_number % slot_count_) * sizeof(relia_slot));
 }
 
-void Publisher::publish(relia_frame& frame)
+namespace {
+
+void store(const Eigen::Quaternionf& q, float (&out)[4])
 {
+    out[0] = q.x();
+    out[1] = q.y();
+    out[2] = q.z();
+    out[3] = q.w();
+}
+
+void store(const Eigen::Vector3f& v, float (&out)[3])
+{
+    out[0] = v.x();
+    out[1] = v.y();
+    out[2] = v.z();
+}
+
+}  // namespace
+
+void pack(const model::BodyFrame& body, relia_frame& frame)
+{
+    frame.flags = (body.predicted ? RELIA_FRAME_PREDICTED : 0u) | (body.held ? RELIA_FRAME_HELD : 0u);
+    frame.tick_time_ns = body.time_ns;
+    frame.sample_time_ns = body.sample_time_ns;
+    frame.publish_time_ns = body.publish_time_ns;
+    frame.validity_mask = body.validity_mask;
+    frame.confidence = body.confidence;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        store(body.trackers[r].position, frame.trackers[r].position);
+        store(body.trackers[r].orientation, frame.trackers[r].orientation);
+    }
+    for (int j = 0; j < kJointCount; ++j) {
+        store(body.body.local_rotations[j], frame.local_rotations[j]);
+        store(body.body.positions[j], frame.positions[j]);
+    }
+    store(body.body.root_translation, frame.root_translation);
+}
+
+void Publisher::publish(const model::BodyFrame& body)
+{
+    relia_frame& frame = packed_;
+    pack(body, frame);
     frame.frame_number = next_frame_;
     frame.checksum = relia_frame_checksum(&frame);
     relia_slot& target = slot(next_frame_);
@@ -267,10 +307,10 @@ void Publisher::set_configured_mask(std::uint32_t mask)
 
 namespace relia::daemon {
 
-static_assert(RELIA_SOURCE_CONNECTED == static_cast<int>(drivers::DeviceState::Connected) &&
-              RELIA_SOURCE_LOST == static_cast<int>(drivers::DeviceState::Lost) &&
-              RELIA_SOURCE_ERROR == static_cast<int>(drivers::DeviceState::Error) &&
-              RELIA_SOURCE_FINISHED == static_cast<int>(drivers::DeviceState::Finished));
+static_assert(RELIA_SOURCE_CONNECTED == static_cast<int>(DeviceState::Connected) &&
+              RELIA_SOURCE_LOST == static_cast<int>(DeviceState::Lost) &&
+              RELIA_SOURCE_ERROR == static_cast<int>(DeviceState::Error) &&
+              RELIA_SOURCE_FINISHED == static_cast<int>(DeviceState::Finished));
 
 namespace {
 
@@ -291,7 +331,7 @@ void write_status(relia_source_status& target, std::string_view name, std::uint3
 
 }  // namespace
 
-void Publisher::set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status)
+void Publisher::set_source_status(std::uint32_t index, std::string_view name, const DeviceStatus& status)
 {
     if (index >= RELIA_MAX_SOURCES) return;
     write_status(header_->sources[index], name, static_cast<std::uint32_t>(status.state), status.message);

@@ -1,6 +1,6 @@
 #include "relia/daemon/realtime.hpp"
 
-#include "relia/daemon/log.hpp"
+#include "relia/core/log.hpp"
 
 #include <cstring>
 #include <pthread.h>

@@ -1,6 +1,6 @@
 #include "relia/daemon/service.hpp"
 
-#include "relia/daemon/log.hpp"
+#include "relia/core/log.hpp"
 #include "relia/daemon/realtime.hpp"
 #include "relia/model/weights.hpp"
 
@@ -14,9 +14,10 @@ using namespace std::chrono_literals;
 struct Service::Pipeline {
     // Before the loop: it holds pointers to them. Shared: a reload that keeps
     // the SolarXR server's sockets hands it (and the runtime's devices) on.
-    std::vector<std::shared_ptr<FrameOutput>> outputs;
-    std::shared_ptr<SolarxrServer> solarxr;
-    std::shared_ptr<RuntimeDevices> runtime;
+    std::vector<std::shared_ptr<outputs::FrameOutput>> outputs;
+    std::shared_ptr<outputs::SolarxrServer> solarxr;  // also the runtime source's transport
+    std::string solarxr_socket_dir;                   // where it listens
+    std::shared_ptr<drivers::RuntimeDevices> runtime;
     std::unique_ptr<TickLoop> loop;
     std::vector<std::unique_ptr<SourceThread>> sources;
     std::atomic<bool> stop{false};
@@ -61,8 +62,8 @@ Status check_environment(const DaemonConfig& config)
         if (!s) problems += (problems.empty() ? "" : "\n") + s.error().message;
     };
     note(check_output(config.output));
-    if (config.solarxr) {
-        const Result<std::filesystem::path> dir = solarxr_socket_dir(*config.solarxr);
+    if (const outputs::SolarxrConfig* solarxr = config.solarxr()) {
+        const Result<std::filesystem::path> dir = outputs::solarxr_socket_dir(*solarxr);
         note(dir ? Status(Ok{}) : Status(dir.error()));
     }
     if (!problems.empty()) return Error{problems};
@@ -98,16 +99,18 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     // A running server on the same sockets goes on serving (its runtime stays
     // connected: the driver connects once a session); binding them again
     // would find it listening there.
-    if (config.solarxr && pipeline_ && pipeline_->solarxr) {
-        const Result<std::filesystem::path> dir = solarxr_socket_dir(*config.solarxr);
-        if (dir && *dir == pipeline_->solarxr->rpc_path().parent_path()) {
-            pipeline->solarxr = pipeline_->solarxr;
-            pipeline->runtime = pipeline_->runtime;
-        }
+    const outputs::SolarxrConfig* solarxr = config.solarxr();
+    const Result<std::filesystem::path> solarxr_dir =
+        solarxr ? outputs::solarxr_socket_dir(*solarxr) : Result<std::filesystem::path>(std::filesystem::path());
+    if (solarxr && solarxr_dir && pipeline_ && pipeline_->solarxr &&
+        solarxr_dir->string() == pipeline_->solarxr_socket_dir) {
+        pipeline->solarxr = pipeline_->solarxr;
+        pipeline->solarxr_socket_dir = pipeline_->solarxr_socket_dir;
+        pipeline->runtime = pipeline_->runtime;
     }
     // The runtime's headset and controllers, from the SolarXR server to a solarxr source.
-    if (config.solarxr && !pipeline->runtime) pipeline->runtime = std::make_shared<RuntimeDevices>();
-    const std::shared_ptr<RuntimeDevices>& runtime = pipeline->runtime;
+    if (solarxr && !pipeline->runtime) pipeline->runtime = std::make_shared<drivers::RuntimeDevices>();
+    const std::shared_ptr<drivers::RuntimeDevices>& runtime = pipeline->runtime;
     for (std::size_t s = 0; s < config.sources.size(); ++s) {
         const int index = static_cast<int>(s);
         const std::uint8_t roles = roles_fed_by(config, index);
@@ -115,29 +118,30 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
             log_warning("[sources." + config.sources[s].name + "] feeds no role; not started");
             continue;
         }
-        Result<std::unique_ptr<drivers::TrackerSource>> source = make_source(config, index, runtime);
+        Result<std::unique_ptr<TrackerSource>> source = make_source(config, index, runtime);
         if (!source) return source.error();
         pipeline->sources.push_back(
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
                                            static_cast<std::uint32_t>(pipeline->sources.size()),
                                            std::llround(config.sources[s].max_sample_age_ms * 1e6)));
     }
-    std::vector<FrameOutput*> outputs;
-    const auto add = [&](std::shared_ptr<FrameOutput> output) {
-        outputs.push_back(output.get());
-        pipeline->outputs.push_back(std::move(output));
-    };
-    for (const OscOutputConfig& output_config : config.osc_outputs) {
-        Result<std::unique_ptr<OscOutput>> opened = OscOutput::open(output_config, config.height);
+    const OutputContext context{config.height, runtime};
+    for (const OutputSettings& settings : config.outputs) {
+        const bool is_solarxr = std::holds_alternative<outputs::SolarxrConfig>(settings);
+        if (is_solarxr && pipeline->solarxr) {  // kept from the last configuration
+            pipeline->outputs.push_back(pipeline->solarxr);
+            continue;
+        }
+        Result<std::shared_ptr<outputs::FrameOutput>> opened = open_output(settings, context);
         if (!opened) return opened.error();
-        add(std::move(*opened));
+        if (is_solarxr) {
+            pipeline->solarxr = std::dynamic_pointer_cast<outputs::SolarxrServer>(*opened);
+            pipeline->solarxr_socket_dir = solarxr_dir->string();
+        }
+        pipeline->outputs.push_back(std::move(*opened));
     }
-    if (config.solarxr && !pipeline->solarxr) {
-        Result<std::unique_ptr<SolarxrServer>> opened = SolarxrServer::open(*config.solarxr, config.height, runtime);
-        if (!opened) return opened.error();
-        pipeline->solarxr = std::move(*opened);
-    }
-    if (pipeline->solarxr) add(pipeline->solarxr);
+    std::vector<outputs::FrameOutput*> outputs;
+    for (const auto& output : pipeline->outputs) outputs.push_back(output.get());
     pipeline->loop =
         std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
     return pipeline;
@@ -219,7 +223,7 @@ void Service::publish_output_status()
 {
     const std::uint32_t count = pipeline_ ? static_cast<std::uint32_t>(pipeline_->outputs.size()) : 0;
     for (std::uint32_t i = 0; i < count; ++i) {
-        const FrameOutput& output = *pipeline_->outputs[i];
+        const outputs::FrameOutput& output = *pipeline_->outputs[i];
         publisher_.set_output_status(i, output.name(), output.connected(), output.describe());
     }
     publisher_.set_output_count(count);
@@ -241,10 +245,9 @@ std::string Service::status_line() const
     if (pipeline_) {
         for (const auto& output : pipeline_->outputs) line += "; " + output->describe();
         for (const auto& source : pipeline_->sources) {
-            const drivers::DeviceStatus status = source->status();
-            line += "; " + source->name() + " " + std::string(drivers::device_state_name(status.state));
-            if (status.state != drivers::DeviceState::Connected && !status.message.empty())
-                line += " (" + status.message + ")";
+            const DeviceStatus status = source->status();
+            line += "; " + source->name() + " " + std::string(device_state_name(status.state));
+            if (status.state != DeviceState::Connected && !status.message.empty()) line += " (" + status.message + ")";
         }
     }
     return line;

@@ -1,6 +1,6 @@
 #include "relia/daemon/source_thread.hpp"
 
-#include "relia/daemon/log.hpp"
+#include "relia/core/log.hpp"
 #include "relia/daemon/realtime.hpp"
 #include "relia/replay/replay_source.hpp"
 
@@ -8,7 +8,7 @@ namespace relia::daemon {
 
 using namespace std::chrono_literals;
 
-SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
+SourceThread::SourceThread(std::unique_ptr<TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
                            std::string name, Publisher* status_out, std::uint32_t index, std::int64_t max_sample_age_ns)
     : source_(std::move(source)),
       roles_(roles),
@@ -21,7 +21,7 @@ SourceThread::SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::
     windows_.fill(SampleWindow(max_sample_age_ns));
 }
 
-void SourceThread::report(const drivers::DeviceStatus& status)
+void SourceThread::report(const DeviceStatus& status)
 {
     if (status_out_) status_out_->set_source_status(index_, name_, status);
 }
@@ -43,8 +43,7 @@ void SourceThread::start(const RealtimeConfig& realtime, int priority)
         } catch (const std::exception& e) {
             // No exception may end the daemon: this source stops, its trackers
             // go lost (no fresh samples), and the reason is shown.
-            const drivers::DeviceStatus failed{drivers::DeviceState::Error,
-                                               std::string("stopped on an unexpected error: ") + e.what()};
+            const DeviceStatus failed{DeviceState::Error, std::string("stopped on an unexpected error: ") + e.what()};
             log(LogLevel::Error, name_ + ": " + failed.message);
             std::lock_guard lock(status_mutex_);
             status_ = failed;
@@ -53,7 +52,7 @@ void SourceThread::start(const RealtimeConfig& realtime, int priority)
     });
 }
 
-drivers::DeviceStatus SourceThread::status() const
+DeviceStatus SourceThread::status() const
 {
     std::lock_guard lock(status_mutex_);
     return status_;
@@ -62,15 +61,15 @@ drivers::DeviceStatus SourceThread::status() const
 void SourceThread::run(std::stop_token stop)
 {
     TrackerFrame frame;
-    drivers::DeviceStatus last = status_;
+    DeviceStatus last = status_;
     report(last);
     std::uint8_t last_mask = 0;
     int polls_since_status = 0;
     while (!stop.stop_requested()) {
         // A short timeout keeps stop (and reload) prompt.
-        const drivers::PollResult result = source_->poll(frame, 20ms);
+        const PollResult result = source_->poll(frame, 20ms);
         bool mask_changed = false;
-        if (result == drivers::PollResult::Frame) {
+        if (result == PollResult::Frame) {
             for (int r = 0; r < kTrackerRoleCount; ++r) {
                 // A role the frame did not measure anew keeps its last sample, which ages.
                 if (!(roles_ & frame.updated_mask & role_bit(r))) continue;
@@ -83,13 +82,12 @@ void SourceThread::run(std::stop_token stop)
         }
         // Status strings are built by the source: ask when trackers come or go,
         // and about once a second while streaming.
-        if (result == drivers::PollResult::Frame && !mask_changed && ++polls_since_status < 60) continue;
+        if (result == PollResult::Frame && !mask_changed && ++polls_since_status < 60) continue;
         polls_since_status = 0;
-        drivers::DeviceStatus now = source_->status();
+        DeviceStatus now = source_->status();
         if (now.state != last.state || now.message != last.message) {
-            log(now.state == drivers::DeviceState::Connected ? LogLevel::Info : LogLevel::Warning,
-                std::string(source_->name()) + ": " + std::string(drivers::device_state_name(now.state)) + ": " +
-                    now.message);
+            log(now.state == DeviceState::Connected ? LogLevel::Info : LogLevel::Warning,
+                std::string(source_->name()) + ": " + std::string(device_state_name(now.state)) + ": " + now.message);
             report(now);
             last = now;
         }
@@ -97,8 +95,8 @@ void SourceThread::run(std::stop_token stop)
             std::lock_guard lock(status_mutex_);
             status_ = std::move(now);
         }
-        if (result == drivers::PollResult::Finished) return;  // its trackers stay lost from now on
-        if (result == drivers::PollResult::Error) std::this_thread::sleep_for(200ms);
+        if (result == PollResult::Finished) return;  // its trackers stay lost from now on
+        if (result == PollResult::Error) std::this_thread::sleep_for(200ms);
     }
 }
 
@@ -110,43 +108,43 @@ std::uint8_t roles_fed_by(const DaemonConfig& config, int index)
     return roles;
 }
 
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index,
-                                                            std::shared_ptr<RuntimeDevices> runtime)
+Result<std::unique_ptr<TrackerSource>> make_source(const DaemonConfig& config, int index,
+                                                   std::shared_ptr<drivers::RuntimeDevices> runtime)
 {
     const SourceConfig& source = config.sources[static_cast<std::size_t>(index)];
-    if (source.driver == "solarxr") {
+    if (source.runtime()) {
         if (!runtime) return Error{"[sources." + source.name + "] needs [outputs.solarxr] enabled"};
-        RuntimeSource::DeviceOfRole device_of_role{};
+        drivers::RuntimeSource::DeviceOfRole device_of_role{};
         for (int r = 0; r < kTrackerRoleCount; ++r)
             if (roles_fed_by(config, index) & role_bit(r)) device_of_role[r] = config.roles[r]->sensor;
-        return std::unique_ptr<drivers::TrackerSource>(
-            std::make_unique<RuntimeSource>(std::move(runtime), device_of_role, source.name));
+        return std::unique_ptr<TrackerSource>(
+            std::make_unique<drivers::RuntimeSource>(std::move(runtime), device_of_role, source.name));
     }
     const std::uint8_t roles = roles_fed_by(config, index);
-    if (source.device) {
-        drivers::DeviceOptions options = *source.device;
+    if (const drivers::DeviceOptions* device = source.device()) {
+        drivers::DeviceOptions options = *device;
         for (int r = 0; r < kTrackerRoleCount; ++r)
             options.placement.sensor_of_role[r] = (roles & role_bit(r)) ? config.roles[r]->device_sensor : -1;
         Result<std::unique_ptr<drivers::DeviceDriver>> driver = drivers::make_device_driver(source.name, options);
         if (!driver) return Error{"[sources." + source.name + "] " + driver.error().message};
-        return std::unique_ptr<drivers::TrackerSource>(std::move(*driver));
+        return std::unique_ptr<TrackerSource>(std::move(*driver));
     }
-    Result<replay::Recording> recording = replay::read_recording(source.file);
+    const ReplaySettings& settings = *source.replay();
+    Result<replay::Recording> recording = replay::read_recording(settings.file);
     if (!recording) return Error{"[sources." + source.name + "] " + recording.error().message};
-    const Result<replay::LossSpec> loss = replay::parse_loss_spec(source.loss);
+    const Result<replay::LossSpec> loss = replay::parse_loss_spec(settings.loss);
     if (!loss) return loss.error();
     replay::ReplayOptions options;
     options.pacing = replay::Pacing::RealTime;
-    options.loop = source.loop;
+    options.loop = settings.loop;
     options.loss = *loss;
-    options.seed = source.seed;
+    options.seed = settings.seed;
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         if (!(roles & role_bit(r))) continue;
         options.tracker_of_role[r] = config.roles[r]->sensor;
         options.with_pelvis = options.with_pelvis || config.roles[r]->sensor == TrackerRole::Pelvis;
     }
-    return std::unique_ptr<drivers::TrackerSource>(
-        std::make_unique<replay::ReplaySource>(std::move(*recording), options));
+    return std::unique_ptr<TrackerSource>(std::make_unique<replay::ReplaySource>(std::move(*recording), options));
 }
 
 }  // namespace relia::daemon

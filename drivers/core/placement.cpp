@@ -17,7 +17,7 @@ void place(const Placement& placement, const SensorFrame& device, std::uint64_t 
         if (sensor < 0 || sensor >= kMaxSensors) continue;
         const SensorReading& reading = device.sensors[sensor];
         RigidPose pose = reading.pose;
-        if (!reading.present || !reading.valid || !make_plausible(pose, placement.max_range)) continue;
+        if (!reading.present || !reading.valid || !make_plausible(pose, placement.device_range)) continue;
         sample.pose.position = placement.base.orientation * pose.position + placement.base.position;
         sample.pose.orientation = (placement.base.orientation * pose.orientation).normalized();
         sample.flags = kTrackerValid;

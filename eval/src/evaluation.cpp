@@ -1,6 +1,7 @@
 #include "relia/eval/evaluation.hpp"
 
 #include "relia/core/rotations.hpp"
+#include "relia/model/body_stream.hpp"
 #include "relia/replay/replay_source.hpp"
 
 #include <algorithm>
@@ -124,7 +125,7 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
     ReplaySource source(recording.recording, options);
     std::vector<model::TrackerInput> inputs;
     TrackerFrame frame;
-    while (source.poll(frame, std::chrono::nanoseconds(0)) == drivers::PollResult::Frame) {
+    while (source.poll(frame, std::chrono::nanoseconds(0)) == PollResult::Frame) {
         inputs.push_back(stage.apply(frame, refusals));
         shown.push_back(source.recording_frame(frame.sequence));
     }
@@ -215,6 +216,78 @@ ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecordin
         });
     // In recording order, whichever thread ran each.
     std::sort(result.refused_recordings.begin(), result.refused_recordings.end());
+    return result;
+}
+
+void PublishedResult::merge(const PublishedResult& other)
+{
+    output_rate = other.output_rate;
+    model.merge(other.model);
+    stepped.merge(other.stepped);
+    published.merge(other.published);
+    held += other.held;
+    implausible += other.implausible;
+}
+
+namespace {
+
+// One recording through the step chain: steps at the model's rate on the
+// loop's deadlines, output ticks at `output_rate`, as TickLoop::run orders
+// them (a step due at the same time as a tick comes first).
+void evaluate_published_recording(model::FrameModel& model, const TestRecording& recording, const LossSpec& loss,
+                                  std::uint64_t seed, const model::InputStage& stage, PublishedResult& result)
+{
+    std::vector<std::size_t> shown;
+    const std::vector<model::TrackerInput> inputs =
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), stage, shown);
+    const Recording resampled = resample(recording.recording, result.output_rate);
+    const Skeleton skeleton;
+    const double step_period = 1e9 / kModelFrameRate, output_period = 1e9 / result.output_rate;
+    model::BodyStream stream(model, 1.0f, std::llround(step_period));
+    model::BodyFrame frame;
+    GlobalPose truth;
+    result.model.restart_sequence();
+    result.stepped.restart_sequence();
+    result.published.restart_sequence();
+    std::size_t step = 0, tick = 0;
+    while (step < inputs.size()) {
+        const std::int64_t step_at = std::llround(static_cast<double>(step) * step_period);
+        const std::int64_t tick_at = std::llround(static_cast<double>(tick) * output_period);
+        if (step_at <= tick_at) {
+            const model::StepOutcome outcome = stream.step(inputs[step], step_at);
+            result.held += outcome.held;
+            result.implausible += outcome.implausible;
+            stream.body_at(step_at, frame);
+            const std::size_t i = shown[step];
+            result.model.add(outcome.model_body->positions, outcome.model_body->local_rotations,
+                             recording.truth[i].positions, recording.recording.frames[i].rotations);
+            result.stepped.add(frame.body.positions, frame.body.local_rotations, recording.truth[i].positions,
+                               recording.recording.frames[i].rotations);
+            ++step;
+        }
+        if (tick_at <= step_at && tick < resampled.frames.size()) {
+            stream.body_at(tick_at, frame);
+            skeleton.forward(resampled.frames[tick], truth);
+            result.published.add(frame.body.positions, frame.body.local_rotations, truth.positions,
+                                 resampled.frames[tick].rotations);
+            ++tick;
+        }
+    }
+}
+
+}  // namespace
+
+PublishedResult evaluate_published(const ModelFactory& make, const std::vector<TestRecording>& recordings,
+                                   const LossSpec& loss, std::uint64_t seed, double output_rate, int threads,
+                                   const model::InputStage& stage)
+{
+    PublishedResult result = split_over_threads<PublishedResult>(
+        recordings.size(), threads, [&](PublishedResult& partial, std::size_t first, int stride) {
+            partial = PublishedResult{output_rate};
+            std::unique_ptr<model::FrameModel> model = make();
+            for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride))
+                evaluate_published_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, partial);
+        });
     return result;
 }
 

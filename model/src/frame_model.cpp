@@ -17,6 +17,17 @@ BodyPose BodyPose::rest()
     return pose;
 }
 
+BodyPose BodyPose::from_local(const LocalPose& pose, const Skeleton& skeleton)
+{
+    const GlobalPose global = skeleton.forward(pose);
+    BodyPose body;
+    body.local_rotations = pose.rotations;
+    body.global_rotations = global.rotations;
+    body.positions = global.positions;
+    body.root_translation = pose.root_position;
+    return body;
+}
+
 void FrameModel::run(std::span<const TrackerInput> inputs, std::vector<BodyPose>& poses)
 {
     reset();

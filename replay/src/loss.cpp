@@ -1,5 +1,7 @@
 #include "relia/replay/loss.hpp"
 
+#include "relia/core/random.hpp"
+
 #include "relia/core/tracker_frame.hpp"
 
 #include <charconv>
@@ -78,12 +80,7 @@ void LossInjector::reset()
     hands_[0] = hands_[1] = HandGapState{};
 }
 
-double LossInjector::uniform()
-{
-    // The top 53 bits of mt19937_64, whose output the standard fixes exactly;
-    // std::uniform_real_distribution is implementation-defined.
-    return static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-}
+double LossInjector::uniform() { return uniform01(rng_); }
 
 bool LossInjector::hand_lost(int hand)
 {
@@ -121,6 +118,39 @@ std::uint8_t LossInjector::next_lost_mask()
             break;
     }
     ++frame_;
+    return lost;
+}
+
+std::vector<std::uint8_t> training_loss(int length, double p, std::mt19937_64& rng, bool returns)
+{
+    std::vector<std::uint8_t> lost(length, 0);
+    const double treatment = uniform01(rng);
+    if (treatment < 1.0 / 3.0) return lost;  // standard
+    if (treatment < 2.0 / 3.0) {             // instantaneous
+        for (auto& m : lost)
+            for (int r = 0; r < kTrackerRoleCount; ++r)
+                if (uniform01(rng) < p) m |= role_bit(r);
+        return lost;
+    }
+    if (!returns) {
+        for (int t = length / 2; t < length; ++t) lost[t] = kAllRoles;  // prolonged: the second half
+        return lost;
+    }
+    // Prolonged with returns: spans lost and given back, so that the network
+    // learns the return too (and a hand occluded while the head tracks).
+    using Spans = TrainingLossSpans;
+    const int longest = std::max(Spans::shortest, std::min(Spans::longest, length / 2));
+    const auto draw = [&](int low, int high) { return low + static_cast<int>(uniform01(rng) * (high - low + 1)); };
+    for (int t = draw(Spans::first_start.first, Spans::first_start.second); t < length;) {
+        const double who = uniform01(rng);
+        const std::uint8_t roles =
+            who < 0.5    ? kAllRoles
+            : who < 0.75 ? kBothHands
+                         : role_bit(uniform01(rng) < 0.5 ? TrackerRole::LeftHand : TrackerRole::RightHand);
+        const int end = std::min(length, t + draw(Spans::shortest, longest));
+        for (; t < end; ++t) lost[t] = roles;
+        t += draw(Spans::valid_between.first, Spans::valid_between.second);
+    }
     return lost;
 }
 

@@ -30,9 +30,9 @@ void ReplaySource::rewind()
     finished_ = recording_.frames.empty();
 }
 
-drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
+PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
 {
-    if (finished_) return drivers::PollResult::Finished;
+    if (finished_) return PollResult::Finished;
     const std::int64_t now = monotonic_now_ns();
     if (next_ == 0) start_ns_ = now;
     const std::int64_t due = start_ns_ + static_cast<std::int64_t>(next_) * period_ns_;
@@ -41,7 +41,7 @@ drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanosec
             const std::int64_t until = now + timeout.count();
             const timespec ts{static_cast<time_t>(until / 1'000'000'000), static_cast<long>(until % 1'000'000'000)};
             while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
-            return drivers::PollResult::Timeout;
+            return PollResult::Timeout;
         }
         const timespec ts{static_cast<time_t>(due / 1'000'000'000), static_cast<long>(due % 1'000'000'000)};
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
@@ -64,15 +64,14 @@ drivers::PollResult ReplaySource::poll(TrackerFrame& frame, std::chrono::nanosec
     }
     ++next_;
     if (!options_.loop && next_ >= recording_.frames.size()) finished_ = true;
-    return drivers::PollResult::Frame;
+    return PollResult::Frame;
 }
 
-drivers::DeviceStatus ReplaySource::status() const
+DeviceStatus ReplaySource::status() const
 {
-    if (finished_) return {drivers::DeviceState::Finished, "replay: end of recording"};
-    return {drivers::DeviceState::Connected, "replay: " + recording_.provenance + " at " +
-                                                 std::to_string(recording_.frame_rate) + " Hz, loss " +
-                                                 describe(options_.loss)};
+    if (finished_) return {DeviceState::Finished, "replay: end of recording"};
+    return {DeviceState::Connected, "replay: " + recording_.provenance + " at " +
+                                        std::to_string(recording_.frame_rate) + " Hz, loss " + describe(options_.loss)};
 }
 
 }  // namespace relia::replay

@@ -1,13 +1,14 @@
 // The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
 // counts every malloc (operator new and Eigen both end there) while they run.
 #include "random_weights.hpp"
-#include "relia/daemon/osc_output.hpp"
-#include "relia/daemon/solarxr_server.hpp"
 #include "relia/daemon/tick_loop.hpp"
 #include "relia/drivers/can/can_link.hpp"
 #include "relia/drivers/can/can_tracker.hpp"
 #include "relia/drivers/device_driver.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/outputs/solarxr_server.hpp"
+#include "relia/outputs/vmc_output.hpp"
+#include "relia/outputs/vrchat_output.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -79,23 +80,21 @@ TEST(TickLoop, TickAllocatesNothing)
     ASSERT_TRUE(publisher.ok()) << publisher.error().message;
     relia::daemon::TrackerInputs inputs;
     relia::daemon::LoopStats stats;
-    std::vector<std::unique_ptr<relia::daemon::OscOutput>> outputs;
-    for (auto protocol :
-         {relia::daemon::OscOutputConfig::Protocol::Vmc, relia::daemon::OscOutputConfig::Protocol::Vrchat}) {
-        relia::daemon::OscOutputConfig osc;
-        osc.protocol = protocol;
-        osc.port = 9;  // discard: nobody listens, the sends may fail
-        auto output = relia::daemon::OscOutput::open(osc, 1.7f);
-        ASSERT_TRUE(output.ok()) << output.error().message;
-        outputs.push_back(std::move(*output));
-    }
+    relia::outputs::VmcConfig vmc_config;
+    vmc_config.target.port = 9;  // discard: nobody listens, the sends may fail
+    relia::outputs::VrchatConfig vrchat_config;
+    vrchat_config.target.port = 9;
+    auto vmc = relia::outputs::VmcOutput::open(vmc_config, 1.7f);
+    ASSERT_TRUE(vmc.ok()) << vmc.error().message;
+    auto vrchat = relia::outputs::VrchatOutput::open(vrchat_config);
+    ASSERT_TRUE(vrchat.ok()) << vrchat.error().message;
     const std::filesystem::path sockets =
         std::filesystem::temp_directory_path() / ("relia-alloc-" + std::to_string(getpid()));
     std::filesystem::create_directories(sockets);
-    auto solarxr = relia::daemon::SolarxrServer::open({sockets}, 1.7f);
+    auto solarxr = relia::outputs::SolarxrServer::open({sockets}, 1.7f);
     ASSERT_TRUE(solarxr.ok()) << solarxr.error().message;
     relia::daemon::TickLoop loop(Animator(relia::testing::random_weights(*find_config("default"), 3)), config,
-                                 *publisher, inputs, stats, {outputs[0].get(), outputs[1].get(), solarxr->get()});
+                                 *publisher, inputs, stats, {vmc->get(), vrchat->get(), solarxr->get()});
     for (int f = 0; f < 200; ++f) {
         for (int r = 0; r < 3; ++r) {
             RigidPose pose;
@@ -112,7 +111,7 @@ TEST(TickLoop, TickAllocatesNothing)
     }
     EXPECT_EQ(publisher->frames_published(), 400u);
     EXPECT_GT(stats.refused_total(0), 0u);
-    const auto counts = outputs[0]->counts();
+    const auto counts = (*vmc)->counts();
     EXPECT_GT(counts.sent + counts.failed, 0u);  // the output thread did its work beside the loop
     solarxr->reset();
     std::filesystem::remove_all(sockets);
@@ -147,9 +146,9 @@ TEST(DeviceDriver, StreamingAllocatesNothing)
         // The first poll connects (allocating); the streaming ones must not.
         allocations = 0;
         counting = sample > 0;
-        const drv::PollResult result = driver.poll(frame, std::chrono::milliseconds(500));
+        const PollResult result = driver.poll(frame, std::chrono::milliseconds(500));
         counting = false;
-        ASSERT_EQ(result, drv::PollResult::Frame) << driver.status().message;
+        ASSERT_EQ(result, PollResult::Frame) << driver.status().message;
         ASSERT_EQ(frame.validity_mask(), 0b111) << "sample " << sample;
         ASSERT_EQ(allocations.load(), 0) << "sample " << sample;
     }

@@ -33,16 +33,14 @@ TEST(Config, ExampleFileIsTheBuiltInDefault)
     EXPECT_EQ(file->output.mode, 0640u);
     EXPECT_EQ(file->output.slots, defaults.output.slots);
     ASSERT_EQ(file->sources.size(), 1u);
-    EXPECT_EQ(file->sources[0].file, defaults.sources[0].file);
+    EXPECT_EQ(file->sources[0].replay()->file, defaults.sources[0].replay()->file);
     EXPECT_EQ(file->configured_mask(), defaults.configured_mask());
     EXPECT_EQ(file->configured_mask(), 0b0111u);
     EXPECT_EQ(file->log_level, LogLevel::Info);
     // The defaults have no outputs besides the shared memory, so the example
     // starts under the system service too (which has no XDG_RUNTIME_DIR).
-    EXPECT_TRUE(file->osc_outputs.empty());
-    EXPECT_FALSE(file->solarxr.has_value());
-    EXPECT_EQ(file->osc_outputs.size(), defaults.osc_outputs.size());
-    EXPECT_EQ(file->solarxr.has_value(), defaults.solarxr.has_value());
+    EXPECT_TRUE(file->outputs.empty());
+    EXPECT_EQ(defaults.outputs.size(), 0u);
 }
 
 TEST(Config, ReadsEveryKey)
@@ -93,10 +91,12 @@ offset_rotation = [90, 0, 0]
     EXPECT_EQ(config->realtime.priority, 40);
     EXPECT_FALSE(config->realtime.lock_memory);
     ASSERT_EQ(config->sources.size(), 1u);
-    EXPECT_EQ(config->sources[0].file, "/tmp/x.rrec");
-    EXPECT_FALSE(config->sources[0].loop);
-    EXPECT_EQ(config->sources[0].loss, "prolonged:40");
-    EXPECT_EQ(config->sources[0].seed, 9u);
+    const ReplaySettings* replay = config->sources[0].replay();
+    ASSERT_NE(replay, nullptr);
+    EXPECT_EQ(replay->file, "/tmp/x.rrec");
+    EXPECT_FALSE(replay->loop);
+    EXPECT_EQ(replay->loss, "prolonged:40");
+    EXPECT_EQ(replay->seed, 9u);
     EXPECT_EQ(config->configured_mask(), 0b1000u);
     const RoleBinding& pelvis = *config->roles[3];
     EXPECT_EQ(pelvis.source, 0);
@@ -212,12 +212,12 @@ sensor = 5
     ASSERT_TRUE(config.ok()) << config.error().message;
     ASSERT_EQ(config->sources.size(), 2u);
     const int hydra_index = config->sources[0].name == "hydra" ? 0 : 1;
-    const drivers::DeviceOptions& hydra = *config->sources[hydra_index].device;
+    const drivers::DeviceOptions& hydra = *config->sources[hydra_index].device();
     EXPECT_EQ(hydra.kind, drivers::DeviceKind::Hydra);
     EXPECT_EQ(hydra.where, "/dev/hidraw3");
     EXPECT_FLOAT_EQ(hydra.placement.base.position.y(), 0.8f);
     EXPECT_NEAR((hydra.placement.base.orientation * Eigen::Vector3f::UnitZ()).z(), -1.0f, 1e-5f);
-    const drivers::DeviceOptions& bus = *config->sources[1 - hydra_index].device;
+    const drivers::DeviceOptions& bus = *config->sources[1 - hydra_index].device();
     EXPECT_EQ(bus.kind, drivers::DeviceKind::Can);
     EXPECT_EQ(bus.where, "can1");
     EXPECT_EQ(bus.can_base_id, 0x400u);

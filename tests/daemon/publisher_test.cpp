@@ -1,5 +1,5 @@
 #include "relia/daemon/publisher.hpp"
-#include "relia/daemon/latest_value.hpp"
+#include "relia/core/latest_value.hpp"
 
 #include "fake_publisher.hpp"
 
@@ -33,11 +33,12 @@ OutputConfig output_named(const std::string& name, std::uint32_t slots = 8)
     return output;
 }
 
-relia_frame frame_at(std::int64_t sample_time_ns)
+model::BodyFrame frame_at(std::int64_t sample_time_ns)
 {
-    relia_frame frame{};
+    model::BodyFrame frame;
+    frame.body = model::BodyPose::rest();
     frame.sample_time_ns = sample_time_ns;
-    frame.positions[15][1] = 1.5f;
+    frame.body.positions[15][1] = 1.5f;
     return frame;
 }
 
@@ -79,7 +80,7 @@ TEST(Publisher, ClientReadsWhatWasPublished)
     EXPECT_EQ(client.header->publisher_pid, getpid());
 
     for (int i = 1; i <= 20; ++i) {
-        relia_frame frame = frame_at(i * 1000);
+        const model::BodyFrame frame = frame_at(i * 1000);
         publisher->publish(frame);
     }
     publisher->heartbeat(relia_now_ns());
@@ -106,7 +107,7 @@ TEST(Publisher, ClientSeesTheDaemonGoneAndAHungOne)
     {
         Result<Publisher> publisher = Publisher::create(output_named(name), 60.0, 1);
         ASSERT_TRUE(publisher.ok());
-        relia_frame frame = frame_at(1);
+        const model::BodyFrame frame = frame_at(1);
         publisher->publish(frame);
         publisher->heartbeat(relia_now_ns());
         ASSERT_EQ(relia_open(&client, name.c_str()), RELIA_OK);

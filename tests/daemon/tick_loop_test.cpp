@@ -211,7 +211,7 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     TrackerFrame frame;
     int lost = 0;
     for (std::size_t n = 0; n < streamed.size(); ++n) {
-        ASSERT_EQ(source.poll(frame, std::chrono::nanoseconds(0)), drivers::PollResult::Frame);
+        ASSERT_EQ(source.poll(frame, std::chrono::nanoseconds(0)), PollResult::Frame);
         for (int r = 0; r < kTrackerRoleCount; ++r) f.inputs_[r].publish({frame.trackers[r], frame.timestamp_ns});
         f.tick(static_cast<std::int64_t>(n));
         const model::TrackerInput& fed = f.loop_.last_input();
@@ -326,9 +326,9 @@ TEST(TickLoop, AtAHeadsetRateFramesBetweenStepsArePredictedToTheirOwnTime)
 
 // A driver that yields NaN heads, far-away hands and good right hands, on
 // its own thread: the full path from a source to the output.
-class PoisonSource final : public drivers::TrackerSource {
+class PoisonSource final : public TrackerSource {
 public:
-    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds) override
+    PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds) override
     {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
         frame.timestamp_ns = monotonic_now_ns();
@@ -338,9 +338,9 @@ public:
         frame[TrackerRole::LeftHand] = {{Eigen::Vector3f(0, 1, 0), Eigen::Quaternionf(nan, 0, 0, 0)}, kTrackerValid};
         frame[TrackerRole::RightHand] = {{Eigen::Vector3f(-0.3f, 1.0f, 0.2f), Eigen::Quaternionf::Identity()},
                                          kTrackerValid};
-        return drivers::PollResult::Frame;
+        return PollResult::Frame;
     }
-    drivers::DeviceStatus status() const override { return {}; }
+    DeviceStatus status() const override { return {}; }
     std::string_view name() const override { return "poison"; }
 
 private:

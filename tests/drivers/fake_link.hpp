@@ -64,9 +64,9 @@ inline drivers::Connector fake_connector(std::shared_ptr<FakeDevice> device)
 {
     return [device] {
         std::lock_guard lock(device->mutex);
-        if (device->unplugged) return drivers::Connection{nullptr, {drivers::DeviceState::Lost, "fake: not connected"}};
+        if (device->unplugged) return drivers::Connection{nullptr, {DeviceState::Lost, "fake: not connected"}};
         ++device->opens;
-        return drivers::Connection{std::make_unique<FakeLink>(device), {drivers::DeviceState::Lost, "opened"}};
+        return drivers::Connection{std::make_unique<FakeLink>(device), {DeviceState::Lost, "opened"}};
     };
 }
 

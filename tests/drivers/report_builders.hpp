@@ -1,5 +1,5 @@
 // Device messages built from the documented byte layouts
-// (../shared/reference/tracker-hardware.md), for feeding parsers and fakes.
+// (docs/hardware.md, "Byte layouts"), for feeding parsers and fakes.
 #pragma once
 
 #include "relia/drivers/hid/hydra.hpp"

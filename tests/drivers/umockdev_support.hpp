@@ -72,12 +72,12 @@ private:
     std::vector<std::string> added_;  // sysfs paths, in the order added
 };
 
-inline bool poll_frame(drivers::TrackerSource& source, TrackerFrame& frame,
+inline bool poll_frame(TrackerSource& source, TrackerFrame& frame,
                        std::chrono::milliseconds limit = std::chrono::milliseconds(2000))
 {
     const auto give_up = std::chrono::steady_clock::now() + limit;
     while (std::chrono::steady_clock::now() < give_up)
-        if (source.poll(frame, std::chrono::milliseconds(10)) == drivers::PollResult::Frame) return true;
+        if (source.poll(frame, std::chrono::milliseconds(10)) == PollResult::Frame) return true;
     return false;
 }
 

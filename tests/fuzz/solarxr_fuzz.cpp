@@ -3,12 +3,12 @@
 // crash, no read outside the buffer (the FlatBuffers verifier runs first).
 #include "fuzz_check.hpp"
 
-#include "../../daemon/src/solarxr_protocol.hpp"
+#include "../../outputs/src/solarxr_protocol.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
     using namespace relia;
-    const auto requests = daemon::solarxr::parse_bundle(std::span<const std::uint8_t>(data, size));
+    const auto requests = outputs::solarxr::parse_bundle(std::span<const std::uint8_t>(data, size));
     if (!requests) fuzz::check(!requests.error().message.empty());
     return 0;
 }

@@ -15,16 +15,7 @@ namespace {
 constexpr int kHeadRole = 0, kLeftRole = 1, kRightRole = 2;
 
 // A body pose from local rotations as the animator publishes it.
-BodyPose body(const LocalPose& local)
-{
-    const GlobalPose g = Skeleton().forward(local);
-    BodyPose pose;
-    pose.local_rotations = local.rotations;
-    pose.root_translation = local.root_position;
-    pose.positions = g.positions;
-    pose.global_rotations = g.rotations;
-    return pose;
-}
+BodyPose body(const LocalPose& local) { return BodyPose::from_local(local); }
 
 Eigen::Quaternionf random_turn(std::mt19937& rng, float max_angle)
 {

@@ -1,8 +1,15 @@
 #include "relia/replay/loss.hpp"
 
+#include "relia/core/tracker_frame.hpp"
+
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <random>
 #include <vector>
 
+using namespace relia;
 using namespace relia::replay;
 
 namespace {
@@ -107,4 +114,70 @@ TEST(LossInjector, SameSeedSameMasksAndResetReplays)
     // that a change of generator (which would change every reported figure) is noticed.
     const std::vector<std::uint8_t> pinned{0x0F, 0x0D, 0x04, 0x0E, 0x0D, 0x0D, 0x0F, 0x08};
     EXPECT_EQ(masks({LossSpec::Kind::Instantaneous, 0.5, 0, 80}, 1, 8), pinned);
+}
+
+TEST(TrainingLoss, DrawsEachTreatmentAThirdOfTheTime)
+{
+    std::mt19937_64 rng(1);
+    int standard = 0, prolonged = 0, instantaneous = 0, lost = 0, slots = 0;
+    for (int i = 0; i < 3000; ++i) {
+        const auto mask = training_loss(32, 0.1, rng);
+        const bool second_half = mask[16] == 0x0F && mask[31] == 0x0F && mask[15] == 0 && mask[0] == 0;
+        bool any = false;
+        for (auto m : mask) any |= m != 0;
+        if (!any)
+            ++standard;
+        else if (second_half && std::count(mask.begin() + 16, mask.end(), 0x0F) == 16)
+            ++prolonged;
+        else {
+            ++instantaneous;
+            for (auto m : mask) {
+                lost += std::popcount(static_cast<unsigned>(m));
+                slots += 4;
+            }
+        }
+    }
+    EXPECT_NEAR(standard / 3000.0, 1.0 / 3.0 + std::pow(0.9, 128) / 3.0, 0.03);
+    EXPECT_NEAR(prolonged / 3000.0, 1.0 / 3.0, 0.03);
+    EXPECT_NEAR(lost / double(slots), 0.1, 0.01);
+}
+
+TEST(TrainingLoss, TheProlongedTreatmentWithReturnsGivesTheTrackersBack)
+{
+    // Spans of 10 to 60 lost frames (all trackers, both hands or one), each
+    // followed by at least 10 measured frames unless the sequence ends first;
+    // the second half is not simply lost.
+    std::mt19937_64 rng(2);
+    const std::uint8_t hands = kBothHands;
+    int spans = 0, all = 0, returns = 0, longest = 0;
+    for (int i = 0; i < 3000; ++i) {
+        // With p = 0 the instantaneous treatment loses nothing: a loss is the prolonged one's.
+        const auto mask = training_loss(160, 0.0, rng, true);
+        EXPECT_EQ(mask[0], 0);
+        for (std::size_t t = 0; t < mask.size();) {
+            if (mask[t] == 0) {
+                ++t;
+                continue;
+            }
+            const std::uint8_t roles = mask[t];
+            ASSERT_TRUE(roles == kAllRoles || roles == hands || roles == role_bit(TrackerRole::LeftHand) ||
+                        roles == role_bit(TrackerRole::RightHand))
+                << int(roles);
+            std::size_t end = t;
+            while (end < mask.size() && mask[end] == roles) ++end;
+            const int length = static_cast<int>(end - t);
+            ++spans;
+            all += roles == kAllRoles;
+            longest = std::max(longest, length);
+            if (end == mask.size()) break;
+            EXPECT_GE(length, 10);
+            EXPECT_LE(length, 60);
+            for (std::size_t k = end; k < std::min(mask.size(), end + 10); ++k) ASSERT_EQ(mask[k], 0) << "frame " << k;
+            ++returns;
+            t = end;
+        }
+    }
+    EXPECT_GT(returns, 2000);
+    EXPECT_EQ(longest, 60);
+    EXPECT_NEAR(all / double(spans), 0.5, 0.05);
 }

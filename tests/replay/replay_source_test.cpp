@@ -4,7 +4,6 @@
 
 using namespace relia;
 using namespace relia::replay;
-using drivers::PollResult;
 
 namespace {
 
@@ -45,7 +44,7 @@ TEST(ReplaySource, YieldsForwardKinematicsTrackerPosesThenFinishes)
         previous = frame.timestamp_ns;
     }
     EXPECT_EQ(source.poll(frame, std::chrono::milliseconds(0)), PollResult::Finished);
-    EXPECT_EQ(source.status().state, drivers::DeviceState::Finished);
+    EXPECT_EQ(source.status().state, DeviceState::Finished);
 }
 
 TEST(ReplaySource, ThreeTrackerSetupNeverReportsAPelvis)
@@ -90,7 +89,7 @@ TEST(ReplaySource, LoopsAndMarksInjectedLosses)
             EXPECT_EQ(frame[TrackerRole::Head].pose.position, Eigen::Vector3f::Zero());
         }
     }
-    EXPECT_EQ(source.status().state, drivers::DeviceState::Connected);
+    EXPECT_EQ(source.status().state, DeviceState::Connected);
 }
 
 TEST(ReplaySource, RewindReplaysTheSameLosses)

@@ -1,6 +1,6 @@
 // A stand-in for Monado's solarxr driver, for the SolarXR server's tests:
-// the driver's socket lookup, the exact bytes it sends (../shared/reference/solarxr/NOTES.md
-// sections 4 and 5), its framing, and flatc-generated readers (with the
+// the driver's socket lookup, the exact bytes it sends (docs/outputs.md,
+// "SolarXR": the handshake and the steady state), its framing, and flatc-generated readers (with the
 // Verifier) to decode what comes back.
 #pragma once
 
@@ -149,7 +149,7 @@ inline Eigen::Quaternionf quat(const fb::datatypes::math::Quat* q) { return {q->
 inline Eigen::Vector3f vec(const fb::datatypes::math::Vec3f* v) { return {v->x(), v->y(), v->z()}; }
 
 // The byte stream the newer driver's feeder writes to SlimeVRInput
-// (feeder.c, NOTES.md section 10): SlimeVR bridge protobuf messages encoded
+// (feeder.c; docs/outputs.md, "SlimeVRInput"): SlimeVR bridge protobuf messages encoded
 // by hand, varints as fixed 5-byte (non-minimal) encodings, each message in
 // its own frame whose u32 length counts itself.
 class FeederStream {

@@ -64,23 +64,23 @@ Result<drv::DeviceOptions> device_options(const DeviceCommandOptions& o)
 
 // Polls until `seconds` pass, the source ends, or Ctrl-C; returns the frames
 // and counts frames per role with a valid tracker.
-std::uint64_t run_source(drv::TrackerSource& source, double seconds, std::array<std::uint64_t, 4>& valid, bool show)
+std::uint64_t run_source(TrackerSource& source, double seconds, std::array<std::uint64_t, 4>& valid, bool show)
 {
     std::signal(SIGINT, [](int) { interrupted = 1; });
     const std::int64_t end = monotonic_now_ns() + static_cast<std::int64_t>(seconds * 1e9);
     std::uint64_t frames = 0;
-    drv::DeviceState last_state = source.status().state;
+    DeviceState last_state = source.status().state;
     std::fprintf(stderr, "%s: %s\n", std::string(source.name()).c_str(), source.status().message.c_str());
     TrackerFrame frame;
     while (!interrupted && monotonic_now_ns() < end) {
-        const drv::PollResult result = source.poll(frame, std::chrono::milliseconds(50));
-        const drv::DeviceStatus status = source.status();
+        const PollResult result = source.poll(frame, std::chrono::milliseconds(50));
+        const DeviceStatus status = source.status();
         if (status.state != last_state)
             std::fprintf(stderr, "%s: %s: %s\n", std::string(source.name()).c_str(),
-                         std::string(drv::device_state_name(status.state)).c_str(), status.message.c_str());
+                         std::string(device_state_name(status.state)).c_str(), status.message.c_str());
         last_state = status.state;
-        if (result == drv::PollResult::Finished) break;
-        if (result != drv::PollResult::Frame) continue;
+        if (result == PollResult::Finished) break;
+        if (result != PollResult::Frame) continue;
         ++frames;
         for (int r = 0; r < kTrackerRoleCount; ++r) valid[r] += frame.trackers[r].valid();
         if (show && frames % 30 == 1) {

@@ -33,6 +33,7 @@ struct EvalOptions {
     std::string weights = "fp32";
     bool compare_weights = false;
     float max_tracker_distance = kDefaultMaxTrackerDistance;
+    double output_rate = 90.0;  // Hz: what reliad publishes for a 90 Hz headset; 0: not evaluated
     std::string command;
 };
 
@@ -258,6 +259,18 @@ int run_eval(const EvalOptions& o)
             }
         }
     }
+    if (o.output_rate > 0) {
+        eval::EvaluationTable::Published& p = table.published.emplace();
+        p.model = models[0].name;
+        for (const eval::Scenario& s : table.scenarios) {
+            p.results.push_back(eval::evaluate_published(models[0].make, recordings, s.loss, s.seeds[0], o.output_rate,
+                                                         o.threads, stage));
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+            std::printf("  published at %.0f Hz: %-22s MPJPE %6.2f cm  (%.0f s)\n", o.output_rate, s.name.c_str(),
+                        p.results.back().published.mpjpe_cm(), elapsed);
+            std::fflush(stdout);
+        }
+    }
     table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     std::printf("%s\nevaluated in %.0f s\n", eval::format_table(table).c_str(), table.seconds);
     if (!o.report.empty()) {
@@ -320,6 +333,11 @@ void add_eval_command(CLI::App& app)
                     "refuses it; 0: no limit (long runs across a large hall)")
         ->check(CLI::Range(0.0f, 1000.0f))
         ->capture_default_str();
+    cmd->add_option("--output-rate", o->output_rate,
+                    "also evaluate what reliad publishes at this output rate (Hz): the first model's whole step "
+                    "chain, predicted to each tick, against the truth resampled to it; 0: skip")
+        ->check(CLI::Range(0.0, 1000.0))
+        ->capture_default_str();
     cmd->callback([o] {
         o->command = "relia eval " + o->model + " --data " + o->data.string() +
                      (o->held_out.empty() ? "" : " --held-out " + o->held_out.string()) +
@@ -329,6 +347,7 @@ void add_eval_command(CLI::App& app)
                      (o->max_tracker_distance != kDefaultMaxTrackerDistance
                           ? " --max-tracker-distance " + std::to_string(o->max_tracker_distance)
                           : "") +
+                     (o->output_rate != 90.0 ? " --output-rate " + std::to_string(o->output_rate) : "") +
                      (o->report.empty() ? "" : " --report " + o->report.string());
         if (const int code = run_eval(*o)) throw CLI::RuntimeError(code);
     });

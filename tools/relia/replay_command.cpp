@@ -14,7 +14,6 @@
 namespace relia::cli {
 namespace fs = std::filesystem;
 namespace rp = relia::replay;
-namespace drv = relia::drivers;
 
 namespace {
 
@@ -91,9 +90,9 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
     RefusalCounts refused;
     totals.restart_sequence();
     for (;;) {
-        const drv::PollResult result = source.poll(frame, std::chrono::seconds(1));
-        if (result == drv::PollResult::Finished) break;
-        if (result != drv::PollResult::Frame) continue;
+        const PollResult result = source.poll(frame, std::chrono::seconds(1));
+        if (result == PollResult::Finished) break;
+        if (result != PollResult::Frame) continue;
         if (frames == 0) start_ns = frame.timestamp_ns;
         ++frames;
         for (int r = 0; r < roles; ++r) lost[r] += !frame.trackers[r].valid();

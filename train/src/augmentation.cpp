@@ -1,5 +1,6 @@
 #include "relia/train/augmentation.hpp"
 
+#include "relia/core/random.hpp"
 #include "relia/core/rotations.hpp"
 
 #include <cmath>
@@ -8,8 +9,7 @@
 namespace relia::train {
 namespace {
 
-double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-double uniform(std::mt19937_64& rng, double low, double high) { return low + (high - low) * uniform(rng); }
+double uniform(std::mt19937_64& rng, double low, double high) { return low + (high - low) * uniform01(rng); }
 
 // A direction drawn uniformly on the unit sphere.
 Eigen::Vector3f random_direction(std::mt19937_64& rng)
@@ -94,7 +94,7 @@ SequenceAugmentation SequenceAugmentation::draw(const Augmentation& a, std::mt19
     // Every draw is made whether or not it is used, so that switching one
     // augmentation off leaves the others' draws (and the batches) unchanged.
     SequenceAugmentation s;
-    const bool mirrored = uniform(rng) < 0.5;
+    const bool mirrored = uniform01(rng) < 0.5;
     const double speed = uniform(rng, Augmentation::kMinSpeed, Augmentation::kMaxSpeed);
     const double height = uniform(rng, Augmentation::kMinHeight, Augmentation::kMaxHeight);
     const double yaw = uniform(rng, -std::numbers::pi, std::numbers::pi);
@@ -102,9 +102,9 @@ SequenceAugmentation SequenceAugmentation::draw(const Augmentation& a, std::mt19
                                  uniform(rng, -Augmentation::kRoomHalfWidth, Augmentation::kRoomHalfWidth));
     std::array<RigidPose, kTrackerRoleCount> calibration{};
     for (RigidPose& c : calibration) {
-        const double angle = uniform(rng) * Augmentation::kCalibrationDegrees * kRadiansPerDegree;
+        const double angle = uniform01(rng) * Augmentation::kCalibrationDegrees * kRadiansPerDegree;
         c.orientation = Eigen::Quaternionf(Eigen::AngleAxisf(static_cast<float>(angle), random_direction(rng)));
-        c.position = random_direction(rng) * static_cast<float>(uniform(rng) * Augmentation::kCalibrationMetres);
+        c.position = random_direction(rng) * static_cast<float>(uniform01(rng) * Augmentation::kCalibrationMetres);
     }
     if (a.mirror) s.mirrored = mirrored;
     if (a.speed) s.speed = speed;

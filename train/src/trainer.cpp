@@ -1,11 +1,13 @@
 #include "relia/train/trainer.hpp"
 
 #include "relia/core/file_io.hpp"
+#include "relia/core/random.hpp"
 #include "relia/core/rotations.hpp"
 #include "relia/eval/metrics.hpp"
 #include "relia/model/animator.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/weights.hpp"
+#include "relia/replay/loss.hpp"
 #include "relia/train/initial_weights.hpp"
 
 #include <algorithm>
@@ -22,13 +24,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kLossWeights[5] = {0.02, 1.0, 1.0, 1.0, 0.5};  // ori, rot, SMPL pos, decoded pos, velocity
-
-double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-// The prolonged treatment with returns (TrainOptions::loss_returns), in frames.
-constexpr int kShortestLostSpan = 10, kLongestLostSpan = 60;  // at most half the sequence
-constexpr std::pair<int, int> kFirstSpanStart{8, 24}, kValidBetweenSpans{10, 40};
-constexpr std::uint8_t kBothHands = role_bit(TrackerRole::LeftHand) | role_bit(TrackerRole::RightHand);
 
 struct Batch {
     SequenceInput features;         // every frame, for the network
@@ -58,18 +53,23 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
         world(batch * length * 22 * 3), scales(batch);
     std::vector<LocalPose> resampled(length);
     GlobalPose g;
+    // The same input path as reliad and the evaluation: the body is the
+    // augmented size already, so the stage's height is the mean shape's.
+    const model::InputStage stage;
+    model::TrackerInput in;
+    model::PlacedTrackers placed;
     for (int b = 0; b < batch; ++b) {
-        const double u = uniform(rng) * cumulative.back();
+        const double u = uniform01(rng) * cumulative.back();
         const std::size_t c = std::upper_bound(cumulative.begin(), cumulative.end(), u) - cumulative.begin();
         const Clip& clip = *clips[std::min(c, clips.size() - 1)];
         const SequenceAugmentation a = SequenceAugmentation::draw(o.augmentation, rng);
         const int needed = source_frames_for(length, a.speed);
-        const std::size_t start = static_cast<std::size_t>(uniform(rng) * (clip.frames.size() - needed + 1));
+        const std::size_t start = static_cast<std::size_t>(uniform01(rng) * (clip.frames.size() - needed + 1));
         change_speed(std::span(clip.frames).subspan(start, needed), a.speed, resampled);
         const Skeleton skeleton(a.scale);
         scales[b] = a.scale;
-        const double sequence_p = p_max > p ? p + (p_max - p) * uniform(rng) : p;
-        std::vector<std::uint8_t> lost = simulated_loss(length, sequence_p, rng, o.loss_returns);
+        const double sequence_p = p_max > p ? p + (p_max - p) * uniform01(rng) : p;
+        std::vector<std::uint8_t> lost = replay::training_loss(length, sequence_p, rng, o.loss_returns);
         // A session's network starts at its first head pose (model/features.hpp): so does a sequence.
         lost[0] &= static_cast<std::uint8_t>(~role_bit(TrackerRole::Head));
         TrainingFeed feed(trackers, fed_through_bridge(o));
@@ -77,11 +77,10 @@ Batch make_batch(const std::vector<const Clip*>& clips, const std::vector<double
             const std::size_t i = static_cast<std::size_t>(b) * length + t;
             const LocalPose local = a.apply(resampled[t]);
             skeleton.forward(local, g);
-            model::TrackerInput in;
-            for (int r = 0; r < trackers; ++r) {
-                in.poses[r] = a.tracker(r, g.joint(kTrackerJoint[r]));
-                if (!(lost[t] & role_bit(r))) in.valid_mask |= role_bit(r);
-            }
+            std::array<TrackerSample, kTrackerRoleCount> samples{};
+            for (int r = 0; r < trackers; ++r)
+                samples[r] = {a.tracker(r, g.joint(kTrackerJoint[r])), (lost[t] & role_bit(r)) ? 0u : kTrackerValid};
+            stage.apply(samples, in, placed);
             model::CanonicalFrame frame;
             feed.push(in, f.data() + i * features, frame);
             const Eigen::Matrix3f rc = frame.rotation();
@@ -435,54 +434,23 @@ void append_history(std::ofstream& history, int done, const LossTerms& mean, con
 
 }  // namespace
 
-std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng, bool returns)
-{
-    std::vector<std::uint8_t> lost(length, 0);
-    const double treatment = uniform(rng);
-    if (treatment < 1.0 / 3.0) return lost;  // standard
-    if (treatment < 2.0 / 3.0) {             // instantaneous
-        for (auto& m : lost)
-            for (int r = 0; r < kTrackerRoleCount; ++r)
-                if (uniform(rng) < p) m |= role_bit(r);
-        return lost;
-    }
-    if (!returns) {
-        for (int t = length / 2; t < length; ++t) lost[t] = kAllRoles;  // prolonged: the second half
-        return lost;
-    }
-    // Prolonged with returns: spans lost and given back, so that the network
-    // learns the return too (and a hand occluded while the head tracks).
-    const int longest = std::max(kShortestLostSpan, std::min(kLongestLostSpan, length / 2));
-    const auto draw = [&](int low, int high) { return low + static_cast<int>(uniform(rng) * (high - low + 1)); };
-    for (int t = draw(kFirstSpanStart.first, kFirstSpanStart.second); t < length;) {
-        const double who = uniform(rng);
-        const std::uint8_t roles = who < 0.5 ? kAllRoles
-                                   : who < 0.75
-                                       ? kBothHands
-                                       : role_bit(uniform(rng) < 0.5 ? TrackerRole::LeftHand : TrackerRole::RightHand);
-        const int end = std::min(length, t + draw(kShortestLostSpan, longest));
-        for (; t < end; ++t) lost[t] = roles;
-        t += draw(kValidBetweenSpans.first, kValidBetweenSpans.second);
-    }
-    return lost;
-}
-
 double streaming_mpjpe_cm(model::FrameModel& animator, const std::vector<const Clip*>& clips)
 {
     const Skeleton skeleton;
     eval::ErrorTotals totals(60.0);
     GlobalPose truth;
     const int trackers = animator.uses_pelvis() ? kTrackerRoleCount : static_cast<int>(kHeadAndHandRoles.size());
+    const model::InputStage stage;
+    model::TrackerInput in;
+    model::PlacedTrackers placed;
     for (const Clip* clip : clips) {
         animator.reset();
         totals.restart_sequence();
         for (const LocalPose& frame : clip->frames) {
             skeleton.forward(frame, truth);
-            model::TrackerInput in;
-            for (int r = 0; r < trackers; ++r) {
-                in.poses[r] = truth.joint(kTrackerJoint[r]);
-                in.valid_mask |= role_bit(r);
-            }
+            std::array<TrackerSample, kTrackerRoleCount> samples{};
+            for (int r = 0; r < trackers; ++r) samples[r] = {truth.joint(kTrackerJoint[r]), kTrackerValid};
+            stage.apply(samples, in, placed);
             const model::BodyPose& pose = animator.step(in);
             totals.add(pose.positions, pose.local_rotations, truth.positions, frame.rotations);
         }

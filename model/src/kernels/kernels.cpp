@@ -8,25 +8,31 @@
 namespace relia::model {
 namespace {
 
-kernels::GemmFunction gemm_for(KernelPath path)
-{
-    switch (path) {
-        case KernelPath::Avx2: return kernels::avx2::gemm;
-        case KernelPath::Avx512: return kernels::avx512::gemm;
-        case KernelPath::Portable: break;
-    }
-    return kernels::portable::gemm;
-}
+bool cpu_has_avx2() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool cpu_has_avx512() { return __builtin_cpu_supports("avx512f"); }
+bool always() { return true; }
 
-struct HalfKernels {
-    kernels::GemmHalfFunction gemm;
+// One row per kernel path, in KernelPath's order: a new path is a new row
+// (and its kernel object, src/kernels/gemm.hpp).
+struct KernelRow {
+    KernelPath path;
+    std::string_view name;
+    bool (*supported)();
+    kernels::GemmFunction gemm;
+    kernels::GemmHalfFunction gemm_half;  // null: no half-precision weights (float instead)
     kernels::ToHalfFunction to_half;
 };
+constexpr std::array<KernelRow, kKernelPaths.size()> kKernelTable = {{
+    {KernelPath::Portable, "portable", always, kernels::portable::gemm, nullptr, nullptr},
+    {KernelPath::Avx2, "avx2", cpu_has_avx2, kernels::avx2::gemm, kernels::avx2::gemm_half, kernels::avx2::to_half},
+    {KernelPath::Avx512, "avx512", cpu_has_avx512, kernels::avx512::gemm, kernels::avx512::gemm_half,
+     kernels::avx512::to_half},
+}};
 
-HalfKernels half_kernels_for(KernelPath path)
+const KernelRow& row_of(KernelPath path)
 {
-    if (path == KernelPath::Avx512) return {kernels::avx512::gemm_half, kernels::avx512::to_half};
-    return {kernels::avx2::gemm_half, kernels::avx2::to_half};
+    const KernelRow& row = kKernelTable[static_cast<std::size_t>(path)];
+    return row.path == path ? row : kKernelTable[0];
 }
 
 // F16C (the half-to-float conversion the fp16 kernels use): every AVX2 CPU
@@ -49,25 +55,9 @@ int flags_for(Epilogue epilogue)
 
 }  // namespace
 
-std::string_view kernel_path_name(KernelPath path)
-{
-    switch (path) {
-        case KernelPath::Avx2: return "avx2";
-        case KernelPath::Avx512: return "avx512";
-        case KernelPath::Portable: break;
-    }
-    return "portable";
-}
+std::string_view kernel_path_name(KernelPath path) { return row_of(path).name; }
 
-bool kernel_path_supported(KernelPath path)
-{
-    switch (path) {
-        case KernelPath::Avx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-        case KernelPath::Avx512: return __builtin_cpu_supports("avx512f");
-        case KernelPath::Portable: break;
-    }
-    return true;
-}
+bool kernel_path_supported(KernelPath path) { return row_of(path).supported(); }
 
 std::vector<KernelPath> supported_kernel_paths()
 {
@@ -87,7 +77,7 @@ std::string_view weight_precision_name(WeightPrecision precision)
 WeightPrecision KernelChoice::effective_weights() const
 {
     static const bool f16c = has_f16c();
-    return path == KernelPath::Portable || !f16c ? WeightPrecision::Float32 : weights;
+    return !row_of(path).gemm_half || !f16c ? WeightPrecision::Float32 : weights;
 }
 
 std::string KernelChoice::describe() const
@@ -111,15 +101,15 @@ PackedLinear::PackedLinear(const float* weights, const float* bias, int outputs,
         bias_[panel].values[lane] = bias[o];
     }
     if (choice.effective_weights() == WeightPrecision::Float32) {
-        gemm_ = gemm_for(choice.path);
+        gemm_ = row_of(choice.path).gemm;
         panels_ = std::move(panels);
         return;
     }
-    const HalfKernels half = half_kernels_for(choice.path);
-    gemm_half_ = half.gemm;
+    const KernelRow& kernel = row_of(choice.path);
+    gemm_half_ = kernel.gemm_half;
     half_panels_.resize(panels.size());
     for (std::size_t row = 0; row < panels.size(); ++row)
-        half.to_half(panels[row].values, half_panels_[row].values, kPanelWidth);
+        kernel.to_half(panels[row].values, half_panels_[row].values, kPanelWidth);
 }
 
 PackedLinear PackedLinear::for_activations(int outputs, int depth, KernelPath path)

@@ -53,16 +53,17 @@ struct RefusalCounts {
 // capture hall 17 m; 50 m passes them all and still refuses a pose in the
 // wrong unit (a 1.7 m head in cm is 170 m) and uninitialised values.
 inline constexpr float kDefaultMaxTrackerDistance = 50.0f;  // metres
+inline constexpr float kNoDistanceLimit = 0.0f;
 
 // Tracker masks (TrackerFrame::validity_mask, TrackerInput::valid_mask, the
 // shared memory's masks): bit r stands for the tracker of role r.
 inline constexpr std::uint8_t role_bit(int role) { return static_cast<std::uint8_t>(1u << role); }
 inline constexpr std::uint8_t role_bit(TrackerRole role) { return role_bit(static_cast<int>(role)); }
-// The three trackers every setup has, and all four roles.
+// The three trackers every setup has, both hands, and all four roles.
 inline constexpr std::array<TrackerRole, 3> kHeadAndHandRoles = {TrackerRole::Head, TrackerRole::LeftHand,
                                                                  TrackerRole::RightHand};
-inline constexpr std::uint8_t kHeadAndHands =
-    role_bit(TrackerRole::Head) | role_bit(TrackerRole::LeftHand) | role_bit(TrackerRole::RightHand);
+inline constexpr std::uint8_t kBothHands = role_bit(TrackerRole::LeftHand) | role_bit(TrackerRole::RightHand);
+inline constexpr std::uint8_t kHeadAndHands = role_bit(TrackerRole::Head) | kBothHands;
 inline constexpr std::uint8_t kAllRoles = kHeadAndHands | role_bit(TrackerRole::Pelvis);
 
 // Bits of TrackerSample::flags. Valid means a measured value this tick; a

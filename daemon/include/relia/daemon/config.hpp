@@ -2,9 +2,10 @@
 // every key). Unknown keys and bad values are errors naming the key and line.
 #pragma once
 
+#include "relia/core/log.hpp"
 #include "relia/core/result.hpp"
 #include "relia/core/skeleton.hpp"
-#include "relia/daemon/log.hpp"
+#include "relia/daemon/output_table.hpp"
 #include "relia/drivers/devices.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/tracker_input.hpp"
@@ -15,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 namespace relia::daemon {
@@ -26,42 +28,27 @@ struct OutputConfig {
     std::uint32_t slots = 64;
 };
 
-// The VRChat OSC tracker slots, in slot order (slot = index + 1), as SlimeVR
-// numbers them (third-party tools rely on it).
-inline constexpr std::array<std::string_view, 8> kVrchatTrackerNames = {
-    "hip", "left_foot", "right_foot", "left_knee", "right_knee", "chest", "left_elbow", "right_elbow"};
-
-// An OSC output over UDP: [outputs.vmc] (VMC protocol, performer side) or
-// [outputs.vrchat] (VRChat's OSC trackers). Off unless the table says enabled.
-struct OscOutputConfig {
-    enum class Protocol : std::uint8_t { Vmc, Vrchat };
-    Protocol protocol = Protocol::Vmc;
-    std::string host = "127.0.0.1";
-    int port = 39539;
-    int every = 1;  // send every Nth frame
-    // VRChat only: bit i sends tracker slot i + 1; hip and feet by default,
-    // as VRChat advises for trackers that are not drift-free.
-    std::uint32_t vrchat_trackers = 0b111;
-    bool head_position = true;  // /tracking/trackers/head/position, for VRChat's alignment
-    bool head_yaw = false;      // /tracking/trackers/head/rotation (yaw only)
-};
-
-// [outputs.solarxr]: a SolarXR server for Monado's and WiVRn's solarxr
-// driver (OpenXR body tracking), listening where the driver looks.
-struct SolarxrConfig {
-    std::filesystem::path socket_dir;  // empty: $XDG_RUNTIME_DIR
-};
-
 struct RealtimeConfig {
     bool enabled = true;  // SCHED_FIFO on the loop thread; a warning when not permitted
     int priority = 20;
     bool lock_memory = true;  // mlockall
 };
 
+// driver = "replay": a recording in place of hardware.
+struct ReplaySettings {
+    std::filesystem::path file;
+    bool loop = true;
+    std::string loss = "none";  // replay::parse_loss_spec syntax
+    std::uint64_t seed = 1;
+};
+
+// driver = "solarxr": the OpenXR runtime's headset and controllers, which
+// the SolarXR server ([outputs.solarxr]) receives; no keys of its own.
+struct RuntimeSettings {};
+
 // A tracker source instance, e.g. [sources.replay] or [sources.hydra].
 struct SourceConfig {
-    std::string name;    // the table name, referred to by roles
-    std::string driver;  // "replay", or a device: "hydra", "wintracker", "latus", "can"
+    std::string name;  // the table name, referred to by roles
     // How long a sample stays good for the loop, from its own timestamp; 0:
     // about one period of its device's own rate (SampleWindow), learned as it streams.
     double max_sample_age_ms = 0.0;
@@ -69,14 +56,13 @@ struct SourceConfig {
     // measured from it), and its own limit instead of the top-level one (0: none).
     Eigen::Vector3f play_space_centre = Eigen::Vector3f::Zero();
     std::optional<float> max_tracker_distance;
-    // driver = "replay":
-    std::filesystem::path file;
-    bool loop = true;
-    std::string loss = "none";  // replay::parse_loss_spec syntax
-    std::uint64_t seed = 1;
-    // A device (hardware drivers). device.placement.sensor_of_role is filled
-    // from the [roles] that name this source.
-    std::optional<drivers::DeviceOptions> device;
+    // What it is: a hardware device (device.placement.sensor_of_role is
+    // filled from the [roles] that name this source), a recording, or the runtime.
+    std::variant<ReplaySettings, drivers::DeviceOptions, RuntimeSettings> kind;
+
+    const ReplaySettings* replay() const { return std::get_if<ReplaySettings>(&kind); }
+    const drivers::DeviceOptions* device() const { return std::get_if<drivers::DeviceOptions>(&kind); }
+    bool runtime() const { return std::holds_alternative<RuntimeSettings>(kind); }
 };
 
 // Which source and sensor feed a tracker role, and the device-to-joint offset
@@ -104,12 +90,13 @@ struct DaemonConfig {
     // Metres from the play-space centre of a tracker's source; farther is a bad sample (0: no limit).
     float max_tracker_distance = kDefaultMaxTrackerDistance;
     OutputConfig output;
-    std::vector<OscOutputConfig> osc_outputs;  // the enabled ones
-    std::optional<SolarxrConfig> solarxr;      // when enabled
+    std::vector<OutputSettings> outputs;  // the enabled ones, in the output table's order
     RealtimeConfig realtime;
     std::vector<SourceConfig> sources;
     std::array<std::optional<RoleBinding>, kTrackerRoleCount> roles;
 
+    // The SolarXR server's settings, when it is enabled (a solarxr source needs it).
+    const outputs::SolarxrConfig* solarxr() const;
     // Bit r set when role r is fed by some source.
     std::uint32_t configured_mask() const;
     // The model's input stage for these roles, offsets, height and range.

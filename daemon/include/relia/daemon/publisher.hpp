@@ -3,8 +3,9 @@
 #pragma once
 
 #include "relia/core/result.hpp"
+#include "relia/core/tracker_source.hpp"
 #include "relia/daemon/config.hpp"
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/model/body_stream.hpp"
 #include "relia/relia_client.h"
 
 #include <cstdint>
@@ -37,10 +38,10 @@ public:
     Publisher(const Publisher&) = delete;
     ~Publisher();  // removes the segment: readers see the daemon gone
 
-    // Numbers, checksums and writes the frame into the next slot under its
-    // sequence lock; updates the newest-frame index and the heartbeat.
-    // Allocates nothing, never waits.
-    void publish(relia_frame& frame);
+    // Packs the body into the ABI's frame (the one place that does), numbers
+    // and checksums it and writes it into the next slot under its sequence
+    // lock; updates the newest-frame index. Allocates nothing, never waits.
+    void publish(const model::BodyFrame& body);
     void heartbeat(std::int64_t now_ns);
     void add_overrun();
     // One more sample of `role` refused for `cause` (not None), in the header (ABI 1.3).
@@ -48,7 +49,7 @@ public:
     void set_configured_mask(std::uint32_t mask);
     // Source `index` (below RELIA_MAX_SOURCES) is in `status`; one writer per
     // index. Names and messages are cut to fit. Sources from `count` on are dropped.
-    void set_source_status(std::uint32_t index, std::string_view name, const drivers::DeviceStatus& status);
+    void set_source_status(std::uint32_t index, std::string_view name, const DeviceStatus& status);
     void set_source_count(std::uint32_t count);
     // The outputs besides the segment (ABI 1.2), for `relia watch` and consumers.
     void set_output_status(std::uint32_t index, std::string_view name, bool connected, std::string_view message);
@@ -71,6 +72,10 @@ private:
     // which a group member with write access could change under us.
     std::uint32_t slot_count_ = 0;
     std::uint64_t next_frame_ = 1;
+    relia_frame packed_{};
 };
+
+// The ABI's frame of `body` (its frame number and checksum left as they are).
+void pack(const model::BodyFrame& body, relia_frame& frame);
 
 }  // namespace relia::daemon

@@ -4,9 +4,7 @@
 #pragma once
 
 #include "relia/daemon/config.hpp"
-#include "relia/daemon/osc_output.hpp"
 #include "relia/daemon/publisher.hpp"
-#include "relia/daemon/solarxr_server.hpp"
 #include "relia/daemon/source_thread.hpp"
 #include "relia/daemon/tick_loop.hpp"
 

@@ -2,11 +2,11 @@
 // through the latest-value slot of every role it feeds.
 #pragma once
 
+#include "relia/core/tracker_source.hpp"
 #include "relia/daemon/config.hpp"
 #include "relia/daemon/publisher.hpp"
-#include "relia/daemon/runtime_devices.hpp"
 #include "relia/daemon/tick_loop.hpp"
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/drivers/runtime_devices.hpp"
 
 #include <array>
 #include <atomic>
@@ -25,7 +25,7 @@ public:
     // the roles in `roles` (a tracker mask). Each sample is good for the loop
     // for `max_sample_age_ns` when above 0, otherwise for a window learned
     // from its own device's rate (SampleWindow).
-    SourceThread(std::unique_ptr<drivers::TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
+    SourceThread(std::unique_ptr<TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
                  std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0,
                  std::int64_t max_sample_age_ns = 0);
     ~SourceThread();  // stops and joins
@@ -34,7 +34,7 @@ public:
 
     // Starts polling on a thread of its own, SCHED_FIFO `priority` when realtime is enabled.
     void start(const RealtimeConfig& realtime = {.enabled = false}, int priority = 1);
-    drivers::DeviceStatus status() const;
+    DeviceStatus status() const;
     const std::string& name() const { return name_; }
     // CLOCK_MONOTONIC stamp of the first sample; 0 before it.
     std::int64_t first_sample_ns() const { return first_sample_ns_.load(std::memory_order_acquire); }
@@ -42,9 +42,9 @@ public:
 private:
     void run(std::stop_token stop);
 
-    void report(const drivers::DeviceStatus& status);
+    void report(const DeviceStatus& status);
 
-    std::unique_ptr<drivers::TrackerSource> source_;
+    std::unique_ptr<TrackerSource> source_;
     std::uint8_t roles_;
     TrackerInputs& inputs_;
     std::string name_;
@@ -53,7 +53,7 @@ private:
     std::array<SampleWindow, kTrackerRoleCount> windows_;  // one per role: each device keeps its own rate
     std::atomic<std::int64_t> first_sample_ns_{0};
     mutable std::mutex status_mutex_;
-    drivers::DeviceStatus status_;
+    DeviceStatus status_;
     std::jthread thread_;
 };
 
@@ -64,7 +64,7 @@ std::uint8_t roles_fed_by(const DaemonConfig& config, int index);
 // role slots of its frames once, for the roles bound to it: a device's sensor
 // `device_sensor` (through its Placement), a replay's recorded tracker `sensor`.
 // `runtime`: the SolarXR server's record of the runtime's devices, for a solarxr source.
-Result<std::unique_ptr<drivers::TrackerSource>> make_source(const DaemonConfig& config, int index,
-                                                            std::shared_ptr<RuntimeDevices> runtime = nullptr);
+Result<std::unique_ptr<TrackerSource>> make_source(const DaemonConfig& config, int index,
+                                                   std::shared_ptr<drivers::RuntimeDevices> runtime = nullptr);
 
 }  // namespace relia::daemon

@@ -1,19 +1,20 @@
 // The fixed-rate loop: each step takes the newest sample of every tracker,
-// rejects bad ones and runs the animator at the model's rate (frame_rate);
-// each output tick publishes the body at the output rate (output_rate, e.g. a
-// 90 Hz headset's), predicted to the tick's own time from the last two steps.
-// At one rate every tick is a step and publishes the step's body as it is.
-// It never allocates, never blocks on a driver or a consumer, and never
-// publishes NaN.
+// rejects bad ones and runs the model's step chain (model/body_stream.hpp) at
+// the model's rate (frame_rate); each output tick publishes the body at the
+// output rate (output_rate, e.g. a 90 Hz headset's), predicted to the tick's
+// own time. At one rate every tick is a step and publishes the step's body as
+// it is. It never allocates, never blocks on a driver or a consumer, and
+// never publishes NaN.
 #pragma once
 
+#include "relia/core/latest_value.hpp"
 #include "relia/daemon/config.hpp"
-#include "relia/daemon/frame_output.hpp"
-#include "relia/daemon/latest_value.hpp"
 #include "relia/daemon/publisher.hpp"
 #include "relia/daemon/sample_window.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/body_stream.hpp"
 #include "relia/model/tracker_input.hpp"
+#include "relia/outputs/frame_output.hpp"
 
 #include <array>
 #include <atomic>
@@ -56,7 +57,7 @@ public:
     // `stats` outlives the loop, so counts carry over a configuration reload;
     // each frame published is also offered to `outputs` (which outlive it).
     TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-             LoopStats& stats, std::vector<FrameOutput*> outputs = {});
+             LoopStats& stats, std::vector<outputs::FrameOutput*> outputs = {});
 
     // One model step scheduled at `step_time_ns`, then its body published.
     void tick(std::int64_t tick_time_ns);
@@ -81,45 +82,22 @@ private:
     void take_samples(std::int64_t step_time_ns);
     // The published tracker poses; `oldest_sample_ns` of the roles the model used.
     void fill_trackers(std::int64_t& oldest_sample_ns);
-    void fill_body(const model::BodyPose& body);
-    // A joint of `body` moved faster than kMaxJointSpeed since the last stepped body.
-    bool too_fast(const model::BodyPose& body, std::int64_t tick_time_ns) const;
-    // output_ = frame_'s body moved on by `ahead` of the last step's motion
-    // (previous_ to frame_): rotations extrapolated on the sphere, the
-    // positions by forward kinematics from them.
-    void predict(float ahead);
-
-    // Output plausibility beyond finiteness: no joint of a person moves faster
-    // than this (a fast punch's fist is about 10 m/s); such a body is held, at
-    // most kMaxHeldJumps ticks in a row.
-    static constexpr double kMaxJointSpeed = 30.0;  // m/s
-    static constexpr int kMaxHeldJumps = 3;
 
     model::Animator animator_;
     Publisher& publisher_;
     TrackerInputs& inputs_;
     model::InputStage stage_;
-    float scale_;  // user height / the model's mean-shape height
     double period_, output_period_;
     std::int64_t period_ns_, output_period_ns_;
-    Skeleton skeleton_;  // the user's (scaled), for predicted frames
+    model::BodyStream stream_;  // runs animator_
 
     std::array<TrackerReading, kTrackerRoleCount> readings_{};  // the newest of every role
     std::array<TrackerSample, kTrackerRoleCount> samples_{};    // what this step uses
     model::TrackerInput input_;
     model::PlacedTrackers placed_;
-    relia_frame frame_{};       // the last step's
-    relia_frame previous_{};    // the step before it
-    relia_frame output_{};      // a predicted frame
-    bool have_body_ = false;    // frame_ holds a good body to fall back on
-    bool can_predict_ = false;  // frame_ and previous_ are consecutive good bodies
-    std::int64_t step_time_ns_ = 0, previous_step_time_ns_ = 0;
-    LocalPose predicted_local_;
-    GlobalPose predicted_global_;
-    int held_jumps_ = 0;  // ticks in a row held as too fast
-    std::int64_t last_body_tick_ns_ = 0;
+    model::BodyFrame frame_;  // the last step's trackers, and the body of the last output tick
     LoopStats& stats_;
-    std::vector<FrameOutput*> outputs_;
+    std::vector<outputs::FrameOutput*> outputs_;
 };
 
 }  // namespace relia::daemon

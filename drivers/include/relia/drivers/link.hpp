@@ -5,7 +5,7 @@
 #pragma once
 
 #include "relia/core/result.hpp"
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/core/tracker_source.hpp"
 
 #include <chrono>
 #include <cstddef>

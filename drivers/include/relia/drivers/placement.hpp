@@ -3,8 +3,8 @@
 // tracker frame is a pure function, so every driver does it the same way.
 #pragma once
 
+#include "relia/core/tracker_source.hpp"
 #include "relia/drivers/protocol.hpp"
-#include "relia/drivers/tracker_source.hpp"
 
 #include <array>
 
@@ -15,14 +15,17 @@ struct Placement {
     RigidPose base;
     // The device sensor that feeds each tracker role; -1 for none.
     std::array<int, kTrackerRoleCount> sensor_of_role{-1, -1, -1, -1};
-    // Metres from the device's origin; farther is an impossible reading.
-    float max_range = 10.0f;
+    // How far from its own origin the device measures at all (a magnetic
+    // field's reach, metres): a reading farther off is corrupt bytes. Not the
+    // play space's limit, which the model's input stage applies to every
+    // source alike (kDefaultMaxTrackerDistance).
+    float device_range = 10.0f;
 
     int highest_sensor() const;
 };
 
 // The tracker frame for a device frame. A role is valid only when its sensor
-// was present and valid in `device`, finite, within max_range, and its
+// was present and valid in `device`, finite, within device_range, and its
 // quaternion is a unit one.
 void place(const Placement& placement, const SensorFrame& device, std::uint64_t sequence, TrackerFrame& out);
 

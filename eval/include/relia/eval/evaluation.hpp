@@ -94,6 +94,23 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
                                                bool with_pelvis, const model::InputStage& stage,
                                                std::vector<std::size_t>& shown, RefusalCounts* refusals = nullptr);
 
+// What reliad publishes, not only what the network steps: the model's whole
+// step chain (model/body_stream.hpp: the speed hold, and the prediction to the
+// output rate), stepped at the model rate on the same inputs, its body taken
+// at every output tick and scored against the truth resampled to the output
+// rate (replay::resample) at the tick's own time.
+struct PublishedResult {
+    double output_rate = 90.0;
+    ErrorTotals model{kModelFrameRate};    // the model's own body at each step, for comparison
+    ErrorTotals stepped{kModelFrameRate};  // the stream's body at each step (the speed hold applied)
+    ErrorTotals published{output_rate};    // at each output tick
+    long held = 0, implausible = 0;        // steps held, and of those too fast to be a person
+    void merge(const PublishedResult& other);
+};
+PublishedResult evaluate_published(const ModelFactory& make, const std::vector<TestRecording>& recordings,
+                                   const LossSpec& loss, std::uint64_t seed, double output_rate, int threads,
+                                   const model::InputStage& stage = model::InputStage());
+
 // How far one model's published poses stray from another's on the same
 // inputs: every joint of every frame, world positions (mm) and world
 // orientations (degrees). For a reduced-precision animator against float.

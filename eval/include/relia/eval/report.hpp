@@ -40,6 +40,14 @@ struct EvaluationTable {
         std::vector<std::vector<ScenarioResult>> results;  // [model][scenario]
     };
     std::optional<HeldOut> held_out;
+
+    // What reliad publishes: the first model's step chain at an output rate,
+    // per scenario (its first seed), when asked for.
+    struct Published {
+        std::string model;
+        std::vector<PublishedResult> results;  // [scenario]
+    };
+    std::optional<Published> published;
 };
 
 // Ground truth and each model's body at chosen frames of one recording under

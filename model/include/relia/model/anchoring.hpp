@@ -1,5 +1,5 @@
 // Tracker anchoring: after the network, the published head joint and wrists
-// land on their valid trackers (issue 14). The network's body is right in
+// land on their valid trackers. The network's body is right in
 // shape but can be centimetres off where the user's head and hands are; a
 // person in a headset sees that at once. A small analytic correction fixes
 // it without touching the network or its recurrent state:

@@ -1,4 +1,4 @@
-// Brief drop-outs bridged by prediction (issue 14). A tracker that misses a
+// Brief drop-outs bridged by prediction. A tracker that misses a
 // frame or a few (a radio packet lost, a controller occluded for a moment)
 // has not gone anywhere: it is where its last measured pose, carried on by
 // its last velocity, says, as a VR runtime predicts poses. For up to

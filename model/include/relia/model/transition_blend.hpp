@@ -1,4 +1,4 @@
-// No snapping when trackers come back (issue 14). When a tracker returns
+// No snapping when trackers come back. When a tracker returns
 // after kMinLostFrames or more, the network's output jumps, since its input
 // changed, and settles over a few frames. Instead of publishing that, the
 // published pose follows the network's from where it was: each frame of the

@@ -1,7 +1,13 @@
-// Seeded, reproducible tracker-loss injection: the scenarios of the
-// ReliaAvatar paper (section 4.3) plus hand-only gaps. The injector is a
-// streaming state machine so the daemon, the replay driver and the evaluation
-// all draw the same masks from the same seed.
+// Seeded, reproducible tracker-loss simulation, the one place it is written:
+//   - the evaluation's scenarios (the ReliaAvatar paper, section 4.3) plus
+//     hand-only gaps, as a streaming state machine (LossInjector), so that
+//     the daemon, the replay driver and the evaluation all draw the same
+//     masks from the same seed;
+//   - the training treatment of one sequence (paper section 3.4,
+//     training_loss), drawn whole, as the trainer builds a batch.
+// The two "prolonged" rules differ on purpose: the benchmark loses the last
+// M frames of every 80 of a long recording; a training sequence is short,
+// and loses its second half (or, with returns, spans lost and given back).
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -11,6 +17,8 @@
 #include <random>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace relia::replay {
 
@@ -67,5 +75,17 @@ private:
     };
     HandGapState hands_[2];
 };
+
+// The prolonged treatment with returns, in frames.
+struct TrainingLossSpans {
+    static constexpr int shortest = 10, longest = 60;  // a span; at most half the sequence
+    static constexpr std::pair<int, int> first_start{8, 24}, valid_between{10, 40};
+};
+
+// Simulation treatment of one training sequence of `length` frames:
+// standard, instantaneous (each tracker lost with `p` per frame) or
+// prolonged (the second half lost; with `returns`, TrainingLossSpans), each
+// with probability 1/3. Bit r of frame t's mask: role r is lost.
+std::vector<std::uint8_t> training_loss(int length, double p, std::mt19937_64& rng, bool returns = false);
 
 }  // namespace relia::replay

@@ -2,7 +2,7 @@
 // fast as possible, looping or not, with seeded loss injection.
 #pragma once
 
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/core/tracker_source.hpp"
 #include "relia/replay/loss.hpp"
 #include "relia/replay/recording.hpp"
 
@@ -26,14 +26,14 @@ struct ReplayOptions {
                                                                   TrackerRole::RightHand, TrackerRole::Pelvis};
 };
 
-class ReplaySource final : public drivers::TrackerSource {
+class ReplaySource final : public TrackerSource {
 public:
     // `recording` is played at its own frame rate (resample() it first to
     // change that). Tracker poses are computed here, once, so poll() only copies.
     ReplaySource(Recording recording, const ReplayOptions& options);
 
-    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
-    drivers::DeviceStatus status() const override;
+    PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
+    DeviceStatus status() const override;
     std::string_view name() const override { return "replay"; }
 
     const Recording& recording() const { return recording_; }

@@ -1,4 +1,4 @@
-// Training-data augmentation, drawn per sequence (issue 14): left-right
+// Training-data augmentation, drawn per sequence: left-right
 // mirroring, playback speed, body size, heading and room placement, and the
 // tracker-to-joint calibration error real devices have. Each is switched on
 // by name (`relia train --augment mirror,speed,...`), so an ablation can

@@ -128,10 +128,4 @@ bool is_windowed_run(const std::filesystem::path& run_dir);
 // returns MPJPE in cm over all frames.
 double streaming_mpjpe_cm(model::FrameModel& model, const std::vector<const Clip*>& clips);
 
-// Simulation treatment of one training sequence (paper 3.4): standard,
-// instantaneous (each tracker lost with p per frame) or prolonged (the second
-// half lost; with `returns`, spans lost and given back: TrainOptions::loss_returns),
-// each with probability 1/3. Returns the lost mask per frame.
-std::vector<std::uint8_t> simulated_loss(int length, double p, std::mt19937_64& rng, bool returns = false);
-
 }  // namespace relia::train

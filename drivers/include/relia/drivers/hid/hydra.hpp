@@ -1,5 +1,5 @@
 // Razer Hydra (USB HID 1532:0300): two magnetic 6DoF controllers around a base.
-// Byte layouts: ../shared/reference/tracker-hardware.md.
+// Byte layouts: docs/hardware.md.
 #pragma once
 
 #include "relia/drivers/protocol.hpp"

@@ -1,5 +1,5 @@
 // VR-Space WintrackerIII (USB HID 09d9:64df): a magnetic tracker with three
-// sensors (head and both hands). Byte layouts: ../shared/reference/tracker-hardware.md.
+// sensors (head and both hands). Byte layouts: docs/hardware.md.
 #pragma once
 
 #include "relia/drivers/protocol.hpp"

@@ -1,5 +1,5 @@
 // Polhemus Liberty Latus (USB 0f44:ff20, bulk endpoints): magnetic 6DoF with
-// several wireless stations. Byte layouts: ../shared/reference/tracker-hardware.md.
+// several wireless stations. Byte layouts: docs/hardware.md.
 #pragma once
 
 #include "relia/drivers/protocol.hpp"

@@ -17,17 +17,20 @@
 #pragma once
 
 #include "relia/core/result.hpp"
-#include "relia/daemon/config.hpp"
-#include "relia/daemon/frame_output.hpp"
-#include "relia/daemon/latest_value.hpp"
-#include "relia/daemon/runtime_devices.hpp"
+#include "relia/drivers/runtime_devices.hpp"
+#include "relia/outputs/frame_output.hpp"
 
 #include <atomic>
 #include <filesystem>
 #include <memory>
 #include <thread>
 
-namespace relia::daemon {
+namespace relia::outputs {
+
+// [outputs.solarxr]: listening where the driver looks.
+struct SolarxrConfig {
+    std::filesystem::path socket_dir;  // empty: $XDG_RUNTIME_DIR
+};
 
 // The folder the sockets go in (socket_dir, or $XDG_RUNTIME_DIR); an error
 // when it is unknown or makes a socket path too long.
@@ -39,12 +42,12 @@ public:
     // answers on them) and starts serving. With `runtime`, what arrives on
     // SlimeVRInput (the headset and controllers) is decoded into it.
     static Result<std::unique_ptr<SolarxrServer>> open(const SolarxrConfig& config, float height,
-                                                       std::shared_ptr<RuntimeDevices> runtime = nullptr);
+                                                       std::shared_ptr<drivers::RuntimeDevices> runtime = nullptr);
     ~SolarxrServer() override;  // stops, closes, removes its socket files
     SolarxrServer(const SolarxrServer&) = delete;
     SolarxrServer& operator=(const SolarxrServer&) = delete;
 
-    void offer(const relia_frame& frame) override;  // a copy and an eventfd write
+    void offer(const model::BodyFrame& frame) override;  // a copy and an eventfd write
     std::string describe() const override;
     std::string_view name() const override { return "solarxr"; }
     bool connected() const override { return counts().clients > 0; }
@@ -66,4 +69,4 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace relia::daemon
+}  // namespace relia::outputs

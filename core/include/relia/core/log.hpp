@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
-namespace relia::daemon {
+namespace relia {
 
 enum class LogLevel : std::uint8_t { Error = 3, Warning = 4, Info = 6, Debug = 7 };  // syslog priorities
 
@@ -18,4 +18,4 @@ inline void log_warning(std::string_view message) { log(LogLevel::Warning, messa
 inline void log_info(std::string_view message) { log(LogLevel::Info, message); }
 inline void log_debug(std::string_view message) { log(LogLevel::Debug, message); }
 
-}  // namespace relia::daemon
+}  // namespace relia

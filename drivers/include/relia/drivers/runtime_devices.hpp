@@ -6,7 +6,7 @@
 #pragma once
 
 #include "relia/core/tracker_frame.hpp"
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/core/tracker_source.hpp"
 
 #include <array>
 #include <condition_variable>
@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-namespace relia::daemon {
+namespace relia::drivers {
 
 // What the runtime reported, shared by the server (writer) and the source.
 class RuntimeDevices {
@@ -60,7 +60,7 @@ private:
     int feeds_ = 0;
 };
 
-class RuntimeSource final : public drivers::TrackerSource {
+class RuntimeSource final : public TrackerSource {
 public:
     // `device_of_role[r]`: which of the runtime's devices (head, left_hand,
     // right_hand) feeds role r; none: the role is not fed by this source.
@@ -71,8 +71,8 @@ public:
           name_(std::move(name))
     {
     }
-    drivers::PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
-    drivers::DeviceStatus status() const override;
+    PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
+    DeviceStatus status() const override;
     std::string_view name() const override { return name_; }
 
 private:
@@ -82,4 +82,4 @@ private:
     std::uint64_t sequence_ = 0;
 };
 
-}  // namespace relia::daemon
+}  // namespace relia::drivers

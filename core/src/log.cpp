@@ -1,10 +1,10 @@
-#include "relia/daemon/log.hpp"
+#include "relia/core/log.hpp"
 
 #include <atomic>
 #include <string>
 #include <unistd.h>
 
-namespace relia::daemon {
+namespace relia {
 namespace {
 std::atomic<LogLevel> g_level{LogLevel::Info};
 }
@@ -22,4 +22,4 @@ void log(LogLevel level, std::string_view message)
     (void)ignored;
 }
 
-}  // namespace relia::daemon
+}  // namespace relia

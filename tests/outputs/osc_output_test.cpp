@@ -1,11 +1,12 @@
 // The OSC outputs against a real OSC implementation: a liblo server on
-// loopback decodes what OscOutput sends, and the values are checked against
+// loopback decodes what VmcOutput and VrchatOutput send, and the values are checked against
 // the frame after the documented conversion to Unity's frame, worked out
 // here independently with matrices.
-#include "relia/daemon/osc_output.hpp"
 #include "osc_receiver.hpp"
 #include "relia/daemon/config.hpp"
-#include "relia/daemon/unity_frame.hpp"
+#include "relia/outputs/unity_frame.hpp"
+#include "relia/outputs/vmc_output.hpp"
+#include "relia/outputs/vrchat_output.hpp"
 
 #include <lo/lo.h>
 
@@ -21,6 +22,7 @@
 
 using namespace relia;
 using namespace relia::daemon;
+using namespace relia::outputs;
 using relia::testing::OscReceiver;
 
 namespace {
@@ -29,21 +31,9 @@ constexpr auto kDegree = static_cast<float>(kRadiansPerDegree);  // one degree, 
 const Eigen::Matrix3f kFlipZ = Eigen::Vector3f(1, 1, -1).asDiagonal();
 const Eigen::Matrix3f kMirrorX = Eigen::Vector3f(-1, 1, 1).asDiagonal();
 
-void set(float (&out)[4], const Eigen::Quaternionf& q)
-{
-    out[0] = q.x();
-    out[1] = q.y();
-    out[2] = q.z();
-    out[3] = q.w();
-}
-void set(float (&out)[3], const Eigen::Vector3f& v)
-{
-    for (int k = 0; k < 3; ++k) out[k] = v[k];
-}
-
 // A body turned `yaw_deg` about +y at `root`, its left arm raised about its
 // local z; positions from the same skeleton the daemon uses.
-relia_frame body_frame(float yaw_deg, const Eigen::Vector3f& root)
+model::BodyFrame body_frame(float yaw_deg, const Eigen::Vector3f& root)
 {
     LocalPose pose = LocalPose::rest(root);
     pose.rotations[joints::kPelvis] =
@@ -51,15 +41,10 @@ relia_frame body_frame(float yaw_deg, const Eigen::Vector3f& root)
     pose.rotations[joints::kLeftShoulder] =
         Eigen::Quaternionf(Eigen::AngleAxisf(40 * kDegree, Eigen::Vector3f(0.3f, 0.2f, 1.0f).normalized()));
     pose.rotations[joints::kLeftKnee] = Eigen::Quaternionf(Eigen::AngleAxisf(60 * kDegree, Eigen::Vector3f::UnitX()));
-    const GlobalPose global = Skeleton().forward(pose);
-    relia_frame f{};
-    for (int j = 0; j < kJointCount; ++j) {
-        set(f.local_rotations[j], pose.rotations[j]);
-        set(f.positions[j], global.positions[j]);
-    }
-    set(f.root_translation, root);
+    model::BodyFrame f;
+    f.body = model::BodyPose::from_local(pose);
     f.confidence = 1.0f;
-    f.tick_time_ns = 1'000'000'000;
+    f.time_ns = 1'000'000'000;
     return f;
 }
 
@@ -70,11 +55,19 @@ Eigen::Quaternionf from_floats(const std::vector<float>& v, std::size_t at)
 
 float angle_deg(const Eigen::Quaternionf& a, const Eigen::Quaternionf& b) { return a.angularDistance(b) / kDegree; }
 
-std::unique_ptr<OscOutput> open_output(OscOutputConfig::Protocol protocol, int port, OscOutputConfig config = {})
+std::unique_ptr<VmcOutput> open_vmc(int port)
 {
-    config.protocol = protocol;
-    config.port = port;
-    auto output = OscOutput::open(config, Skeleton::kMeanShapeHeight);
+    VmcConfig config;
+    config.target.port = port;
+    auto output = VmcOutput::open(config, Skeleton::kMeanShapeHeight);
+    EXPECT_TRUE(output.ok()) << output.error().message;
+    return std::move(output).value();
+}
+
+std::unique_ptr<VrchatOutput> open_vrchat(int port, VrchatConfig config = {})
+{
+    config.target.port = port;
+    auto output = VrchatOutput::open(config);
     EXPECT_TRUE(output.ok()) << output.error().message;
     return std::move(output).value();
 }
@@ -99,11 +92,11 @@ TEST(UnityFrame, ConversionsMatchTheMatrixForms)
         << unity::euler_degrees(euler);
 }
 
-TEST(OscOutput, VmcSendsTheBodyInUnitysFrame)
+TEST(VmcOutput, SendsTheBodyInUnitysFrame)
 {
     OscReceiver receiver;
-    const auto output = open_output(OscOutputConfig::Protocol::Vmc, receiver.port());
-    const relia_frame frame = body_frame(150.0f, {1.0f, 0.9f, 2.0f});
+    const auto output = open_vmc(receiver.port());
+    const model::BodyFrame frame = body_frame(150.0f, {1.0f, 0.9f, 2.0f});
     output->offer(frame);
     ASSERT_TRUE(receiver.wait_for("/VMC/Ext/Bone/Pos RightHand")) << output->describe();
     ASSERT_TRUE(receiver.wait_for("/VMC/Ext/OK"));
@@ -120,36 +113,37 @@ TEST(OscOutput, VmcSendsTheBodyInUnitysFrame)
 
     // Other bones: SMPL's local rotation mirrored in x, SMPL's rest offset mirrored in x.
     const auto& arm = receiver.floats("/VMC/Ext/Bone/Pos LeftUpperArm");
-    const Eigen::Matrix3f l = Eigen::Quaternionf(frame.local_rotations[16][3], frame.local_rotations[16][0],
-                                                 frame.local_rotations[16][1], frame.local_rotations[16][2])
-                                  .toRotationMatrix();
+    const Eigen::Matrix3f l = frame.body.local_rotations[16].toRotationMatrix();
     EXPECT_LT(angle_deg(from_floats(arm, 3), Eigen::Quaternionf(Eigen::Matrix3f(kMirrorX * l * kMirrorX))), 0.01f);
     const Eigen::Vector3f offset = Skeleton().bone_offset(joints::kLeftShoulder);
     EXPECT_TRUE(Eigen::Vector3f(arm[0], arm[1], arm[2]).isApprox(kMirrorX * offset)) << arm[0];
     EXPECT_LT(arm[0], 0.0f);  // SMPL's +x is the body's left, Unity's -x
 }
 
-TEST(OscOutput, VrchatSendsTheChosenTrackersAndTheHead)
+TEST(VrchatOutput, SendsTheChosenTrackersAndTheHead)
 {
     OscReceiver receiver;
-    OscOutputConfig config;
-    config.vrchat_trackers = 0b1001;  // hip and left knee
+    VrchatConfig config;
+    config.trackers = 0b1001;  // hip and left knee
     config.head_yaw = true;
-    const auto output = open_output(OscOutputConfig::Protocol::Vrchat, receiver.port(), config);
-    const relia_frame frame = body_frame(150.0f, {1.0f, 0.9f, 2.0f});
+    const auto output = open_vrchat(receiver.port(), config);
+    const model::BodyFrame frame = body_frame(150.0f, {1.0f, 0.9f, 2.0f});
     output->offer(frame);
     ASSERT_TRUE(receiver.wait_for("/tracking/trackers/head/rotation")) << output->describe();
     ASSERT_TRUE(receiver.wait_for("/tracking/trackers/4/rotation"));
     EXPECT_EQ(receiver.count("/tracking/trackers/2/position"), 0u);  // feet not chosen
     EXPECT_EQ(receiver.types("/tracking/trackers/1/position"), "fff");
 
-    const auto world = [](const float(&p)[3]) { return Eigen::Vector3f(p[0], p[1], -p[2]); };
+    const auto world = [&](int joint) {
+        const Eigen::Vector3f& p = frame.body.positions[joint];
+        return Eigen::Vector3f(p[0], p[1], -p[2]);
+    };
     const auto& hip = receiver.floats("/tracking/trackers/1/position");
-    EXPECT_TRUE(Eigen::Vector3f(hip[0], hip[1], hip[2]).isApprox(world(frame.positions[joints::kPelvis])));
+    EXPECT_TRUE(Eigen::Vector3f(hip[0], hip[1], hip[2]).isApprox(world(joints::kPelvis)));
     const auto& knee = receiver.floats("/tracking/trackers/4/position");
-    EXPECT_TRUE(Eigen::Vector3f(knee[0], knee[1], knee[2]).isApprox(world(frame.positions[joints::kLeftKnee])));
+    EXPECT_TRUE(Eigen::Vector3f(knee[0], knee[1], knee[2]).isApprox(world(joints::kLeftKnee)));
     const auto& head = receiver.floats("/tracking/trackers/head/position");
-    EXPECT_TRUE(Eigen::Vector3f(head[0], head[1], head[2]).isApprox(world(frame.positions[joints::kHead])));
+    EXPECT_TRUE(Eigen::Vector3f(head[0], head[1], head[2]).isApprox(world(joints::kHead)));
 
     // Rotations as Unity Euler angles: Quaternion.Euler(x, y, z) = Y X Z must
     // rebuild Z G X, here for the hip (G0) and the knee slot (the thigh, G1).
@@ -174,19 +168,19 @@ TEST(OscOutput, VrchatSendsTheChosenTrackersAndTheHead)
     EXPECT_NEAR(yaw[1], 30.0f, 0.05f);
 }
 
-TEST(OscOutput, SendsEveryNthFrameAndNeverANonFiniteOne)
+TEST(OscSender, SendsEveryNthFrameAndNeverANonFiniteOne)
 {
     OscReceiver receiver;
-    OscOutputConfig config;
-    config.every = 3;
-    const auto output = open_output(OscOutputConfig::Protocol::Vrchat, receiver.port(), config);
-    relia_frame frame = body_frame(0.0f, {0.0f, 0.9f, 0.0f});
+    VrchatConfig config;
+    config.target.every = 3;
+    const auto output = open_vrchat(receiver.port(), config);
+    model::BodyFrame frame = body_frame(0.0f, {0.0f, 0.9f, 0.0f});
     for (int f = 0; f < 9; ++f) {
         output->offer(frame);
         ASSERT_TRUE(receiver.wait_for("/tracking/trackers/1/position", static_cast<std::size_t>(f / 3 + 1)));
     }
     EXPECT_EQ(receiver.count("/tracking/trackers/1/position"), 3u);
-    frame.positions[0][1] = std::numeric_limits<float>::quiet_NaN();
+    frame.body.positions[0][1] = std::numeric_limits<float>::quiet_NaN();
     output->offer(frame);
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(3);
     while (output->counts().failed == 0 && std::chrono::steady_clock::now() < give_up)
@@ -197,26 +191,29 @@ TEST(OscOutput, SendsEveryNthFrameAndNeverANonFiniteOne)
     EXPECT_NE(output->describe().find("vrchat to 127.0.0.1:"), std::string::npos) << output->describe();
 }
 
-TEST(OscOutputConfig, TablesAreOffUnlessEnabledAndCheckedLikeTheRest)
+TEST(OutputTable, TablesAreOffUnlessEnabledAndCheckedLikeTheRest)
 {
     const std::string base =
         "[sources.replay]\ndriver = \"replay\"\nfile = \"x.rrec\"\n[roles.head]\nsource = \"replay\"\n";
     auto parsed = parse_config(base + "[outputs.vmc]\nport = 39540\n", "r.toml");
     ASSERT_TRUE(parsed) << parsed.error().message;
-    EXPECT_TRUE(parsed->osc_outputs.empty());  // not enabled
+    EXPECT_TRUE(parsed->outputs.empty());  // not enabled
     parsed =
         parse_config(base +
                          "[outputs.vmc]\nenabled = true\n[outputs.vrchat]\nenabled = true\nhost = \"192.168.1.20\"\n"
                          "trackers = [\"hip\", \"chest\", \"right_elbow\"]\nhead_yaw = true\nevery = 2\n",
                      "r.toml");
     ASSERT_TRUE(parsed) << parsed.error().message;
-    ASSERT_EQ(parsed->osc_outputs.size(), 2u);
-    EXPECT_EQ(parsed->osc_outputs[0].port, 39539);
-    EXPECT_EQ(parsed->osc_outputs[1].port, 9000);
-    EXPECT_EQ(parsed->osc_outputs[1].host, "192.168.1.20");
-    EXPECT_EQ(parsed->osc_outputs[1].vrchat_trackers, 0b10100001u);
-    EXPECT_EQ(parsed->osc_outputs[1].every, 2);
-    EXPECT_TRUE(parsed->osc_outputs[1].head_yaw);
+    ASSERT_EQ(parsed->outputs.size(), 2u);
+    const auto* vmc = std::get_if<VmcConfig>(&parsed->outputs[0]);
+    const auto* vrchat = std::get_if<VrchatConfig>(&parsed->outputs[1]);
+    ASSERT_TRUE(vmc && vrchat);
+    EXPECT_EQ(vmc->target.port, 39539);
+    EXPECT_EQ(vrchat->target.port, 9000);
+    EXPECT_EQ(vrchat->target.host, "192.168.1.20");
+    EXPECT_EQ(vrchat->trackers, 0b10100001u);
+    EXPECT_EQ(vrchat->target.every, 2);
+    EXPECT_TRUE(vrchat->head_yaw);
 
     const auto expect_error = [&](const std::string& text, const std::string& needle) {
         auto bad = parse_config(base + text, "r.toml");

@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-namespace relia::drivers {
+namespace relia {
 
 enum class DeviceState : std::uint8_t {
     Connected,  // delivering samples
@@ -44,4 +44,4 @@ public:
     virtual std::string_view name() const = 0;
 };
 
-}  // namespace relia::drivers
+}  // namespace relia

@@ -1,7 +1,7 @@
 // Relia's body in Unity's frame, for the outputs that speak it (VMC, VRChat
 // OSC). Relia's world is right-handed, +y up, metres; SMPL's body frame faces
 // +z with +x the body's left. Unity is left-handed, +x right, +y up, +z
-// forward. The conversions (../shared/reference/vr-outputs.md, section 1):
+// forward. The conversions (docs/outputs.md, "Unity's frame"):
 //
 //   world positions      (x, y, z)        -> (x, y, -z)           Z = diag(1, 1, -1)
 //   world rotations      R                -> Z R Z                (-qx, -qy, qz, qw)
@@ -19,7 +19,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace relia::daemon::unity {
+namespace relia::outputs::unity {
 
 inline Eigen::Vector3f world_position(const Eigen::Vector3f& p) { return {p.x(), p.y(), -p.z()}; }
 inline Eigen::Vector3f bone_offset(const Eigen::Vector3f& p) { return {-p.x(), p.y(), p.z()}; }
@@ -45,4 +45,4 @@ inline Eigen::Vector3f euler_degrees(const Eigen::Quaternionf& q)
     return {ex * kToDegrees, ey * kToDegrees, ez * kToDegrees};
 }
 
-}  // namespace relia::daemon::unity
+}  // namespace relia::outputs::unity

@@ -1,10 +1,10 @@
-#include "relia/daemon/runtime_devices.hpp"
+#include "relia/drivers/runtime_devices.hpp"
 
 #include "slimevr_bridge.pb.h"
 
 #include <algorithm>
 
-namespace relia::daemon {
+namespace relia::drivers {
 namespace {
 
 // The driver's tracker_role values (feeder.c) for the devices Relia uses.
@@ -14,9 +14,6 @@ constexpr int kHmd = 19, kLeftController = 13, kRightController = 14;
 constexpr int kStatusOk = 1;
 // The runtime's messages are small; a larger one is not the driver's.
 constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
-// Beyond any play space: the rule for a pose that is garbage (the loop's
-// max_tracker_distance then applies the user's own limit).
-constexpr float kMaxRuntimeDistanceM = 100.0f;
 
 std::optional<TrackerRole> role_of(int tracker_role)
 {
@@ -78,8 +75,9 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             RigidPose pose;
             pose.position = Eigen::Vector3f(p.x(), p.y(), p.z());
             pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
-            // The one plausibility rule, as every driver applies it.
-            devices_.set(role, make_plausible(pose, kMaxRuntimeDistanceM) ? std::optional(pose) : std::nullopt);
+            // The one plausibility rule, as every driver applies it; the
+            // distance limit is the input stage's, as for every source.
+            devices_.set(role, make_plausible(pose, kNoDistanceLimit) ? std::optional(pose) : std::nullopt);
         } else if (message.has_tracker_status()) {
             const auto& s = message.tracker_status();
             const int id = s.tracker_id();
@@ -125,10 +123,10 @@ std::optional<RuntimeDevices::Snapshot> RuntimeDevices::wait_newer(std::uint64_t
     return snapshot_;
 }
 
-drivers::PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
+PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanoseconds timeout)
 {
     const std::optional<RuntimeDevices::Snapshot> newer = devices_->wait_newer(sequence_, timeout);
-    if (!newer) return drivers::PollResult::Timeout;
+    if (!newer) return PollResult::Timeout;
     // Only the roles whose device reported since the last poll are new; the
     // others keep their own age in the loop, so a silent device goes lost.
     frame.updated_mask = 0;
@@ -144,15 +142,15 @@ drivers::PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanose
     }
     sequence_ = newer->frame.sequence;
     frame.sequence = newer->frame.sequence;
-    if (!frame.updated_mask) return drivers::PollResult::Timeout;  // a device no role of this source uses
-    return drivers::PollResult::Frame;
+    if (!frame.updated_mask) return PollResult::Timeout;  // a device no role of this source uses
+    return PollResult::Frame;
 }
 
-drivers::DeviceStatus RuntimeSource::status() const
+DeviceStatus RuntimeSource::status() const
 {
-    if (devices_->connected()) return {drivers::DeviceState::Connected, ""};
-    return {drivers::DeviceState::Lost,
+    if (devices_->connected()) return {DeviceState::Connected, ""};
+    return {DeviceState::Lost,
             "waiting for Monado/WiVRn's solarxr driver to connect to SlimeVRInput (start a headset session)"};
 }
 
-}  // namespace relia::daemon
+}  // namespace relia::drivers

@@ -1,6 +1,6 @@
-#include "relia/drivers/tracker_source.hpp"
+#include "relia/core/tracker_source.hpp"
 
-namespace relia::drivers {
+namespace relia {
 
 std::string_view device_state_name(DeviceState state)
 {
@@ -13,4 +13,4 @@ std::string_view device_state_name(DeviceState state)
     return "unknown";
 }
 
-}  // namespace relia::drivers
+}  // namespace relia

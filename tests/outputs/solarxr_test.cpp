@@ -1,10 +1,10 @@
 // The SolarXR server against a stand-in for Monado's solarxr driver that
 // does what the driver's code does: the same socket lookup, the exact bytes
-// it sends (../shared/reference/solarxr/NOTES.md sections 4 and 5), the same framing, and
+// it sends (docs/outputs.md, "SolarXR": the handshake and the steady state), the same framing, and
 // flatc-generated readers (with the Verifier) to decode what comes back.
-#include "relia/daemon/runtime_devices.hpp"
-#include "relia/daemon/solarxr_server.hpp"
 #include "relia/daemon/source_thread.hpp"
+#include "relia/drivers/runtime_devices.hpp"
+#include "relia/outputs/solarxr_server.hpp"
 
 #include "solarxr_runtime.hpp"
 
@@ -31,31 +31,24 @@
 
 using namespace relia;
 using namespace relia::daemon;
+using namespace relia::drivers;
+using namespace relia::outputs;
 using namespace relia::testing::solarxr;
 using solarxr_protocol::datatypes::BodyPart;
 
 namespace {
 
-void set(float (&out)[4], const Eigen::Quaternionf& q)
-{
-    out[0] = q.x(), out[1] = q.y(), out[2] = q.z(), out[3] = q.w();
-}
-
 // A user facing the runtime's -z (the SMPL root turned a half turn about y),
 // left arm raised 50 degrees forward and up, at (0.5, 0, -1).
-relia_frame facing_forward()
+model::BodyFrame facing_forward()
 {
     LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.5f, 0.95f, -1.0f));
     pose.rotations[joints::kPelvis] =
         Eigen::Quaternionf(Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitY()));
     pose.rotations[joints::kLeftShoulder] =
         Eigen::Quaternionf(Eigen::AngleAxisf(0.9f, Eigen::Vector3f(0.2f, 1.0f, 0.3f).normalized()));
-    const GlobalPose global = Skeleton().forward(pose);
-    relia_frame f{};
-    for (int j = 0; j < kJointCount; ++j) {
-        set(f.local_rotations[j], pose.rotations[j]);
-        for (int k = 0; k < 3; ++k) f.positions[j][k] = global.positions[j][k];
-    }
+    model::BodyFrame f;
+    f.body = model::BodyPose::from_local(pose);
     return f;
 }
 
@@ -115,10 +108,8 @@ TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
 
     // The pose: heads at the SMPL joints, global rotations in the runtime's
     // frame (identity: standing, facing -z, tail down), tails where the next joint is.
-    const relia_frame frame = facing_forward();
-    const auto joint = [&](int j) {
-        return Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
-    };
+    const model::BodyFrame frame = facing_forward();
+    const auto joint = [&](int j) { return frame.body.positions[j]; };
     const auto* hip = bone(update, BodyPart::HIP);
     EXPECT_TRUE(vec(hip->head_position_g()).isApprox(joint(joints::kPelvis), 1e-5f));
     for (BodyPart part : {BodyPart::HIP, BodyPart::WAIST, BodyPart::CHEST, BodyPart::NECK, BodyPart::LEFT_UPPER_LEG})
@@ -128,7 +119,7 @@ TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
     const Eigen::Vector3f tail = vec(upper_arm->head_position_g()) +
                                  quat(upper_arm->rotation_g()) * Eigen::Vector3f(0, -upper_arm->bone_length(), 0);
     EXPECT_TRUE(tail.isApprox(joint(joints::kLeftElbow), 1e-4f)) << tail.transpose();
-    EXPECT_NEAR(upper_arm->bone_length(), 0.261f, 0.002f);  // the mean shape's, NOTES.md section 14
+    EXPECT_NEAR(upper_arm->bone_length(), 0.261f, 0.002f);  // the mean shape's (docs/outputs.md)
     // SMPL's left is SolarXR's LEFT_*: facing -z, the body's left is -x.
     EXPECT_LT(vec(upper_arm->head_position_g()).x(), vec(hip->head_position_g()).x());
 
@@ -274,7 +265,7 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
     auto devices = std::make_shared<RuntimeDevices>();
     const RuntimeSource::DeviceOfRole device_of_role = each_device_its_own_role();
     RuntimeSource source(devices, device_of_role, "runtime");
-    EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
+    EXPECT_EQ(source.status().state, DeviceState::Lost);
 
     std::vector<std::uint8_t> stream;
     const auto append = [&](const std::vector<std::uint8_t>& bytes) {
@@ -298,28 +289,28 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
             ASSERT_TRUE(
                 feed.consume(std::span(stream).subspan(at, std::min<std::size_t>(13, stream.size() - at)), error))
                 << error;
-        EXPECT_EQ(source.status().state, drivers::DeviceState::Connected);
+        EXPECT_EQ(source.status().state, DeviceState::Connected);
         TrackerFrame frame;
-        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
         EXPECT_TRUE(frame[TrackerRole::Head].valid());
         EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(Eigen::Vector3f(0.1f, 1.6f, -0.2f)));
         EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(turned), 1e-5f);
         EXPECT_TRUE(frame[TrackerRole::LeftHand].valid());
         EXPECT_FALSE(frame[TrackerRole::RightHand].valid());
         EXPECT_FALSE(frame[TrackerRole::Pelvis].valid());
-        EXPECT_EQ(source.poll(frame, std::chrono::milliseconds(10)), drivers::PollResult::Timeout);
+        EXPECT_EQ(source.poll(frame, std::chrono::milliseconds(10)), PollResult::Timeout);
 
         // The runtime says the left controller is gone.
         const auto gone = feeder.status(1, FeederStream::kDisconnected);
         ASSERT_TRUE(feed.consume(gone, error));
-        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
         EXPECT_FALSE(frame[TrackerRole::LeftHand].valid());
         EXPECT_TRUE(frame[TrackerRole::Head].valid());
 
         // A pose no runtime reports (not a rotation): invalid, by the one plausibility rule.
         ASSERT_TRUE(
             feed.consume(feeder.position(0, Eigen::Quaternionf(0, 0, 0, 0), Eigen::Vector3f(0, 1.6f, 0)), error));
-        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+        ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
         EXPECT_FALSE(frame[TrackerRole::Head].valid());
 
         // Not the driver's framing: refused.
@@ -330,9 +321,9 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
     }
     // The connection gone: its devices are lost, and so is the source.
     TrackerFrame frame;
-    ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), drivers::PollResult::Frame);
+    ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
     EXPECT_FALSE(frame[TrackerRole::Head].valid());
-    EXPECT_EQ(source.status().state, drivers::DeviceState::Lost);
+    EXPECT_EQ(source.status().state, DeviceState::Lost);
 }
 
 // Each device keeps its own age: the runtime's messages about one device
@@ -420,7 +411,7 @@ TEST_F(Solarxr, IdleConnectionsNeverLockTheRuntimeOut)
     // The idle ones go once the deadline has passed; the runtime and the feeder stay.
     std::this_thread::sleep_for(std::chrono::milliseconds(5600));
     for (auto& connection : idle) EXPECT_TRUE(connection->closed_by_server());
-    relia_frame frame = facing_forward();
+    model::BodyFrame frame = facing_forward();
     server->offer(frame);
     bool updated = false;
     for (int i = 0; i < 5 && !updated; ++i)
@@ -447,7 +438,7 @@ TEST_F(Solarxr, AFastWriterDoesNotStarveTheRuntimesStream)
     });
     // 60 frames at 60 Hz while the writer floods.
     std::thread offering([&] {
-        relia_frame frame = facing_forward();
+        model::BodyFrame frame = facing_forward();
         for (int i = 0; i < 60; ++i) {
             server->offer(frame);
             std::this_thread::sleep_for(std::chrono::microseconds(16667));

@@ -1,8 +1,9 @@
-#include "relia/daemon/solarxr_server.hpp"
+#include "relia/outputs/solarxr_server.hpp"
 
 #include "relia/core/clock.hpp"
+#include "relia/core/latest_value.hpp"
+#include "relia/core/log.hpp"
 #include "relia/core/unique_fd.hpp"
-#include "relia/daemon/log.hpp"
 #include "solarxr_protocol.hpp"
 
 #include <poll.h>
@@ -17,7 +18,9 @@
 #include <cstring>
 #include <vector>
 
-namespace relia::daemon {
+namespace relia::outputs {
+
+using drivers::RuntimeDevices;
 namespace {
 
 constexpr const char* kRpcSocket = "SlimeVRRpc";
@@ -131,8 +134,8 @@ struct SolarxrServer::Impl {
     UniqueFd rpc_listener, input_listener, wake;
     solarxr::BodyMapper mapper;
     std::shared_ptr<RuntimeDevices> runtime;
-    LatestValue<relia_frame> latest;
-    relia_frame frame{};
+    LatestValue<model::BodyFrame> latest;
+    model::BodyFrame frame;
     std::vector<Client> clients;
     std::atomic<bool> stop{false};
     std::atomic<std::uint64_t> updates{0}, skipped{0}, dropped{0};
@@ -146,10 +149,9 @@ struct SolarxrServer::Impl {
     explicit Impl(float height_m) : mapper(height_m), height(height_m), mapped_height(height_m)
     {
         const Skeleton rest;
-        for (int j = 0; j < kJointCount; ++j) {
-            frame.local_rotations[j][3] = 1.0f;
-            for (int k = 0; k < 3; ++k) frame.positions[j][k] = rest.rest_joints()[j][k];
-        }
+        frame.body.local_rotations.fill(Eigen::Quaternionf::Identity());
+        frame.body.global_rotations.fill(Eigen::Quaternionf::Identity());
+        for (int j = 0; j < kJointCount; ++j) frame.body.positions[j] = rest.rest_joints()[j];
     }
 
     std::vector<std::uint8_t> update_bytes()
@@ -420,7 +422,7 @@ SolarxrServer::~SolarxrServer()
     unlink_if_ours(impl_->input_path, impl_->input_inode);
 }
 
-void SolarxrServer::offer(const relia_frame& frame)
+void SolarxrServer::offer(const model::BodyFrame& frame)
 {
     impl_->latest.publish(frame);
     const std::uint64_t one = 1;
@@ -445,4 +447,4 @@ const std::filesystem::path& SolarxrServer::rpc_path() const { return impl_->rpc
 
 void SolarxrServer::set_height(float height) { impl_->height.store(height, std::memory_order_relaxed); }
 
-}  // namespace relia::daemon
+}  // namespace relia::outputs

@@ -7,7 +7,7 @@
 #include <atomic>
 #include <cstdint>
 
-namespace relia::daemon {
+namespace relia {
 
 template <class T>
 class LatestValue {
@@ -40,4 +40,4 @@ private:
     alignas(64) std::uint32_t front_ = 2;  // the reader's
 };
 
-}  // namespace relia::daemon
+}  // namespace relia

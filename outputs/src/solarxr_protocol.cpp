@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-namespace relia::daemon::solarxr {
+namespace relia::outputs::solarxr {
 namespace {
 
 namespace fb = solarxr_protocol;
@@ -23,7 +23,7 @@ struct BoneSpec {
 };
 
 using namespace joints;
-// NOTES.md section 14: each bone's head sits at the SMPL joint of the OpenXR
+// docs/outputs.md, "SMPL-22 joints as SolarXR bones": each bone's head sits at the SMPL joint of the OpenXR
 // joint the driver maps it to, and turns with that joint.
 constexpr std::array<BoneSpec, kBoneCount> kBones = {{
     {BodyPart::HEAD, kHead, kNeck, kHead, true},
@@ -105,16 +105,10 @@ BodyMapper::BodyMapper(float height)
     }
 }
 
-void BodyMapper::map(const relia_frame& frame, Body& out) const
+void BodyMapper::map(const model::BodyFrame& frame, Body& out) const
 {
-    std::array<Eigen::Vector3f, kJointCount> joints;
-    std::array<Eigen::Quaternionf, kJointCount> global;
-    for (int j = 0; j < kJointCount; ++j) {
-        joints[j] = Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
-        const float* q = frame.local_rotations[j];
-        const Eigen::Quaternionf local = Eigen::Quaternionf(q[3], q[0], q[1], q[2]).normalized();
-        global[j] = kParents[j] < 0 ? local : (global[kParents[j]] * local).normalized();
-    }
+    const auto& joints = frame.body.positions;
+    const auto& global = frame.body.global_rotations;
     for (int b = 0; b < kBoneCount; ++b) {
         const BoneSpec& spec = kBones[b];
         out.bones[b] = {static_cast<std::uint8_t>(spec.part),
@@ -209,4 +203,4 @@ Result<Requests> parse_bundle(std::span<const std::uint8_t> body)
     return requests;
 }
 
-}  // namespace relia::daemon::solarxr
+}  // namespace relia::outputs::solarxr
