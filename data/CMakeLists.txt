@@ -4,7 +4,7 @@
 # The joint maps in maps/ are built in (relia convert bvh --rig NAME).
 set(RELIA_BUILTIN_MAPS "")
 set(rig_names "")
-foreach(rig bandai cmu mixamo)
+foreach(rig bandai cmu daz mixamo)
   file(READ ${CMAKE_CURRENT_SOURCE_DIR}/maps/${rig}.map text)
   string(APPEND RELIA_BUILTIN_MAPS "    {\"${rig}\", R\"relia_map(${text})relia_map\"},\n")
   list(APPEND rig_names ${rig})

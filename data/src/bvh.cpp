@@ -53,6 +53,13 @@ public:
     }
 
     std::size_t remaining() const { return text_.size() - pos_; }
+    // Nothing but white space is left.
+    bool at_end() const
+    {
+        std::size_t at = pos_;
+        while (at < text_.size() && std::isspace(static_cast<unsigned char>(text_[at]))) ++at;
+        return at >= text_.size();
+    }
 
 private:
     std::string_view text_;
@@ -196,11 +203,25 @@ Result<BvhMotion> parse_bvh(std::string_view text, std::string_view name)
         !replay::sane_frame_rate(1.0 / motion.frame_time))
         return in.error("expected \"Frame Time: SECONDS\" for 1 to 1000 frames per second");
     motion.values.resize(static_cast<std::size_t>(value_count));
-    for (std::size_t i = 0; i < motion.values.size(); ++i)
+    for (std::size_t i = 0; i < motion.values.size(); ++i) {
+        // A file that ends early (it declares more frames than it holds, as
+        // exporters that count the rest pose write) keeps the whole frames it
+        // has, with a warning; a value that is not a number is an error.
+        const int frame = static_cast<int>(i / static_cast<std::size_t>(motion.channel_count));
+        if (frame > 0 && in.at_end()) {
+            motion.warnings.push_back("declares " + std::to_string(motion.frame_count) +
+                                      " frames (Frames:) but holds " + std::to_string(frame) +
+                                      (i % motion.channel_count ? " and part of another" : "") + ": read the " +
+                                      std::to_string(frame) + " whole frames");
+            motion.frame_count = frame;
+            motion.values.resize(static_cast<std::size_t>(frame) * motion.channel_count);
+            return motion;
+        }
         if (!in.number(motion.values[i]))
-            return in.error("frame " + std::to_string(i / motion.channel_count) + ", channel " +
-                            std::to_string(i % motion.channel_count) + ": missing or non-numeric value (" +
-                            std::to_string(motion.channel_count) + " channels per frame)");
+            return in.error("frame " + std::to_string(frame) + ", channel " + std::to_string(i % motion.channel_count) +
+                            ": missing or non-numeric value (" + std::to_string(motion.channel_count) +
+                            " channels per frame)");
+    }
     if (in.next(token)) return in.error("more values than Frames x channels");
     return motion;
 }

@@ -398,6 +398,7 @@ Result<Retargeted> retarget(BvhMotion motion, const JointMap& map, double frame_
     const Skeleton smpl;
     Retargeted out;
     RetargetReport& report = out.report;
+    report.warnings = motion.warnings;  // the file's own defects first
     const double units = units_to_metres(motion, map, *source, smpl);
     motion.positions_add_to_offset = positions_add_to_offset(motion, map, *source, units);
     report.positions_add_to_offset = motion.positions_add_to_offset;

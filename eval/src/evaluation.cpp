@@ -55,6 +55,7 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
     std::vector<model::BodyPose> poses;
     model.run(inputs, poses);
     result.totals.restart_sequence();
+    result.ground.restart_sequence();
     const std::size_t frames = recording.recording.frames.size();
     std::vector<double> peak(frames, 0.0), truth_peak(frames, 0.0);
     std::vector<std::size_t> recoveries;
@@ -67,6 +68,7 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
         const GlobalPose& truth = recording.truth[i];
         result.totals.add(pose.positions, pose.local_rotations, truth.positions,
                           recording.recording.frames[i].rotations);
+        result.ground.add(pose.positions, truth.positions);
         peak[i] = result.totals.last_peak_jerk();
         truth_peak[i] = result.totals.last_truth_peak_jerk();
 
@@ -178,6 +180,7 @@ void ScenarioResult::merge(const ScenarioResult& other)
         tracked_frames[r] += other.tracked_frames[r];
     }
     totals.merge(other.totals);
+    ground.merge(other.ground);
     for (int k = 0; k < kAfterLossFrames; ++k) {
         after_loss_sum[k] += other.after_loss_sum[k];
         after_loss_count[k] += other.after_loss_count[k];

@@ -85,6 +85,79 @@ void ErrorTotals::add(const JointPositions& predicted, const JointRotations& pre
     history_ = std::min(history_ + 1, 3);
 }
 
+namespace {
+
+constexpr std::array<int, 2> kFootJoints = {joints::kLeftFoot, joints::kRightFoot};
+constexpr std::array<int, 4> kFloorJoints = {joints::kLeftAnkle, joints::kRightAnkle, joints::kLeftFoot,
+                                             joints::kRightFoot};
+
+// How far the lowest foot joint is under the floor (0 when none is).
+double depth_below_floor(const JointPositions& body)
+{
+    double lowest = 0.0;
+    for (int j : kFloorJoints) lowest = std::min(lowest, static_cast<double>(body[j].y()));
+    return -lowest;
+}
+
+double horizontal_speed(const Eigen::Vector3f& now, const Eigen::Vector3f& before, double frame_rate)
+{
+    return frame_rate * Eigen::Vector2d(now.x() - before.x(), now.z() - before.z()).norm();
+}
+
+}  // namespace
+
+void GroundTotals::add(const JointPositions& predicted, const JointPositions& truth)
+{
+    ++frames_;
+    if (const double depth = depth_below_floor(predicted); depth > kPenetrationDepth) {
+        ++below_;
+        depth_sum_ += depth;
+    }
+    if (depth_below_floor(truth) > kPenetrationDepth) ++truth_below_;
+    if (have_previous_) {
+        for (int side = 0; side < 2; ++side) {
+            const int j = kFootJoints[side];
+            const auto in_contact = [&](const Eigen::Vector3f& now, const Eigen::Vector3f& before) {
+                return now.y() < kContactHeight && frame_rate_ * (now - before).norm() < kContactSpeed;
+            };
+            const bool truth_contact = in_contact(truth[j], previous_truth_[side]);
+            const bool predicted_contact = in_contact(predicted[j], previous_[side]);
+            predicted_contacts_ += predicted_contact;
+            if (!truth_contact) continue;
+            ++truth_contacts_;
+            both_contacts_ += predicted_contact;
+            floating_ += predicted[j].y() > kContactHeight;
+            skate_sum_ += horizontal_speed(predicted[j], previous_[side], frame_rate_);
+            truth_skate_sum_ += horizontal_speed(truth[j], previous_truth_[side], frame_rate_);
+        }
+    }
+    for (int side = 0; side < 2; ++side) {
+        previous_[side] = predicted[kFootJoints[side]];
+        previous_truth_[side] = truth[kFootJoints[side]];
+    }
+    have_previous_ = true;
+}
+
+double GroundTotals::contact_f1() const
+{
+    const long labelled = truth_contacts_ + predicted_contacts_;
+    return labelled ? 2.0 * static_cast<double>(both_contacts_) / static_cast<double>(labelled) : 0.0;
+}
+
+void GroundTotals::merge(const GroundTotals& o)
+{
+    frames_ += o.frames_;
+    below_ += o.below_;
+    truth_below_ += o.truth_below_;
+    depth_sum_ += o.depth_sum_;
+    truth_contacts_ += o.truth_contacts_;
+    predicted_contacts_ += o.predicted_contacts_;
+    both_contacts_ += o.both_contacts_;
+    floating_ += o.floating_;
+    skate_sum_ += o.skate_sum_;
+    truth_skate_sum_ += o.truth_skate_sum_;
+}
+
 void ErrorTotals::merge(const ErrorTotals& o)
 {
     position_sum_ += o.position_sum_;

@@ -210,6 +210,14 @@ std::string format_table(const EvaluationTable& t)
         for (TrackerRole role : kHeadAndHandRoles)
             out += fixed(standard.tracked_position_cm(role)) + " / " + fixed(standard.tracked_rotation_deg(role), 1) +
                    (role == TrackerRole::RightHand ? "\n" : ", ");
+        std::snprintf(line, sizeof line,
+                      "%-22s below floor %% (truth) %5.1f (%4.1f)  depth cm %5.2f  skating cm/s (truth) %5.1f (%4.1f)  "
+                      "contact F1 %4.2f  floating %% %5.1f\n",
+                      "feet (standard)", 100.0 * standard.ground.below_floor_share(),
+                      100.0 * standard.ground.truth_below_floor_share(), standard.ground.below_floor_depth_cm(),
+                      standard.ground.skating_cm_s(), standard.ground.truth_skating_cm_s(),
+                      standard.ground.contact_f1(), 100.0 * standard.ground.floating_share());
+        out += line;
     }
     if (t.held_out) {
         std::snprintf(line, sizeof line, "\nheld out (%s) against %s: MPJPE cm\n%-22s", t.held_out->data.c_str(),
@@ -327,6 +335,33 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
                 md += " " + fixed(r.tracked_position_cm(role)) + " | " + fixed(r.tracked_rotation_deg(role), 1) + " |";
             md += "\n";
         }
+
+    md +=
+        "\n## The feet and the floor\n\nThe floor is y = 0. A foot (SMPL's foot joint, the ball of the foot) is "
+        "in contact while it is under " +
+        fixed(100.0 * GroundTotals::kContactHeight, 0) + " cm above the floor and moves slower than " +
+        fixed(GroundTotals::kContactSpeed, 2) +
+        " m/s, for the body and the truth alike. Below the floor: the share of frames in which an ankle or foot "
+        "joint is more than " +
+        fixed(100.0 * GroundTotals::kPenetrationDepth, 0) +
+        " cm under it (the truth's own beside it), and the mean depth of the deepest. Skating: the horizontal "
+        "speed of the body's foot while the truth's is in contact (the truth's own speed then beside it). "
+        "Floating: the share of the truth's contacts in which the body's foot is above the contact height.\n\n"
+        "| model | scenario | below floor % | truth's % | depth cm | skating cm/s | truth's cm/s | contact F1 | "
+        "floating % |\n|---|---|---|---|---|---|---|---|---|\n";
+    const auto ground_rows = [&](const std::vector<std::vector<ScenarioResult>>& results, const std::string& prefix) {
+        for (std::size_t m = 0; m < t.models.size(); ++m)
+            for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+                const GroundTotals& g = results[m][s].ground;
+                md += "| " + prefix + t.models[m] + " | " + t.scenarios[s].name + " | " +
+                      fixed(100.0 * g.below_floor_share(), 1) + " | " + fixed(100.0 * g.truth_below_floor_share(), 1) +
+                      " | " + fixed(g.below_floor_depth_cm()) + " | " + fixed(g.skating_cm_s(), 1) + " | " +
+                      fixed(g.truth_skating_cm_s(), 1) + " | " + fixed(g.contact_f1()) + " | " +
+                      fixed(100.0 * g.floating_share(), 1) + " |\n";
+            }
+    };
+    ground_rows(t.results, "");
+    if (t.held_out) ground_rows(t.held_out->results, "held out: ");
 
     if (t.held_out) {
         md += "\n## Held out: " + t.held_out->data + " against " + t.data + "\n\n" +

@@ -79,17 +79,45 @@ TEST(Bvh, ErrorsNameTheFileAndLine)
     EXPECT_NE(m.error().message.find("broken.bvh:9:"), std::string::npos) << m.error().message;
     EXPECT_NE(m.error().message.find("Wrotation"), std::string::npos);
 
-    std::string short_motion = kTwoBones;
-    short_motion.resize(short_motion.size() - 8);
-    m = parse_bvh(short_motion, "short.bvh");
+    std::string not_a_number = kTwoBones;
+    not_a_number.replace(not_a_number.rfind("-90"), 3, "x");
+    m = parse_bvh(not_a_number, "letter.bvh");
     ASSERT_FALSE(m);
-    EXPECT_NE(m.error().message.find("frame 1"), std::string::npos) << m.error().message;
+    EXPECT_NE(m.error().message.find("letter.bvh:20: frame 1, channel 8: missing or non-numeric value"),
+              std::string::npos)
+        << m.error().message;
 
     EXPECT_FALSE(parse_bvh("HIERARCHY\nROOT a\n{\nOFFSET 0 0\n", "cut.bvh"));
     EXPECT_FALSE(parse_bvh("MOTION\n", "nohier.bvh"));
     std::string nan = kTwoBones;
     nan.replace(nan.rfind("-90"), 3, "nan");
     EXPECT_FALSE(parse_bvh(nan, "nan.bvh"));
+}
+
+// Files that end before the frames they declare (8 of the CMU takes in the
+// PFNN release declare one more than they hold) keep the whole frames they
+// have, and say so; the values that are there are read as they are.
+TEST(Bvh, AFileThatEndsEarlyKeepsItsWholeFramesWithAWarning)
+{
+    std::string one_short = kTwoBones;
+    one_short.replace(one_short.find("Frames: 2"), 9, "Frames: 3");
+    auto m = parse_bvh(one_short, "one-short.bvh");
+    ASSERT_TRUE(m) << m.error().message;
+    EXPECT_EQ(m->frame_count, 2);
+    ASSERT_EQ(m->values.size(), 18u);
+    EXPECT_EQ(m->values[17], -90.0);
+    ASSERT_EQ(m->warnings.size(), 1u);
+    EXPECT_EQ(m->warnings[0], "declares 3 frames (Frames:) but holds 2: read the 2 whole frames");
+
+    std::string cut = kTwoBones;
+    cut.resize(cut.size() - 8);  // frame 1 loses its last values
+    m = parse_bvh(cut, "cut.bvh");
+    ASSERT_TRUE(m) << m.error().message;
+    EXPECT_EQ(m->frame_count, 1);
+    ASSERT_EQ(m->warnings.size(), 1u);
+    EXPECT_EQ(m->warnings[0], "declares 2 frames (Frames:) but holds 1 and part of another: read the 1 whole frames");
+
+    EXPECT_TRUE(parse_bvh(kTwoBones, "two.bvh")->warnings.empty());
 }
 
 // An untrusted frame count never sizes a buffer beyond what the text can

@@ -104,16 +104,21 @@ TEST(JointMap, AByteOrderMarkIsSkipped)
 
 TEST(JointMap, EveryBuiltInMapParses)
 {
-    for (std::string_view rig : {"bandai", "cmu", "mixamo"}) {
+    for (std::string_view rig : {"bandai", "cmu", "daz", "mixamo"}) {
         const auto text = builtin_joint_map_text(rig);
         ASSERT_TRUE(text) << rig;
         auto map = parse_joint_map(*text, rig);
         ASSERT_TRUE(map) << map.error().message;
         for (int j = 0; j < kJointCount; ++j) {
-            if (j == joints::kSpine2 && rig == "bandai") continue;  // a two-joint spine
+            const bool two_joint_spine = j == joints::kSpine2 && (rig == "bandai" || rig == "daz");
+            const bool no_toes = (j == joints::kLeftFoot || j == joints::kRightFoot) && rig == "daz";
+            if (two_joint_spine || no_toes) {
+                EXPECT_FALSE(map->joints[j]) << rig << " " << kJointNames[j];
+                continue;
+            }
             EXPECT_TRUE(map->joints[j]) << rig << " " << kJointNames[j];
         }
     }
     EXPECT_FALSE(builtin_joint_map_text("vicon"));
-    EXPECT_EQ(builtin_rig_names(), "bandai, cmu, mixamo");
+    EXPECT_EQ(builtin_rig_names(), "bandai, cmu, daz, mixamo");
 }

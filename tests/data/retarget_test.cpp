@@ -347,9 +347,9 @@ TEST(Retarget, UnmappedLegsAreAWarning)
     EXPECT_TRUE(result.report.suspicious());
 }
 
-TEST(Retarget, TheBuiltInCmuAndMixamoMapsRecoverTheirRigs)
+TEST(Retarget, TheBuiltInCmuDazAndMixamoMapsRecoverTheirRigs)
 {
-    for (std::string_view rig_name : {"cmu", "mixamo"}) {
+    for (std::string_view rig_name : {"cmu", "daz", "mixamo"}) {
         std::mt19937 rng(19);
         const std::string map(*builtin_joint_map_text(rig_name));
         const SyntheticRig rig = SyntheticRig::from_map(map);

@@ -76,6 +76,47 @@ TEST(Metrics, BodyPartErrorsAndJitterByHand)
     EXPECT_NEAR(totals.truth_jitter(), 0.0, 1e-9);
 }
 
+// The feet and the floor, worked by hand: a truth standing with both feet
+// planted, and a body whose left foot sinks 3 cm and slides 60 cm/s, at 60 Hz.
+TEST(Metrics, FeetBelowTheFloorSkatingAndContactsByHand)
+{
+    JointPositions truth{};
+    for (int j = 0; j < kJointCount; ++j) truth[j] = Eigen::Vector3f(0.0f, 1.0f, 0.0f);
+    truth[joints::kLeftAnkle] = {0.1f, 0.08f, 0.0f};
+    truth[joints::kRightAnkle] = {-0.1f, 0.08f, 0.0f};
+    truth[joints::kLeftFoot] = {0.1f, 0.03f, 0.1f};
+    truth[joints::kRightFoot] = {-0.1f, 0.03f, 0.1f};
+    GroundTotals ground(60.0);
+    JointPositions body = truth;
+    body[joints::kLeftFoot].y() = -0.03f;  // 3 cm under the floor
+    for (int f = 0; f < 11; ++f) {
+        ground.add(body, truth);
+        body[joints::kLeftFoot].x() += 0.01f;  // 1 cm a frame: 60 cm/s, too fast for a contact
+    }
+    EXPECT_EQ(ground.frames(), 11);
+    EXPECT_NEAR(ground.below_floor_share(), 1.0, 1e-12);
+    EXPECT_NEAR(ground.truth_below_floor_share(), 0.0, 1e-12);
+    EXPECT_NEAR(ground.below_floor_depth_cm(), 3.0, 1e-4);
+    // 10 frames with a previous one, two feet each: 20 true contacts; the
+    // body's left foot skates 60 cm/s in 10 of them, its right stands still.
+    EXPECT_NEAR(ground.skating_cm_s(), 30.0, 1e-3);
+    EXPECT_NEAR(ground.truth_skating_cm_s(), 0.0, 1e-9);
+    // The body's contacts: its right foot's 10; F1 = 2 * 10 / (20 + 10).
+    EXPECT_NEAR(ground.contact_f1(), 2.0 / 3.0, 1e-12);
+    EXPECT_NEAR(ground.floating_share(), 0.0, 1e-12);
+
+    GroundTotals lifted(60.0);
+    JointPositions floating = truth;
+    floating[joints::kRightFoot].y() = 0.2f;  // held in the air while the truth stands on it
+    for (int f = 0; f < 3; ++f) lifted.add(floating, truth);
+    EXPECT_NEAR(lifted.floating_share(), 0.5, 1e-12);  // one foot of two
+    EXPECT_NEAR(lifted.contact_f1(), 2.0 * 2 / (4 + 2), 1e-12);
+    GroundTotals merged(60.0);
+    merged.merge(ground);
+    merged.merge(lifted);
+    EXPECT_EQ(merged.frames(), 14);
+}
+
 TEST(Scenarios, AreThePapersWithTheirMasks)
 {
     const std::vector<Scenario> scenarios = paper_scenarios();

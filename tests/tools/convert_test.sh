@@ -30,12 +30,12 @@ check "-o is a folder" "$work/dir.txt" "out-dir: is a folder; -o names the outpu
 # A CMU-rig file with the default (Bandai) map: the message says which map and what to do.
 "$write_fixture" "$work/cmu.bvh" cmu || exit 1
 "$relia" convert bvh "$work/cmu.bvh" -o "$work/cmu.rrec" > "$work/wrong-map.txt" 2>&1
-check "default map hint" "$work/wrong-map.txt" "the built-in bandai map is for the Bandai Namco skeleton.*--rig NAME (bandai, cmu, mixamo) or --joint-map FILE"
+check "default map hint" "$work/wrong-map.txt" "the built-in bandai map is for the Bandai Namco skeleton.*--rig NAME (bandai, cmu, daz, mixamo) or --joint-map FILE"
 "$relia" convert bvh "$work/cmu.bvh" -o "$work/cmu.rrec" --rig cmu > "$work/cmu.txt" 2>&1
 check "--rig cmu converts" "$work/cmu.txt" "30 frames at 30 Hz\|frames at 60 Hz.*0 of 16 checks failed"
 check "--rig cmu passes its checks" "$work/cmu.txt" "0 of 16 checks failed"
 "$relia" convert bvh "$work/cmu.bvh" -o "$work/x.rrec" --rig vicon > "$work/vicon.txt" 2>&1
-check "unknown rig" "$work/vicon.txt" "--rig vicon: no such built-in map (bandai, cmu, mixamo)"
+check "unknown rig" "$work/vicon.txt" "--rig vicon: no such built-in map (bandai, cmu, daz, mixamo)"
 
 # --describe: the hierarchy in body directions, and map lines with a map.
 "$relia" convert bvh "$work/cmu.bvh" --describe --rig cmu > "$work/describe.txt" 2>&1

@@ -35,6 +35,9 @@ struct BvhMotion {
     double frame_time = 0.0;     // seconds
     std::vector<double> values;  // frame_count x channel_count, rotations in degrees
     bool positions_add_to_offset = false;
+    // What was read despite a defect (a file that ends before its declared
+    // frames: the whole frames there are), for the conversion report.
+    std::vector<std::string> warnings;
 
     int find(std::string_view name) const;  // -1 when absent
     // 1 / frame_time, snapped to a whole number of Hz when within 0.01 % of

@@ -39,6 +39,7 @@ inline constexpr std::array<int, 7> kAfterLossReported = {1, 3, 7, 10, 20, 30, 4
 
 struct ScenarioResult {
     ErrorTotals totals{kModelFrameRate};
+    GroundTotals ground{kModelFrameRate};  // the feet and the floor
     std::array<double, kAfterLossFrames> after_loss_sum{};
     std::array<long, kAfterLossFrames> after_loss_count{};
     // Around each moment a tracker comes back after 10 or more lost frames:

@@ -72,4 +72,45 @@ private:
     std::array<JointPositions, 3> previous_predicted_{}, previous_truth_{};  // newest first
 };
 
+// The feet and the floor (y = 0), per side (the ankle and the foot joint,
+// SMPL's 7/10 and 8/11). The contact rule is the usual one of foot-skating
+// metrics: a foot is in contact while its foot joint (the ball of the foot)
+// is less than kContactHeight above the floor and moves slower than
+// kContactSpeed. Both the body and the truth are labelled by it.
+//   below the floor: frames in which a foot joint is more than
+//     kPenetrationDepth under it, and the mean depth of the deepest one;
+//   skating: the horizontal speed of the body's foot while the truth's is in contact;
+//   contact F1: the body's contacts against the truth's, over feet and frames;
+//   floating: the share of the truth's contacts in which the body's foot is
+//     more than kContactHeight above the floor.
+class GroundTotals {
+public:
+    static constexpr double kContactHeight = 0.05;     // m
+    static constexpr double kContactSpeed = 0.25;      // m/s
+    static constexpr double kPenetrationDepth = 0.01;  // m
+
+    explicit GroundTotals(double frame_rate) : frame_rate_(frame_rate) {}
+    void add(const JointPositions& predicted, const JointPositions& truth);
+    void restart_sequence() { have_previous_ = false; }
+    void merge(const GroundTotals& other);
+
+    double below_floor_share() const { return frames_ ? static_cast<double>(below_) / frames_ : 0.0; }
+    double truth_below_floor_share() const { return frames_ ? static_cast<double>(truth_below_) / frames_ : 0.0; }
+    double below_floor_depth_cm() const { return below_ ? 100.0 * depth_sum_ / below_ : 0.0; }
+    double skating_cm_s() const { return truth_contacts_ ? 100.0 * skate_sum_ / truth_contacts_ : 0.0; }
+    double truth_skating_cm_s() const { return truth_contacts_ ? 100.0 * truth_skate_sum_ / truth_contacts_ : 0.0; }
+    double contact_f1() const;
+    double floating_share() const { return truth_contacts_ ? static_cast<double>(floating_) / truth_contacts_ : 0.0; }
+    long frames() const { return frames_; }
+
+private:
+    double frame_rate_;
+    bool have_previous_ = false;
+    std::array<Eigen::Vector3f, 2> previous_{}, previous_truth_{};  // the foot joints
+    long frames_ = 0, below_ = 0, truth_below_ = 0;
+    double depth_sum_ = 0.0;
+    long truth_contacts_ = 0, predicted_contacts_ = 0, both_contacts_ = 0, floating_ = 0;
+    double skate_sum_ = 0.0, truth_skate_sum_ = 0.0;
+};
+
 }  // namespace relia::eval
