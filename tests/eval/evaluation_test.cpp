@@ -155,7 +155,9 @@ public:
     {
         const TestRecording& r = set_[recording_];
         pose_.positions = r.truth[frame_].positions;
+        pose_.global_rotations = r.truth[frame_].rotations;
         pose_.local_rotations = r.recording.frames[frame_].rotations;
+        pose_.root_translation = r.recording.frames[frame_].root_position;
         ++frame_;
         return pose_;
     }
@@ -190,6 +192,31 @@ TEST(Evaluation, AnOracleScoresZeroEverywhere)
             EXPECT_GT(r.recoveries, 0);
         }
     }
+}
+
+// What reliad publishes, for a model that knows the truth: at the model's
+// rate every tick is a step and scores zero; at 90 Hz two ticks in three
+// fall between steps and are predicted, which costs a little, never much.
+TEST(Evaluation, ThePublishedStreamOfAnOracleScoresItsPredictionOnly)
+{
+    const std::vector<TestRecording> set = tiny_set();
+    const auto oracle = [&] { return std::make_unique<Oracle>(set); };
+    const PublishedResult same_rate = evaluate_published(oracle, set, {}, 1, kModelFrameRate, 1);
+    EXPECT_EQ(same_rate.stepped.frames(), 440);
+    EXPECT_EQ(same_rate.published.frames(), 440);
+    EXPECT_NEAR(same_rate.model.mpjpe_cm(), 0.0, 1e-9);
+    EXPECT_NEAR(same_rate.stepped.mpjpe_cm(), 0.0, 1e-9);
+    EXPECT_NEAR(same_rate.published.mpjpe_cm(), 0.0, 1e-4);
+    EXPECT_EQ(same_rate.held, 0);
+
+    const PublishedResult headset = evaluate_published(oracle, set, {}, 1, 90.0, 1);
+    EXPECT_EQ(headset.stepped.frames(), 440);
+    // Each recording's ticks up to its last step: 3 ticks every 2 steps.
+    EXPECT_NEAR(static_cast<double>(headset.published.frames()), 1.5 * 440, 4.0);
+    EXPECT_NEAR(headset.stepped.mpjpe_cm(), 0.0, 1e-9);
+    EXPECT_GT(headset.published.mpjpe_cm(), 0.01);  // extrapolated ticks are not the truth
+    EXPECT_LT(headset.published.mpjpe_cm(), 1.0);   // but within a step's motion of it
+    EXPECT_EQ(headset.held, 0);
 }
 
 TEST(Evaluation, TheReferencesAreWorseThanTheOracleAndThreadsDoNotChangeResults)
