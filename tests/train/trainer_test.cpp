@@ -153,6 +153,38 @@ TEST(Trainer, AResumedRunKeepsWhatTheNetworkIsFed)
     fs::remove_all(dir);
 }
 
+TEST(Trainer, TheFloorLossAddsAPositiveTermToTheTotalAndIsPartOfTheRecipe)
+{
+    // As for the acceleration loss: the first iteration's losses come before
+    // any step, so the floor term is all that differs. Untrained, the body's
+    // feet are under the floor or sliding, so the term is above zero.
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-floor-test-" + std::to_string(::getpid()));
+    const auto clips = sample_clips();
+    const auto run = [&](double weight) {
+        fs::remove_all(dir);
+        auto o = tiny_options(dir, 1);
+        o.floor_weight = weight;
+        o.log_every = 1;
+        return train::train(clips, o);
+    };
+    constexpr double kWeight = 10.0;
+    const auto plain = run(0.0);
+    ASSERT_TRUE(plain) << plain.error().message;
+    const auto weighted = run(kWeight);
+    ASSERT_TRUE(weighted) << weighted.error().message;
+    EXPECT_DOUBLE_EQ(weighted->first.fk_position, plain->first.fk_position);
+    EXPECT_DOUBLE_EQ(weighted->first.acceleration, plain->first.acceleration);
+    const double floor_term = (weighted->first.total - plain->first.total) / kWeight;
+    EXPECT_GT(floor_term, 1e-4);
+    EXPECT_LT(floor_term, 1.0);  // metres: under the floor by less than a metre, sliding less than one a frame
+    // A run trained with it resumes only with it.
+    auto without = tiny_options(dir, 2);
+    const auto refused = train::train(clips, without);
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find("floor loss"), std::string::npos) << refused.error().message;
+    fs::remove_all(dir);
+}
+
 TEST(Trainer, TheAccelerationLossAddsToTheTotalAndSmoothsTheBody)
 {
     // The first iteration's losses come before any step: the same batch and

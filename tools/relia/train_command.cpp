@@ -148,6 +148,9 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--acceleration-loss", o->acceleration_weight,
                     "weight of a loss on the joints' acceleration against the truth's, against a jerky body (0: none)")
         ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--floor-loss", o->floor_weight,
+                    "weight of a loss on the feet: under the floor, or moving while the truth's stands (0: none)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--augment", *augment,
                     "augmentations drawn per sequence: none, all, or a comma-separated list of " +
                         std::string(train::Augmentation::kNames))

@@ -8,6 +8,7 @@
 #include "relia/model/features.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/replay/loss.hpp"
+#include "relia/replay/recording.hpp"
 #include "relia/train/initial_weights.hpp"
 
 #include <algorithm>
@@ -203,8 +204,32 @@ Batch slice(const Batch& b, std::int64_t from, std::int64_t count)
             part(b.scale)};
 }
 
-LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets,
-                         double acceleration_weight, torch::Tensor& total)
+// The feet and the floor: the depth of the ankle and foot joints under y = 0,
+// and the step of each foot joint in the frames where the truth's is in
+// contact (under GroundTotals::kContactHeight, slower than kContactSpeed).
+torch::Tensor floor_loss(const torch::Tensor& world, const torch::Tensor& truth_world)
+{
+    using eval::GroundTotals;
+    const torch::Tensor floor_joints =
+        torch::tensor({joints::kLeftAnkle, joints::kRightAnkle, joints::kLeftFoot, joints::kRightFoot}, torch::kLong);
+    const torch::Tensor foot_joints = torch::tensor({joints::kLeftFoot, joints::kRightFoot}, torch::kLong);
+    const torch::Tensor below = torch::relu(-world.index_select(2, floor_joints).select(-1, 1)).mean();
+    const auto step = [](const torch::Tensor& p) {
+        return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
+    };
+    const torch::Tensor truth_feet = truth_world.index_select(2, foot_joints),
+                        feet = world.index_select(2, foot_joints);
+    const double contact_step = GroundTotals::kContactSpeed / replay::kModelFrameRate;  // m per frame
+    const torch::Tensor contact =
+        (truth_feet.narrow(1, 1, truth_feet.size(1) - 1).select(-1, 1) < GroundTotals::kContactHeight)
+            .logical_and(step(truth_feet).norm(2, -1) < contact_step)
+            .to(torch::kFloat32);
+    const torch::Tensor sliding = (step(feet).norm(2, -1) * contact).sum() / contact.sum().clamp_min(1.0);
+    return below + sliding;
+}
+
+LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::Tensor& offsets, const TrainOptions& o,
+                         torch::Tensor& total)
 {
     const SequenceOutput out = net.forward(batch.features);
     const torch::Tensor sixd = sixd_from_matrix(out.rotations);
@@ -229,7 +254,8 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     // Logged always, so that runs with and without its weight compare.
     const torch::Tensor acceleration =
         torch::l1_loss(per_frame_change(predicted_velocity), per_frame_change(true_velocity));
-    if (acceleration_weight > 0) total = total + acceleration_weight * acceleration;
+    if (o.acceleration_weight > 0) total = total + o.acceleration_weight * acceleration;
+    if (o.floor_weight > 0) total = total + o.floor_weight * floor_loss(fk_world, batch.truth_world);
     return {orientation.item<double>(), rotation.item<double>(),
             fk_position.item<double>(), decoded_position.item<double>(),
             velocity.item<double>(),    acceleration.item<double>(),
@@ -254,6 +280,7 @@ std::string recipe_line(const TrainOptions& o)
                        ", dropout bridge " + (fed_through_bridge(o) ? "on" : "off");
     // Only when asked for, so that the runs from before resume as they did.
     if (o.acceleration_weight > 0) line += ", acceleration loss " + std::to_string(o.acceleration_weight);
+    if (o.floor_weight > 0) line += ", floor loss " + std::to_string(o.floor_weight);
     return line;
 }
 
@@ -526,10 +553,11 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             return Error{o.run_dir.string() + ": holds a run of another config; use a new folder"};
         if (const std::string recorded = read_first_line(o.run_dir / "recipe.txt");
             !recorded.empty() && recorded != recipe_line(o))
-            return Error{
-                (o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
-                recipe_line(o) +
-                "; resume it with the same --loss-returns, --no-bridge and --acceleration-loss, or use a new folder"};
+            return Error{(o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
+                         recipe_line(o) +
+                         "; resume it with the same --loss-returns, --no-bridge, --acceleration-loss and --floor-loss, "
+                         "or use a new "
+                         "folder"};
         Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
         if (!restored) return restored.error();
         start = *restored;
@@ -593,7 +621,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         const Batch batch = group ? slice(global, group->rank() * share, share) : global;
         torch::Tensor total;
         optimizer.zero_grad();
-        LossTerms terms = compute_losses(*net, batch, offsets, o.acceleration_weight, total);
+        LossTerms terms = compute_losses(*net, batch, offsets, o, total);
         total.backward();
         if (group) {
             if (Status s = group->average_gradients(net->parameters()); !s) return s.error();

@@ -53,6 +53,10 @@ struct TrainOptions {
     // difference of their world positions) against the truth's, which a
     // jerky output, at a return above all, pays for.
     double acceleration_weight = 0.0;
+    // Above 0: the weight of a loss on the feet and the floor (y = 0): how
+    // far the ankle and foot joints are under it, plus how far a foot moves
+    // while the truth's is in contact (eval::GroundTotals' contact rule), m.
+    double floor_weight = 0.0;
     int validate_every = 250;  // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
