@@ -48,7 +48,6 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       stats_(stats),
       outputs_(std::move(outputs))
 {
-    frame_.trackers.fill(RigidPose{});
 }
 
 void TickLoop::take_samples(std::int64_t step_time_ns)

@@ -6,14 +6,6 @@
 namespace relia::model {
 namespace {
 
-bool finite_body(const BodyPose& body)
-{
-    bool finite = body.root_translation.allFinite();
-    for (int j = 0; j < kJointCount; ++j)
-        finite = finite && body.positions[j].allFinite() && body.local_rotations[j].coeffs().allFinite();
-    return finite;
-}
-
 // Before the first good body: identity rotations at the origin.
 void set_origin(BodyPose& body)
 {
@@ -38,8 +30,8 @@ void BodyStream::reset()
 {
     model_.reset();
     set_origin(stepped_);
-    previous_ = predicted_ = stepped_;
-    stepped_predicted_ = stepped_held_ = have_body_ = can_predict_ = false;
+    previous_ = stepped_;
+    stepped_held_ = have_body_ = can_predict_ = false;
     step_time_ns_ = previous_step_time_ns_ = last_body_time_ns_ = 0;
     held_jumps_ = 0;
 }
@@ -61,7 +53,6 @@ void BodyStream::show(const BodyPose& body)
     for (int j = 0; j < kJointCount; ++j) stepped_.positions[j] = body.positions[j] * scale_;
     stepped_.root_translation = body.root_translation * scale_;
     stepped_.valid_trackers = body.valid_trackers;
-    stepped_.predicted = body.predicted;
 }
 
 StepOutcome BodyStream::step(const TrackerInput& input, std::int64_t step_time_ns)
@@ -71,8 +62,7 @@ StepOutcome BodyStream::step(const TrackerInput& input, std::int64_t step_time_n
     const bool previous_good = have_body_ && !stepped_held_;
 
     const BodyPose& body = model_.step(input);
-    stepped_predicted_ = body.predicted;
-    const bool finite = finite_body(body);
+    const bool finite = body.finite();
     StepOutcome outcome;
     outcome.model_body = &body;
     outcome.implausible = finite && have_body_ && held_jumps_ < kMaxHeldJumps && too_fast(body, step_time_ns);
@@ -88,12 +78,13 @@ StepOutcome BodyStream::step(const TrackerInput& input, std::int64_t step_time_n
         if (!have_body_) set_origin(stepped_);
     }
     stepped_held_ = outcome.held;
+    stepped_.predicted = body.predicted;  // this step's, even when an earlier body is held
     step_time_ns_ = step_time_ns;
     can_predict_ = previous_good && !stepped_held_ && step_time_ns_ > previous_step_time_ns_;
     return outcome;
 }
 
-void BodyStream::predict(float ahead)
+void BodyStream::predict(float ahead, BodyPose& out)
 {
     for (int j = 0; j < kJointCount; ++j) {
         const Eigen::Quaternionf& now = stepped_.local_rotations[j];
@@ -103,23 +94,21 @@ void BodyStream::predict(float ahead)
     const Eigen::Vector3f& root = stepped_.root_translation;
     predicted_local_.root_position = root + ahead * (root - previous_.root_translation);
     skeleton_.forward(predicted_local_, predicted_global_);
-    predicted_.local_rotations = predicted_local_.rotations;
-    predicted_.global_rotations = predicted_global_.rotations;
-    predicted_.positions = predicted_global_.positions;
-    predicted_.root_translation = predicted_local_.root_position;
-    predicted_.valid_trackers = stepped_.valid_trackers;
-    predicted_.predicted = stepped_.predicted;
+    out.local_rotations = predicted_local_.rotations;
+    out.global_rotations = predicted_global_.rotations;
+    out.positions = predicted_global_.positions;
+    out.root_translation = predicted_local_.root_position;
+    out.valid_trackers = stepped_.valid_trackers;
+    out.predicted = stepped_.predicted;
 }
 
 void BodyStream::body_at(std::int64_t output_time_ns, BodyFrame& frame)
 {
-    frame.predicted = stepped_predicted_;
     frame.held = stepped_held_;
     const std::int64_t ahead_ns = output_time_ns - step_time_ns_;
     if (can_predict_ && ahead_ns > 0) {
         const double step_ns = static_cast<double>(step_time_ns_ - previous_step_time_ns_);
-        predict(static_cast<float>(std::min(1.0, static_cast<double>(ahead_ns) / step_ns)));
-        frame.body = predicted_;
+        predict(static_cast<float>(std::min(1.0, static_cast<double>(ahead_ns) / step_ns)), frame.body);
         frame.time_ns = output_time_ns;
     } else {
         frame.body = stepped_;

@@ -17,6 +17,15 @@ BodyPose BodyPose::rest()
     return pose;
 }
 
+bool BodyPose::finite() const
+{
+    for (int j = 0; j < kJointCount; ++j)
+        if (!local_rotations[j].coeffs().allFinite() || !global_rotations[j].coeffs().allFinite() ||
+            !positions[j].allFinite())
+            return false;
+    return root_translation.allFinite();
+}
+
 BodyPose BodyPose::from_local(const LocalPose& pose, const Skeleton& skeleton)
 {
     const GlobalPose global = skeleton.forward(pose);

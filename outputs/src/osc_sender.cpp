@@ -3,19 +3,6 @@
 #include "osc_bundle.hpp"
 
 namespace relia::outputs {
-namespace {
-
-bool finite_body(const model::BodyPose& body)
-{
-    for (int j = 0; j < kJointCount; ++j)
-        if (!body.local_rotations[j].coeffs().allFinite() || !body.global_rotations[j].coeffs().allFinite() ||
-            !body.positions[j].allFinite())
-            return false;
-    return body.root_translation.allFinite();
-}
-
-}  // namespace
-
 struct OscSender::Address {
     lo_address address = nullptr;
     ~Address()
@@ -70,7 +57,7 @@ void OscSender::run()
         if (now - seen > 1) skipped_.fetch_add(now - seen - 1, std::memory_order_relaxed);
         seen = now;
         if (!latest_.take(frame)) continue;
-        const bool sent = finite_body(frame.body) && encoder_->send(frame, address_->address);
+        const bool sent = frame.body.finite() && encoder_->send(frame, address_->address);
         (sent ? sent_ : failed_).fetch_add(1, std::memory_order_relaxed);
     }
 }

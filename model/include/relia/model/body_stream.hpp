@@ -21,11 +21,12 @@
 namespace relia::model {
 
 struct BodyFrame {
-    BodyPose body;                                        // world, user size; global rotations as well as local ones
+    // World, user size, global rotations as well as local ones; body.predicted:
+    // no tracker measured this step, so the body is the model's own prediction.
+    BodyPose body;
     std::array<RigidPose, kTrackerRoleCount> trackers{};  // what the model saw; the identity where not valid
     std::uint8_t validity_mask = 0;                       // bit r: the tracker of role r was valid
     float confidence = 0;                                 // valid trackers / configured trackers
-    bool predicted = false;                               // no tracker measured: the body is the model's own prediction
     bool held = false;                                    // the model's output was not shown: an earlier body is
     std::int64_t time_ns = 0;                             // the tick the body shows (CLOCK_MONOTONIC)
     std::int64_t sample_time_ns = 0;                      // the oldest sample the model used
@@ -63,18 +64,18 @@ public:
 private:
     bool too_fast(const BodyPose& body, std::int64_t step_time_ns) const;
     void show(const BodyPose& body);
-    // predicted_ = stepped_ moved on by `ahead` of the last step's motion
+    // `out` = stepped_ moved on by `ahead` of the last step's motion
     // (previous_ to stepped_): rotations extrapolated on the sphere, the
     // positions by forward kinematics from them.
-    void predict(float ahead);
+    void predict(float ahead, BodyPose& out);
 
     FrameModel& model_;
     float scale_;
     std::int64_t step_period_ns_;
     Skeleton skeleton_;  // the user's (scaled), for predicted bodies
 
-    BodyPose stepped_, previous_, predicted_;
-    bool stepped_predicted_ = false, stepped_held_ = false;
+    BodyPose stepped_, previous_;
+    bool stepped_held_ = false;
     bool have_body_ = false;    // stepped_ holds a good body to fall back on
     bool can_predict_ = false;  // stepped_ and previous_ are consecutive good bodies
     std::int64_t step_time_ns_ = 0, previous_step_time_ns_ = 0, last_body_time_ns_ = 0;

@@ -26,6 +26,8 @@ struct BodyPose {
 
     // The mean-shape rest pose standing at the origin.
     static BodyPose rest();
+    // Every rotation and position finite: what may be shown or sent.
+    bool finite() const;
     // `pose` by `skeleton`'s forward kinematics (a recording's frame, a test's body).
     static BodyPose from_local(const LocalPose& pose, const Skeleton& skeleton = Skeleton());
 };
