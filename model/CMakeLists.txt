@@ -8,6 +8,7 @@ relia_add_library(relia_model
   src/dropout_bridge.cpp
   src/features.cpp
   src/frame_model.cpp
+  src/grounding.cpp
   src/kernels/gemm_avx2.cpp
   src/kernels/gemm_avx512.cpp
   src/kernels/gemm_portable.cpp
@@ -22,6 +23,7 @@ relia_add_library(relia_model
   src/layers/sparse_linear.cpp
   src/network_config.cpp
   src/tracker_input.cpp
+  src/two_bone_ik.cpp
   src/weights.cpp
 )
 target_link_libraries(relia_model PUBLIC relia_core PRIVATE ZLIB::ZLIB)

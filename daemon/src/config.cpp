@@ -204,6 +204,8 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (Status s = top.number("frame_rate", config.frame_rate, 1.0, 1000.0, " Hz"); !s) return s;
     if (Status s = top.number("output_rate", config.output_rate, 1.0, 1000.0, " Hz"); !s) return s;
     if (Status s = top.number("height", config.height, 0.5, 2.5, " m"); !s) return s;
+    if (Status s = top.boolean("grounding", config.grounding); !s) return s;
+    if (Status s = top.number("floor_height", config.floor_height, -10.0, 10.0, " m"); !s) return s;
     std::string model_file;
     if (Status s = top.string("model", model_file); !s) return s;
     config.model = model_file;

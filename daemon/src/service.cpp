@@ -91,6 +91,8 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     const std::filesystem::path model_file = config.model_file();
     Result<model::Animator> animator = model::Animator::load(model_file, config.kernels());
     if (!animator) return animator.error();
+    animator->set_grounding(config.grounding);
+    animator->set_floor(config.floor_height / config.input_calibration().scale());  // in the model's body size
     if (std::abs(config.frame_rate - 60.0) > 1e-6)
         log_warning("frame_rate = " + std::to_string(config.frame_rate) +
                     " Hz, but the model was trained at 60 Hz: expect worse motion");

@@ -58,6 +58,7 @@ void Animator::reset()
     dropout_bridge_.reset();
     transition_blend_.reset();
     anchoring_.reset();
+    grounding_.reset();
     tracker_hidden_.setZero(config_.trackers, config_.width);
     prediction_hidden_.setZero(config_.width);
     history_ = 0;
@@ -160,6 +161,7 @@ const BodyPose& Animator::step(const TrackerInput& input)
     if (corrections_on_) {
         transition_blend_.apply(usable, pose_);
         anchoring_.apply(fed, usable, pose_);
+        if (grounding_on_) grounding_.apply(pose_);
     }
     return pose_;
 }

@@ -1,5 +1,7 @@
 #include "relia/model/transition_blend.hpp"
 
+#include "easing.hpp"
+
 namespace relia::model {
 
 void TransitionBlend::apply(std::uint8_t usable, BodyPose& pose)
@@ -15,7 +17,7 @@ void TransitionBlend::apply(std::uint8_t usable, BodyPose& pose)
     if (frames_into_blend_ < kBlendFrames) {
         ++frames_into_blend_;
         const float t = static_cast<float>(frames_into_blend_) / static_cast<float>(kBlendFrames);
-        const float follow = t * t * (3.0f - 2.0f * t);  // of the way to the network's pose
+        const float follow = smoothstep(t);  // of the way to the network's pose
         for (int j = 0; j < kJointCount; ++j)
             local_.rotations[j] = previous_rotations_[j].slerp(follow, pose.local_rotations[j]).normalized();
         local_.root_position = previous_root_ + follow * (pose.root_translation - previous_root_);

@@ -29,6 +29,8 @@ TEST(Config, ExampleFileIsTheBuiltInDefault)
     EXPECT_EQ(file->published_rate(), defaults.published_rate());
     EXPECT_EQ(file->weight_precision, defaults.weight_precision);
     EXPECT_FLOAT_EQ(file->height, 1.63f);
+    EXPECT_EQ(file->grounding, defaults.grounding);
+    EXPECT_EQ(file->floor_height, defaults.floor_height);
     EXPECT_EQ(file->output.name, defaults.output.name);
     EXPECT_EQ(file->output.mode, 0640u);
     EXPECT_EQ(file->output.slots, defaults.output.slots);
@@ -50,6 +52,8 @@ log_level = "debug"
 frame_rate = 90
 output_rate = 120
 height = 1.80
+grounding = false
+floor_height = -0.4
 model = "/opt/m.rlw"
 weight_precision = "fp16"
 max_tracker_distance = 5
@@ -80,6 +84,8 @@ offset_rotation = [90, 0, 0]
     EXPECT_EQ(config->frame_rate, 90.0);
     EXPECT_EQ(config->published_rate(), 120.0);
     EXPECT_FLOAT_EQ(config->height, 1.8f);
+    EXPECT_FALSE(config->grounding);
+    EXPECT_FLOAT_EQ(config->floor_height, -0.4f);
     EXPECT_EQ(config->model, "/opt/m.rlw");
     EXPECT_EQ(config->weight_precision, model::WeightPrecision::Float16);
     EXPECT_FLOAT_EQ(config->max_tracker_distance, 5.0f);
@@ -122,9 +128,10 @@ TEST(Config, APelvisRolePicksTheShippedPelvisModelUnlessAModelIsNamed)
 
 TEST(Config, UnknownKeysNameTheKeyAndLine)
 {
-    EXPECT_EQ(error_of("hieght = 1.7\n" + std::string(kMinimal)),
-              "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, output_rate, height, model, "
-              "weight_precision, max_tracker_distance, output, outputs, realtime, sources, roles)");
+    EXPECT_EQ(
+        error_of("hieght = 1.7\n" + std::string(kMinimal)),
+        "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, output_rate, height, grounding, "
+        "floor_height, model, weight_precision, max_tracker_distance, output, outputs, realtime, sources, roles)");
     EXPECT_NE(
         error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
         std::string::npos);

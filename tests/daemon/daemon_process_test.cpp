@@ -4,6 +4,7 @@
 #include "fake_publisher.hpp"
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
+#include "relia/model/grounding.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/relia_client.h"
@@ -142,6 +143,36 @@ TEST_F(DaemonProcess, SeveralReaderProcessesSeeEveryFrameIntactAndInOrder)
         EXPECT_GT(frames, 300u) << report;  // 3 s at 500 Hz is 1500; the machine is shared
         EXPECT_GE(reads, frames);
     }
+    daemon.signal(SIGTERM);
+    EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
+}
+
+TEST_F(DaemonProcess, TheFeetStandOnTheConfiguredFloor)
+{
+    // The bundled recording's floor is at 0; this one is 25 cm higher, so
+    // every published foot joint stands on it, with the knees bent.
+    constexpr float kFloor = 0.25f;
+    ChildProcess daemon({RELIAD_PATH, "--config", write_config(60, 64, "none", "floor_height = 0.25\n")}, {},
+                        log_path());
+    relia_client client;
+    relia_frame frame;
+    ASSERT_TRUE(attach_and_wait(client, frame)) << log_text();
+    int frames = 0;
+    std::uint64_t last = 0;
+    const auto until = std::chrono::steady_clock::now() + 2s;
+    while (std::chrono::steady_clock::now() < until) {
+        if (relia_read_latest(&client, &frame) != RELIA_OK || frame.frame_number == last) {
+            std::this_thread::sleep_for(2ms);
+            continue;
+        }
+        last = frame.frame_number;
+        ++frames;
+        for (int j : {joints::kLeftAnkle, joints::kRightAnkle, joints::kLeftFoot, joints::kRightFoot})
+            ASSERT_GE(frame.positions[j][1], kFloor + model::Grounding::kToeClearance - 1e-3f)
+                << kJointNames[j] << " in frame " << frame.frame_number;
+    }
+    EXPECT_GT(frames, 30);
+    relia_close(&client);
     daemon.signal(SIGTERM);
     EXPECT_EQ(daemon.wait(5s), std::optional<int>(0)) << log_text();
 }

@@ -170,12 +170,19 @@ int run_eval(const EvalOptions& o)
     const std::vector<std::string> wanted = split_list(o.models);
     const auto want = [&](const char* name) { return std::find(wanted.begin(), wanted.end(), name) != wanted.end(); };
     for (const std::string& name : wanted)
-        if (name != "relia" && name != "bare" && name != "window" && name != "hold" && name != "rest")
-            fail_eval("--models: unknown model \"" + name + "\" (relia, bare, window, hold, rest)");
+        if (name != "relia" && name != "ungrounded" && name != "bare" && name != "window" && name != "hold" &&
+            name != "rest")
+            fail_eval("--models: unknown model \"" + name + "\" (relia, ungrounded, bare, window, hold, rest)");
     std::vector<eval::EvaluatedModel> models;
     if (want("relia"))
         models.push_back({"Relia (" + model_file.stem().string() + ")", [shared_weights, kernels] {
                               return std::make_unique<model::Animator>(*shared_weights, kernels);
+                          }});
+    if (want("ungrounded"))
+        models.push_back({"Relia (" + model_file.stem().string() + "), no grounding", [shared_weights, kernels] {
+                              auto animator = std::make_unique<model::Animator>(*shared_weights, kernels);
+                              animator->set_grounding(false);
+                              return animator;
                           }});
     if (want("bare"))
         models.push_back({"Relia (" + model_file.stem().string() + "), network alone", [shared_weights, kernels] {
@@ -324,7 +331,8 @@ void add_eval_command(CLI::App& app)
                     "also evaluate on this folder of recordings kept out of training, and report the ratio")
         ->check(CLI::ExistingDirectory);
     cmd->add_option("--models", o->models,
-                    "which to evaluate: relia, bare (the network without tracker anchoring), window, hold, rest")
+                    "which to evaluate: relia, ungrounded (without the grounding of the feet), bare (the network "
+                    "alone, no correction), window, hold, rest")
         ->capture_default_str();
     cmd->add_option("--scenarios", o->scenarios, "all, or a list of standard, instantaneous, prolonged, hand-gaps")
         ->capture_default_str();

@@ -83,7 +83,11 @@ struct DaemonConfig {
     double output_rate = 0.0;
     double published_rate() const { return output_rate > 0 ? output_rate : frame_rate; }
     float height = Skeleton::kMeanShapeHeight;  // metres
-    std::filesystem::path model;                // empty: the shipped default
+    // The feet stand on the floor (model/grounding.hpp), at this height in the
+    // sources' frame (y up, metres; 0 in a stage space), unless grounding is off.
+    bool grounding = true;
+    float floor_height = 0.0f;
+    std::filesystem::path model;  // empty: the shipped default
     // Half precision halves the bytes the animator streams a frame but moves
     // the body up to a few mm under long losses (docs/measured.md): float by default.
     model::WeightPrecision weight_precision = model::WeightPrecision::Float32;

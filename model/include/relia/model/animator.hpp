@@ -9,6 +9,7 @@
 #include "relia/model/dropout_bridge.hpp"
 #include "relia/model/features.hpp"
 #include "relia/model/frame_model.hpp"
+#include "relia/model/grounding.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/layers/encoder_layer.hpp"
 #include "relia/model/layers/gru.hpp"
@@ -41,10 +42,16 @@ public:
     bool uses_pelvis() const override { return config_.trackers > kHeadAndHandRoles.size(); }
 
     // The corrections around the network (model/dropout_bridge.hpp before it,
-    // model/transition_blend.hpp then model/anchoring.hpp after it): on
-    // unless switched off, e.g. to evaluate or test the network alone.
+    // model/transition_blend.hpp, model/anchoring.hpp then model/grounding.hpp
+    // after it): on unless switched off, e.g. to evaluate or test the network alone.
     void set_corrections(bool on) { corrections_on_ = on; }
     bool corrections() const { return corrections_on_; }
+    // The grounding alone (with the other corrections on): on unless switched off.
+    void set_grounding(bool on) { grounding_on_ = on; }
+    bool grounding() const { return grounding_on_; }
+    // The floor's height in the trackers' frame (0 unless set).
+    void set_floor(float height) { grounding_.set_floor(height); }
+    float floor() const { return grounding_.floor(); }
 
     const NetworkConfig& config() const { return config_; }
     const KernelChoice& kernels() const { return kernels_; }
@@ -83,7 +90,9 @@ private:
     DropoutBridge dropout_bridge_;
     TransitionBlend transition_blend_;
     Anchoring anchoring_;
+    Grounding grounding_;
     bool corrections_on_ = true;
+    bool grounding_on_ = true;
 
     // Recurrent state.
     Matrix tracker_hidden_;  // trackers x d

@@ -1,0 +1,84 @@
+// Grounding: after the network and the anchoring, the feet stand on the floor.
+// The anchoring moves the whole body onto the head tracker, so a network body
+// a little taller than the user's stance (a crouch, a lunge, another studio's
+// performer) pushes its feet through the floor, and a network foot slides
+// while the real one stands. Per foot, with the pelvis and the upper body
+// left where the anchoring put them:
+//   never through the floor: the foot joint (the ball of the foot) stays at
+//     least kToeClearance above the floor and the ankle kAnkleClearance (the
+//     mean shape's flat foot has them 3 and 8.6 cm up); a lower foot is
+//     raised by two-bone IK of hip-knee-ankle, so a pelvis too low for
+//     straight legs bends the knees in their hinge plane (a crouch);
+//   contact, with hysteresis: a foot whose ball is under kContactHeight above
+//     the floor and slower than kContactSpeed plants; it lifts once higher
+//     than kLiftHeight or faster than kLiftSpeed, once the network's foot is
+//     kMaxDrift away from the planted spot, or once the leg cannot reach it;
+//   locking: a planted foot's ball stands still on the planted spot, which is
+//     the mean of where the network put the ball over the stance so far: the
+//     first frame's guess is as noisy as any, and freezing it measured worse
+//     (relia eval, Bandai standard: 2.27 against 2.06 cm unlocked; the mean
+//     2.02). The foot keeps the network's orientation, so a heel coming off
+//     the floor pivots about the ball. When it lifts, the difference from the
+//     network's foot fades out over kReleaseFrames, eased, instead of jumping.
+// The foot's own orientation is the network's throughout. Allocates nothing;
+// deterministic; never produces NaN from finite input.
+#pragma once
+
+#include "relia/core/skeleton.hpp"
+#include "relia/model/frame_model.hpp"
+
+#include <array>
+
+namespace relia::model {
+
+class Grounding {
+public:
+    // Heights above the floor, for the mean shape (scaled with the skeleton).
+    static constexpr float kToeClearance = 0.02f;    // m; a foot joint 1 cm below its flat-foot height is allowed
+    static constexpr float kAnkleClearance = 0.05f;  // m; a heel strike lowers the ankle to about 6 cm
+    static constexpr float kContactHeight = 0.05f;   // m, the foot joint: the usual foot-contact rule
+    static constexpr float kLiftHeight = 0.08f;      // m: the hysteresis above kContactHeight
+    static constexpr float kContactSpeed = 0.25f;    // m/s, horizontal
+    static constexpr float kLiftSpeed = 0.6f;        // m/s: the hysteresis above kContactSpeed
+    static constexpr float kMaxDrift = 0.15f;        // m, horizontal
+    static constexpr int kReleaseFrames = 12;        // 0.2 s at the model's 60 Hz
+    static constexpr float kFrameRate = 60.0f;       // the model's step rate
+
+    explicit Grounding(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
+
+    // The floor's height in the trackers' frame (y up): 0 in recordings and
+    // in a stage space; in reliad, `floor_height` in the configuration.
+    void set_floor(float height) { floor_ = height; }
+    float floor() const { return floor_; }
+    // Forget the feet: no foot is planted and none is fading.
+    void reset();
+    void apply(BodyPose& pose);
+
+    enum class Side { Left = 0, Right = 1 };
+    bool planted(Side side) const { return feet_[static_cast<int>(side)].planted; }
+
+private:
+    struct Foot {
+        bool planted = false;
+        bool seen = false;                                         // `previous` holds last frame's foot
+        Eigen::Vector3f plant = Eigen::Vector3f::Zero();           // where the ball stands
+        int stance_frames = 0;                                     // frames planted, for the mean
+        Eigen::Vector3f previous = Eigen::Vector3f::Zero();        // last frame's unlocked ball
+        Eigen::Vector3f release_offset = Eigen::Vector3f::Zero();  // locked minus the network's, at the lift
+        int frames_since_release = kReleaseFrames;
+        int count = 0;
+        Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    };
+
+    // Where the foot's ball goes this frame, and its planted state updated.
+    Eigen::Vector3f place_ball(Foot& foot, const Eigen::Vector3f& network_ball);
+    void lift(Foot& foot, const Eigen::Vector3f& network_ball);
+
+    Skeleton skeleton_;
+    float floor_ = 0.0f;
+    std::array<Foot, 2> feet_{};
+    LocalPose local_;  // scratch
+    GlobalPose global_;
+};
+
+}  // namespace relia::model

@@ -1,0 +1,38 @@
+// Two-bone inverse kinematics of a limb (shoulder-elbow-wrist, hip-knee-ankle),
+// shared by the anchoring of the hands and the grounding of the feet.
+#pragma once
+
+#include "relia/core/skeleton.hpp"
+
+#include <Eigen/Geometry>
+
+namespace relia::model {
+
+struct Limb {
+    int parent, root, middle, end;  // e.g. collar, shoulder, elbow, wrist
+    // The middle joint's hinge axis in its own frame (SMPL's rest frame): a
+    // positive turn about it bends the limb the way it flexes.
+    float hinge_x, hinge_y, hinge_z;
+    // A true hinge (the knee) bends about that axis only; otherwise (the
+    // elbow, whose plane the shoulder's turn sets) the limb keeps its own
+    // bend plane and the hinge decides it only as the limb nears straight.
+    bool hinge_only;
+};
+
+struct LimbReach {
+    Eigen::Quaternionf middle_rotation;  // the middle joint's new global rotation
+    bool reached = true;                 // false: the goal was out of reach and the limb points at it
+};
+
+// Turns the limb's root and middle joints so that its end lands on `goal`:
+// the middle joint bends as `Limb::hinge_only` says, the root then aims the
+// bent limb at the goal (to a fraction of a millimetre); a goal beyond
+// reach gets the limb straightened toward it, short of quite straight (0.1 %),
+// where the middle's angle would turn float rounding into visible turns.
+// `global` is the pose before the turn (forward kinematics of `local`); the
+// root's and middle's local rotations in `local` are replaced, and nothing
+// else: the caller sets the end's own rotation and runs forward kinematics.
+LimbReach reach(const Limb& limb, const Skeleton& skeleton, const Eigen::Vector3f& goal, const GlobalPose& global,
+                LocalPose& local);
+
+}  // namespace relia::model
