@@ -59,6 +59,7 @@ void Animator::reset()
     transition_blend_.reset();
     anchoring_.reset();
     grounding_.reset();
+    head_lost_for_ = 0;
     tracker_hidden_.setZero(config_.trackers, config_.width);
     prediction_hidden_.setZero(config_.width);
     history_ = 0;
@@ -160,6 +161,10 @@ const BodyPose& Animator::step(const TrackerInput& input)
     // After the network and outside its recurrence: the feedback stays the network's own output.
     if (corrections_on_) {
         transition_blend_.apply(usable, pose_);
+        const bool head_usable = usable & role_bit(TrackerRole::Head);
+        if (grounding_on_ && head_usable && head_lost_for_ >= TransitionBlend::kMinLostFrames)
+            grounding_.lift_feet(pose_);
+        head_lost_for_ = head_usable ? 0 : head_lost_for_ + 1;
         anchoring_.apply(fed, usable, pose_);
         if (grounding_on_) grounding_.apply(pose_);
     }

@@ -64,6 +64,12 @@ Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network
     return free;
 }
 
+void Grounding::lift_feet(const BodyPose& pose)
+{
+    for (int side = 0; side < 2; ++side)
+        if (feet_[side].planted) lift(feet_[side], pose.positions[kBalls[side]]);
+}
+
 void Grounding::apply(BodyPose& pose)
 {
     local_.rotations = pose.local_rotations;

@@ -262,3 +262,36 @@ TEST(Grounding, TheShippedModelCrouchesWithTheFeetOnTheFloor)
     std::printf("crouch: lowest foot joint %.1f cm (ungrounded %.1f cm), least knee bend below -35 cm %.0f deg\n",
                 100 * lowest, 100 * lowest_ungrounded, least_deep_bend);
 }
+
+TEST(Grounding, FeetLiftedForAReturnFollowTheBodyWithoutAJump)
+{
+    // Planted, then lifted as the animator lifts them when the head tracker
+    // comes back; the body then moves 10 cm in 0.2 s (0.5 m/s, too fast to
+    // plant) and the feet follow it, never faster than it plus the fade.
+    Grounding grounding;
+    for (int frame = 0; frame < 10; ++frame) {
+        BodyPose pose = BodyPose::from_local(standing());
+        grounding.apply(pose);
+    }
+    ASSERT_TRUE(grounding.planted(Side::Left));
+    BodyPose pose = BodyPose::from_local(standing());
+    grounding.lift_feet(pose);
+    EXPECT_FALSE(grounding.planted(Side::Left));
+    EXPECT_FALSE(grounding.planted(Side::Right));
+    Eigen::Vector3f previous = pose.positions[joints::kLeftFoot];
+    for (int frame = 1; frame <= 24; ++frame) {
+        const float moved = 0.1f * std::min(frame, 12) / 12.0f;
+        pose = BodyPose::from_local(standing(Eigen::Vector3f(0.0f, 0.0f, moved)));
+        const Eigen::Vector3f network_ball = pose.positions[joints::kLeftFoot];
+        grounding.apply(pose);
+        const Eigen::Vector3f ball = pose.positions[joints::kLeftFoot];
+        EXPECT_LT((ball - previous).norm(), 0.1f / 12 + 0.005f) << frame;
+        if (frame <= 12) {
+            EXPECT_FALSE(grounding.planted(Side::Left)) << frame;
+        }
+        if (frame == 24) {
+            EXPECT_LT((ball - network_ball).norm(), 1e-4f);
+        }
+        previous = ball;
+    }
+}

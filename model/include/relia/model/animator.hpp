@@ -93,6 +93,7 @@ private:
     Grounding grounding_;
     bool corrections_on_ = true;
     bool grounding_on_ = true;
+    int head_lost_for_ = 0;  // frames; a return after TransitionBlend::kMinLostFrames lifts the planted feet
 
     // Recurrent state.
     Matrix tracker_hidden_;  // trackers x d

@@ -53,6 +53,12 @@ public:
     // Forget the feet: no foot is planted and none is fading.
     void reset();
     void apply(BodyPose& pose);
+    // The body is about to move to where the trackers put it again (the head
+    // is back after a loss): a planted foot would hold the legs against that
+    // move until it could not reach, then lift with a jolt; lifted now, it
+    // fades to the network's foot together with the body's own return.
+    // `pose`: this frame's, before apply().
+    void lift_feet(const BodyPose& pose);
 
     enum class Side { Left = 0, Right = 1 };
     bool planted(Side side) const { return feet_[static_cast<int>(side)].planted; }
@@ -66,7 +72,6 @@ private:
         Eigen::Vector3f previous = Eigen::Vector3f::Zero();        // last frame's unlocked ball
         Eigen::Vector3f release_offset = Eigen::Vector3f::Zero();  // locked minus the network's, at the lift
         int frames_since_release = kReleaseFrames;
-        int count = 0;
         Eigen::Vector3f mean = Eigen::Vector3f::Zero();
     };
 
