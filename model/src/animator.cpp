@@ -166,7 +166,7 @@ const BodyPose& Animator::step(const TrackerInput& input)
             grounding_.lift_feet(pose_);
         head_lost_for_ = head_usable ? 0 : head_lost_for_ + 1;
         anchoring_.apply(fed, usable, pose_);
-        if (grounding_on_) grounding_.apply(pose_);
+        if (grounding_on_) grounding_.apply(pose_, !transition_blend_.blending());
     }
     return pose_;
 }

@@ -32,7 +32,7 @@ void Grounding::lift(Foot& foot, const Eigen::Vector3f& network_ball)
     foot.frames_since_release = 0;
 }
 
-Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network_ball)
+Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant)
 {
     const float scale = skeleton_.scale();
     // Unlocked, the ball follows the network's, plus what is left of the fade after a lift.
@@ -56,7 +56,7 @@ Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network
         }
         return foot.plant;
     }
-    if (height < kContactHeight * scale && speed < kContactSpeed) {
+    if (may_plant && height < kContactHeight * scale && speed < kContactSpeed) {
         foot.planted = true;
         foot.plant = free;
         foot.stance_frames = 1;
@@ -70,7 +70,7 @@ void Grounding::lift_feet(const BodyPose& pose)
         if (feet_[side].planted) lift(feet_[side], pose.positions[kBalls[side]]);
 }
 
-void Grounding::apply(BodyPose& pose)
+void Grounding::apply(BodyPose& pose, bool may_plant)
 {
     local_.rotations = pose.local_rotations;
     local_.root_position = pose.root_translation;
@@ -84,7 +84,7 @@ void Grounding::apply(BodyPose& pose)
         const Eigen::Vector3f network_ball = pose.positions[kBalls[side]];
         const Eigen::Quaternionf foot_rotation = pose.global_rotations[leg.end];  // the network's, kept
         Eigen::Vector3f ankle_goal =
-            place_ball(foot, network_ball) - foot_rotation * skeleton_.bone_offset(kBalls[side]);
+            place_ball(foot, network_ball, may_plant) - foot_rotation * skeleton_.bone_offset(kBalls[side]);
         ankle_goal.y() = std::max(ankle_goal.y(), ankle_floor);
         if ((ankle_goal - pose.positions[leg.end]).norm() < kUnmoved) continue;
         const LimbReach leg_reach = reach(leg, skeleton_, ankle_goal, global_, local_);

@@ -295,3 +295,16 @@ TEST(Grounding, FeetLiftedForAReturnFollowTheBodyWithoutAJump)
         previous = ball;
     }
 }
+
+TEST(Grounding, NoFootPlantsWhileTheCallerSaysNotNow)
+{
+    Grounding grounding;
+    for (int frame = 0; frame < 12; ++frame) {
+        BodyPose pose = BodyPose::from_local(standing());
+        grounding.apply(pose, false);
+        EXPECT_FALSE(grounding.planted(Side::Left)) << frame;
+    }
+    BodyPose pose = BodyPose::from_local(standing());
+    grounding.apply(pose);
+    EXPECT_TRUE(grounding.planted(Side::Left));
+}

@@ -10,7 +10,8 @@
 //     raised by two-bone IK of hip-knee-ankle, so a pelvis too low for
 //     straight legs bends the knees in their hinge plane (a crouch);
 //   contact, with hysteresis: a foot whose ball is under kContactHeight above
-//     the floor and slower than kContactSpeed plants; it lifts once higher
+//     the floor and slower than kContactSpeed plants (unless the caller says
+//     not now); it lifts once higher
 //     than kLiftHeight or faster than kLiftSpeed, once the network's foot is
 //     kMaxDrift away from the planted spot, or once the leg cannot reach it;
 //   locking: a planted foot's ball stands still on the planted spot, which is
@@ -52,7 +53,10 @@ public:
     float floor() const { return floor_; }
     // Forget the feet: no foot is planted and none is fading.
     void reset();
-    void apply(BodyPose& pose);
+    // `may_plant` false: no foot plants this frame (the animator passes it
+    // while the body eases back to returned trackers, model/transition_blend.hpp:
+    // a foot planted in the middle of that move stops short of where it goes).
+    void apply(BodyPose& pose, bool may_plant = true);
     // The body is about to move to where the trackers put it again (the head
     // is back after a loss): a planted foot would hold the legs against that
     // move until it could not reach, then lift with a jolt; lifted now, it
@@ -76,7 +80,7 @@ private:
     };
 
     // Where the foot's ball goes this frame, and its planted state updated.
-    Eigen::Vector3f place_ball(Foot& foot, const Eigen::Vector3f& network_ball);
+    Eigen::Vector3f place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant);
     void lift(Foot& foot, const Eigen::Vector3f& network_ball);
 
     Skeleton skeleton_;
