@@ -11,9 +11,10 @@
 //     straight legs bends the knees in their hinge plane (a crouch);
 //   contact, with hysteresis: a foot whose ball is under kContactHeight above
 //     the floor and slower than kContactSpeed plants (unless the caller says
-//     not now); it lifts once higher
-//     than kLiftHeight or faster than kLiftSpeed, once the network's foot is
-//     kMaxDrift away from the planted spot, or once the leg cannot reach it;
+//     not now); it lifts once higher than kLiftHeight or faster than
+//     kLiftSpeed, once the network's foot is kMaxDrift away from the planted
+//     spot, once the leg cannot reach it, or when the caller lifts it
+//     (lift_feet);
 //   locking: a planted foot's ball stands still on the planted spot, which is
 //     the mean of where the network put the ball over the stance so far: the
 //     first frame's guess is as noisy as any, and freezing it measured worse
@@ -76,7 +77,6 @@ private:
         Eigen::Vector3f previous = Eigen::Vector3f::Zero();        // last frame's unlocked ball
         Eigen::Vector3f release_offset = Eigen::Vector3f::Zero();  // locked minus the network's, at the lift
         int frames_since_release = kReleaseFrames;
-        Eigen::Vector3f mean = Eigen::Vector3f::Zero();
     };
 
     // Where the foot's ball goes this frame, and its planted state updated.
