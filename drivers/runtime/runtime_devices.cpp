@@ -15,6 +15,12 @@ constexpr int kStatusOk = 1;
 // The runtime's messages are small; a larger one is not the driver's.
 constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
 
+// OpenXR's view space looks along its -Z with +X to the right (OpenXR 1.0,
+// section 7.1, XR_REFERENCE_SPACE_TYPE_VIEW); SMPL's head joint faces its +Z
+// with +X to the subject's left (docs/conventions.md): the same axes turned
+// half a turn about +Y. Without it the body came back turned about 137 degrees.
+const Eigen::Quaternionf kViewToHeadJoint(0.0f, 0.0f, 1.0f, 0.0f);  // w, x, y, z: 180 degrees about +Y
+
 std::optional<TrackerRole> role_of(int tracker_role)
 {
     switch (tracker_role) {
@@ -75,6 +81,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             RigidPose pose;
             pose.position = Eigen::Vector3f(p.x(), p.y(), p.z());
             pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
+            if (role == TrackerRole::Head) pose.orientation = pose.orientation * kViewToHeadJoint;
             // The one plausibility rule, as every driver applies it; the
             // distance limit is the input stage's, as for every source.
             devices_.set(role, make_plausible(pose, kNoDistanceLimit) ? std::optional(pose) : std::nullopt);

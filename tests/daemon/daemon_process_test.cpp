@@ -772,15 +772,18 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
     feeder.send_bytes(stream.tracker_added(0, sx::FeederStream::kHmd, "HMD", "WiVRn HMD"));
     feeder.send_bytes(stream.tracker_added(1, sx::FeederStream::kLeftController, "L", "Left"));
     feeder.send_bytes(stream.tracker_added(2, sx::FeederStream::kRightController, "R", "Right"));
-    // A user standing, facing -z: headset 1.65 m up, controllers hanging at the sides.
+    // A user standing, facing -z: headset 1.65 m up, controllers hanging at the sides. The headset's
+    // view pose as OpenXR gives it: looking along -z, so the identity.
+    const Eigen::Quaternionf view = Eigen::Quaternionf::Identity();
     const Eigen::Quaternionf facing(Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitY()));
     const Eigen::Vector3f head(0.2f, 1.65f, -0.5f);
     relia_client client;
     relia_frame frame{};
     bool all_valid = false;
     std::optional<Eigen::Vector3f> streamed_head;
+    Eigen::Quaternionf streamed_hip = Eigen::Quaternionf::Identity();
     for (int tick = 0; tick < 120 && !(all_valid && streamed_head); ++tick) {
-        feeder.send_bytes(stream.position(0, facing, head));
+        feeder.send_bytes(stream.position(0, view, head));
         feeder.send_bytes(stream.position(1, facing, head + Eigen::Vector3f(-0.2f, -0.8f, 0.0f)));
         feeder.send_bytes(stream.position(2, facing, head + Eigen::Vector3f(0.2f, -0.8f, 0.0f)));
         std::this_thread::sleep_for(16ms);
@@ -788,14 +791,20 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
             all_valid = frame.validity_mask == 0b111;
         if (all_valid)
             if (auto message = runtime.receive())
-                if (const auto* update = sx::update_of(sx::verified(*message)))
+                if (const auto* update = sx::update_of(sx::verified(*message))) {
                     streamed_head = sx::vec(sx::bone(update, sx::BodyPart::HEAD)->head_position_g());
+                    streamed_hip = sx::quat(sx::bone(update, sx::BodyPart::HIP)->rotation_g());
+                }
     }
     EXPECT_TRUE(all_valid) << "validity " << frame.validity_mask << "\n" << log_text();
     ASSERT_TRUE(streamed_head) << log_text();
     // The body the runtime gets back has its head where the headset is (the model's head joint, not the
     // eyes: within 15 cm).
     EXPECT_LT((*streamed_head - head).norm(), 0.15f) << streamed_head->transpose();
+    // Its hips face where the headset looks (SolarXR's identity faces -z too): within 10 degrees of yaw.
+    const Eigen::Vector3f hip_forward = streamed_hip * Eigen::Vector3f(0, 0, -1);
+    const float yaw_off = std::atan2(hip_forward.x(), -hip_forward.z()) * 180.0f / std::numbers::pi_v<float>;
+    EXPECT_LT(std::abs(yaw_off), 10.0f) << "hips turned " << yaw_off << " degrees from the headset";
     relia_close(&client);
 }
 

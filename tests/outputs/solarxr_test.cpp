@@ -259,6 +259,8 @@ RuntimeSource::DeviceOfRole each_device_its_own_role()
     return device_of_role;
 }
 
+constexpr float kPi = 3.14159265f;
+
 TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
 {
     FeederStream feeder;
@@ -294,7 +296,11 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
         ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
         EXPECT_TRUE(frame[TrackerRole::Head].valid());
         EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(Eigen::Vector3f(0.1f, 1.6f, -0.2f)));
-        EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(turned), 1e-5f);
+        // The headset's view pose (OpenXR: looking along -Z) as SMPL's head joint (facing +Z).
+        const Eigen::Quaternionf head_joint =
+            turned * Eigen::Quaternionf(Eigen::AngleAxisf(kPi, Eigen::Vector3f::UnitY()));
+        EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(head_joint), 1e-5f);
+        EXPECT_LT(frame[TrackerRole::LeftHand].pose.orientation.angularDistance(Eigen::Quaternionf::Identity()), 1e-5f);
         EXPECT_TRUE(frame[TrackerRole::LeftHand].valid());
         EXPECT_FALSE(frame[TrackerRole::RightHand].valid());
         EXPECT_FALSE(frame[TrackerRole::Pelvis].valid());
