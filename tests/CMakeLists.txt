@@ -182,6 +182,11 @@ set_tests_properties(cli.replay_converted PROPERTIES DEPENDS cli.convert_bvh_bui
 add_executable(check_reader support/check_reader.c)
 target_link_libraries(check_reader PRIVATE relia_client m)
 target_compile_options(check_reader PRIVATE -Wall -Wextra -Wpedantic)
+# Monado's solarxr driver's own reader of what a SolarXR server sends
+# (support/monado_solarxr/README.md), kept as Monado wrote it.
+add_library(monado_solarxr_protocol STATIC support/monado_solarxr/protocol.c)
+target_include_directories(monado_solarxr_protocol PUBLIC support/monado_solarxr support/monado_solarxr/stubs)
+set_target_properties(monado_solarxr_protocol PROPERTIES C_STANDARD 11 COMPILE_OPTIONS "-w;-Werror=implicit-function-declaration")
 add_executable(relia_daemon_tests
   tools/watch_screen_test.cpp
   daemon/client_test.cpp
@@ -193,7 +198,7 @@ add_executable(relia_daemon_tests
   outputs/solarxr_test.cpp
 )
 target_link_libraries(relia_daemon_tests PRIVATE relia_daemon relia_eval relia_watch_screen PkgConfig::LIBLO
-  relia_solarxr_schema GTest::gtest_main)
+  relia_solarxr_schema monado_solarxr_protocol GTest::gtest_main)
 target_include_directories(relia_daemon_tests PRIVATE support)
 target_compile_definitions(relia_daemon_tests PRIVATE
   RELIAD_PATH="$<TARGET_FILE:reliad>"

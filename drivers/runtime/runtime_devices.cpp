@@ -20,6 +20,25 @@ constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
 // with +X to the subject's left (docs/conventions.md): the same axes turned
 // half a turn about +Y. Without it the body came back turned about 137 degrees.
 const Eigen::Quaternionf kViewToHeadJoint(0.0f, 0.0f, 1.0f, 0.0f);  // w, x, y, z: 180 degrees about +Y
+// Where the view pose (midway between the eyes) is in the head joint's frame:
+// SMPL's head joint sits at the top of the neck, about at eye level (the mean
+// shape's eyes are 10-11 cm below the top of its head, the joint 10 cm) and
+// about 9 cm behind the eyes.
+const Eigen::Vector3f kEyesInHeadJoint(0.0f, -0.01f, 0.09f);
+
+// The grip space's axes in SMPL's wrist frame (+X along the left arm to the
+// fingers, +Y out of the back of the hand in the T-pose, +Z forward), from
+// the spec's definitions with the hand closed round the handle: -Z from the
+// little finger to the thumb is the wrist's +Z; +X is out of the left palm
+// (the wrist's -Y) and into the right one (its +Y). A hand hanging at the side,
+// palm in, thumb forward, then holds its controller at the identity when the
+// user faces -Z, as the spec draws it.
+const Eigen::Matrix3f kGripAxesInLeftWrist = (Eigen::Matrix3f() << 0, -1, 0, -1, 0, 0, 0, 0, -1).finished();
+const Eigen::Matrix3f kGripAxesInRightWrist = (Eigen::Matrix3f() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
+// The grip's origin (the middle of the handle in the closed hand) in the
+// wrist's frame, for SMPL's mean hand (about 10 cm from the wrist joint to
+// the knuckles): 8 cm along the hand and 2.5 cm to the palm's side.
+constexpr float kGripAlongHand = 0.08f, kGripToPalmSide = 0.025f;
 
 std::optional<TrackerRole> role_of(int tracker_role)
 {
@@ -32,6 +51,23 @@ std::optional<TrackerRole> role_of(int tracker_role)
 }
 
 }  // namespace
+
+RigidPose openxr_pose_to_joint(TrackerRole device, const RigidPose& pose)
+{
+    RigidPose joint;
+    if (device == TrackerRole::Head) {
+        joint.orientation = pose.orientation * kViewToHeadJoint;
+        joint.position = pose.position - joint.orientation * kEyesInHeadJoint;
+        return joint;
+    }
+    const bool left = device == TrackerRole::LeftHand;
+    // grip = wrist x (the grip axes in the wrist), so wrist = grip x their inverse.
+    const Eigen::Quaternionf wrist_in_grip((left ? kGripAxesInLeftWrist : kGripAxesInRightWrist).transpose());
+    joint.orientation = pose.orientation * wrist_in_grip;
+    const Eigen::Vector3f grip_in_wrist(left ? kGripAlongHand : -kGripAlongHand, -kGripToPalmSide, 0.0f);
+    joint.position = pose.position - joint.orientation * grip_in_wrist;
+    return joint;
+}
 
 RuntimeDevices::Feed::~Feed()
 {
@@ -81,10 +117,13 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             RigidPose pose;
             pose.position = Eigen::Vector3f(p.x(), p.y(), p.z());
             pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
-            if (role == TrackerRole::Head) pose.orientation = pose.orientation * kViewToHeadJoint;
-            // The one plausibility rule, as every driver applies it; the
-            // distance limit is the input stage's, as for every source.
-            devices_.set(role, make_plausible(pose, kNoDistanceLimit) ? std::optional(pose) : std::nullopt);
+            // The one plausibility rule, as every driver applies it, on what
+            // the runtime sent; the distance limit is the input stage's, as
+            // for every source.
+            if (make_plausible(pose, kNoDistanceLimit))
+                devices_.set(role, openxr_pose_to_joint(role, pose));
+            else
+                devices_.set(role, std::nullopt);
         } else if (message.has_tracker_status()) {
             const auto& s = message.tracker_status();
             const int id = s.tracker_id();

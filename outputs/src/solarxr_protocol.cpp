@@ -13,41 +13,62 @@ using fb::datatypes::BodyPart;
 
 // A bone end: an SMPL joint, or one of these.
 constexpr int kHipsMidpoint = -2;      // between the hip joints
-constexpr int kBeyondWrist = -3;       // the hand's tip: the wrist plus a hand length along the forearm
+constexpr int kBeyondWrist = -3;       // the hand's tip: a hand length from the wrist, along its own frame
 constexpr float kHandLengthM = 0.09f;  // SMPL-22 ends at the wrist; a mean hand, scaled with the body
+
+// How a bone's rotation_g is made from its SMPL joint's global rotation G
+// (docs/outputs.md, "SMPL-22 joints as SolarXR bones"); F is SMPL's frame
+// turned to face -z, as SolarXR's identity does.
+enum class Shape : std::uint8_t {
+    // G F: identity when standing, the joint's own turn. The head alone: it
+    // must nod with the headset. Its tail (the neck) is moved by the neck's
+    // rotation, not the head's, so it misses it by a few cm when the head nods.
+    OwnTurn,
+    // G F A, A turning "tail down" onto the bone's rest direction: the joint
+    // turns the segment to its child, so the tail is exact (limbs, hips).
+    AlongRest,
+    // The spine hangs from the head in SolarXR but from the pelvis in SMPL,
+    // so the segment below a spine joint is turned by the joint below: G F A
+    // swung, by the least rotation, onto where the tail is. Exact tails; the
+    // twist about the bone stays the joint's own.
+    SwungToTail,
+    // Along the foot and horizontal in the rest pose, as SlimeVR's foot and
+    // the driver's T-pose lay it (forward, -z): G F Rx(90). Its tail is
+    // above the ball of the foot, which is 5-6 cm lower than the ankle.
+    Horizontal,
+};
 
 struct BoneSpec {
     BodyPart part;
     int head, tail, rotation_joint;
-    bool axial;  // identity when standing: its tail hangs straight down (-y)
+    Shape shape;
 };
 
 using namespace joints;
-// docs/outputs.md, "SMPL-22 joints as SolarXR bones": each bone's head sits at the SMPL joint of the OpenXR
-// joint the driver maps it to, and turns with that joint.
+// Each bone's head sits at the SMPL joint of the OpenXR joint the driver maps it to, and turns with that joint.
 constexpr std::array<BoneSpec, kBoneCount> kBones = {{
-    {BodyPart::HEAD, kHead, kNeck, kHead, true},
-    {BodyPart::NECK, kNeck, kSpine3, kNeck, true},
-    {BodyPart::UPPER_CHEST, kSpine3, kSpine2, kSpine3, true},
-    {BodyPart::CHEST, kSpine2, kSpine1, kSpine2, true},
-    {BodyPart::WAIST, kSpine1, kPelvis, kSpine1, true},
-    {BodyPart::HIP, kPelvis, kHipsMidpoint, kPelvis, true},
-    {BodyPart::LEFT_HIP, kHipsMidpoint, kLeftHip, kPelvis, false},
-    {BodyPart::RIGHT_HIP, kHipsMidpoint, kRightHip, kPelvis, false},
-    {BodyPart::LEFT_UPPER_LEG, kLeftHip, kLeftKnee, kLeftHip, true},
-    {BodyPart::RIGHT_UPPER_LEG, kRightHip, kRightKnee, kRightHip, true},
-    {BodyPart::LEFT_LOWER_LEG, kLeftKnee, kLeftAnkle, kLeftKnee, true},
-    {BodyPart::RIGHT_LOWER_LEG, kRightKnee, kRightAnkle, kRightKnee, true},
-    {BodyPart::LEFT_FOOT, kLeftAnkle, kLeftFoot, kLeftAnkle, false},
-    {BodyPart::RIGHT_FOOT, kRightAnkle, kRightFoot, kRightAnkle, false},
-    {BodyPart::LEFT_SHOULDER, kLeftCollar, kLeftShoulder, kLeftCollar, false},
-    {BodyPart::RIGHT_SHOULDER, kRightCollar, kRightShoulder, kRightCollar, false},
-    {BodyPart::LEFT_UPPER_ARM, kLeftShoulder, kLeftElbow, kLeftShoulder, false},
-    {BodyPart::RIGHT_UPPER_ARM, kRightShoulder, kRightElbow, kRightShoulder, false},
-    {BodyPart::LEFT_LOWER_ARM, kLeftElbow, kLeftWrist, kLeftElbow, false},
-    {BodyPart::RIGHT_LOWER_ARM, kRightElbow, kRightWrist, kRightElbow, false},
-    {BodyPart::LEFT_HAND, kLeftWrist, kBeyondWrist, kLeftWrist, false},
-    {BodyPart::RIGHT_HAND, kRightWrist, kBeyondWrist, kRightWrist, false},
+    {BodyPart::HEAD, kHead, kNeck, kHead, Shape::OwnTurn},
+    {BodyPart::NECK, kNeck, kSpine3, kNeck, Shape::SwungToTail},
+    {BodyPart::UPPER_CHEST, kSpine3, kSpine2, kSpine3, Shape::SwungToTail},
+    {BodyPart::CHEST, kSpine2, kSpine1, kSpine2, Shape::SwungToTail},
+    {BodyPart::WAIST, kSpine1, kPelvis, kSpine1, Shape::SwungToTail},
+    {BodyPart::HIP, kPelvis, kHipsMidpoint, kPelvis, Shape::AlongRest},
+    {BodyPart::LEFT_HIP, kHipsMidpoint, kLeftHip, kPelvis, Shape::AlongRest},
+    {BodyPart::RIGHT_HIP, kHipsMidpoint, kRightHip, kPelvis, Shape::AlongRest},
+    {BodyPart::LEFT_UPPER_LEG, kLeftHip, kLeftKnee, kLeftHip, Shape::AlongRest},
+    {BodyPart::RIGHT_UPPER_LEG, kRightHip, kRightKnee, kRightHip, Shape::AlongRest},
+    {BodyPart::LEFT_LOWER_LEG, kLeftKnee, kLeftAnkle, kLeftKnee, Shape::AlongRest},
+    {BodyPart::RIGHT_LOWER_LEG, kRightKnee, kRightAnkle, kRightKnee, Shape::AlongRest},
+    {BodyPart::LEFT_FOOT, kLeftAnkle, kLeftFoot, kLeftAnkle, Shape::Horizontal},
+    {BodyPart::RIGHT_FOOT, kRightAnkle, kRightFoot, kRightAnkle, Shape::Horizontal},
+    {BodyPart::LEFT_SHOULDER, kLeftCollar, kLeftShoulder, kLeftCollar, Shape::AlongRest},
+    {BodyPart::RIGHT_SHOULDER, kRightCollar, kRightShoulder, kRightCollar, Shape::AlongRest},
+    {BodyPart::LEFT_UPPER_ARM, kLeftShoulder, kLeftElbow, kLeftShoulder, Shape::AlongRest},
+    {BodyPart::RIGHT_UPPER_ARM, kRightShoulder, kRightElbow, kRightShoulder, Shape::AlongRest},
+    {BodyPart::LEFT_LOWER_ARM, kLeftElbow, kLeftWrist, kLeftElbow, Shape::AlongRest},
+    {BodyPart::RIGHT_LOWER_ARM, kRightElbow, kRightWrist, kRightElbow, Shape::AlongRest},
+    {BodyPart::LEFT_HAND, kLeftWrist, kBeyondWrist, kLeftWrist, Shape::AlongRest},
+    {BodyPart::RIGHT_HAND, kRightWrist, kBeyondWrist, kRightWrist, Shape::AlongRest},
 }};
 
 struct TrackerSpec {
@@ -71,15 +92,27 @@ constexpr std::array<TrackerSpec, kTrackerCount> kTrackers = {{
 
 // SMPL's body frame faces +z, SolarXR's identity faces -z: a half turn about y.
 const Eigen::Quaternionf kFaceMinusZ(0.0f, 0.0f, 1.0f, 0.0f);
+const Eigen::Vector3f kTailDown = -Eigen::Vector3f::UnitY();
 
-Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, int which, int forearm_from)
+// The rest direction of the hand, in the wrist's own frame: along the forearm.
+Eigen::Vector3f rest_hand_direction(const Skeleton& rest, int wrist)
+{
+    return (rest.rest_joints()[wrist] - rest.rest_joints()[kParents[wrist]]).normalized();
+}
+
+Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, int which)
 {
     if (which == kHipsMidpoint) return 0.5f * (joints[kLeftHip] + joints[kRightHip]);
-    if (which == kBeyondWrist) {
-        const Eigen::Vector3f forearm = joints[forearm_from] - joints[kParents[forearm_from]];
-        return joints[forearm_from] + kHandLengthM * forearm.normalized();
-    }
     return joints[which];
+}
+
+// The bone from head to tail in the rest pose, SMPL's frame; a foot's laid flat.
+Eigen::Vector3f rest_bone(const Skeleton& rest, const BoneSpec& spec)
+{
+    if (spec.tail == kBeyondWrist) return kHandLengthM * rest.scale() * rest_hand_direction(rest, spec.head);
+    Eigen::Vector3f bone = point(rest.rest_joints(), spec.tail) - point(rest.rest_joints(), spec.head);
+    if (spec.shape == Shape::Horizontal) bone.y() = 0.0f;
+    return bone;
 }
 
 }  // namespace
@@ -87,21 +120,20 @@ Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, in
 BodyMapper::BodyMapper(float height)
 {
     const Skeleton rest = Skeleton::for_height(height);
-    std::array<Eigen::Vector3f, kJointCount> joints;
-    for (int j = 0; j < kJointCount; ++j) joints[j] = rest.rest_joints()[j];
-    const float scale = rest.scale();
     for (int b = 0; b < kBoneCount; ++b) {
         const BoneSpec& spec = kBones[b];
-        Eigen::Vector3f tail = point(joints, spec.tail, spec.head);
-        if (spec.tail == kBeyondWrist)  // scale the hand with the body
-            tail = joints[spec.head] + scale * (tail - joints[spec.head]);
-        const Eigen::Vector3f bone = tail - point(joints, spec.head, spec.head);
+        const Eigen::Vector3f bone = rest_bone(rest, spec);
         lengths_[b] = bone.norm();
-        // A_bone turns SolarXR's "tail toward -y" onto the bone's rest
-        // direction, so rotation_g * (0, -length, 0) reaches the tail.
-        rest_alignment_[b] =
-            spec.axial ? Eigen::Quaternionf::Identity()
-                       : Eigen::Quaternionf::FromTwoVectors(-Eigen::Vector3f::UnitY(), kFaceMinusZ * bone.normalized());
+        switch (spec.shape) {
+            case Shape::OwnTurn: rest_alignment_[b] = Eigen::Quaternionf::Identity(); break;
+            case Shape::Horizontal:  // tail down turned forward (SolarXR's -z): 90 degrees about +x
+                rest_alignment_[b] = Eigen::Quaternionf::FromTwoVectors(kTailDown, -Eigen::Vector3f::UnitZ());
+                break;
+            case Shape::AlongRest:
+            case Shape::SwungToTail:
+                rest_alignment_[b] = Eigen::Quaternionf::FromTwoVectors(kTailDown, kFaceMinusZ * bone.normalized());
+                break;
+        }
     }
 }
 
@@ -111,9 +143,14 @@ void BodyMapper::map(const model::BodyFrame& frame, Body& out) const
     const auto& global = frame.body.global_rotations;
     for (int b = 0; b < kBoneCount; ++b) {
         const BoneSpec& spec = kBones[b];
-        out.bones[b] = {static_cast<std::uint8_t>(spec.part),
-                        (global[spec.rotation_joint] * kFaceMinusZ * rest_alignment_[b]).normalized(),
-                        point(joints, spec.head, spec.head), lengths_[b]};
+        const Eigen::Vector3f head = point(joints, spec.head);
+        Eigen::Quaternionf rotation = global[spec.rotation_joint] * kFaceMinusZ * rest_alignment_[b];
+        if (spec.shape == Shape::SwungToTail) {
+            const Eigen::Vector3f to_tail = point(joints, spec.tail) - head;
+            if (to_tail.squaredNorm() > 1e-12f)
+                rotation = Eigen::Quaternionf::FromTwoVectors(rotation * kTailDown, to_tail) * rotation;
+        }
+        out.bones[b] = {static_cast<std::uint8_t>(spec.part), rotation.normalized(), head, lengths_[b]};
     }
     for (int t = 0; t < kTrackerCount; ++t) {
         const TrackerSpec& spec = kTrackers[t];

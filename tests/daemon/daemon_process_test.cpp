@@ -2,8 +2,10 @@
 // the notify protocol on a socket this test listens on, configuration errors.
 #include "child_process.hpp"
 #include "fake_publisher.hpp"
+#include "monado_driver.hpp"
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
+#include "relia/drivers/runtime_devices.hpp"
 #include "relia/model/grounding.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
@@ -20,6 +22,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <poll.h>
 #include <sstream>
 #include <sys/mman.h>
 #include <sys/socket.h>
@@ -746,11 +749,16 @@ TEST_F(DaemonProcess, AReloadKeepsTheSolarxrServerAndItsRuntime)
     relia_close(&client);
 }
 
-// A Monado/WiVRn user with no other hardware: the runtime's headset and
-// controllers come in on SlimeVRInput, the body goes back out on SlimeVRRpc.
+// A Monado/WiVRn user with no other hardware and no offsets configured: the
+// runtime's headset and controllers come in on SlimeVRInput as the driver's
+// feeder writes them (OpenXR view and grip poses), the body goes back out on
+// SlimeVRRpc and is read with the driver's own parser (Monado's protocol.c).
+// The user stands facing -z, turns to face +x, turns round, then faces -z
+// again and raises the hands.
 TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
 {
     namespace sx = relia::testing::solarxr;
+    namespace monado = relia::testing::monado;
     std::ostringstream config;
     config << "log_level = \"debug\"\n[output]\nname = \"" << name_ << "\"\n[realtime]\nenabled = false\n"
            << "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" << dir_.string() << "\"\n"
@@ -763,48 +771,98 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
     const auto until = std::chrono::steady_clock::now() + 5s;
     while (!std::filesystem::exists(dir_ / "SlimeVRInput") && std::chrono::steady_clock::now() < until)
         std::this_thread::sleep_for(5ms);
-    // The runtime session starts: the body socket first, then the feeder.
+    // The runtime session starts: the body socket first (the driver's own checks of the reply), then the feeder.
     sx::Runtime runtime;
-    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
+    ASSERT_TRUE(runtime.connected()) << log_text();
+    runtime.send_bytes(sx::kHandshake);
+    const auto first = runtime.receive();
+    ASSERT_TRUE(first && monado::accepted_as_handshake_reply(*first)) << log_text();
     sx::Runtime feeder("SlimeVRInput");
     ASSERT_TRUE(feeder.connected());
     sx::FeederStream stream;
     feeder.send_bytes(stream.tracker_added(0, sx::FeederStream::kHmd, "HMD", "WiVRn HMD"));
     feeder.send_bytes(stream.tracker_added(1, sx::FeederStream::kLeftController, "L", "Left"));
     feeder.send_bytes(stream.tracker_added(2, sx::FeederStream::kRightController, "R", "Right"));
-    // A user standing, facing -z: headset 1.65 m up, controllers hanging at the sides. The headset's
-    // view pose as OpenXR gives it: looking along -z, so the identity.
-    const Eigen::Quaternionf view = Eigen::Quaternionf::Identity();
-    const Eigen::Quaternionf facing(Eigen::AngleAxisf(std::numbers::pi_v<float>, Eigen::Vector3f::UnitY()));
-    const Eigen::Vector3f head(0.2f, 1.65f, -0.5f);
+
+    struct Stance {
+        const char* name;
+        float yaw;          // of the headset's view, about +y: 0 looks along -z (OpenXR's forward)
+        bool hands_raised;  // else hanging at the sides
+    };
+    constexpr float kPi = std::numbers::pi_v<float>;
+    const Eigen::Vector3f feet(0.2f, 0.0f, -0.5f);  // where the user stands
+    // OpenXR's poses of a 1.63 m user: the eyes 1.52 m up; the controllers held palms in, thumbs forward
+    // (the grip pose's identity, facing -z), the wrists at the hips or straight up (the arms turned
+    // half a turn: thumbs back); each grip 8 cm down the hand from its wrist and 2.5 cm to the palm side.
+    const auto poses = [&](const Stance& stance, std::array<relia::RigidPose, 3>& out) {
+        const Eigen::Quaternionf heading(Eigen::AngleAxisf(stance.yaw, Eigen::Vector3f::UnitY()));
+        const Eigen::Vector3f forward = heading * Eigen::Vector3f(0, 0, -1), right = heading * Eigen::Vector3f::UnitX();
+        out[0] = {feet + Eigen::Vector3f(0, 1.52f, 0), heading};
+        const Eigen::Quaternionf arm_turn(Eigen::AngleAxisf(stance.hands_raised ? kPi : 0.0f, right));
+        const Eigen::Vector3f along_arm(0, stance.hands_raised ? 1.0f : -1.0f, 0);
+        for (int hand = 1; hand <= 2; ++hand) {
+            const Eigen::Vector3f outward = hand == 1 ? -right : right, inward = -outward;
+            const Eigen::Vector3f wrist =
+                feet + Eigen::Vector3f(0, stance.hands_raised ? 1.85f : 0.9f, 0) + 0.2f * outward - 0.03f * forward;
+            out[hand] = {wrist + 0.08f * along_arm + 0.025f * inward, arm_turn * heading};
+        }
+    };
     relia_client client;
     relia_frame frame{};
-    bool all_valid = false;
-    std::optional<Eigen::Vector3f> streamed_head;
-    Eigen::Quaternionf streamed_hip = Eigen::Quaternionf::Identity();
-    for (int tick = 0; tick < 120 && !(all_valid && streamed_head); ++tick) {
-        feeder.send_bytes(stream.position(0, view, head));
-        feeder.send_bytes(stream.position(1, facing, head + Eigen::Vector3f(-0.2f, -0.8f, 0.0f)));
-        feeder.send_bytes(stream.position(2, facing, head + Eigen::Vector3f(0.2f, -0.8f, 0.0f)));
-        std::this_thread::sleep_for(16ms);
-        if (relia_open(&client, name_.c_str()) == RELIA_OK && relia_read_latest(&client, &frame) == RELIA_OK)
-            all_valid = frame.validity_mask == 0b111;
-        if (all_valid)
-            if (auto message = runtime.receive())
-                if (const auto* update = sx::update_of(sx::verified(*message))) {
-                    streamed_head = sx::vec(sx::bone(update, sx::BodyPart::HEAD)->head_position_g());
-                    streamed_hip = sx::quat(sx::bone(update, sx::BodyPart::HIP)->rotation_g());
+    std::array<relia::RigidPose, 3> from, to;
+    poses({"", 0.0f, false}, from);
+    for (const Stance& stance : {Stance{"facing -z", 0.0f, false}, Stance{"facing +x", -kPi / 2, false},
+                                 Stance{"turned round", -kPi, false}, Stance{"hands raised", -2 * kPi, true}}) {
+        SCOPED_TRACE(stance.name);
+        poses(stance, to);
+        std::optional<monado::BoneTable> body;
+        std::uint32_t validity = 0;
+        // Half a second to turn (or raise the hands), a second to settle, then what comes back.
+        for (int tick = 0; tick < 90 || (!body && tick < 300); ++tick) {
+            const float t = std::min(1.0f, tick / 30.0f);
+            for (int device = 0; device < 3; ++device) {
+                const relia::RigidPose pose{from[device].position + t * (to[device].position - from[device].position),
+                                            from[device].orientation.slerp(t, to[device].orientation)};
+                feeder.send_bytes(stream.position(device, pose.orientation, pose.position));
+            }
+            std::this_thread::sleep_for(16ms);
+            if (relia_open(&client, name_.c_str()) == RELIA_OK && relia_read_latest(&client, &frame) == RELIA_OK)
+                validity = frame.validity_mask;
+            // Everything the server streamed so far: the newest bones the driver would hold.
+            for (pollfd ready{runtime.fd(), POLLIN, 0}; poll(&ready, 1, 0) > 0;)
+                if (const auto message = runtime.receive()) {
+                    if (auto bones = monado::bones_of(*message); bones && tick >= 60) body = bones;
+                } else {
+                    break;
                 }
+        }
+        from = to;
+        EXPECT_EQ(validity, 0b111u) << log_text();
+        ASSERT_TRUE(body) << log_text();
+        const auto& hip = (*body)[SOLARXR_BODY_PART_HIP];
+        const auto& head = (*body)[SOLARXR_BODY_PART_HEAD];
+        ASSERT_TRUE(hip && head);
+        // The hips face where the headset looks (SolarXR's identity faces -z, as OpenXR's view does).
+        const Eigen::Vector3f hip_forward = hip->rotation * Eigen::Vector3f(0, 0, -1);
+        const Eigen::Vector3f view_forward = to[0].orientation * Eigen::Vector3f(0, 0, -1);
+        const float yaw_off = std::atan2(hip_forward.cross(view_forward).y(), hip_forward.dot(view_forward));
+        EXPECT_LT(std::abs(yaw_off) * 180.0f / kPi, 10.0f) << "hips turned " << yaw_off * 180.0f / kPi << " degrees";
+        // The head joint and the wrists where the converted view and grip poses put them.
+        const relia::RigidPose head_joint = drivers::openxr_pose_to_joint(TrackerRole::Head, to[0]);
+        EXPECT_LT((head->head_position - head_joint.position).norm(), 0.01f) << head->head_position.transpose();
+        std::printf("%s: hips %.1f degrees from the headset's yaw, head joint %.2f cm off\n", stance.name,
+                    yaw_off * 180.0f / kPi, (head->head_position - head_joint.position).norm() * 100.0f);
+        for (auto [part, device] : {std::pair{SOLARXR_BODY_PART_LEFT_HAND, 1}, {SOLARXR_BODY_PART_RIGHT_HAND, 2}}) {
+            const auto& hand = (*body)[part];
+            ASSERT_TRUE(hand);
+            const relia::RigidPose wrist = drivers::openxr_pose_to_joint(static_cast<TrackerRole>(device), to[device]);
+            std::printf("  wrist %d %.2f cm off its controller's\n", device,
+                        (hand->head_position - wrist.position).norm() * 100.0f);
+            EXPECT_LT((hand->head_position - wrist.position).norm(), 0.01f)
+                << "hand " << device << " at " << hand->head_position.transpose() << ", its controller's wrist at "
+                << wrist.position.transpose();
+        }
     }
-    EXPECT_TRUE(all_valid) << "validity " << frame.validity_mask << "\n" << log_text();
-    ASSERT_TRUE(streamed_head) << log_text();
-    // The body the runtime gets back has its head where the headset is (the model's head joint, not the
-    // eyes: within 15 cm).
-    EXPECT_LT((*streamed_head - head).norm(), 0.15f) << streamed_head->transpose();
-    // Its hips face where the headset looks (SolarXR's identity faces -z too): within 10 degrees of yaw.
-    const Eigen::Vector3f hip_forward = streamed_hip * Eigen::Vector3f(0, 0, -1);
-    const float yaw_off = std::atan2(hip_forward.x(), -hip_forward.z()) * 180.0f / std::numbers::pi_v<float>;
-    EXPECT_LT(std::abs(yaw_off), 10.0f) << "hips turned " << yaw_off << " degrees from the headset";
     relia_close(&client);
 }
 

@@ -26,6 +26,7 @@
 #include <fstream>
 #include <numbers>
 #include <optional>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -51,6 +52,8 @@ model::BodyFrame facing_forward()
     f.body = model::BodyPose::from_local(pose);
     return f;
 }
+
+constexpr float kPi = std::numbers::pi_v<float>;
 
 class Solarxr : public ::testing::Test {
 protected:
@@ -107,14 +110,16 @@ TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
     EXPECT_TRUE(settings->steam_vr_trackers()->right_elbow());
 
     // The pose: heads at the SMPL joints, global rotations in the runtime's
-    // frame (identity: standing, facing -z, tail down), tails where the next joint is.
+    // frame; standing facing -z the head's is the identity and each foot's
+    // SlimeVR's (horizontal, forward); tails where the next joint is.
     const model::BodyFrame frame = facing_forward();
     const auto joint = [&](int j) { return frame.body.positions[j]; };
     const auto* hip = bone(update, BodyPart::HIP);
     EXPECT_TRUE(vec(hip->head_position_g()).isApprox(joint(joints::kPelvis), 1e-5f));
-    for (BodyPart part : {BodyPart::HIP, BodyPart::WAIST, BodyPart::CHEST, BodyPart::NECK, BodyPart::LEFT_UPPER_LEG})
-        EXPECT_LT(quat(bone(update, part)->rotation_g()).angularDistance(Eigen::Quaternionf::Identity()), 1e-4f)
-            << static_cast<int>(part);
+    EXPECT_LT(quat(bone(update, BodyPart::HEAD)->rotation_g()).angularDistance(Eigen::Quaternionf::Identity()), 1e-4f);
+    const Eigen::Quaternionf slimevr_foot(Eigen::AngleAxisf(kPi / 2, Eigen::Vector3f::UnitX()));
+    for (BodyPart foot : {BodyPart::LEFT_FOOT, BodyPart::RIGHT_FOOT})
+        EXPECT_LT(quat(bone(update, foot)->rotation_g()).angularDistance(slimevr_foot), 1e-4f);
     const auto* upper_arm = bone(update, BodyPart::LEFT_UPPER_ARM);
     const Eigen::Vector3f tail = vec(upper_arm->head_position_g()) +
                                  quat(upper_arm->rotation_g()) * Eigen::Vector3f(0, -upper_arm->bone_length(), 0);
@@ -138,6 +143,74 @@ TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
     EXPECT_NE(update_of(verified(*polled)), nullptr);
     EXPECT_GE(server->counts().updates, 3u);
     EXPECT_EQ(server->counts().clients, 1u);
+}
+
+// Every bone reaches the next joint with rotation_g * (0, -length, 0), as a
+// SlimeVR-style viewer draws it, in any pose: the spine's tails too, though
+// SMPL turns the segment below a spine joint with the joint below. The head
+// (which must nod with the headset) and the feet (horizontal, as SlimeVR's)
+// are the documented exceptions.
+TEST_F(Solarxr, EveryBonesTailReachesTheNextJointInAnyPose)
+{
+    using namespace joints;
+    const auto server = start();
+    Runtime runtime;
+    ASSERT_TRUE(handshake(runtime));
+    const std::vector<std::pair<BodyPart, int>> tails = {{BodyPart::NECK, kSpine3},
+                                                         {BodyPart::UPPER_CHEST, kSpine2},
+                                                         {BodyPart::CHEST, kSpine1},
+                                                         {BodyPart::WAIST, kPelvis},
+                                                         {BodyPart::LEFT_HIP, kLeftHip},
+                                                         {BodyPart::RIGHT_HIP, kRightHip},
+                                                         {BodyPart::LEFT_UPPER_LEG, kLeftKnee},
+                                                         {BodyPart::RIGHT_UPPER_LEG, kRightKnee},
+                                                         {BodyPart::LEFT_LOWER_LEG, kLeftAnkle},
+                                                         {BodyPart::RIGHT_LOWER_LEG, kRightAnkle},
+                                                         {BodyPart::LEFT_SHOULDER, kLeftShoulder},
+                                                         {BodyPart::RIGHT_SHOULDER, kRightShoulder},
+                                                         {BodyPart::LEFT_UPPER_ARM, kLeftElbow},
+                                                         {BodyPart::RIGHT_UPPER_ARM, kRightElbow},
+                                                         {BodyPart::LEFT_LOWER_ARM, kLeftWrist},
+                                                         {BodyPart::RIGHT_LOWER_ARM, kRightWrist}};
+    std::mt19937 random(7);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+    float worst = 0.0f, head_worst = 0.0f;
+    for (int trial = 0; trial < 20; ++trial) {
+        // Every joint turned up to 40 degrees about a random axis, the body at a random heading.
+        LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.3f, 0.9f, -0.5f));
+        for (auto& rotation : pose.rotations)
+            rotation = Eigen::AngleAxisf(0.7f * unit(random),
+                                         Eigen::Vector3f(unit(random), unit(random), unit(random)).normalized());
+        pose.rotations[kPelvis] =
+            Eigen::AngleAxisf(kPi * unit(random), Eigen::Vector3f::UnitY()) * pose.rotations[kPelvis];
+        model::BodyFrame frame;
+        frame.body = model::BodyPose::from_local(pose);
+        server->offer(frame);
+        const fb::data_feed::DataFeedUpdate* update = nullptr;
+        std::optional<std::vector<std::uint8_t>> message;
+        while (!update && (message = runtime.receive())) update = update_of(verified(*message));
+        ASSERT_NE(update, nullptr);
+        const auto tail_of = [&](BodyPart part) {
+            const auto* b = bone(update, part);
+            return Eigen::Vector3f(vec(b->head_position_g()) +
+                                   quat(b->rotation_g()) * Eigen::Vector3f(0, -b->bone_length(), 0));
+        };
+        const auto& joints = frame.body.positions;
+        for (const auto& [part, next] : tails) {
+            const float miss = (tail_of(part) - joints[next]).norm();
+            worst = std::max(worst, miss);
+            EXPECT_LT(miss, 1e-3f) << "bone " << static_cast<int>(part) << " trial " << trial;
+        }
+        EXPECT_LT((tail_of(BodyPart::HIP) - 0.5f * (joints[kLeftHip] + joints[kRightHip])).norm(), 1e-3f);
+        head_worst = std::max(head_worst, (tail_of(BodyPart::HEAD) - joints[kNeck]).norm());
+        // The head bone turns as the head joint does (SolarXR's identity faces -z: SMPL's frame turned
+        // half a turn), so OpenXR's head joint nods and turns with the headset.
+        const Eigen::Quaternionf head_joint =
+            frame.body.global_rotations[kHead] * Eigen::Quaternionf(Eigen::AngleAxisf(kPi, Eigen::Vector3f::UnitY()));
+        EXPECT_LT(quat(bone(update, BodyPart::HEAD)->rotation_g()).angularDistance(head_joint), 1e-4f);
+    }
+    std::printf("tails: at most %.2f mm off the next joint; the head's %.1f cm (it turns with the head)\n",
+                worst * 1e3f, head_worst * 1e2f);
 }
 
 TEST_F(Solarxr, ABadClientIsDroppedAndNothingElseDisturbed)
@@ -259,7 +332,54 @@ RuntimeSource::DeviceOfRole each_device_its_own_role()
     return device_of_role;
 }
 
-constexpr float kPi = 3.14159265f;
+// The runtime's poses by the OpenXR spec, for a user who stands facing -z,
+// faces +x, turns round, and raises the hands: the view pose (at the eyes,
+// looking along its -z) and the grip poses (-z from the little finger to the
+// thumb, +x out of the left palm and into the right one) become SMPL's head
+// joint (facing its +z, +x to the subject's left) and wrists (+x along the
+// left arm to the fingers, -x along the right; the palm on -y; the thumb +z).
+TEST(RuntimeDevices, TheRuntimesPosesBecomeTheJointsTheSpecDescribes)
+{
+    struct Stance {
+        const char* name;
+        float yaw;          // radians about +y: 0 faces -z
+        bool hands_raised;  // straight up (the arms turned half a turn forward), else hanging
+    };
+    for (const Stance& stance : {Stance{"facing -z", 0.0f, false}, Stance{"facing +x", -kPi / 2, false},
+                                 Stance{"turned round", kPi, false}, Stance{"hands raised", 0.0f, true}}) {
+        SCOPED_TRACE(stance.name);
+        const Eigen::Quaternionf heading(Eigen::AngleAxisf(stance.yaw, Eigen::Vector3f::UnitY()));
+        const Eigen::Vector3f forward = heading * Eigen::Vector3f(0, 0, -1), right = heading * Eigen::Vector3f::UnitX();
+        const Eigen::Vector3f up = Eigen::Vector3f::UnitY();
+
+        // The headset: the eyes 1.52 m up, looking ahead.
+        const RigidPose view{Eigen::Vector3f(0.3f, 1.52f, -0.4f), heading};
+        const RigidPose head = openxr_pose_to_joint(TrackerRole::Head, view);
+        EXPECT_LT((head.orientation * Eigen::Vector3f::UnitZ() - forward).norm(), 1e-5f);  // faces ahead
+        EXPECT_LT((head.orientation * Eigen::Vector3f::UnitX() + right).norm(), 1e-5f);    // +x: the user's left
+        // The head joint is behind the eyes (9 cm) and about at their height.
+        EXPECT_NEAR((view.position - head.position).dot(forward), 0.09f, 1e-5f);
+        EXPECT_NEAR((head.position - view.position).dot(up), 0.01f, 1e-5f);
+
+        // The controllers, palms in, thumbs forward (raised: thumbs back).
+        const Eigen::Quaternionf arm_turn(Eigen::AngleAxisf(stance.hands_raised ? kPi : 0.0f, right));
+        const Eigen::Vector3f along_arm = stance.hands_raised ? up : -up;  // from the wrist to the fingers
+        for (TrackerRole hand : {TrackerRole::LeftHand, TrackerRole::RightHand}) {
+            const bool left = hand == TrackerRole::LeftHand;
+            const Eigen::Vector3f inward = left ? right : -right;  // where the palm faces
+            const RigidPose grip{Eigen::Vector3f(0.3f, 0.8f, -0.4f), arm_turn * heading};
+            const RigidPose wrist = openxr_pose_to_joint(hand, grip);
+            const Eigen::Vector3f fingers = wrist.orientation * Eigen::Vector3f(left ? 1.0f : -1.0f, 0, 0);
+            EXPECT_LT((fingers - along_arm).norm(), 1e-5f);
+            EXPECT_LT((wrist.orientation * Eigen::Vector3f(0, -1, 0) - inward).norm(), 1e-5f);             // the palm
+            EXPECT_LT((wrist.orientation * Eigen::Vector3f::UnitZ() - arm_turn * forward).norm(), 1e-5f);  // thumb
+            // The wrist is 8 cm up the arm from the handle and 2.5 cm out from the palm.
+            const Eigen::Vector3f wrist_from_grip = wrist.position - grip.position;
+            EXPECT_NEAR(wrist_from_grip.dot(-along_arm), 0.08f, 1e-5f);
+            EXPECT_NEAR(wrist_from_grip.dot(-inward), 0.025f, 1e-5f);
+        }
+    }
+}
 
 TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
 {
@@ -295,12 +415,14 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
         TrackerFrame frame;
         ASSERT_EQ(source.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
         EXPECT_TRUE(frame[TrackerRole::Head].valid());
-        EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(Eigen::Vector3f(0.1f, 1.6f, -0.2f)));
-        // The headset's view pose (OpenXR: looking along -Z) as SMPL's head joint (facing +Z).
-        const Eigen::Quaternionf head_joint =
-            turned * Eigen::Quaternionf(Eigen::AngleAxisf(kPi, Eigen::Vector3f::UnitY()));
-        EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(head_joint), 1e-5f);
-        EXPECT_LT(frame[TrackerRole::LeftHand].pose.orientation.angularDistance(Eigen::Quaternionf::Identity()), 1e-5f);
+        // The headset's view pose and the controller's grip pose as SMPL's head joint and wrist.
+        const RigidPose head = openxr_pose_to_joint(TrackerRole::Head, {Eigen::Vector3f(0.1f, 1.6f, -0.2f), turned});
+        EXPECT_TRUE(frame[TrackerRole::Head].pose.position.isApprox(head.position));
+        EXPECT_LT(frame[TrackerRole::Head].pose.orientation.angularDistance(head.orientation), 1e-5f);
+        const RigidPose wrist = openxr_pose_to_joint(
+            TrackerRole::LeftHand, {Eigen::Vector3f(0.3f, 1.0f, -0.1f), Eigen::Quaternionf::Identity()});
+        EXPECT_TRUE(frame[TrackerRole::LeftHand].pose.position.isApprox(wrist.position));
+        EXPECT_LT(frame[TrackerRole::LeftHand].pose.orientation.angularDistance(wrist.orientation), 1e-5f);
         EXPECT_TRUE(frame[TrackerRole::LeftHand].valid());
         EXPECT_FALSE(frame[TrackerRole::RightHand].valid());
         EXPECT_FALSE(frame[TrackerRole::Pelvis].valid());
