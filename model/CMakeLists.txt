@@ -3,6 +3,7 @@
 # the evaluation share: the speed hold and the output-rate prediction).
 relia_add_library(relia_model
   src/anchoring.cpp
+  src/calibration.cpp
   src/body_stream.cpp
   src/animator.cpp
   src/dropout_bridge.cpp

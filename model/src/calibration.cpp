@@ -1,0 +1,173 @@
+#include "relia/model/calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+namespace relia::model {
+namespace {
+
+using std::numbers::pi_v;
+
+// What a capture must be to be trusted.
+constexpr float kMinTrackedShare = 0.9f;  // of the steps, with every tracker the stance needs
+constexpr float kMaxDriftM = 0.05f;       // a tracker's farthest from its mean position
+constexpr float kMaxWobbleRad = 0.1745f;  // and from its mean orientation (10 degrees)
+constexpr float kMinHeightM = 1.0f, kMaxHeightM = 2.3f;
+constexpr float kMaxFloorM = 10.0f;  // as the floor_height key allows
+constexpr float kMinHandsApartM = 0.15f, kMaxHandsApartM = 1.2f;
+// Wrists hanging at the sides are about 0.55 of the height up (the mean
+// shape's: 0.89 of 1.63 m); more than this far off, the arms were not down.
+constexpr float kHangingWristShare = 0.55f, kHangingWristTolerance = 0.12f;
+
+constexpr std::uint8_t kStanceRoles = kHeadAndHands;
+
+// The head joint's height above the floor, standing, as a share of the height.
+float head_joint_share()
+{
+    const Skeleton mean;
+    return (mean.rest_joints()[joints::kHead].y() + mean.rest_pelvis_height()) / Skeleton::kMeanShapeHeight;
+}
+
+float degrees(float radians) { return radians * 180.0f / pi_v<float>; }
+
+std::string centimetres(float metres)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.0f cm", metres * 100.0f);
+    return text;
+}
+
+struct Mean {
+    Eigen::Vector3f position = Eigen::Vector3f::Zero();
+    Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+};
+
+// The joint each role is in the stance, for a body facing `forward` (horizontal, unit).
+std::array<Eigen::Quaternionf, kTrackerRoleCount> stance_joints(const Eigen::Vector3f& forward)
+{
+    const Eigen::Quaternionf facing(Eigen::AngleAxisf(std::atan2(forward.x(), forward.z()), Eigen::Vector3f::UnitY()));
+    // SMPL's T-pose arms turned down about the body's forward axis: the left
+    // (along +x) by -90 degrees, the right (along -x) by +90; palms in, thumbs forward.
+    const Eigen::Quaternionf left_down(Eigen::AngleAxisf(-pi_v<float> / 2, Eigen::Vector3f::UnitZ()));
+    const Eigen::Quaternionf right_down(Eigen::AngleAxisf(pi_v<float> / 2, Eigen::Vector3f::UnitZ()));
+    return {facing, facing * left_down, facing * right_down, facing};
+}
+
+}  // namespace
+
+void Calibration::apply_to(InputCalibration& input) const
+{
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        input.offsets[r].orientation = (input.offsets[r].orientation * turns[r]).normalized();
+    input.height = height;
+}
+
+std::string Calibration::describe() const
+{
+    char text[64];
+    std::snprintf(text, sizeof text, "height %.2f m, floor %.2f m", height, floor_height);
+    std::string out = text;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (!(measured_mask & role_bit(r))) continue;
+        const Eigen::AngleAxisf turn(turns[r]);
+        std::snprintf(text, sizeof text, "; %s turned %.0f deg", std::string(kTrackerRoleNames[r]).c_str(),
+                      degrees(turn.angle()));
+        out += text;
+    }
+    return out;
+}
+
+Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTrackerRoleCount>> samples,
+                              const InputCalibration& configured, const CalibrationRequest& request)
+{
+    if ((configured.configured_mask & kStanceRoles) != kStanceRoles)
+        return Error{"calibration needs the head and both hands tracked; this configuration does not feed them all"};
+    // A pelvis tracker, when there is one, is measured too.
+    const std::uint8_t needed = configured.configured_mask & kAllRoles;
+    // Each step's joints (world, metres), placed as the loop places them.
+    const InputStage stage(configured);
+    std::vector<PlacedTrackers> steps;
+    std::array<int, kTrackerRoleCount> tracked_steps{};
+    for (const auto& step : samples) {
+        TrackerInput input;
+        PlacedTrackers placed;
+        stage.apply(step, input, placed);
+        for (int r = 0; r < kTrackerRoleCount; ++r) tracked_steps[r] += input.valid(r);
+        if ((input.valid_mask & needed) == needed) steps.push_back(placed);
+    }
+    const std::uint8_t measured = needed;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        if ((needed & role_bit(r)) && tracked_steps[r] < kMinTrackedShare * static_cast<float>(samples.size()))
+            return Error{"the " + std::string(kTrackerRoleNames[r]) + " tracker was lost for " +
+                         std::to_string(samples.empty() ? 100 : 100 - 100 * tracked_steps[r] / samples.size()) +
+                         " % of the capture: keep every tracker tracked and try again"};
+    if (steps.empty()) return Error{"no steps to calibrate from: stand still for the whole capture and try again"};
+
+    std::array<Mean, kTrackerRoleCount> mean;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (!(measured & role_bit(r))) continue;
+        Eigen::Vector4f sum = Eigen::Vector4f::Zero();
+        const Eigen::Quaternionf& reference = steps.front().joints[r].orientation;
+        for (const PlacedTrackers& step : steps) {
+            mean[r].position += step.joints[r].position;
+            const Eigen::Quaternionf& q = step.joints[r].orientation;
+            sum += (q.dot(reference) < 0 ? -1.0f : 1.0f) * q.coeffs();  // one hemisphere
+        }
+        mean[r].position /= static_cast<float>(steps.size());
+        mean[r].orientation = Eigen::Quaternionf(sum.normalized());
+        float drift = 0.0f, wobble = 0.0f;
+        for (const PlacedTrackers& step : steps) {
+            drift = std::max(drift, (step.joints[r].position - mean[r].position).norm());
+            wobble = std::max(wobble, step.joints[r].orientation.angularDistance(mean[r].orientation));
+        }
+        if (drift > kMaxDriftM || wobble > kMaxWobbleRad)
+            return Error{"you moved: the " + std::string(kTrackerRoleNames[r]) + " tracker moved " +
+                         centimetres(drift) + " and turned " + std::to_string(std::lround(degrees(wobble))) +
+                         " deg; stand still for the whole capture and try again"};
+    }
+
+    const auto head = static_cast<int>(TrackerRole::Head), left = static_cast<int>(TrackerRole::LeftHand),
+               right = static_cast<int>(TrackerRole::RightHand);
+    Calibration calibration;
+    calibration.measured_mask = measured;
+    const float head_height = mean[head].position.y();
+    if (request.height) {
+        calibration.height = *request.height;
+        calibration.floor_height = head_height - head_joint_share() * *request.height;
+        if (std::abs(calibration.floor_height) > kMaxFloorM)
+            return Error{"the floor would be at " + std::to_string(calibration.floor_height) +
+                         " m: is the height right, and the head tracker's offset?"};
+    } else {
+        calibration.floor_height = request.floor_height;
+        calibration.height = (head_height - request.floor_height) / head_joint_share();
+    }
+    if (!(calibration.height >= kMinHeightM && calibration.height <= kMaxHeightM)) {
+        char text[48];
+        std::snprintf(text, sizeof text, "%.2f m", calibration.height);
+        return Error{std::string("a height of ") + text + " is not plausible (1.0-2.3 m): is the floor at " +
+                     std::to_string(calibration.floor_height) + " m? Give the height instead (--height)"};
+    }
+    for (int hand : {left, right}) {
+        const float share = (mean[hand].position.y() - calibration.floor_height) / calibration.height;
+        if (std::abs(share - kHangingWristShare) > kHangingWristTolerance)
+            return Error{"the " + std::string(kTrackerRoleNames[hand]) + " was " +
+                         centimetres(mean[hand].position.y() - calibration.floor_height) +
+                         " above the floor, not hanging at the side: stand with the arms down and try again"};
+    }
+    Eigen::Vector3f across = mean[left].position - mean[right].position;  // toward the subject's left
+    across.y() = 0.0f;
+    const float apart = across.norm();
+    if (apart < kMinHandsApartM || apart > kMaxHandsApartM)
+        return Error{"the hands were " + centimetres(apart) +
+                     " apart: hold them at your sides, by the hips, and try again"};
+    // SMPL: +x the subject's left, +y up, +z forward = x cross y.
+    const Eigen::Vector3f forward = across.normalized().cross(Eigen::Vector3f::UnitY());
+    const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance = stance_joints(forward);
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        if (measured & role_bit(r)) calibration.turns[r] = (mean[r].orientation.conjugate() * stance[r]).normalized();
+    return calibration;
+}
+
+}  // namespace relia::model

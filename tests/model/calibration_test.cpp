@@ -1,0 +1,145 @@
+// The stand-still calibration: a user of any height, facing any way, whose
+// headset is read half a turn wrong and whose controllers are held askew,
+// comes out with the right height and every joint as the body has it; a
+// capture it cannot trust is refused with the reason.
+#include "relia/model/calibration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace relia::model {
+namespace {
+
+using std::numbers::pi_v;
+constexpr int kSteps = 180;  // 3 s at 60 Hz
+
+Eigen::Quaternionf turn(float degrees, const Eigen::Vector3f& axis)
+{
+    return Eigen::Quaternionf(Eigen::AngleAxisf(degrees * pi_v<float> / 180.0f, axis.normalized()));
+}
+
+// A user standing straight, arms down at the sides (palms in), facing `yaw`
+// (about +y from SMPL's +z), at `height`, on a floor at `floor`.
+GlobalPose standing(float height, float yaw, float floor)
+{
+    const Skeleton skeleton = Skeleton::for_height(height);
+    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.4f, floor + skeleton.rest_pelvis_height(), -0.3f));
+    pose.rotations[joints::kPelvis] = turn(yaw, Eigen::Vector3f::UnitY());
+    pose.rotations[joints::kLeftShoulder] = turn(-90.0f, Eigen::Vector3f::UnitZ());
+    pose.rotations[joints::kRightShoulder] = turn(90.0f, Eigen::Vector3f::UnitZ());
+    return skeleton.forward(pose);
+}
+
+// What the devices report for those joints when each is worn with `mounts`
+// (joint = device x mount), with a person's sway and the trackers' noise.
+std::vector<std::array<TrackerSample, kTrackerRoleCount>> capture(
+    const GlobalPose& body, const std::array<RigidPose, kTrackerRoleCount>& mounts, unsigned seed = 1)
+{
+    std::mt19937 random(seed);
+    std::normal_distribution<float> noise(0.0f, 1.0f);
+    std::vector<std::array<TrackerSample, kTrackerRoleCount>> steps(kSteps);
+    for (int s = 0; s < kSteps; ++s)
+        for (int r = 0; r < 3; ++r) {
+            RigidPose joint = body.joint(kTrackerJoint[r]);
+            const float sway = 0.01f * std::sin(2.0f * pi_v<float> * s / kSteps);  // 1 cm
+            joint.position += Eigen::Vector3f(sway + 0.002f * noise(random), 0.002f * noise(random), 0.0f);
+            joint.orientation =
+                joint.orientation * turn(1.0f, Eigen::Vector3f(noise(random), noise(random), noise(random)));
+            TrackerSample& sample = steps[s][r];
+            sample.flags = kTrackerValid;
+            sample.pose.orientation = (joint.orientation * mounts[r].orientation.conjugate()).normalized();
+            sample.pose.position = joint.position - sample.pose.orientation * mounts[r].position;
+        }
+    return steps;
+}
+
+InputCalibration head_and_hands()
+{
+    InputCalibration input;
+    input.configured_mask = kHeadAndHands;
+    return input;
+}
+
+std::array<RigidPose, kTrackerRoleCount> askew_mounts()
+{
+    std::array<RigidPose, kTrackerRoleCount> mounts{};
+    mounts[0].orientation = turn(180.0f, Eigen::Vector3f::UnitY());           // the headset read half a turn wrong
+    mounts[1].orientation = turn(18.0f, Eigen::Vector3f(1.0f, 0.3f, -0.2f));  // controllers held askew
+    mounts[2].orientation = turn(-14.0f, Eigen::Vector3f(0.2f, 1.0f, 0.5f));
+    return mounts;
+}
+
+TEST(Calibration, AnyUserFacingAnyWayGetsTheirHeightAndJointsBack)
+{
+    for (const float height : {1.52f, 1.80f, 2.0f})
+        for (const float yaw : {0.0f, 90.0f, 180.0f, -135.0f}) {
+            SCOPED_TRACE(testing::Message() << height << " m, facing " << yaw << " deg");
+            const GlobalPose body = standing(height, yaw, 0.0f);
+            const auto steps = capture(body, askew_mounts());
+            const Result<Calibration> calibration = calibrate(steps, head_and_hands(), {});
+            ASSERT_TRUE(calibration) << calibration.error().message;
+            EXPECT_NEAR(calibration->height, height, 0.02f);
+            EXPECT_EQ(calibration->measured_mask, kHeadAndHands);
+            // Calibrated, the input stage puts every tracker's joint as the body has it (to the noise).
+            InputCalibration input = head_and_hands();
+            calibration->apply_to(input);
+            TrackerInput placed_input;
+            PlacedTrackers placed;
+            InputStage(input).apply(steps[kSteps / 2], placed_input, placed);
+            for (int r = 0; r < 3; ++r)
+                EXPECT_LT(placed.joints[r].orientation.angularDistance(body.rotations[kTrackerJoint[r]]),
+                          5.0f * pi_v<float> / 180.0f)
+                    << kTrackerRoleNames[r];
+        }
+}
+
+TEST(Calibration, AGivenHeightMeasuresTheFloor)
+{
+    const GlobalPose body = standing(1.70f, 30.0f, 0.85f);  // e.g. an OpenXR local space, the floor unknown
+    const Result<Calibration> calibration = calibrate(capture(body, askew_mounts()), head_and_hands(), {1.70f, 0.0f});
+    ASSERT_TRUE(calibration) << calibration.error().message;
+    EXPECT_NEAR(calibration->floor_height, 0.85f, 0.02f);
+    EXPECT_FLOAT_EQ(calibration->height, 1.70f);
+    // Without the height, the same capture over the floor at 0 would be a 2.5 m person: refused.
+    const Result<Calibration> guessed = calibrate(capture(body, askew_mounts()), head_and_hands(), {});
+    ASSERT_FALSE(guessed);
+    EXPECT_NE(guessed.error().message.find("not plausible"), std::string::npos) << guessed.error().message;
+}
+
+TEST(Calibration, ACaptureItCannotTrustIsRefusedWithTheReason)
+{
+    const GlobalPose body = standing(1.75f, 0.0f, 0.0f);
+    const auto refusal = [&](const std::vector<std::array<TrackerSample, kTrackerRoleCount>>& steps) {
+        const Result<Calibration> calibration = calibrate(steps, head_and_hands(), {});
+        return calibration ? std::string("accepted") : calibration.error().message;
+    };
+    // A hand that moves 20 cm.
+    auto moving = capture(body, askew_mounts());
+    for (int s = 0; s < kSteps; ++s) moving[s][1].pose.position.z() += 0.2f * s / kSteps;
+    EXPECT_NE(refusal(moving).find("you moved: the left_hand tracker moved"), std::string::npos) << refusal(moving);
+    // A head lost for a third of it.
+    auto lost = capture(body, askew_mounts());
+    for (int s = 0; s < kSteps / 3; ++s) lost[s][0].flags = 0;
+    EXPECT_NE(refusal(lost).find("the head tracker was lost for 3"), std::string::npos) << refusal(lost);
+    // Hands raised, not at the sides.
+    auto raised = capture(body, askew_mounts());
+    for (auto& step : raised) step[2].pose.position.y() += 0.9f;
+    EXPECT_NE(refusal(raised).find("not hanging at the side"), std::string::npos) << refusal(raised);
+    // A child's height over this floor is fine, a giant's is not.
+    auto giant = capture(body, askew_mounts());
+    for (auto& step : giant)
+        for (int r = 0; r < 3; ++r) step[r].pose.position.y() += 1.5f;
+    EXPECT_NE(refusal(giant).find("not plausible"), std::string::npos) << refusal(giant);
+    // No hands configured.
+    InputCalibration head_only;
+    head_only.configured_mask = role_bit(TrackerRole::Head);
+    const Result<Calibration> no_hands = calibrate(capture(body, askew_mounts()), head_only, {});
+    ASSERT_FALSE(no_hands);
+    EXPECT_NE(no_hands.error().message.find("needs the head and both hands"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace relia::model
