@@ -5,6 +5,8 @@
 pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
 
 relia_add_library(relia_daemon
+  src/calibration_file.cpp
+  src/calibration_session.cpp
   src/config.cpp
   src/notify.cpp
   src/output_table.cpp

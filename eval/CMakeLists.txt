@@ -3,6 +3,7 @@
 relia_add_library(relia_eval
   src/evaluation.cpp
   src/metrics.cpp
+  src/placement.cpp
   src/reference_models.cpp
   src/report.cpp
 )

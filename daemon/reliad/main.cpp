@@ -1,11 +1,15 @@
 // reliad: the tracking daemon. Reads the configuration, publishes the body
 // over shared memory at a fixed rate, speaks the systemd notify protocol;
-// SIGTERM/SIGINT stop it, SIGHUP reloads the configuration.
+// SIGTERM/SIGINT stop it, SIGHUP reloads the configuration, SIGUSR1
+// (RELIA_CALIBRATE_SIGNAL, from `relia calibrate`) calibrates the user.
 #include "relia/core/log.hpp"
+#include "relia/daemon/calibration_file.hpp"
+#include "relia/daemon/calibration_session.hpp"
 #include "relia/daemon/notify.hpp"
 #include "relia/daemon/service.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
+#include "relia/relia_client.h"
 
 #include <CLI/CLI.hpp>
 
@@ -26,7 +30,7 @@ struct Options {
     bool check = false;
 };
 
-relia::Result<DaemonConfig> read_configuration(const Options& options)
+relia::Result<DaemonConfig> read_configuration_file(const Options& options)
 {
     if (!options.config_file.empty()) return load_config(options.config_file);
     const std::filesystem::path file = default_config_path();
@@ -35,6 +39,30 @@ relia::Result<DaemonConfig> read_configuration(const Options& options)
     DaemonConfig config = default_config();
     config.origin = "built-in defaults (no " + file.string() + ")";
     return config;
+}
+
+// The configuration and the user's calibration beside it (a bad calibration
+// file is no reason not to track: it is said, and left out).
+relia::Result<DaemonConfig> read_configuration(const Options& options)
+{
+    relia::Result<DaemonConfig> config = read_configuration_file(options);
+    if (!config) return config;
+    if (relia::Status attached = attach_calibration(*config); !attached)
+        log_warning("calibration: " + attached.error().message);
+    return config;
+}
+
+// What the segment says of the calibration in use (`relia watch`, `relia calibrate`).
+void publish_calibration(Service& service)
+{
+    const DaemonConfig& config = service.config();
+    if (config.calibration)
+        service.publisher().set_calibration_status(
+            RELIA_CALIBRATION_APPLIED,
+            config.calibration->describe() + " (" + config.calibration_path().string() + ")");
+    else
+        service.publisher().set_calibration_status(RELIA_CALIBRATION_NONE,
+                                                   "not calibrated: the configuration's height and offsets");
 }
 
 void lock_memory(const DaemonConfig& config)
@@ -54,7 +82,7 @@ sigset_t block_signals()
     std::signal(SIGPIPE, SIG_IGN);
     sigset_t signals;
     sigemptyset(&signals);
-    for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals, s);
+    for (int s : {SIGTERM, SIGINT, SIGHUP, RELIA_CALIBRATE_SIGNAL}) sigaddset(&signals, s);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     return signals;
 }
@@ -87,14 +115,16 @@ public:
                         std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
             overruns_logged_ = overruns;
         }
-        if (++wakes_since_outputs_ * wake_ >= 250ms || reloaded) {
+        // By the clock, not by wakes: a calibration wakes the thread every few ms.
+        const auto now = std::chrono::steady_clock::now();
+        if (now - outputs_published_ >= 250ms || reloaded) {
             service.publish_output_status();
-            wakes_since_outputs_ = 0;
+            outputs_published_ = now;
         }
-        if (++wakes_since_status_ * wake_ >= 5s || reloaded) {
+        if (now - status_sent_ >= 5s || reloaded) {
             notifier_.send("STATUS=" + service.status_line());
             log_debug(service.status_line());
-            wakes_since_status_ = 0;
+            status_sent_ = now;
         }
     }
 
@@ -102,8 +132,7 @@ private:
     const Notifier& notifier_;
     std::chrono::nanoseconds wake_;
     std::uint64_t ticks_seen_ = 0, overruns_logged_ = 0;
-    int wakes_since_status_ = 0;
-    int wakes_since_outputs_ = 0;
+    std::chrono::steady_clock::time_point status_sent_{}, outputs_published_{};
 };
 
 // Whatever a reload throws (it should return errors, but it allocates and
@@ -130,6 +159,26 @@ void reload(const Options& options, Service& service, Supervisor& supervisor, co
     else
         log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
     notifier.send("READY=1\nSTATUS=" + service.status_line());
+}
+
+// A finished capture: saved and applied by a reload (so the file is what
+// runs, and it stays over reloads and restarts), or refused with the reason,
+// the calibration before it kept.
+void finish_calibration(const relia::Result<model::Calibration>& outcome, const Options& options, Service& service,
+                        Supervisor& supervisor, const Notifier& notifier)
+{
+    const auto refuse = [&](const std::string& why) {
+        log_warning("calibration refused: " + why);
+        service.publisher().set_calibration_status(RELIA_CALIBRATION_REFUSED, why);
+    };
+    if (!outcome) return refuse(outcome.error().message);
+    const std::filesystem::path file = service.config().calibration_path();
+    if (file.empty()) return refuse("nowhere to keep it: set calibration_file in the configuration");
+    if (relia::Status saved = save_calibration(file, *outcome); !saved) return refuse(saved.error().message);
+    log_info("calibration: " + outcome->describe() + ", saved to " + file.string());
+    reload(options, service, supervisor, notifier);
+    if (!service.config().calibration) return refuse("saved to " + file.string() + ", but the reload did not take it");
+    publish_calibration(service);
 }
 
 void announce(const DaemonConfig& config, const Service& service, const Notifier& notifier)
@@ -173,16 +222,31 @@ int run(const Options& options)
         return 1;
     }
     announce(*config, **service, notifier);
+    publish_calibration(**service);
     Supervisor supervisor(notifier);
-    const timespec timeout = supervisor.wake_interval();
+    CalibrationSession calibration;
+    // While a calibration captures, the loop's steps are taken as they come.
+    constexpr timespec kCaptureWake{0, 5'000'000};
     for (;;) {
-        const int signal = sigtimedwait(&signals, nullptr, &timeout);
+        const timespec timeout = calibration.capturing() ? kCaptureWake : supervisor.wake_interval();
+        siginfo_t info{};
+        const int signal = sigtimedwait(&signals, &info, &timeout);
         if (signal == SIGTERM || signal == SIGINT) {
             log_info(std::string("stopping on ") + (signal == SIGTERM ? "SIGTERM" : "SIGINT"));
             notifier.send("STOPPING=1");
             break;
         }
-        if (signal == SIGHUP) reload(options, **service, supervisor, notifier);
+        if (signal == SIGHUP) {
+            reload(options, **service, supervisor, notifier);
+            publish_calibration(**service);
+        }
+        if (signal == RELIA_CALIBRATE_SIGNAL) {
+            // sival_int: the user's height in mm, 0 (or a plain kill) to measure it.
+            const int millimetres = info.si_code == SI_QUEUE ? info.si_value.sival_int : 0;
+            calibration.start(millimetres > 0 ? std::optional(millimetres / 1000.0f) : std::nullopt, **service);
+        }
+        if (auto outcome = calibration.collect(**service))
+            finish_calibration(*outcome, options, **service, supervisor, notifier);
         supervisor.check(**service, signal == SIGHUP);
     }
     service->reset();

@@ -1,5 +1,7 @@
 #include "relia/daemon/config.hpp"
 
+#include "relia/daemon/calibration_file.hpp"
+
 #include "relia/core/file_io.hpp"
 #include "relia/core/rotations.hpp"
 #include "relia/model/weights.hpp"
@@ -206,6 +208,9 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (Status s = top.number("height", config.height, 0.5, 2.5, " m"); !s) return s;
     if (Status s = top.boolean("grounding", config.grounding); !s) return s;
     if (Status s = top.number("floor_height", config.floor_height, -10.0, 10.0, " m"); !s) return s;
+    std::string calibration_file;
+    if (Status s = top.string("calibration_file", calibration_file); !s) return s;
+    config.calibration_file = calibration_file;
     std::string model_file;
     if (Status s = top.string("model", model_file); !s) return s;
     config.model = model_file;
@@ -294,7 +299,12 @@ std::filesystem::path DaemonConfig::model_file() const
                                                         : model::default_weights_path();
 }
 
-model::InputCalibration DaemonConfig::input_calibration() const
+std::filesystem::path DaemonConfig::calibration_path() const
+{
+    return calibration_file.empty() ? default_calibration_path() : calibration_file;
+}
+
+model::InputCalibration DaemonConfig::input_calibration(bool calibrated) const
 {
     model::InputCalibration calibration;
     for (int r = 0; r < kTrackerRoleCount; ++r)
@@ -307,6 +317,7 @@ model::InputCalibration DaemonConfig::input_calibration() const
         if (source) calibration.limits[r].centre = source->play_space_centre;
     }
     calibration.height = height;
+    if (calibrated && this->calibration) this->calibration->apply_to(calibration);
     return calibration;
 }
 

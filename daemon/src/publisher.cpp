@@ -355,4 +355,9 @@ void Publisher::set_output_count(std::uint32_t count)
         .store(std::min<std::uint32_t>(count, RELIA_MAX_OUTPUTS), std::memory_order_release);
 }
 
+void Publisher::set_calibration_status(std::uint32_t state, std::string_view message)
+{
+    write_status(header_->calibration, "calibration", state, message);
+}
+
 }  // namespace relia::daemon

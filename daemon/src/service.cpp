@@ -92,7 +92,7 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     Result<model::Animator> animator = model::Animator::load(model_file, config.kernels());
     if (!animator) return animator.error();
     animator->set_grounding(config.grounding);
-    animator->set_floor(config.floor_height / config.input_calibration().scale());  // in the model's body size
+    animator->set_floor(config.floor() / config.input_calibration().scale());  // in the model's body size
     if (std::abs(config.frame_rate - 60.0) > 1e-6)
         log_warning("frame_rate = " + std::to_string(config.frame_rate) +
                     " Hz, but the model was trained at 60 Hz: expect worse motion");
@@ -127,7 +127,7 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
                                            static_cast<std::uint32_t>(pipeline->sources.size()),
                                            std::llround(config.sources[s].max_sample_age_ms * 1e6)));
     }
-    const OutputContext context{config.height, runtime};
+    const OutputContext context{config.body_height(), runtime};
     for (const OutputSettings& settings : config.outputs) {
         const bool is_solarxr = std::holds_alternative<outputs::SolarxrConfig>(settings);
         if (is_solarxr && pipeline->solarxr) {  // kept from the last configuration
@@ -144,8 +144,8 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
     }
     std::vector<outputs::FrameOutput*> outputs;
     for (const auto& output : pipeline->outputs) outputs.push_back(output.get());
-    pipeline->loop =
-        std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_, std::move(outputs));
+    pipeline->loop = std::make_unique<TickLoop>(std::move(*animator), config, publisher_, inputs_, stats_,
+                                                std::move(outputs), &step_samples_);
     return pipeline;
 }
 
@@ -213,7 +213,7 @@ Status Service::reload(const DaemonConfig& config, const std::function<void()>& 
     if (!outcome) return outcome.error();
     halt();
     pipeline_ = std::move(next);
-    if (pipeline_->solarxr) pipeline_->solarxr->set_height(applied.height);
+    if (pipeline_->solarxr) pipeline_->solarxr->set_height(applied.body_height());
     publisher_.set_configured_mask(applied.configured_mask());
     config_ = applied;
     set_log_level(config_.log_level);

@@ -35,7 +35,7 @@ std::string LoopStats::describe_refusals() const
 }
 
 TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-                   LoopStats& stats, std::vector<outputs::FrameOutput*> outputs)
+                   LoopStats& stats, std::vector<outputs::FrameOutput*> outputs, StepSamples* step_samples)
     : animator_(std::move(animator)),
       publisher_(publisher),
       inputs_(inputs),
@@ -46,7 +46,8 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       output_period_ns_(static_cast<std::int64_t>(std::llround(output_period_))),
       stream_(animator_, stage_.calibration().scale(), period_ns_),
       stats_(stats),
-      outputs_(std::move(outputs))
+      outputs_(std::move(outputs)),
+      step_samples_(step_samples)
 {
 }
 
@@ -84,6 +85,7 @@ void TickLoop::step(std::int64_t tick_time_ns)
 {
     std::int64_t oldest_sample_ns = INT64_MAX;
     take_samples(tick_time_ns);
+    if (step_samples_) step_samples_->publish(samples_);
     stage_.apply(samples_, input_, placed_);
     fill_trackers(oldest_sample_ns);
 

@@ -1,7 +1,9 @@
 #include "relia/eval/evaluation.hpp"
 
 #include "relia/core/rotations.hpp"
+#include "relia/eval/placement.hpp"
 #include "relia/model/body_stream.hpp"
+#include "relia/model/calibration.hpp"
 #include "relia/replay/replay_source.hpp"
 
 #include <algorithm>
@@ -37,23 +39,59 @@ Result split_over_threads(std::size_t recordings, int threads, const Work& work)
     return result;
 }
 
+// How recording `index`'s trackers sit under `placement`: the input stage
+// to stream them through, and the mounts they are worn with (none: as the
+// stage says). Calibrated: the calibration on the user standing still first,
+// counted into `result`.
+struct Placed {
+    model::InputStage stage;
+    std::optional<std::array<RigidPose, kTrackerRoleCount>> mounts;
+};
+Placed place(const TestRecording& recording, std::uint64_t seed, Placement placement, bool with_pelvis,
+             const model::InputStage& stage, ScenarioResult* result)
+{
+    if (placement == Placement::Perfect) return {stage, std::nullopt};
+    constexpr std::uint64_t kPlacementStream = 0x9e3779b97f4a7c15ull;  // not the loss stream of the same seed
+    const Miscalibration wrong = draw_miscalibration(seed ^ kPlacementStream);
+    model::InputCalibration configured = stage.calibration();
+    configured.height *= wrong.height_factor;
+    if (!with_pelvis) configured.configured_mask &= kHeadAndHands;
+    if (placement == Placement::Calibrated) {
+        const float facing = static_cast<float>((seed % 360) * kRadiansPerDegree);  // any way the user faces
+        const Result<model::Calibration> calibration =
+            model::calibrate(standing_capture(facing, wrong.mounts, seed), configured, {});
+        if (result) ++result->calibrations;
+        if (calibration)
+            calibration->apply_to(configured);
+        else if (result)
+            result->calibrations_refused.push_back(recording.name + ": " + calibration.error().message);
+    }
+    return {model::InputStage(configured), wrong.mounts};
+}
+
 constexpr int kRecoveryAfterLost = 10;  // frames lost before a return counts as a recovery
 constexpr int kRecoveryBefore = 2, kRecoveryAfter = 10;
 
 // One recording through one model, added to `result`.
 void evaluate_recording(model::FrameModel& model, const TestRecording& recording, const LossSpec& loss,
-                        std::uint64_t seed, const model::InputStage& stage, ScenarioResult& result)
+                        std::uint64_t seed, const model::InputStage& stage, Placement placement, ScenarioResult& result)
 {
     std::vector<std::size_t> shown;  // recording frame of each replayed frame
     RefusalCounts refused;
+    const Placed placed = place(recording, seed, placement, model.uses_pelvis(), stage, &result);
     const std::vector<model::TrackerInput> inputs =
-        stream_inputs(recording, loss, seed, model.uses_pelvis(), stage, shown, &refused);
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), placed.stage, shown, &refused,
+                      placed.mounts ? &*placed.mounts : nullptr);
     if (refused.total()) {
         result.refusals.merge(refused);
         result.refused_recordings.push_back(recording.name + ": " + refused.describe());
     }
     std::vector<model::BodyPose> poses;
     model.run(inputs, poses);
+    // The model's body size back to the world, as reliad publishes it (1 unless the height is configured wrong).
+    if (const float scale = placed.stage.calibration().scale(); scale != 1.0f)
+        for (model::BodyPose& pose : poses)
+            for (Eigen::Vector3f& p : pose.positions) p *= scale;
     result.totals.restart_sequence();
     result.ground.restart_sequence();
     const std::size_t frames = recording.recording.frames.size();
@@ -117,7 +155,8 @@ void evaluate_recording(model::FrameModel& model, const TestRecording& recording
 
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
                                                bool with_pelvis, const model::InputStage& stage,
-                                               std::vector<std::size_t>& shown, RefusalCounts* refusals)
+                                               std::vector<std::size_t>& shown, RefusalCounts* refusals,
+                                               const std::array<RigidPose, kTrackerRoleCount>* mounts)
 {
     ReplayOptions options;
     options.with_pelvis = with_pelvis;
@@ -128,6 +167,9 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
     std::vector<model::TrackerInput> inputs;
     TrackerFrame frame;
     while (source.poll(frame, std::chrono::nanoseconds(0)) == PollResult::Frame) {
+        if (mounts)
+            for (int r = 0; r < kTrackerRoleCount; ++r)
+                frame.trackers[r].pose = worn(frame.trackers[r].pose, (*mounts)[r]);
         inputs.push_back(stage.apply(frame, refusals));
         shown.push_back(source.recording_frame(frame.sequence));
     }
@@ -149,6 +191,8 @@ std::vector<Scenario> paper_scenarios()
         scenarios.push_back({"prolonged M=" + std::to_string(m), "prolonged", static_cast<double>(m), loss, {1}});
     }
     scenarios.push_back({"hand gaps", "hand gaps", 0, {LossSpec::Kind::HandGaps, 0, 0, 80}, {1}});
+    scenarios.push_back({"miscalibrated", "miscalibrated", 0, {}, {1, 2, 3}, Placement::Miscalibrated});
+    scenarios.push_back({"miscalibrated, calibrated", "miscalibrated", 0, {}, {1, 2, 3}, Placement::Calibrated});
     return scenarios;
 }
 
@@ -191,6 +235,9 @@ void ScenarioResult::merge(const ScenarioResult& other)
     refusals.merge(other.refusals);
     refused_recordings.insert(refused_recordings.end(), other.refused_recordings.begin(),
                               other.refused_recordings.end());
+    calibrations += other.calibrations;
+    calibrations_refused.insert(calibrations_refused.end(), other.calibrations_refused.begin(),
+                                other.calibrations_refused.end());
 }
 
 std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings, std::vector<std::string> names)
@@ -209,13 +256,13 @@ std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings,
 }
 
 ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
-                        std::uint64_t seed, int threads, const model::InputStage& stage)
+                        std::uint64_t seed, int threads, const model::InputStage& stage, Placement placement)
 {
     ScenarioResult result = split_over_threads<ScenarioResult>(
         recordings.size(), threads, [&](ScenarioResult& partial, std::size_t first, int stride) {
             std::unique_ptr<model::FrameModel> model = make();
             for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride))
-                evaluate_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, partial);
+                evaluate_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, placement, partial);
         });
     // In recording order, whichever thread ran each.
     std::sort(result.refused_recordings.begin(), result.refused_recordings.end());
@@ -238,15 +285,18 @@ namespace {
 // loop's deadlines, output ticks at `output_rate`, as TickLoop::run orders
 // them (a step due at the same time as a tick comes first).
 void evaluate_published_recording(model::FrameModel& model, const TestRecording& recording, const LossSpec& loss,
-                                  std::uint64_t seed, const model::InputStage& stage, PublishedResult& result)
+                                  std::uint64_t seed, const model::InputStage& stage, Placement placement,
+                                  PublishedResult& result)
 {
     std::vector<std::size_t> shown;
+    const Placed placed = place(recording, seed, placement, model.uses_pelvis(), stage, nullptr);
     const std::vector<model::TrackerInput> inputs =
-        stream_inputs(recording, loss, seed, model.uses_pelvis(), stage, shown);
+        stream_inputs(recording, loss, seed, model.uses_pelvis(), placed.stage, shown, nullptr,
+                      placed.mounts ? &*placed.mounts : nullptr);
     const Recording resampled = resample(recording.recording, result.output_rate);
     const Skeleton skeleton;
     const double step_period = 1e9 / kModelFrameRate, output_period = 1e9 / result.output_rate;
-    model::BodyStream stream(model, 1.0f, std::llround(step_period));
+    model::BodyStream stream(model, placed.stage.calibration().scale(), std::llround(step_period));
     model::BodyFrame frame;
     GlobalPose truth;
     result.model.restart_sequence();
@@ -262,8 +312,10 @@ void evaluate_published_recording(model::FrameModel& model, const TestRecording&
             result.implausible += outcome.implausible;
             stream.body_at(step_at, frame);
             const std::size_t i = shown[step];
-            result.model.add(outcome.model_body->positions, outcome.model_body->local_rotations,
-                             recording.truth[i].positions, recording.recording.frames[i].rotations);
+            std::array<Eigen::Vector3f, kJointCount> model_positions = outcome.model_body->positions;
+            for (Eigen::Vector3f& p : model_positions) p *= placed.stage.calibration().scale();
+            result.model.add(model_positions, outcome.model_body->local_rotations, recording.truth[i].positions,
+                             recording.recording.frames[i].rotations);
             result.stepped.add(frame.body.positions, frame.body.local_rotations, recording.truth[i].positions,
                                recording.recording.frames[i].rotations);
             ++step;
@@ -282,14 +334,15 @@ void evaluate_published_recording(model::FrameModel& model, const TestRecording&
 
 PublishedResult evaluate_published(const ModelFactory& make, const std::vector<TestRecording>& recordings,
                                    const LossSpec& loss, std::uint64_t seed, double output_rate, int threads,
-                                   const model::InputStage& stage)
+                                   const model::InputStage& stage, Placement placement)
 {
     PublishedResult result = split_over_threads<PublishedResult>(
         recordings.size(), threads, [&](PublishedResult& partial, std::size_t first, int stride) {
             partial = PublishedResult{output_rate};
             std::unique_ptr<model::FrameModel> model = make();
             for (std::size_t i = first; i < recordings.size(); i += static_cast<std::size_t>(stride))
-                evaluate_published_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, partial);
+                evaluate_published_recording(*model, recordings[i], loss, recording_seed(seed, i), stage, placement,
+                                             partial);
         });
     return result;
 }

@@ -44,18 +44,36 @@ struct Mean {
     Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
 };
 
-// The joint each role is in the stance, for a body facing `forward` (horizontal, unit).
-std::array<Eigen::Quaternionf, kTrackerRoleCount> stance_joints(const Eigen::Vector3f& forward)
-{
-    const Eigen::Quaternionf facing(Eigen::AngleAxisf(std::atan2(forward.x(), forward.z()), Eigen::Vector3f::UnitY()));
-    // SMPL's T-pose arms turned down about the body's forward axis: the left
-    // (along +x) by -90 degrees, the right (along -x) by +90; palms in, thumbs forward.
-    const Eigen::Quaternionf left_down(Eigen::AngleAxisf(-pi_v<float> / 2, Eigen::Vector3f::UnitZ()));
-    const Eigen::Quaternionf right_down(Eigen::AngleAxisf(pi_v<float> / 2, Eigen::Vector3f::UnitZ()));
-    return {facing, facing * left_down, facing * right_down, facing};
-}
+// How people stand when asked to stand straight, arms down, and look ahead,
+// relative to arms_down_frames(): the mean joints of the training set's
+// subjects standing so, still, wrists at the hips (`relia dataset stance
+// /tmp/bandai-new/train`: 98 frames; the head looks 14 degrees down, the
+// wrists hang palms back and in, 61 and 50 degrees from palms in, thumbs
+// forward). The network learnt these joints, so a user calibrated onto them
+// gives it wrists it knows.
+const Eigen::Quaternionf kStandingHead(0.9928f, 0.1142f, -0.0361f, -0.0055f);  // w, x, y, z
+const Eigen::Quaternionf kStandingLeftWrist(0.8634f, 0.4397f, -0.1880f, 0.1609f);
+const Eigen::Quaternionf kStandingRightWrist(0.9080f, 0.3162f, 0.2206f, -0.1639f);
 
 }  // namespace
+
+std::array<Eigen::Quaternionf, kTrackerRoleCount> arms_down_frames(float yaw)
+{
+    const Eigen::Quaternionf facing(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY()));
+    // SMPL's T-pose arms turned down about the body's forward axis: the left
+    // (along +x) by -90 degrees, the right (along -x) by +90; palms in, thumbs forward.
+    return {facing, facing * Eigen::Quaternionf(Eigen::AngleAxisf(-pi_v<float> / 2, Eigen::Vector3f::UnitZ())),
+            facing * Eigen::Quaternionf(Eigen::AngleAxisf(pi_v<float> / 2, Eigen::Vector3f::UnitZ())), facing};
+}
+
+std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw)
+{
+    std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = arms_down_frames(yaw);
+    joints[0] = (joints[0] * kStandingHead).normalized();
+    joints[1] = (joints[1] * kStandingLeftWrist).normalized();
+    joints[2] = (joints[2] * kStandingRightWrist).normalized();
+    return joints;
+}
 
 void Calibration::apply_to(InputCalibration& input) const
 {
@@ -164,7 +182,8 @@ Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTracker
                      " apart: hold them at your sides, by the hips, and try again"};
     // SMPL: +x the subject's left, +y up, +z forward = x cross y.
     const Eigen::Vector3f forward = across.normalized().cross(Eigen::Vector3f::UnitY());
-    const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance = stance_joints(forward);
+    const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance =
+        standing_joints(std::atan2(forward.x(), forward.z()));
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (measured & role_bit(r)) calibration.turns[r] = (mean[r].orientation.conjugate() * stance[r]).normalized();
     return calibration;

@@ -2,6 +2,7 @@
 // masks against the paper, an oracle scoring zero, and the report.
 #include "relia/eval/evaluation.hpp"
 #include "relia/eval/metrics.hpp"
+#include "relia/eval/placement.hpp"
 #include "relia/eval/reference_models.hpp"
 #include "relia/eval/report.hpp"
 #include "relia/model/animator.hpp"
@@ -120,7 +121,7 @@ TEST(Metrics, FeetBelowTheFloorSkatingAndContactsByHand)
 TEST(Scenarios, AreThePapersWithTheirMasks)
 {
     const std::vector<Scenario> scenarios = paper_scenarios();
-    ASSERT_EQ(scenarios.size(), 8u);
+    ASSERT_EQ(scenarios.size(), 10u);
     EXPECT_EQ(scenarios[0].loss.kind, LossSpec::Kind::None);
     for (int i = 1; i <= 3; ++i) {
         EXPECT_EQ(scenarios[i].loss.kind, LossSpec::Kind::Instantaneous);
@@ -135,6 +136,10 @@ TEST(Scenarios, AreThePapersWithTheirMasks)
             ASSERT_EQ(injector.next_lost_mask(), f % 80 >= 80 - m ? 0x0F : 0x00) << "M=" << m << " frame " << f;
     }
     EXPECT_EQ(scenarios[7].loss.kind, LossSpec::Kind::HandGaps);
+    for (int i = 0; i < 8; ++i) EXPECT_EQ(scenarios[i].placement, Placement::Perfect);
+    EXPECT_EQ(scenarios[8].placement, Placement::Miscalibrated);
+    EXPECT_EQ(scenarios[9].placement, Placement::Calibrated);
+    EXPECT_EQ(scenarios[8].loss.kind, LossSpec::Kind::None);
 }
 
 // Two short recordings cut from the bundled sample.
@@ -172,6 +177,40 @@ private:
     std::size_t recording_ = static_cast<std::size_t>(-1), frame_ = 0;
     model::BodyPose pose_ = model::BodyPose::rest();
 };
+
+// Trackers worn askew on a user whose height is configured wrong: the
+// shipped model is worse for it, and the calibration (on the same user
+// standing still first, as reliad runs it) takes back most of the loss. The
+// offsets are within the bounds drawn, and the standing user is accepted.
+TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
+{
+    for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+        const Miscalibration m = draw_miscalibration(seed);
+        EXPECT_GE(m.height_factor, 0.9f);
+        EXPECT_LE(m.height_factor, 1.1f);
+        for (const RigidPose& mount : m.mounts) {
+            EXPECT_GE(mount.position.norm(), 0.0099f);
+            EXPECT_LE(mount.position.norm(), 0.0501f);
+            const float degrees = mount.orientation.angularDistance(Eigen::Quaternionf::Identity()) * 57.2958f;
+            EXPECT_GE(degrees, 9.99f);
+            EXPECT_LE(degrees, 20.01f);
+        }
+    }
+    const std::vector<TestRecording> set = tiny_set();
+    const ModelFactory shipped = [] {
+        return std::make_unique<model::Animator>(*model::Animator::load(model::default_weights_path()));
+    };
+    const double placed = evaluate(shipped, set, {}, 1, 2).totals.mpjpe_cm();
+    const ScenarioResult wrong = evaluate(shipped, set, {}, 1, 2, model::InputStage(), Placement::Miscalibrated);
+    const ScenarioResult calibrated = evaluate(shipped, set, {}, 1, 2, model::InputStage(), Placement::Calibrated);
+    EXPECT_EQ(wrong.calibrations, 0);
+    EXPECT_EQ(calibrated.calibrations, 2);
+    EXPECT_TRUE(calibrated.calibrations_refused.empty()) << calibrated.calibrations_refused[0];
+    EXPECT_GT(wrong.totals.mpjpe_cm(), placed + 1.0);
+    EXPECT_LT(calibrated.totals.mpjpe_cm() - placed, 0.7 * (wrong.totals.mpjpe_cm() - placed));
+    std::printf("MPJPE placed %.2f cm, miscalibrated %.2f, calibrated %.2f\n", placed, wrong.totals.mpjpe_cm(),
+                calibrated.totals.mpjpe_cm());
+}
 
 TEST(Evaluation, AnOracleScoresZeroEverywhere)
 {

@@ -21,8 +21,9 @@ Eigen::Quaternionf turn(float degrees, const Eigen::Vector3f& axis)
     return Eigen::Quaternionf(Eigen::AngleAxisf(degrees * pi_v<float> / 180.0f, axis.normalized()));
 }
 
-// A user standing straight, arms down at the sides (palms in), facing `yaw`
-// (about +y from SMPL's +z), at `height`, on a floor at `floor`.
+// A user standing straight, arms down at the sides, facing `yaw` (about +y
+// from SMPL's +z), at `height`, on a floor at `floor`; the head and wrists
+// turned as people stand so (model::standing_joints).
 GlobalPose standing(float height, float yaw, float floor)
 {
     const Skeleton skeleton = Skeleton::for_height(height);
@@ -30,7 +31,10 @@ GlobalPose standing(float height, float yaw, float floor)
     pose.rotations[joints::kPelvis] = turn(yaw, Eigen::Vector3f::UnitY());
     pose.rotations[joints::kLeftShoulder] = turn(-90.0f, Eigen::Vector3f::UnitZ());
     pose.rotations[joints::kRightShoulder] = turn(90.0f, Eigen::Vector3f::UnitZ());
-    return skeleton.forward(pose);
+    GlobalPose body = skeleton.forward(pose);
+    const auto joints = standing_joints(yaw * pi_v<float> / 180.0f);
+    for (int r = 0; r < 3; ++r) body.rotations[kTrackerJoint[r]] = joints[r];
+    return body;
 }
 
 // What the devices report for those joints when each is worn with `mounts`

@@ -7,6 +7,7 @@ target_link_libraries(relia_watch_screen PUBLIC relia_core relia_client)
 
 add_executable(relia
   main.cpp
+  calibrate_command.cpp
   convert_command.cpp
   devices_command.cpp
   eval_command.cpp

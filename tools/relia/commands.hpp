@@ -15,11 +15,12 @@ namespace relia::cli {
 // "WHO: MESSAGE" on stderr, then finish(1).
 [[noreturn]] void fail(const std::string& message, std::string_view who = "relia");
 
-void add_convert_commands(CLI::App& app);  // convert amass|bvh, dataset build
-void add_replay_command(CLI::App& app);    // replay
-void add_train_commands(CLI::App& app);    // train, export (built with libtorch)
-void add_watch_command(CLI::App& app);     // watch
-void add_eval_command(CLI::App& app);      // eval
-void add_device_commands(CLI::App& app);   // devices, record-device, play-device
+void add_convert_commands(CLI::App& app);   // convert amass|bvh, dataset build
+void add_replay_command(CLI::App& app);     // replay
+void add_train_commands(CLI::App& app);     // train, export (built with libtorch)
+void add_watch_command(CLI::App& app);      // watch
+void add_calibrate_command(CLI::App& app);  // calibrate
+void add_eval_command(CLI::App& app);       // eval
+void add_device_commands(CLI::App& app);    // devices, record-device, play-device
 
 }  // namespace relia::cli

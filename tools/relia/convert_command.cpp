@@ -5,6 +5,8 @@
 #include "relia/data/bvh_describe.hpp"
 #include "relia/data/dataset.hpp"
 #include "relia/data/retarget.hpp"
+#include "relia/eval/placement.hpp"
+#include "relia/replay/recording.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -283,6 +285,36 @@ void add_convert_commands(CLI::App& app)
             std::printf("  %-42s median %5.1f, worst %5.1f (limit %.0f), %d files fail\n", c.what.c_str(), c.median,
                         c.worst, c.limit, c.files_failed);
         std::printf("done in %.1f s -> %s\n", seconds, o.output.c_str());
+    });
+
+    // The stance the calibration turns trackers onto, measured on a set's subjects.
+    auto stance_dir = std::make_shared<fs::path>();
+    CLI::App* stance = dataset_cmd->add_subcommand(
+        "stance", "how a folder's subjects stand with the arms down: the joints the calibration aims for");
+    stance->add_option("folder", *stance_dir, "a folder of .rrec recordings (a training set)")
+        ->required()
+        ->check(CLI::ExistingDirectory);
+    stance->callback([stance_dir] {
+        std::vector<replay::Recording> recordings;
+        std::vector<std::string> names;
+        for (const fs::path& file : replay::recording_files(*stance_dir)) {
+            auto recording = replay::read_recording(file);
+            if (!recording) fail(recording.error().message);
+            recordings.push_back(std::move(*recording));
+            names.push_back(file.filename().string());
+        }
+        const eval::StandingStance measured =
+            eval::measure_standing_stance(eval::prepare_recordings(std::move(recordings), std::move(names)));
+        std::printf(
+            "%ld still frames with the arms down; each joint from SMPL's upright head and T-pose arms "
+            "turned down (palms in, thumbs forward), as w, x, y, z:\n",
+            measured.frames);
+        for (int r = 0; r < 3 && measured.frames; ++r) {
+            const Eigen::Quaternionf& q = measured.mean[r];
+            std::printf("  %-10s %.4f %.4f %.4f %.4f  (%.1f deg; spread %.1f deg)\n",
+                        std::string(kTrackerRoleNames[r]).c_str(), q.w(), q.x(), q.y(), q.z(),
+                        Eigen::AngleAxisf(q).angle() * 180.0 / 3.14159265358979, measured.spread_deg[r]);
+        }
     });
 }
 

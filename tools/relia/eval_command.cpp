@@ -85,7 +85,8 @@ std::vector<eval::Scenario> chosen_scenarios(const std::string& list)
         for (const eval::Scenario& s : all)
             if (s.group == name) out.push_back(s);
         if (out.size() == before)
-            fail_eval("--scenarios: unknown group \"" + name + "\" (standard, instantaneous, prolonged, hand-gaps)");
+            fail_eval("--scenarios: unknown group \"" + name +
+                      "\" (standard, instantaneous, prolonged, hand-gaps, miscalibrated)");
     }
     return out;
 }
@@ -236,11 +237,15 @@ int run_eval(const EvalOptions& o)
         for (const eval::Scenario& s : table.scenarios) {
             eval::ScenarioResult merged;
             for (std::uint64_t seed : s.seeds)
-                merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads, stage));
+                merged.merge(eval::evaluate(m.make, recordings, s.loss, seed, o.threads, stage, s.placement));
             table.results.back().push_back(merged);
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             std::printf("  %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(), s.name.c_str(),
                         merged.totals.mpjpe_cm(), merged.totals.mpjre_deg(), elapsed);
+            if (merged.calibrations)
+                std::printf("    calibrations: %ld, refused %zu%s%s\n", merged.calibrations,
+                            merged.calibrations_refused.size(), merged.calibrations_refused.empty() ? "" : ", e.g. ",
+                            merged.calibrations_refused.empty() ? "" : merged.calibrations_refused[0].c_str());
             std::fflush(stdout);
         }
     }
@@ -257,7 +262,7 @@ int run_eval(const EvalOptions& o)
             for (const eval::Scenario& s : table.scenarios) {
                 eval::ScenarioResult merged;
                 for (std::uint64_t seed : s.seeds)
-                    merged.merge(eval::evaluate(m.make, held, s.loss, seed, o.threads, stage));
+                    merged.merge(eval::evaluate(m.make, held, s.loss, seed, o.threads, stage, s.placement));
                 h.results.back().push_back(merged);
                 const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
                 std::printf("  held out: %-20s %-22s MPJPE %6.2f cm  MPJRE %6.2f deg  (%.0f s)\n", m.name.c_str(),
@@ -271,7 +276,7 @@ int run_eval(const EvalOptions& o)
         p.model = models[0].name;
         for (const eval::Scenario& s : table.scenarios) {
             p.results.push_back(eval::evaluate_published(models[0].make, recordings, s.loss, s.seeds[0], o.output_rate,
-                                                         o.threads, stage));
+                                                         o.threads, stage, s.placement));
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
             std::printf("  published at %.0f Hz: %-22s MPJPE %6.2f cm  (%.0f s)\n", o.output_rate, s.name.c_str(),
                         p.results.back().published.mpjpe_cm(), elapsed);
@@ -334,7 +339,8 @@ void add_eval_command(CLI::App& app)
                     "which to evaluate: relia, ungrounded (without the grounding of the feet), bare (the network "
                     "alone, no correction), window, hold, rest")
         ->capture_default_str();
-    cmd->add_option("--scenarios", o->scenarios, "all, or a list of standard, instantaneous, prolonged, hand-gaps")
+    cmd->add_option("--scenarios", o->scenarios,
+                    "all, or a list of standard, instantaneous, prolonged, hand-gaps, miscalibrated")
         ->capture_default_str();
     cmd->add_option("--max-tracker-distance", o->max_tracker_distance,
                     "metres from the recording's origin beyond which a tracker sample is refused, as reliad "

@@ -16,11 +16,13 @@ void fail(const std::string& message, std::string_view who)
 
 int main(int argc, char** argv)
 {
-    CLI::App app{"relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch, devices)"};
+    CLI::App app{
+        "relia: full-body tracking from sparse trackers (convert, dataset, replay, eval, watch, calibrate, devices)"};
     app.require_subcommand(1);
     relia::cli::add_convert_commands(app);
     relia::cli::add_replay_command(app);
     relia::cli::add_watch_command(app);
+    relia::cli::add_calibrate_command(app);
     relia::cli::add_eval_command(app);
     relia::cli::add_device_commands(app);
 #ifdef RELIA_HAVE_TORCH

@@ -94,6 +94,18 @@ std::string describe_refusals(relia_client& client)
            " (too far: beyond max_tracker_distance of its play space)\n";
 }
 
+// The calibration in use (or the last one refused), in one line; nothing from an older reliad.
+std::string describe_calibration(relia_client& client)
+{
+    relia_source_status status;
+    if (relia_read_calibration(&client, &status) != RELIA_OK) return {};
+    static constexpr const char* kStates[] = {"none", "measuring", "in use", "refused"};
+    const char* state = status.state < std::size(kStates) ? kStates[status.state] : "unknown";
+    char line[400];
+    std::snprintf(line, sizeof line, "calibration %-9s %.*s\n", state, 200, status.message);
+    return line;
+}
+
 }  // namespace
 
 std::string watch_screen(relia_client& client, const relia_frame& frame, double rate, double latency_ms)
@@ -103,6 +115,7 @@ std::string watch_screen(relia_client& client, const relia_frame& frame, double 
     std::string screen = describe(frame, header, rate, latency_ms);
     screen += describe_sources(client);
     screen += describe_outputs(client);
+    screen += describe_calibration(client);
     screen += describe_refusals(client);
     return screen;
 }

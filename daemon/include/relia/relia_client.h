@@ -29,6 +29,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <pwd.h>
+#include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -53,7 +54,8 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-#define RELIA_ABI_MINOR 3 /* bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals) */
+#define RELIA_ABI_MINOR 4 /* bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals,
+                             1.4: calibration) */
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
@@ -81,6 +83,17 @@ extern "C" {
 #define RELIA_SOURCE_LOST 1u      /* not delivering now: unplugged, starting, out of range; see message */
 #define RELIA_SOURCE_ERROR 2u     /* cannot deliver (e.g. no permission); message says what to do */
 #define RELIA_SOURCE_FINISHED 3u  /* a recording reached its end */
+
+/* relia_header.calibration.state (ABI 1.4): the stand-still calibration
+ * (`relia calibrate`; docs/daemon.md, "Calibration"). */
+#define RELIA_CALIBRATION_NONE 0u      /* none: the configuration's height and offsets */
+#define RELIA_CALIBRATION_CAPTURING 1u /* measuring the user standing still */
+#define RELIA_CALIBRATION_APPLIED 2u   /* in use; the message says what it measured */
+#define RELIA_CALIBRATION_REFUSED 3u   /* the last capture was refused (the message says why); the one before stays */
+/* Starts a calibration: sigqueue() it to publisher_pid with sival_int the
+ * user's height in millimetres (the floor is then measured), or 0 (the
+ * height is measured over the configured floor). */
+#define RELIA_CALIBRATE_SIGNAL SIGUSR1
 
 /* relia_frame.flags */
 #define RELIA_FRAME_PREDICTED 1u /* no tracker measured: the model's prediction alone */
@@ -173,6 +186,8 @@ typedef struct relia_header {
     /* ABI 1.3: tracker samples the input stage refused since the daemon
      * started, per role and RELIA_REFUSED_* cause, counted atomically. */
     uint64_t refused[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES];
+    /* ABI 1.4: the calibration, name "calibration", state RELIA_CALIBRATION_*. */
+    relia_source_status calibration;
 } __attribute__((aligned(64))) relia_header;
 
 typedef struct relia_client {
@@ -233,7 +248,8 @@ static inline int relia_publisher_alive_(int fd)
  * publishers (without the outputs table, without the refusals) are still read. */
 static inline size_t relia_header_size_(uint16_t minor)
 {
-    return minor >= 3   ? sizeof(relia_header)
+    return minor >= 4   ? sizeof(relia_header)
+           : minor == 3 ? offsetof(relia_header, calibration)
            : minor == 2 ? offsetof(relia_header, refused)
                         : offsetof(relia_header, output_count);
 }
@@ -465,13 +481,23 @@ static inline int relia_read_output(relia_client* c, uint32_t index, relia_sourc
     return relia_copy_status_(&c->header->outputs[index], out);
 }
 
+/* The calibration's state and what it measured, or why it was refused (ABI
+ * 1.4; RELIA_NO_FRAME from an older publisher). */
+static inline int relia_read_calibration(relia_client* c, relia_source_status* out)
+{
+    int state = relia_check(c);
+    if (state != RELIA_OK) return state;
+    if (c->header->abi_minor < 4 || c->header_size < sizeof(relia_header)) return RELIA_NO_FRAME;
+    return relia_copy_status_(&c->header->calibration, out);
+}
+
 /* The samples refused so far, per role and RELIA_REFUSED_* cause (ABI 1.3;
  * RELIA_NO_FRAME from an older publisher). */
 static inline int relia_read_refusals(relia_client* c, uint64_t out[RELIA_TRACKER_COUNT][RELIA_REFUSAL_CAUSES])
 {
     int state = relia_check(c);
     if (state != RELIA_OK) return state;
-    if (c->header->abi_minor < 3 || c->header_size < sizeof(relia_header)) return RELIA_NO_FRAME;
+    if (c->header->abi_minor < 3 || c->header_size < offsetof(relia_header, calibration)) return RELIA_NO_FRAME;
     for (int r = 0; r < RELIA_TRACKER_COUNT; ++r)
         for (int k = 0; k < RELIA_REFUSAL_CAUSES; ++k)
             out[r][k] = __atomic_load_n(&c->header->refused[r][k], __ATOMIC_RELAXED);

@@ -7,6 +7,7 @@
 #include "relia/core/skeleton.hpp"
 #include "relia/daemon/output_table.hpp"
 #include "relia/drivers/devices.hpp"
+#include "relia/model/calibration.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/tracker_input.hpp"
 
@@ -87,6 +88,14 @@ struct DaemonConfig {
     // sources' frame (y up, metres; 0 in a stage space), unless grounding is off.
     bool grounding = true;
     float floor_height = 0.0f;
+    // The user's calibration (`relia calibrate`): read from calibration_path()
+    // when the configuration is loaded; it replaces the height (and the
+    // floor) and turns each tracker's joint.
+    std::filesystem::path calibration_file;  // empty: default_calibration_path()
+    std::optional<model::Calibration> calibration;
+    std::filesystem::path calibration_path() const;
+    float body_height() const { return calibration ? calibration->height : height; }
+    float floor() const { return calibration ? calibration->floor_height : floor_height; }
     std::filesystem::path model;  // empty: the shipped default
     // Half precision halves the bytes the animator streams a frame but moves
     // the body up to a few mm under long losses (docs/measured.md): float by default.
@@ -103,8 +112,9 @@ struct DaemonConfig {
     const outputs::SolarxrConfig* solarxr() const;
     // Bit r set when role r is fed by some source.
     std::uint32_t configured_mask() const;
-    // The model's input stage for these roles, offsets, height and range.
-    model::InputCalibration input_calibration() const;
+    // The model's input stage for these roles, offsets, height and range;
+    // with the user's calibration unless `calibrated` is false.
+    model::InputCalibration input_calibration(bool calibrated = true) const;
     // The weights to load: `model` when set; otherwise the shipped default,
     // or its pelvis twin when a pelvis role is configured.
     std::filesystem::path model_file() const;

@@ -54,6 +54,9 @@ public:
     // The outputs besides the segment (ABI 1.2), for `relia watch` and consumers.
     void set_output_status(std::uint32_t index, std::string_view name, bool connected, std::string_view message);
     void set_output_count(std::uint32_t count);
+    // The calibration (ABI 1.4): a RELIA_CALIBRATION_* state and what it
+    // measured or why it was refused; written by one thread (the supervisor).
+    void set_calibration_status(std::uint32_t state, std::string_view message);
 
     const std::string& path() const { return path_; }
     std::uint64_t epoch() const { return header_->epoch; }

@@ -44,7 +44,10 @@ public:
 
     const LoopStats& stats() const { return stats_; }
     const Publisher& publisher() const { return publisher_; }
+    Publisher& publisher() { return publisher_; }
     const DaemonConfig& config() const { return config_; }
+    // The newest step's samples since the last call (one reader: the supervisor's calibration).
+    bool take_step_samples(std::array<TrackerSample, kTrackerRoleCount>& out) { return step_samples_.take(out); }
     // For people and the systemd STATUS line: rate, output, each tracker, sources.
     std::string status_line() const;
     // Each output's state and counts into the segment (for `relia watch`); from the supervisor, not the loop.
@@ -63,6 +66,7 @@ private:
     DaemonConfig config_;
     Publisher publisher_;
     TrackerInputs inputs_;
+    StepSamples step_samples_;  // written by whichever loop runs, one at a time
     LoopStats stats_;
     std::unique_ptr<Pipeline> pipeline_;
 };

@@ -37,6 +37,9 @@ struct TrackerReading {
 };
 
 using TrackerInputs = std::array<LatestValue<TrackerReading>, kTrackerRoleCount>;
+// Each step's samples (world frame, before the input stage), for a reader
+// beside the loop: the calibration's capture.
+using StepSamples = LatestValue<std::array<TrackerSample, kTrackerRoleCount>>;
 
 // Counters the loop updates and the supervisor reads.
 struct LoopStats {
@@ -55,9 +58,10 @@ struct LoopStats {
 class TickLoop {
 public:
     // `stats` outlives the loop, so counts carry over a configuration reload;
-    // each frame published is also offered to `outputs` (which outlive it).
+    // each frame published is also offered to `outputs` (which outlive it),
+    // and each step's samples to `step_samples` when given (it outlives it too).
     TickLoop(model::Animator animator, const DaemonConfig& config, Publisher& publisher, TrackerInputs& inputs,
-             LoopStats& stats, std::vector<outputs::FrameOutput*> outputs = {});
+             LoopStats& stats, std::vector<outputs::FrameOutput*> outputs = {}, StepSamples* step_samples = nullptr);
 
     // One model step scheduled at `step_time_ns`, then its body published.
     void tick(std::int64_t tick_time_ns);
@@ -98,6 +102,7 @@ private:
     model::BodyFrame frame_;  // the last step's trackers, and the body of the last output tick
     LoopStats& stats_;
     std::vector<outputs::FrameOutput*> outputs_;
+    StepSamples* step_samples_;
 };
 
 }  // namespace relia::daemon

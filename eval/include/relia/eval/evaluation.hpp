@@ -21,16 +21,23 @@ using replay::kModelFrameRate;
 using replay::LossSpec;
 using replay::Recording;
 
+// How the trackers sit on the user (eval/placement.hpp): as the input stage
+// says; worn with a fixed offset per recording and the height wrong; or so,
+// then calibrated on the user standing still first.
+enum class Placement : std::uint8_t { Perfect, Miscalibrated, Calibrated };
+
 struct Scenario {
     std::string name;      // e.g. "instantaneous p=0.5"
-    std::string group;     // "standard", "instantaneous", "prolonged", "hand gaps"
+    std::string group;     // "standard", "instantaneous", "prolonged", "hand gaps", "miscalibrated"
     double parameter = 0;  // p or M; 0 for standard
     LossSpec loss;
     std::vector<std::uint64_t> seeds;  // results are averaged over these
+    Placement placement = Placement::Perfect;
 };
 
 // standard; instantaneous p = 0.1, 0.5, 0.9 with 5 seeds each; prolonged
-// M = 20, 40, 60 of every 80; hand gaps.
+// M = 20, 40, 60 of every 80; hand gaps; miscalibrated trackers, as they
+// are and calibrated, with 3 seeds (each recording its own offsets per seed).
 std::vector<Scenario> paper_scenarios();
 
 // MPJPE at the k-th frame after every tracker vanished, k = 1..kAfterLossFrames.
@@ -56,6 +63,10 @@ struct ScenarioResult {
     // and "NAME: what" for each recording that had any.
     RefusalCounts refusals;
     std::vector<std::string> refused_recordings;
+    // Placement::Calibrated: calibrations run, and those refused (the
+    // recording then evaluated uncalibrated), each "NAME: why".
+    long calibrations = 0;
+    std::vector<std::string> calibrations_refused;
 
     double after_loss_cm(int k) const;  // NaN when no loss lasted k frames
     double recovery_peak_jerk() const { return recoveries ? recovery_peak_jerk_sum / recoveries : 0.0; }
@@ -85,15 +96,18 @@ std::vector<TestRecording> prepare_recordings(std::vector<Recording> recordings,
 // threads (each with its own model from the factory), through `stage` (reliad's
 // input stage on its defaults unless given: the distance limit among them).
 ScenarioResult evaluate(const ModelFactory& make, const std::vector<TestRecording>& recordings, const LossSpec& loss,
-                        std::uint64_t seed, int threads, const model::InputStage& stage = model::InputStage());
+                        std::uint64_t seed, int threads, const model::InputStage& stage = model::InputStage(),
+                        Placement placement = Placement::Perfect);
 
 // What the replay driver delivers for `recording` under `loss`, through the
 // model's input stage (the same one reliad's loop runs), and the recording
 // frame each input shows; the pelvis tracker too when `with_pelvis`. The
-// samples the stage refused are counted into `refusals` when given.
+// samples the stage refused are counted into `refusals` when given. With
+// `mounts`, each tracker is worn with its mount (joint = device x mount).
 std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, const LossSpec& loss, std::uint64_t seed,
                                                bool with_pelvis, const model::InputStage& stage,
-                                               std::vector<std::size_t>& shown, RefusalCounts* refusals = nullptr);
+                                               std::vector<std::size_t>& shown, RefusalCounts* refusals = nullptr,
+                                               const std::array<RigidPose, kTrackerRoleCount>* mounts = nullptr);
 
 // What reliad publishes, not only what the network steps: the model's whole
 // step chain (model/body_stream.hpp: the speed hold, and the prediction to the
@@ -110,7 +124,8 @@ struct PublishedResult {
 };
 PublishedResult evaluate_published(const ModelFactory& make, const std::vector<TestRecording>& recordings,
                                    const LossSpec& loss, std::uint64_t seed, double output_rate, int threads,
-                                   const model::InputStage& stage = model::InputStage());
+                                   const model::InputStage& stage = model::InputStage(),
+                                   Placement placement = Placement::Perfect);
 
 // How far one model's published poses stray from another's on the same
 // inputs: every joint of every frame, world positions (mm) and world

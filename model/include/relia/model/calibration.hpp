@@ -26,6 +26,14 @@ namespace relia::model {
 // How long the user stands still.
 inline constexpr double kCalibrationSeconds = 3.0;
 
+// The joints (world orientations) of each role for a body facing `yaw`
+// (radians about +y, 0: SMPL's +z): SMPL's upright head and its T-pose arms
+// turned down about the body's forward axis, palms in, thumbs forward...
+std::array<Eigen::Quaternionf, kTrackerRoleCount> arms_down_frames(float yaw);
+// ...and as people stand when asked to (the training set's subjects; see
+// calibration.cpp): what the calibration turns each tracker's joint onto.
+std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw);
+
 struct Calibration {
     float height = Skeleton::kMeanShapeHeight;  // metres
     float floor_height = 0.0f;                  // metres, in the sources' frame
