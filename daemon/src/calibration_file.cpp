@@ -46,13 +46,9 @@ std::filesystem::path default_calibration_path()
 
 Result<model::Calibration> parse_calibration(std::string_view text, const std::string& file_name)
 {
-    toml::table table;
-    try {
-        table = toml::parse(text, file_name);
-    } catch (const toml::parse_error& error) {
-        return Error{file_name + ":" + std::to_string(error.source().begin.line) + ": " +
-                     std::string(error.description())};
-    }
+    Result<toml::table> parsed = parse_toml(text, file_name);
+    if (!parsed) return parsed.error();
+    const toml::table& table = *parsed;
     model::Calibration calibration;
     TableReader top(table, file_name, "");
     calibration.height = 0.0f;  // required

@@ -335,13 +335,9 @@ DaemonConfig default_config()
 
 Result<DaemonConfig> parse_config(std::string_view text, const std::string& file_name)
 {
-    toml::table table;
-    try {
-        table = toml::parse(text, file_name);
-    } catch (const toml::parse_error& error) {
-        return Error{file_name + ":" + std::to_string(error.source().begin.line) + ": " +
-                     std::string(error.description())};
-    }
+    Result<toml::table> parsed = parse_toml(text, file_name);
+    if (!parsed) return parsed.error();
+    const toml::table& table = *parsed;
     DaemonConfig config;
     config.origin = file_name;
     TableReader top(table, file_name, "");

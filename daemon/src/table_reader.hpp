@@ -20,6 +20,17 @@
 
 namespace relia::daemon {
 
+// The TOML document `text`, or the error at its line.
+inline Result<toml::table> parse_toml(std::string_view text, const std::string& file_name)
+{
+    try {
+        return toml::parse(text, file_name);
+    } catch (const toml::parse_error& error) {
+        return Error{file_name + ":" + std::to_string(error.source().begin.line) + ": " +
+                     std::string(error.description())};
+    }
+}
+
 // Reads one table: every lookup records the key as known, so that finish()
 // can reject the keys nobody asked for.
 class TableReader {

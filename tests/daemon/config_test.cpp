@@ -1,4 +1,7 @@
 #include "relia/daemon/config.hpp"
+
+#include "relia/core/file_io.hpp"
+#include "relia/daemon/calibration_file.hpp"
 #include "relia/model/weights.hpp"
 
 #include <gtest/gtest.h>
@@ -131,7 +134,8 @@ TEST(Config, UnknownKeysNameTheKeyAndLine)
     EXPECT_EQ(
         error_of("hieght = 1.7\n" + std::string(kMinimal)),
         "test.toml:1: unknown key 'hieght' (known here: log_level, frame_rate, output_rate, height, grounding, "
-        "floor_height, model, weight_precision, max_tracker_distance, output, outputs, realtime, sources, roles)");
+        "floor_height, calibration_file, model, weight_precision, max_tracker_distance, output, outputs, realtime, "
+        "sources, roles)");
     EXPECT_NE(
         error_of(std::string(kMinimal) + "[output]\nnmae = \"x\"\n").find("test.toml:7: unknown key 'output.nmae'"),
         std::string::npos);
@@ -340,6 +344,64 @@ source = "free"
     EXPECT_EQ(placed.refusals[0], Refusal::TooFar);
     EXPECT_EQ(placed.refusals[1], Refusal::TooFar);
     EXPECT_EQ(placed.refusals[2], Refusal::NotARotation);
+}
+
+}  // namespace
+}  // namespace relia::daemon
+
+namespace relia::daemon {
+namespace {
+
+// The calibration file: what reliad saves is what it reads back (to the
+// printed precision), it applies to the input stage over the configuration,
+// and a bad one names the file, the line and the key.
+TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
+{
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "relia-calibration-file-test";
+    std::filesystem::remove_all(dir);
+    model::Calibration calibration;
+    calibration.height = 1.83f;
+    calibration.floor_height = -0.25f;
+    calibration.turns[0] = Eigen::AngleAxisf(3.14159265f, Eigen::Vector3f::UnitY());
+    calibration.turns[1] = Eigen::AngleAxisf(0.3f, Eigen::Vector3f(1, 2, 3).normalized());
+    calibration.measured_mask = kBothHands | role_bit(TrackerRole::Head);
+    const std::filesystem::path file = dir / "state" / "calibration.toml";
+    ASSERT_TRUE(save_calibration(file, calibration));
+    const Result<std::optional<model::Calibration>> read = load_calibration(file);
+    ASSERT_TRUE(read && *read) << (read ? "no file" : read.error().message);
+    EXPECT_NEAR((*read)->height, 1.83f, 1e-4f);
+    EXPECT_NEAR((*read)->floor_height, -0.25f, 1e-4f);
+    EXPECT_EQ((*read)->measured_mask, calibration.measured_mask);
+    for (int r = 0; r < 3; ++r) EXPECT_LT((*read)->turns[r].angularDistance(calibration.turns[r]), 1e-3f) << r;
+
+    // Through the configuration: the height and floor replaced, the offsets turned.
+    Result<DaemonConfig> config = parse_config("calibration_file = \"" + file.string() +
+                                                   "\"\nheight = 1.6\nfloor_height = 0.1\n"
+                                                   "[roles.head]\nsource = \"replay\"\n[sources.replay]\n"
+                                                   "driver = \"replay\"\n",
+                                               "reliad.toml");
+    ASSERT_TRUE(config) << config.error().message;
+    EXPECT_EQ(config->calibration_path(), file);
+    ASSERT_TRUE(attach_calibration(*config));
+    EXPECT_FLOAT_EQ(config->body_height(), (*read)->height);
+    EXPECT_FLOAT_EQ(config->floor(), (*read)->floor_height);
+    EXPECT_NEAR(config->input_calibration().height, 1.83f, 1e-4f);
+    EXPECT_LT(config->input_calibration().offsets[0].orientation.angularDistance(calibration.turns[0]), 1e-3f);
+    EXPECT_FLOAT_EQ(config->input_calibration(false).height, 1.6f);  // without it: the configuration's
+
+    // A missing file is no calibration; a bad one says where and leaves it out.
+    EXPECT_FALSE(*load_calibration(dir / "none.toml"));
+    ASSERT_TRUE(write_file_atomically(
+        file, std::as_bytes(std::span(std::string_view("height = 1.8\n[turns]\nhead = [0, 1]\n")))));
+    const Result<std::optional<model::Calibration>> bad = load_calibration(file);
+    ASSERT_FALSE(bad);
+    EXPECT_NE(bad.error().message.find(file.string() + ":3: 'turns.head' must be three numbers"), std::string::npos)
+        << bad.error().message;
+    const Status attached = attach_calibration(*config);
+    EXPECT_FALSE(attached);
+    EXPECT_FALSE(config->calibration);
+    EXPECT_NE(attached.error().message.find("running uncalibrated"), std::string::npos);
+    std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
 #include "relia/drivers/runtime_devices.hpp"
+#include "relia/model/calibration.hpp"
 #include "relia/model/grounding.hpp"
 #include "relia/model/kernels.hpp"
 #include "relia/model/weights.hpp"
@@ -16,6 +17,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +31,7 @@
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <sys/wait.h>
+#include <thread>
 
 namespace relia::daemon {
 namespace {
@@ -97,6 +100,36 @@ protected:
         setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
         runtime.emplace();
         return relia::testing::solarxr::handshake(*runtime) ? std::move(daemon) : nullptr;
+    }
+
+    // reliad on the runtime's headset and controllers (the solarxr source
+    // and output, its sockets in dir_; `top` keys first), once it listens on
+    // SlimeVRInput; XDG_RUNTIME_DIR points the runtime's stand-ins there.
+    std::unique_ptr<ChildProcess> start_on_runtime_devices(const std::string& top = "")
+    {
+        std::ostringstream config;
+        config << top << "log_level = \"debug\"\n[output]\nname = \"" << name_ << "\"\n[realtime]\nenabled = false\n"
+               << "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" << dir_.string() << "\"\n"
+               << "[sources.runtime]\ndriver = \"solarxr\"\n"
+               << "[roles.head]\nsource = \"runtime\"\n[roles.left_hand]\nsource = \"runtime\"\n"
+               << "[roles.right_hand]\nsource = \"runtime\"\n";
+        write_file(config_path(), config.str());
+        auto daemon = std::make_unique<ChildProcess>(std::vector<std::string>{RELIAD_PATH, "--config", config_path()},
+                                                     std::vector<std::string>{}, log_path());
+        setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
+        const auto until = std::chrono::steady_clock::now() + 5s;
+        while (!std::filesystem::exists(dir_ / "SlimeVRInput") && std::chrono::steady_clock::now() < until)
+            std::this_thread::sleep_for(5ms);
+        return daemon;
+    }
+    // The feeder's announcement of a headset and two controllers (ids 0, 1, 2).
+    static void announce_headset_and_controllers(relia::testing::solarxr::Runtime& feeder)
+    {
+        using relia::testing::solarxr::FeederStream;
+        const FeederStream stream;
+        feeder.send_bytes(stream.tracker_added(0, FeederStream::kHmd, "HMD", "WiVRn HMD"));
+        feeder.send_bytes(stream.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
+        feeder.send_bytes(stream.tracker_added(2, FeederStream::kRightController, "R", "Right"));
     }
 
     // Reads until a frame arrives (true) or `timeout` passes.
@@ -759,18 +792,7 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
 {
     namespace sx = relia::testing::solarxr;
     namespace monado = relia::testing::monado;
-    std::ostringstream config;
-    config << "log_level = \"debug\"\n[output]\nname = \"" << name_ << "\"\n[realtime]\nenabled = false\n"
-           << "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" << dir_.string() << "\"\n"
-           << "[sources.runtime]\ndriver = \"solarxr\"\n"
-           << "[roles.head]\nsource = \"runtime\"\n[roles.left_hand]\nsource = \"runtime\"\n"
-           << "[roles.right_hand]\nsource = \"runtime\"\n";
-    write_file(config_path(), config.str());
-    ChildProcess daemon({RELIAD_PATH, "--config", config_path()}, {}, log_path());
-    setenv("XDG_RUNTIME_DIR", dir_.c_str(), 1);
-    const auto until = std::chrono::steady_clock::now() + 5s;
-    while (!std::filesystem::exists(dir_ / "SlimeVRInput") && std::chrono::steady_clock::now() < until)
-        std::this_thread::sleep_for(5ms);
+    const auto daemon = start_on_runtime_devices();
     // The runtime session starts: the body socket first (the driver's own checks of the reply), then the feeder.
     sx::Runtime runtime;
     ASSERT_TRUE(runtime.connected()) << log_text();
@@ -779,10 +801,8 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
     ASSERT_TRUE(first && monado::accepted_as_handshake_reply(*first)) << log_text();
     sx::Runtime feeder("SlimeVRInput");
     ASSERT_TRUE(feeder.connected());
-    sx::FeederStream stream;
-    feeder.send_bytes(stream.tracker_added(0, sx::FeederStream::kHmd, "HMD", "WiVRn HMD"));
-    feeder.send_bytes(stream.tracker_added(1, sx::FeederStream::kLeftController, "L", "Left"));
-    feeder.send_bytes(stream.tracker_added(2, sx::FeederStream::kRightController, "R", "Right"));
+    announce_headset_and_controllers(feeder);
+    const sx::FeederStream stream;
 
     struct Stance {
         const char* name;
@@ -863,6 +883,126 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
                 << wrist.position.transpose();
         }
     }
+    relia_close(&client);
+}
+
+// The calibration a user does in seconds, end to end: a 1.85 m user on the
+// runtime's headset and controllers, the controllers held 20 degrees askew
+// and no height configured, stands still while `relia calibrate` runs. It
+// takes 3 s, measures the height, puts the wrists as the body has them, is
+// kept in its file over a reload, and a capture of a user who moves is
+// refused with the reason, the calibration before it kept.
+TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
+{
+    namespace sx = relia::testing::solarxr;
+    const std::filesystem::path calibration_file = dir_ / "state" / "calibration.toml";
+    const auto daemon = start_on_runtime_devices("calibration_file = \"" + calibration_file.string() + "\"\n");
+    sx::Runtime runtime;
+    ASSERT_TRUE(sx::handshake(runtime)) << log_text();
+    sx::Runtime feeder("SlimeVRInput");
+    ASSERT_TRUE(feeder.connected());
+    announce_headset_and_controllers(feeder);
+    const sx::FeederStream stream;
+
+    // The user standing as asked, facing +x, the wrists where a 1.85 m body hangs them and turned as people
+    // stand (model::standing_joints), each controller held 20 degrees off that.
+    constexpr float kHeight = 1.85f, kPi = std::numbers::pi_v<float>;
+    const float yaw = kPi / 2;  // SMPL's +z turned to face +x
+    const Skeleton skeleton = Skeleton::for_height(kHeight);
+    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.5f, skeleton.rest_pelvis_height(), -0.2f));
+    pose.rotations[joints::kPelvis] = Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY());
+    pose.rotations[joints::kLeftShoulder] = Eigen::AngleAxisf(-kPi / 2, Eigen::Vector3f::UnitZ());
+    pose.rotations[joints::kRightShoulder] = Eigen::AngleAxisf(kPi / 2, Eigen::Vector3f::UnitZ());
+    const GlobalPose body = skeleton.forward(pose);
+    const auto standing = model::standing_joints(yaw);
+    const Eigen::Quaternionf askew(Eigen::AngleAxisf(20.0f * kPi / 180.0f, Eigen::Vector3f(1, 1, 0).normalized()));
+    std::array<relia::RigidPose, 3> devices;  // what the runtime reports: the view pose and the grip poses
+    for (int r = 0; r < 3; ++r) {
+        const auto role = static_cast<TrackerRole>(r);
+        const Eigen::Quaternionf joint = r == 0 ? standing[0] : standing[r] * askew;
+        // openxr_pose_to_joint: joint = device x a fixed turn, and a fixed offset in the joint's frame.
+        const relia::RigidPose unit = drivers::openxr_pose_to_joint(role, {Eigen::Vector3f::Zero(), joint});
+        const Eigen::Quaternionf device = joint * (unit.orientation.conjugate() * joint);
+        const relia::RigidPose offset = drivers::openxr_pose_to_joint(role, {Eigen::Vector3f::Zero(), device});
+        devices[r] = {body.positions[kTrackerJoint[r]] - offset.position, device};
+    }
+    std::atomic<bool> moving{false}, done{false};
+    std::thread feeding([&] {
+        for (int tick = 0; !done; ++tick) {
+            for (int r = 0; r < 3; ++r) {
+                Eigen::Vector3f at = devices[r].position;
+                if (moving && r > 0) at.y() += 0.15f * std::sin(tick * 0.2f);  // swinging the arms
+                feeder.send_bytes(stream.position(r, devices[r].orientation, at));
+            }
+            std::this_thread::sleep_for(16ms);
+        }
+    });
+    // Drain the body stream, as a runtime does.
+    std::thread draining([&] {
+        while (!done) runtime.receive();
+    });
+    // However the test ends, the threads stop first.
+    struct Joiner {
+        std::atomic<bool>& done;
+        std::thread &a, &b;
+        ~Joiner()
+        {
+            done = true;
+            a.join();
+            b.join();
+        }
+    } joiner{done, feeding, draining};
+    const auto calibrate = [&](const std::string& output) {
+        ChildProcess tool({RELIA_PATH, "calibrate", "--name", name_, "--delay", "0"}, {}, output);
+        return tool.wait(30s);
+    };
+    const auto contents = [](const std::filesystem::path& file) {
+        std::ifstream in(file);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    std::this_thread::sleep_for(500ms);
+
+    const std::string first = (dir_ / "calibrate-1.txt").string();
+    const auto started = std::chrono::steady_clock::now();
+    EXPECT_EQ(calibrate(first), std::optional<int>(0)) << contents(first) << log_text();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    EXPECT_LT(seconds, 6.0) << "the standing still and the reload";
+    EXPECT_NE(contents(first).find("calibrated: height 1.8"), std::string::npos) << contents(first);
+    ASSERT_TRUE(std::filesystem::exists(calibration_file));
+    const std::string saved = contents(calibration_file);
+    // What the model sees now: each tracker's joint as the body has it (within the trackers' 20 degrees, to 3).
+    relia_client client;
+    relia_frame frame{};
+    std::this_thread::sleep_for(500ms);
+    ASSERT_EQ(relia_open(&client, name_.c_str()), RELIA_OK);
+    ASSERT_EQ(relia_read_latest(&client, &frame), RELIA_OK);
+    for (int r = 0; r < 3; ++r) {
+        const float* q = frame.trackers[r].orientation;
+        const Eigen::Quaternionf seen(q[3], q[0], q[1], q[2]);
+        EXPECT_LT(seen.angularDistance(standing[r]) * 180.0f / kPi, 3.0f) << kTrackerRoleNames[r];
+    }
+    relia_source_status status;
+    ASSERT_EQ(relia_read_calibration(&client, &status), RELIA_OK);
+    EXPECT_EQ(status.state, RELIA_CALIBRATION_APPLIED) << status.message;
+
+    // Kept over a reload.
+    daemon->signal(SIGHUP);
+    const auto reloaded = std::chrono::steady_clock::now() + 5s;
+    while (log_count("reloaded the configuration") < 2 && std::chrono::steady_clock::now() < reloaded)
+        std::this_thread::sleep_for(10ms);
+    std::this_thread::sleep_for(100ms);
+    ASSERT_EQ(relia_read_calibration(&client, &status), RELIA_OK);
+    EXPECT_EQ(status.state, RELIA_CALIBRATION_APPLIED) << status.message;
+    EXPECT_NE(std::string(status.message).find("height 1.8"), std::string::npos) << status.message;
+
+    // A user who moves: refused, with the reason; the calibration before it kept.
+    moving = true;
+    const std::string second = (dir_ / "calibrate-2.txt").string();
+    EXPECT_EQ(calibrate(second), std::optional<int>(1)) << contents(second);
+    EXPECT_NE(contents(second).find("refused: you moved"), std::string::npos) << contents(second);
+    EXPECT_EQ(contents(calibration_file), saved);
+    ASSERT_EQ(relia_read_calibration(&client, &status), RELIA_OK);
+    EXPECT_EQ(status.state, RELIA_CALIBRATION_REFUSED);
     relia_close(&client);
 }
 

@@ -6,7 +6,7 @@ set(fuzz_targets
   hydra:relia_protocols wintracker:relia_protocols latus:relia_protocols can_tracker:relia_protocols
   device_recording:relia_protocols
   config:relia_daemon recording:relia_replay weights:relia_model bvh:relia_data npy:relia_data
-  joint_map:relia_data npz:relia_data solarxr:relia_outputs slimevr_input:relia_drivers)
+  joint_map:relia_data npz:relia_data solarxr:relia_outputs slimevr_input:relia_drivers calibration:relia_daemon)
 foreach(entry ${fuzz_targets})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 target)

@@ -24,9 +24,9 @@ namespace relia::drivers {
 // The runtime's poses as the SMPL joints the animator takes (docs/daemon.md,
 // "The runtime's poses"): the headset's view pose (OpenXR 1.0, section 7.1:
 // at the eyes, looking along -Z) as the head joint; a controller's grip pose
-// (section 11.5, the grip space: origin in the controller's handle, -Z from
-// the little finger to the thumb, +X out of the left palm and into the right
-// one) as that hand's wrist joint. `device` is Head, LeftHand or RightHand.
+// (section 6.3.2, the standard pose identifiers: origin in the handle, -Z
+// from the little finger to the thumb, +X out of the left palm and into the
+// right one) as that hand's wrist joint. `device`: Head, LeftHand or RightHand.
 RigidPose openxr_pose_to_joint(TrackerRole device, const RigidPose& pose);
 
 // What the runtime reported, shared by the server (writer) and the source.
