@@ -73,6 +73,7 @@ add_subdirectory(outputs)
 add_subdirectory(daemon)
 add_subdirectory(tools/relia)
 add_subdirectory(systemd)
+add_subdirectory(packaging)
 
 include(CTest)
 if(BUILD_TESTING)

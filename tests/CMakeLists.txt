@@ -206,6 +206,7 @@ target_compile_definitions(relia_daemon_tests PRIVATE
   CHECK_READER_PATH="$<TARGET_FILE:check_reader>"
   RELIA_PATH="$<TARGET_FILE:relia>"
   RELIA_EXAMPLE_CONFIG="${PROJECT_SOURCE_DIR}/daemon/reliad.example.toml"
+  RELIA_USER_SERVICE_CONFIG="${PROJECT_SOURCE_DIR}/systemd/user/reliad-runtime.toml"
   RELIA_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
 add_dependencies(relia_daemon_tests reliad relia check_reader)
 # Real processes with real-time deadlines: one at a time, so that the other
@@ -220,6 +221,13 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service INPUT ${CMA
 add_test(NAME systemd.verify_unit
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze verify \"$1\"" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
 set_tests_properties(systemd.verify_unit PROPERTIES SKIP_RETURN_CODE 77)
+# The user service likewise, read by a user manager's rules (which need a runtime folder of their own).
+set(RELIA_RUNTIME_CONFIG "${PROJECT_SOURCE_DIR}/systemd/user/reliad-runtime.toml")
+configure_file(${PROJECT_SOURCE_DIR}/systemd/user/reliad.service.in ${CMAKE_CURRENT_BINARY_DIR}/reliad-user.service.genex @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/user-unit/reliad.service INPUT ${CMAKE_CURRENT_BINARY_DIR}/reliad-user.service.genex)
+add_test(NAME systemd.verify_user_unit
+  COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; d=$(mktemp -d); XDG_RUNTIME_DIR=$d systemd-analyze --user verify \"$1\"; s=$?; rm -rf \"$d\"; exit $s" sh ${CMAKE_CURRENT_BINARY_DIR}/user-unit/reliad.service)
+set_tests_properties(systemd.verify_user_unit PROPERTIES SKIP_RETURN_CODE 77)
 # The unit's exposure as systemd-analyze scores it: at most 2.0 (its scale
 # is 0-10; --threshold counts tenths).
 add_test(NAME systemd.security_score_at_most_2

@@ -404,5 +404,20 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     std::filesystem::remove_all(dir);
 }
 
+// The user service's configuration is what its unit says: the runtime's
+// headset and controllers in, SolarXR out, the rest the built-in defaults.
+TEST(Config, TheUserServicesConfigurationIsTheRuntimesDevicesToSolarxr)
+{
+    const Result<DaemonConfig> config = load_config(RELIA_USER_SERVICE_CONFIG);
+    ASSERT_TRUE(config) << config.error().message;
+    ASSERT_NE(config->solarxr(), nullptr);
+    ASSERT_EQ(config->sources.size(), 1u);
+    EXPECT_TRUE(config->sources[0].runtime());
+    EXPECT_EQ(config->configured_mask(), kHeadAndHands);
+    EXPECT_FALSE(config->realtime.lock_memory);
+    EXPECT_EQ(config->output.name, default_config().output.name);
+    EXPECT_TRUE(config->calibration_file.empty());
+}
+
 }  // namespace
 }  // namespace relia::daemon
