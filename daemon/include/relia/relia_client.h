@@ -54,9 +54,9 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-#define RELIA_ABI_MINOR \
-    4 /* bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals,
-                             1.4: calibration) */
+/* RELIA_ABI_MINOR is bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals,
+ * 1.4: calibration). */
+#define RELIA_ABI_MINOR 4
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
