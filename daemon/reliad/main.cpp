@@ -105,18 +105,21 @@ public:
 
     void check(Service& service, bool reloaded)
     {
+        // By the clock, not by wakes: a calibration wakes the thread every few ms.
+        const auto now = std::chrono::steady_clock::now();
         const LoopStats& stats = service.stats();
         const std::uint64_t ticks = stats.ticks.load(std::memory_order_acquire);
-        if (ticks != ticks_seen_) notifier_.send("WATCHDOG=1");
-        ticks_seen_ = ticks;
+        if (ticks != ticks_seen_ && now - watchdog_fed_ >= wake_ / 2) {
+            notifier_.send("WATCHDOG=1");
+            watchdog_fed_ = now;
+            ticks_seen_ = ticks;
+        }
         const std::uint64_t overruns = stats.overruns.load();
         if (overruns != overruns_logged_) {
             log_warning(std::to_string(overruns - overruns_logged_) + " ticks overran their period (" +
                         std::to_string(overruns) + " in all): the machine is too busy or the model too slow");
             overruns_logged_ = overruns;
         }
-        // By the clock, not by wakes: a calibration wakes the thread every few ms.
-        const auto now = std::chrono::steady_clock::now();
         if (now - outputs_published_ >= 250ms || reloaded) {
             service.publish_output_status();
             outputs_published_ = now;
@@ -132,7 +135,7 @@ private:
     const Notifier& notifier_;
     std::chrono::nanoseconds wake_;
     std::uint64_t ticks_seen_ = 0, overruns_logged_ = 0;
-    std::chrono::steady_clock::time_point status_sent_{}, outputs_published_{};
+    std::chrono::steady_clock::time_point status_sent_{}, outputs_published_{}, watchdog_fed_{};
 };
 
 // Whatever a reload throws (it should return errors, but it allocates and

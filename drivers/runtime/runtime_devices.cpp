@@ -35,6 +35,9 @@ const Eigen::Vector3f kEyesInHeadJoint(0.0f, -0.01f, 0.09f);
 // user faces -Z, as the spec draws it.
 const Eigen::Matrix3f kGripAxesInLeftWrist = (Eigen::Matrix3f() << 0, -1, 0, -1, 0, 0, 0, 0, -1).finished();
 const Eigen::Matrix3f kGripAxesInRightWrist = (Eigen::Matrix3f() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
+// grip = wrist x (the grip axes in the wrist), so wrist = grip x their inverse.
+const Eigen::Quaternionf kWristInLeftGrip(Eigen::Matrix3f(kGripAxesInLeftWrist.transpose()));
+const Eigen::Quaternionf kWristInRightGrip(Eigen::Matrix3f(kGripAxesInRightWrist.transpose()));
 // The grip's origin (the middle of the handle in the closed hand) in the
 // wrist's frame, for SMPL's mean hand (about 10 cm from the wrist joint to
 // the knuckles): 8 cm along the hand and 2.5 cm to the palm's side.
@@ -61,9 +64,7 @@ RigidPose openxr_pose_to_joint(TrackerRole device, const RigidPose& pose)
         return joint;
     }
     const bool left = device == TrackerRole::LeftHand;
-    // grip = wrist x (the grip axes in the wrist), so wrist = grip x their inverse.
-    const Eigen::Quaternionf wrist_in_grip((left ? kGripAxesInLeftWrist : kGripAxesInRightWrist).transpose());
-    joint.orientation = pose.orientation * wrist_in_grip;
+    joint.orientation = pose.orientation * (left ? kWristInLeftGrip : kWristInRightGrip);
     const Eigen::Vector3f grip_in_wrist(left ? kGripAlongHand : -kGripAlongHand, -kGripToPalmSide, 0.0f);
     joint.position = pose.position - joint.orientation * grip_in_wrist;
     return joint;

@@ -36,15 +36,6 @@ Eigen::Quaternionf random_turn(std::mt19937_64& rng, double degrees)
         Eigen::AngleAxisf(static_cast<float>(degrees * kRadiansPerDegree), random_direction(rng)));
 }
 
-// A standing frame's body heading, from the hands (SMPL: +x the subject's left).
-float heading_from_hands(const GlobalPose& body)
-{
-    Eigen::Vector3f across = body.positions[joints::kLeftWrist] - body.positions[joints::kRightWrist];
-    across.y() = 0.0f;
-    const Eigen::Vector3f forward = across.normalized().cross(Eigen::Vector3f::UnitY());
-    return std::atan2(forward.x(), forward.z());
-}
-
 }  // namespace
 
 Miscalibration draw_miscalibration(std::uint64_t seed)
@@ -85,12 +76,15 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> standing_capture(
     const int steps = static_cast<int>(std::lround(model::kCalibrationSeconds * kModelFrameRate));
     std::vector<std::array<TrackerSample, kTrackerRoleCount>> capture(static_cast<std::size_t>(steps));
     const Eigen::Vector3f sway_direction = random_direction(rng).cwiseProduct(Eigen::Vector3f(1, 0, 1)).normalized();
+    // The pelvis tracker's noise from a stream of its own: the head and hands draw as without it.
+    std::mt19937_64 pelvis_rng(seed ^ 0x5bd1e995u);
     for (int s = 0; s < steps; ++s) {
         const float sway = kSwayM * std::sin(static_cast<float>(2.0 * pi * s / steps));
-        for (int r = 0; r < 3; ++r) {
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            std::mt19937_64& noise = r == static_cast<int>(TrackerRole::Pelvis) ? pelvis_rng : rng;
             RigidPose joint{body.positions[kTrackerJoint[r]], joints[r]};
-            joint.position += sway * sway_direction + kNoiseM * random_direction(rng);
-            joint.orientation = joint.orientation * random_turn(rng, kNoiseDeg);
+            joint.position += sway * sway_direction + kNoiseM * random_direction(noise);
+            joint.orientation = joint.orientation * random_turn(noise, kNoiseDeg);
             TrackerSample& sample = capture[static_cast<std::size_t>(s)][r];
             sample.flags = kTrackerValid;
             sample.pose = worn(joint, mounts[r]);
@@ -128,7 +122,8 @@ StandingStance measure_standing_stance(const std::vector<TestRecording>& recordi
             across.y() = 0.0f;
             standing = standing && across.norm() >= kMinApart && across.norm() <= kMaxApart;
             if (!standing) continue;
-            const auto frames = model::arms_down_frames(heading_from_hands(body));
+            const auto frames = model::arms_down_frames(
+                model::heading_from_hands(body.positions[joints::kLeftWrist], body.positions[joints::kRightWrist]));
             for (int r = 0; r < 3; ++r) {
                 Eigen::Quaternionf q = frames[r].conjugate() * body.rotations[kTrackerJoint[r]];
                 if (q.w() < 0) q.coeffs() *= -1.0f;

@@ -66,6 +66,14 @@ std::array<Eigen::Quaternionf, kTrackerRoleCount> arms_down_frames(float yaw)
             facing * Eigen::Quaternionf(Eigen::AngleAxisf(pi_v<float> / 2, Eigen::Vector3f::UnitZ())), facing};
 }
 
+float heading_from_hands(const Eigen::Vector3f& left, const Eigen::Vector3f& right)
+{
+    Eigen::Vector3f across = left - right;
+    across.y() = 0.0f;
+    const Eigen::Vector3f forward = across.normalized().cross(Eigen::Vector3f::UnitY());
+    return std::atan2(forward.x(), forward.z());
+}
+
 std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw)
 {
     std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = arms_down_frames(yaw);
@@ -180,10 +188,8 @@ Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTracker
     if (apart < kMinHandsApartM || apart > kMaxHandsApartM)
         return Error{"the hands were " + centimetres(apart) +
                      " apart: hold them at your sides, by the hips, and try again"};
-    // SMPL: +x the subject's left, +y up, +z forward = x cross y.
-    const Eigen::Vector3f forward = across.normalized().cross(Eigen::Vector3f::UnitY());
     const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance =
-        standing_joints(std::atan2(forward.x(), forward.z()));
+        standing_joints(heading_from_hands(mean[left].position, mean[right].position));
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (measured & role_bit(r)) calibration.turns[r] = (mean[r].orientation.conjugate() * stance[r]).normalized();
     return calibration;

@@ -6,6 +6,7 @@
 #include "relia/eval/reference_models.hpp"
 #include "relia/eval/report.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/calibration.hpp"
 #include "relia/model/frame_model.hpp"
 #include "relia/model/weights.hpp"
 #include "relia/replay/recording.hpp"
@@ -196,6 +197,11 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
             EXPECT_LE(degrees, 20.01f);
         }
     }
+    // The standing capture carries a pelvis tracker too, so a 4-tracker model is calibrated, not refused.
+    const Result<model::Calibration> four =
+        model::calibrate(standing_capture(0.3f, draw_miscalibration(5).mounts, 5), model::InputCalibration(), {});
+    ASSERT_TRUE(four) << four.error().message;
+    EXPECT_EQ(four->measured_mask, kAllRoles);
     const std::vector<TestRecording> set = tiny_set();
     const ModelFactory shipped = [] {
         return std::make_unique<model::Animator>(*model::Animator::load(model::default_weights_path()));

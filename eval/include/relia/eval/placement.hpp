@@ -32,7 +32,7 @@ RigidPose worn(const RigidPose& joint, const RigidPose& mount);
 
 // A mean-shape user standing still for model::kCalibrationSeconds at 60 Hz
 // as the calibration asks, facing `yaw`, on the floor at 0, wearing `mounts`:
-// standing as the training set's subjects stand (model::standing_joints),
+// the pelvis tracker too; standing as the training set's subjects stand (model::standing_joints),
 // each joint off that by a person's own way of standing (7 degrees for the
 // head, 13 for the wrists), with 1 cm of sway and the trackers' noise.
 std::vector<std::array<TrackerSample, kTrackerRoleCount>> standing_capture(

@@ -30,6 +30,9 @@ inline constexpr double kCalibrationSeconds = 3.0;
 // (radians about +y, 0: SMPL's +z): SMPL's upright head and its T-pose arms
 // turned down about the body's forward axis, palms in, thumbs forward...
 std::array<Eigen::Quaternionf, kTrackerRoleCount> arms_down_frames(float yaw);
+// The heading (yaw, as above) of a body whose wrists are at `left` and
+// `right`: SMPL's +x is the subject's left, so forward is left-right x up.
+float heading_from_hands(const Eigen::Vector3f& left, const Eigen::Vector3f& right);
 // ...and as people stand when asked to (the training set's subjects; see
 // calibration.cpp): what the calibration turns each tracker's joint onto.
 std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw);
