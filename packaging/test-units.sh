@@ -9,20 +9,39 @@
 # outside it is refused; VMC reaches a receiver on localhost while the
 # VRChat output aimed elsewhere only fails (IPAddressDeny); the user unit
 # starts in a user's manager and reaches READY with the SolarXR sockets.
+# The container runs in a network namespace this script makes: loopback, and
+# "elsewhere" (TEST-NET-1, 192.0.2.0/24) on a veth pair whose far end sinks
+# every packet inside the namespace, so nothing the test sends leaves it.
+# (A veth pair, not a dummy link: not every kernel has the dummy module.)
 set -eu
 deb=$(readlink -f "$1")
 base=${2:-/tmp/relia-bookworm}
 [ "$(id -u)" = 0 ] || { echo "skipped: needs root"; exit 0; }
 command -v systemd-nspawn >/dev/null || { echo "skipped: systemd-nspawn not installed (systemd-container)"; exit 0; }
+command -v ip >/dev/null || { echo "FAILED: ip not installed (iproute2); the container needs a network namespace of its own"; exit 1; }
 [ -x "$base/usr/bin/apt-get" ] || { echo "skipped: no Debian tree at $base (run test-install-purge.sh first)"; exit 0; }
 tree=$(mktemp -d /tmp/relia-units.XXXXXX)
 log=$(mktemp)
 nspawn_pid=""
+netns=relia-units-$$
 cleanup() {
     [ -n "$nspawn_pid" ] && kill "$nspawn_pid" 2>/dev/null && sleep 1
+    ip netns delete "$netns" 2>/dev/null || true
     rm -rf "$tree" "$log"
 }
 trap cleanup EXIT
+elsewhere=192.0.2.1
+ip netns add "$netns" || { echo "FAILED: cannot make a network namespace for the container"; exit 1; }
+ip -n "$netns" link set lo up
+ip -n "$netns" link add elsewhere type veth peer name elsewhere-sink
+ip -n "$netns" addr add 192.0.2.254/24 dev elsewhere
+ip -n "$netns" link set elsewhere up
+ip -n "$netns" link set elsewhere-sink up
+# The sink holds no address and forwards nothing: a packet for elsewhere is
+# sent on the link (no ARP to wait for) and dropped at its far end.
+ip -n "$netns" neigh add "$elsewhere" \
+    lladdr "$(ip -n "$netns" -br link show elsewhere-sink | awk '{print $3}')" dev elsewhere
+
 cp -a "$base/." "$tree/"
 cp "$deb" "$tree/tmp/relia.deb"
 chroot "$tree" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
@@ -31,7 +50,7 @@ chroot "$tree" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEN
 chroot "$tree" useradd -m -G relia alice
 chroot "$tree" useradd -m bob
 
-systemd-nspawn -D "$tree" --register=no --keep-unit -b --console=pipe >"$log" 2>&1 &
+systemd-nspawn -D "$tree" --register=no --keep-unit -b --console=pipe --network-namespace-path="/run/netns/$netns" >"$log" 2>&1 &
 nspawn_pid=$!
 # The booted systemd: nspawn's child.
 inside=""
@@ -42,6 +61,20 @@ for _ in $(seq 100); do
 done
 [ -n "$inside" ] || { cat "$log"; echo "skipped: systemd-nspawn could not boot the tree here"; exit 0; }
 run() { nsenter -t "$inside" -a -- "$@"; }
+
+# The container reaches no network but its own: its namespace is ours, not
+# the host's, and holds only loopback and the sink, with no route out.
+[ "$(readlink "/proc/$inside/ns/net")" != "$(readlink /proc/self/ns/net)" ] ||
+    { echo "FAILED: the container shares the host's network namespace"; exit 1; }
+[ "$(ip netns identify "$inside")" = "$netns" ] ||
+    { echo "FAILED: the container is not in the test's namespace $netns"; exit 1; }
+links=$(nsenter -t "$inside" -n ip -o link show | awk -F': ' '{sub(/@.*/, "", $2); print $2}' | sort | tr '\n' ' ')
+[ "$links" = "elsewhere elsewhere-sink lo " ] ||
+    { echo "FAILED: the container's namespace has links of the host's: $links"; exit 1; }
+if nsenter -t "$inside" -n ip route get 1.1.1.1 >/dev/null 2>&1; then
+    echo "FAILED: the container has a route off the machine"; exit 1
+fi
+echo "network: the container is in namespace $netns (links: $links), with no route off the machine"
 state=""
 for _ in $(seq 150); do
     state=$(run systemctl is-system-running 2>/dev/null || true)
@@ -57,9 +90,9 @@ wait_for() {  # wait_for SECONDS COMMAND...: until it succeeds
 }
 property() { run systemctl show -P "$1" reliad.service; }
 
-# The system unit, with VMC to this machine and VRChat to elsewhere (TEST-NET-1).
+# The system unit, with VMC to this machine and VRChat to elsewhere (the sink).
 mkdir -p "$tree/etc/relia"
-cat > "$tree/etc/relia/reliad.toml" <<'TOML'
+cat > "$tree/etc/relia/reliad.toml" <<TOML
 [realtime]
 lock_memory = false
 [output]
@@ -70,7 +103,7 @@ host = "127.0.0.1"
 port = 39539
 [outputs.vrchat]
 enabled = true
-host = "192.0.2.1"
+host = "$elsewhere"
 port = 9000
 [sources.replay]
 driver = "replay"
@@ -100,7 +133,7 @@ run runuser -u bob -- /usr/bin/relia watch --seconds 2 >"$log" 2>&1 || true
 grep -q "not allowed to read it" "$log" || { cat "$log"; fail "bob was not refused"; }
 echo "segment: read by a relia group member, refused to another user"
 
-# VMC to localhost arrives; VRChat to another machine is refused by IPAddressDeny.
+# VMC to localhost arrives; VRChat to elsewhere is refused by IPAddressDeny.
 wait_for 10 sh -c "nsenter -t $inside -a -- journalctl -u oscdump --no-pager | grep -q '/VMC/Ext/Bone/Pos'" ||
     fail "no VMC bundle reached localhost"
 sleep 1
@@ -111,7 +144,10 @@ if [ "$(run stat -fc %T /sys/fs/cgroup)" = cgroup2fs ]; then
     printf '%s\n' "$vrchat" | grep -q " 0 sent" || { cat "$log"; fail "VRChat packets left for another machine"; }
     echo "outputs: VMC reaches localhost; elsewhere refused:$vrchat"
 else
-    echo "outputs: VMC reaches localhost; IPAddressDeny not checked: this systemd runs on cgroup v1, where it has no BPF firewall ($vrchat)"
+    # No BPF firewall: what reliad sent went onto the namespace's own link and no further.
+    sunk=$(ip -n "$netns" -s -j link show elsewhere | sed -n 's/.*"tx":{"bytes":[0-9]*,"packets":\([0-9]*\).*/\1/p')
+    [ "${sunk:-0}" -gt 0 ] || { cat "$log"; fail "VRChat's packets did not reach the namespace's sink ($vrchat)"; }
+    echo "outputs: VMC reaches localhost; IPAddressDeny not checked: this systemd runs on cgroup v1, where it has no BPF firewall ($vrchat; $sunk packets into the namespace's sink, none off the machine)"
 fi
 
 # The watchdog: a stopped reliad is killed and restarted.
