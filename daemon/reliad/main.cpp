@@ -152,7 +152,7 @@ relia::Status try_reload(const Options& options, Service& service, Supervisor& s
     }
 }
 
-void reload(const Options& options, Service& service, Supervisor& supervisor, const Notifier& notifier)
+relia::Status reload(const Options& options, Service& service, Supervisor& supervisor, const Notifier& notifier)
 {
     notifier.send("RELOADING=1");
     relia::Result<DaemonConfig> next = relia::Error{"not read"};
@@ -162,6 +162,7 @@ void reload(const Options& options, Service& service, Supervisor& supervisor, co
     else
         log_error("reload failed, keeping the running configuration: " + reloaded.error().message);
     notifier.send("READY=1\nSTATUS=" + service.status_line());
+    return reloaded;
 }
 
 // A finished capture: saved and applied by a reload (so the file is what
@@ -177,9 +178,16 @@ void finish_calibration(const relia::Result<model::Calibration>& outcome, const 
     if (!outcome) return refuse(outcome.error().message);
     const std::filesystem::path file = service.config().calibration_path();
     if (file.empty()) return refuse("nowhere to keep it: set calibration_file in the configuration");
+    // The reload that applies it would fail on a configuration broken since
+    // the start: say so, and save nothing the running daemon does not use.
+    if (relia::Result<DaemonConfig> now = read_configuration_file(options); !now)
+        return refuse("not saved: the configuration is not valid now (" + now.error().message +
+                      "); fix it, reload reliad and calibrate again");
     if (relia::Status saved = save_calibration(file, *outcome); !saved) return refuse(saved.error().message);
     log_info("calibration: " + outcome->describe() + ", saved to " + file.string());
-    reload(options, service, supervisor, notifier);
+    if (relia::Status reloaded = reload(options, service, supervisor, notifier); !reloaded)
+        return refuse("saved to " + file.string() + ", but the reload failed (" + reloaded.error().message +
+                      "); the previous calibration runs until reliad reloads");
     if (!service.config().calibration) return refuse("saved to " + file.string() + ", but the reload did not take it");
     publish_calibration(service);
 }
@@ -240,8 +248,9 @@ int run(const Options& options)
             break;
         }
         if (signal == SIGHUP) {
-            reload(options, **service, supervisor, notifier);
-            publish_calibration(**service);
+            (void)reload(options, **service, supervisor, notifier);  // logged; the running one stays
+            // A capture under way keeps its state: `relia calibrate` waits for its outcome, not this.
+            if (!calibration.capturing()) publish_calibration(**service);
         }
         if (signal == RELIA_CALIBRATE_SIGNAL) {
             // sival_int: the user's height in mm, 0 (or a plain kill) to measure it.

@@ -80,7 +80,7 @@ Result<std::optional<model::Calibration>> load_calibration(const std::filesystem
 {
     std::error_code error;
     if (!std::filesystem::exists(file, error)) return std::optional<model::Calibration>();
-    Result<std::vector<std::byte>> bytes = read_file(file);
+    Result<std::vector<std::byte>> bytes = read_file(file, kMaxTextFileBytes);
     if (!bytes) return bytes.error();
     Result<model::Calibration> calibration =
         parse_calibration(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), file.string());
@@ -93,6 +93,12 @@ Status save_calibration(const std::filesystem::path& file, const model::Calibrat
     std::error_code error;
     std::filesystem::create_directories(file.parent_path(), error);
     if (error) return Error{"cannot create " + file.parent_path().string() + ": " + error.message()};
+    // Another user who may write in the folder could swap the file under reliad.
+    if (Status own = check_own_folder(file.parent_path(), 0700, false,
+                                      "make it writable by its owner only (chmod go-w), or set calibration_file "
+                                      "to a file in a folder of reliad's own");
+        !own)
+        return Error{"not saving the calibration: " + own.error().message};
     char line[160];
     const std::time_t now = std::time(nullptr);
     std::tm utc{};

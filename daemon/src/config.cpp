@@ -210,6 +210,11 @@ Status read_top(TableReader& top, DaemonConfig& config)
     if (Status s = top.number("floor_height", config.floor_height, -10.0, 10.0, " m"); !s) return s;
     std::string calibration_file;
     if (Status s = top.string("calibration_file", calibration_file); !s) return s;
+    // reliad saves it from wherever it runs (a service's folder is /): a relative name has no fixed place.
+    if (!calibration_file.empty() && !std::filesystem::path(calibration_file).is_absolute())
+        return top.error_at(top.find("calibration_file")->source(), "calibration_file",
+                            "must be an absolute path (got \"" + calibration_file +
+                                "\"); leave it out for the state folder's calibration.toml");
     config.calibration_file = calibration_file;
     std::string model_file;
     if (Status s = top.string("model", model_file); !s) return s;
@@ -347,7 +352,7 @@ Result<DaemonConfig> parse_config(std::string_view text, const std::string& file
 
 Result<DaemonConfig> load_config(const std::filesystem::path& file)
 {
-    Result<std::vector<std::byte>> bytes = read_file(file);
+    Result<std::vector<std::byte>> bytes = read_file(file, kMaxTextFileBytes);
     if (!bytes) return bytes.error();
     return parse_config(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()), file.string());
 }

@@ -1,5 +1,6 @@
 #include "relia/daemon/publisher.hpp"
 
+#include "relia/core/file_io.hpp"
 #include "relia/core/tracker_source.hpp"
 
 #include <algorithm>
@@ -47,25 +48,7 @@ Result<gid_t> group_id(const std::string& name)
 
 constexpr int kStartingDaemonLooks = 10;  // 10 x 10 ms
 
-// `dir` is a real folder (not a link) of this user's that no one else may
-// write in, made (0755 for the system's, 0700 for a user's) when missing and
-// `create`; without `create`, a missing one is fine (it will be made).
-Status own_folder(const std::filesystem::path& dir, mode_t mode, bool create)
-{
-    if (create && mkdir(dir.c_str(), mode) != 0 && errno != EEXIST)
-        return Error{"cannot create " + dir.string() + ": " + errno_text()};
-    struct stat st {};
-    if (lstat(dir.c_str(), &st) != 0) {
-        if (!create && errno == ENOENT) return Ok{};
-        return Error{"cannot read " + dir.string() + ": " + errno_text()};
-    }
-    if (!S_ISDIR(st.st_mode) || st.st_uid != geteuid() || (st.st_mode & (S_IWGRP | S_IWOTH)))
-        return Error{dir.string() + " must be a folder of uid " + std::to_string(geteuid()) +
-                     " that no one else may write in (it is " + (S_ISDIR(st.st_mode) ? "a folder" : "not a folder") +
-                     " of uid " + std::to_string(st.st_uid) + ", mode " + std::to_string(st.st_mode & 0777) +
-                     " in decimal): remove it, or let the service's RuntimeDirectory=relia make it"};
-    return Ok{};
-}
+constexpr std::string_view kSegmentFolderRemedy = "remove it, or let the service's RuntimeDirectory=relia make it";
 
 // Opens the segment exclusively, owner-only, replacing one that no live daemon holds.
 Result<int> create_segment(const std::filesystem::path& path)
@@ -109,7 +92,7 @@ Result<std::filesystem::path> segment_folder(bool create)
     // Root and the service user (whose RuntimeDirectory it is) publish in the system's folder.
     struct stat st {};
     if (geteuid() == 0 || (lstat(RELIA_SYSTEM_DIR, &st) == 0 && st.st_uid == geteuid())) {
-        if (Status s = own_folder(RELIA_SYSTEM_DIR, 0755, create); !s) return s.error();
+        if (Status s = check_own_folder(RELIA_SYSTEM_DIR, 0755, create, kSegmentFolderRemedy); !s) return s.error();
         return std::filesystem::path(RELIA_SYSTEM_DIR);
     }
     const char* runtime_dir = std::getenv("XDG_RUNTIME_DIR");
@@ -118,7 +101,7 @@ Result<std::filesystem::path> segment_folder(bool create)
                      " is not this user's and XDG_RUNTIME_DIR is not set; run reliad as the relia service, or in "
                      "a desktop session (the user service)"};
     const std::filesystem::path dir = std::filesystem::path(runtime_dir) / RELIA_USER_SUBDIR;
-    if (Status s = own_folder(dir, 0700, create); !s) return s.error();
+    if (Status s = check_own_folder(dir, 0700, create, kSegmentFolderRemedy); !s) return s.error();
     return dir;
 }
 

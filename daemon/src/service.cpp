@@ -125,7 +125,7 @@ Result<std::unique_ptr<Service::Pipeline>> Service::prepare(const DaemonConfig& 
         pipeline->sources.push_back(
             std::make_unique<SourceThread>(std::move(*source), roles, inputs_, config.sources[s].name, &publisher_,
                                            static_cast<std::uint32_t>(pipeline->sources.size()),
-                                           std::llround(config.sources[s].max_sample_age_ms * 1e6)));
+                                           std::llround(config.sources[s].max_sample_age_ms * 1e6), &stats_));
     }
     const OutputContext context{config.body_height(), runtime};
     for (const OutputSettings& settings : config.outputs) {

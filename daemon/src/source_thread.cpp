@@ -9,13 +9,15 @@ namespace relia::daemon {
 using namespace std::chrono_literals;
 
 SourceThread::SourceThread(std::unique_ptr<TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
-                           std::string name, Publisher* status_out, std::uint32_t index, std::int64_t max_sample_age_ns)
+                           std::string name, Publisher* status_out, std::uint32_t index, std::int64_t max_sample_age_ns,
+                           LoopStats* stats)
     : source_(std::move(source)),
       roles_(roles),
       inputs_(inputs),
       name_(name.empty() ? std::string(source_->name()) : std::move(name)),
       status_out_(status_out),
       index_(index),
+      stats_(stats),
       status_(source_->status())
 {
     windows_.fill(SampleWindow(max_sample_age_ns));
@@ -24,6 +26,13 @@ SourceThread::SourceThread(std::unique_ptr<TrackerSource> source, std::uint8_t r
 void SourceThread::report(const DeviceStatus& status)
 {
     if (status_out_) status_out_->set_source_status(index_, name_, status);
+}
+
+void SourceThread::count_refusal(int role, Refusal refusal)
+{
+    if (refusal == Refusal::None) return;
+    if (stats_) stats_->refused[role][static_cast<int>(refusal) - 1].fetch_add(1, std::memory_order_relaxed);
+    if (status_out_) status_out_->add_refusal(role, refusal);
 }
 
 SourceThread::~SourceThread()
@@ -73,7 +82,9 @@ void SourceThread::run(std::stop_token stop)
             for (int r = 0; r < kTrackerRoleCount; ++r) {
                 // A role the frame did not measure anew keeps its last sample, which ages.
                 if (!(roles_ & frame.updated_mask & role_bit(r))) continue;
-                inputs_[r].publish({frame.trackers[r], frame.timestamp_ns, windows_[r].next(frame.timestamp_ns)});
+                const std::int64_t measured = frame.measured_ns(r);
+                inputs_[r].publish({frame.trackers[r], measured, windows_[r].next(measured)});
+                count_refusal(r, frame.refusals[r]);
             }
             if (first_sample_ns_.load(std::memory_order_relaxed) == 0)
                 first_sample_ns_.store(frame.timestamp_ns, std::memory_order_release);

@@ -8,10 +8,22 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 namespace relia::data {
 namespace {
+
+// No skeleton's bone is a kilometre long in any unit (millimetres included);
+// a larger OFFSET is a broken file, and squaring it in the checks overflows.
+constexpr double kMaxOffset = 1e6;
+
+std::string compact(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
 
 // Splits the text into whitespace-separated tokens, tracking line numbers.
 class Tokenizer {
@@ -160,8 +172,12 @@ Result<BvhMotion> parse_bvh(std::string_view text, std::string_view name)
             if (!end_site && motion.find(joint.name) >= 0) return in.error("duplicate joint name " + joint.name);
             if (!in.next(token) || token != "{") return in.error("expected { after " + joint.name);
             if (!in.next(token) || token != "OFFSET") return in.error("expected OFFSET in " + joint.name);
-            for (int k = 0; k < 3; ++k)
+            for (int k = 0; k < 3; ++k) {
                 if (!in.number(joint.offset[k])) return in.error("bad OFFSET value in " + joint.name);
+                if (std::abs(joint.offset[k]) > kMaxOffset)
+                    return in.error("OFFSET value " + compact(joint.offset[k]) + " in " + joint.name +
+                                    " is no bone length (more than 1e6, a kilometre even in millimetres)");
+            }
             if (!end_site) {
                 int n = 0;
                 if (!in.next(token) || token != "CHANNELS" || !in.integer(n) || n < 0 || n > 6)

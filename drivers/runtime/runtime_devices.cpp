@@ -95,6 +95,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             return false;
         }
         at += length;
+        heard_message_ = true;
         if (message.has_tracker_added()) {
             const auto& added = message.tracker_added();
             const int id = added.tracker_id();
@@ -102,6 +103,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             const std::optional<TrackerRole> role = role_of(added.tracker_role());
             const int previous = role_of_id_[id];
             role_of_id_[id] = role ? static_cast<int>(*role) + 1 : 0;
+            not_tracked_[id] = false;
             // Re-announced as another device (or one Relia does not use): the role it fed has no device now.
             if (previous != 0 && previous != role_of_id_[id])
                 devices_.set(static_cast<TrackerRole>(previous - 1), std::nullopt);
@@ -110,8 +112,9 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             const int id = p.tracker_id();
             if (id < 0 || id >= static_cast<int>(role_of_id_.size()) || role_of_id_[id] == 0) continue;
             const auto role = static_cast<TrackerRole>(role_of_id_[id] - 1);
-            // Without a position (the runtime lost it) the sample is not a pose Relia can use.
-            if (!p.has_x() || !p.has_y() || !p.has_z()) {
+            // Without a position (the runtime lost it), or while the runtime
+            // says the device is not tracked, the sample is not a pose Relia can use.
+            if (!p.has_x() || !p.has_y() || !p.has_z() || not_tracked_[id]) {
                 devices_.set(role, std::nullopt);
                 continue;
             }
@@ -120,15 +123,18 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             pose.orientation = Eigen::Quaternionf(p.qw(), p.qx(), p.qy(), p.qz());
             // The one plausibility rule, as every driver applies it, on what
             // the runtime sent; the distance limit is the input stage's, as
-            // for every source.
-            if (make_plausible(pose, kNoDistanceLimit))
+            // for every source. A refusal is counted, as the input stage's are.
+            if (const Refusal refusal = check_plausible(pose, kNoDistanceLimit, Eigen::Vector3f::Zero());
+                refusal == Refusal::None)
                 devices_.set(role, openxr_pose_to_joint(role, pose));
             else
-                devices_.set(role, std::nullopt);
+                devices_.set(role, std::nullopt, refusal);
         } else if (message.has_tracker_status()) {
             const auto& s = message.tracker_status();
             const int id = s.tracker_id();
-            if (id >= 0 && id < static_cast<int>(role_of_id_.size()) && role_of_id_[id] != 0 && s.status() != kStatusOk)
+            if (id < 0 || id >= static_cast<int>(role_of_id_.size())) continue;
+            not_tracked_[id] = s.status() != kStatusOk;
+            if (role_of_id_[id] != 0 && not_tracked_[id])
                 devices_.set(static_cast<TrackerRole>(role_of_id_[id] - 1), std::nullopt);
         }
     }
@@ -136,7 +142,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
     return true;
 }
 
-void RuntimeDevices::set(TrackerRole role, const std::optional<RigidPose>& pose)
+void RuntimeDevices::set(TrackerRole role, const std::optional<RigidPose>& pose, Refusal refusal)
 {
     {
         std::lock_guard lock(mutex_);
@@ -146,8 +152,15 @@ void RuntimeDevices::set(TrackerRole role, const std::optional<RigidPose>& pose)
         const auto r = static_cast<std::size_t>(role);
         snapshot_.measured_ns[r] = monotonic_now_ns();
         snapshot_.reported_at[r] = ++snapshot_.frame.sequence;
+        snapshot_.refusals[r] = refusal;
     }
     changed_.notify_all();
+}
+
+std::uint64_t RuntimeDevices::sequence() const
+{
+    std::lock_guard lock(mutex_);
+    return snapshot_.frame.sequence;
 }
 
 void RuntimeDevices::feed_count(int delta)
@@ -176,15 +189,20 @@ PollResult RuntimeSource::poll(TrackerFrame& frame, std::chrono::nanoseconds tim
     if (!newer) return PollResult::Timeout;
     // Only the roles whose device reported since the last poll are new; the
     // others keep their own age in the loop, so a silent device goes lost.
+    // Each role is stamped with its own device's report, not the newest one's.
     frame.updated_mask = 0;
     frame.timestamp_ns = 0;
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         frame.trackers[r] = TrackerSample{};
+        frame.role_timestamp_ns[r] = 0;
+        frame.refusals[r] = Refusal::None;
         if (!device_of_role_[r]) continue;
         const auto device = static_cast<std::size_t>(*device_of_role_[r]);
         frame.trackers[r] = newer->frame.trackers[device];
         if (newer->reported_at[device] <= sequence_) continue;
         frame.updated_mask |= role_bit(r);
+        frame.role_timestamp_ns[r] = newer->measured_ns[device];
+        frame.refusals[r] = newer->refusals[device];
         frame.timestamp_ns = std::max(frame.timestamp_ns, newer->measured_ns[device]);
     }
     sequence_ = newer->frame.sequence;

@@ -33,6 +33,9 @@ constexpr std::size_t kMaxClientsPerSocket = 4;
 constexpr std::int64_t kHandshakeDeadlineNs = 5'000'000'000;
 // A client that has not taken this much queued output is not reading: drop it.
 constexpr std::size_t kMaxPendingBytes = 1 << 20;
+// Nor is one whose output has waited this long (a runtime takes each frame as
+// it comes): its place goes to whoever connects next.
+constexpr std::int64_t kStallDeadlineNs = 2'000'000'000;
 // Bytes read from one client per pass: a fast writer cannot hold the thread
 // (and the frames it streams) while the socket stays full.
 constexpr std::size_t kReadBudgetBytes = 64 * 1024;
@@ -119,11 +122,18 @@ struct Client {
     bool rpc = true;                             // false: a SlimeVRInput feeder
     std::unique_ptr<RuntimeDevices::Feed> feed;  // its poses, for a solarxr source; null: drained
     // SlimeVRRpc: its first bundle was answered, and it gets every frame from
-    // now on; SlimeVRInput: it has written. Either way, a runtime and not an idle connection.
+    // now on; SlimeVRInput: its first whole, valid message arrived (any byte,
+    // when drained). Either way, a runtime and not an idle connection.
     bool greeted = false;
-    std::int64_t connected_ns = 0;  // CLOCK_MONOTONIC, for the handshake deadline
-    std::vector<std::uint8_t> in;   // a message being reassembled
-    std::vector<std::uint8_t> out;  // bytes the socket has not taken yet
+    std::int64_t connected_ns = 0;      // CLOCK_MONOTONIC, for the handshake deadline
+    std::vector<std::uint8_t> in;       // a message being reassembled
+    std::vector<std::uint8_t> out;      // bytes the socket has not taken yet
+    std::int64_t pending_since_ns = 0;  // since when `out` has waited; 0: empty
+
+    bool stalled_for(std::int64_t now_ns, std::int64_t at_least_ns) const
+    {
+        return pending_since_ns != 0 && now_ns - pending_since_ns >= at_least_ns;
+    }
 };
 
 }  // namespace
@@ -182,6 +192,10 @@ struct SolarxrServer::Impl {
             }
             client.out.erase(client.out.begin(), client.out.begin() + n);
         }
+        if (client.out.empty())
+            client.pending_since_ns = 0;
+        else if (client.pending_since_ns == 0)
+            client.pending_since_ns = monotonic_now_ns();
         return client.out.size() <= kMaxPendingBytes;
     }
 
@@ -196,13 +210,14 @@ struct SolarxrServer::Impl {
             if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK;
             read_bytes += static_cast<std::size_t>(n);
             if (!client.rpc) {
-                client.greeted = true;
                 std::string error;
                 if (client.feed && !client.feed->consume(std::span(buffer, static_cast<std::size_t>(n)), error)) {
                     log_warning("solarxr: the runtime sent " + error + "; dropped that connection");
                     return false;
                 }
-                continue;  // without a solarxr source: drained
+                // Without a solarxr source the stream is drained, unread.
+                client.greeted = !client.feed || client.feed->heard_message();
+                continue;
             }
             client.in.insert(client.in.end(), buffer, buffer + n);
             if (!handle_messages(client)) return false;
@@ -242,19 +257,24 @@ struct SolarxrServer::Impl {
     }
 
     // Makes room on a full socket for a newcomer: the oldest client that has
-    // not greeted goes (a driver connects once, so it must not be the one refused).
+    // not greeted goes, else the one whose output has waited longest (a driver
+    // connects once, so it must not be the one refused).
     bool make_room(bool rpc)
     {
         std::size_t on_socket = 0;
         Client* oldest_idle = nullptr;
+        Client* most_stalled = nullptr;
         for (Client& c : clients) {
             if (!c.fd || c.rpc != rpc) continue;
             ++on_socket;
             if (!c.greeted && (!oldest_idle || c.connected_ns < oldest_idle->connected_ns)) oldest_idle = &c;
+            if (c.pending_since_ns != 0 && (!most_stalled || c.pending_since_ns < most_stalled->pending_since_ns))
+                most_stalled = &c;
         }
         if (on_socket < kMaxClientsPerSocket) return true;
-        if (!oldest_idle) return false;
-        oldest_idle->fd.reset();
+        Client* evicted = oldest_idle ? oldest_idle : most_stalled;
+        if (!evicted) return false;
+        evicted->fd.reset();
         dropped.fetch_add(1, std::memory_order_relaxed);
         return true;
     }
@@ -273,18 +293,27 @@ struct SolarxrServer::Impl {
             (rpc ? rpc_log : input_log)(LogLevel::Info, std::string("solarxr: a client connected on ") + socket_name);
             std::unique_ptr<RuntimeDevices::Feed> feed;
             if (!rpc && runtime) feed = std::make_unique<RuntimeDevices::Feed>(*runtime);
-            clients.push_back(Client{std::move(fd), rpc, std::move(feed), false, monotonic_now_ns(), {}, {}});
+            clients.push_back(Client{std::move(fd), rpc, std::move(feed), false, monotonic_now_ns(), {}, {}, 0});
         }
     }
 
-    // Drops the clients that never greeted within the deadline.
-    void enforce_deadline()
+    // Drops the clients that never greeted within the deadline, and those
+    // that stopped reading what they are sent.
+    void enforce_deadlines()
     {
         const std::int64_t now = monotonic_now_ns();
         for (Client& c : clients) {
-            if (!c.fd || c.greeted || now - c.connected_ns < kHandshakeDeadlineNs) continue;
-            deadline_log(LogLevel::Warning, std::string("solarxr: a client on ") + (c.rpc ? kRpcSocket : kInputSocket) +
-                                                " said nothing within 5 s; dropped it");
+            if (!c.fd) continue;
+            const char* socket_name = c.rpc ? kRpcSocket : kInputSocket;
+            if (!c.greeted && now - c.connected_ns >= kHandshakeDeadlineNs) {
+                deadline_log(LogLevel::Warning, std::string("solarxr: a client on ") + socket_name +
+                                                    " said nothing within 5 s; dropped it");
+            } else if (c.stalled_for(now, kStallDeadlineNs)) {
+                deadline_log(LogLevel::Warning, std::string("solarxr: a client on ") + socket_name +
+                                                    " took nothing it was sent for 2 s; dropped it");
+            } else {
+                continue;
+            }
             c.fd.reset();
             dropped.fetch_add(1, std::memory_order_relaxed);
         }
@@ -333,7 +362,7 @@ struct SolarxrServer::Impl {
                     client.fd.reset();
                 }
             }
-            enforce_deadline();
+            enforce_deadlines();
             std::erase_if(clients, [](const Client& c) { return !c.fd; });
             if (fds[1].revents & POLLIN) accept_from(rpc_listener.get(), true);
             if (fds[2].revents & POLLIN) accept_from(input_listener.get(), false);
@@ -375,6 +404,13 @@ Result<std::filesystem::path> solarxr_socket_dir(const SolarxrConfig& config)
                 "outputs.solarxr.socket_dir"};
         dir = runtime_dir;
     }
+    // One spelling of a folder, so that a reload compares like with like ("/run/user/1000/" is "/run/user/1000").
+    dir = dir.lexically_normal();
+    if (!dir.has_filename() && dir.has_relative_path()) dir = dir.parent_path();
+    std::error_code error;
+    if (!std::filesystem::is_directory(dir, error))
+        return Error{"outputs.solarxr: the socket folder " + dir.string() +
+                     " does not exist (or is not a folder): create it, or set outputs.solarxr.socket_dir to one"};
     for (const char* name : {kRpcSocket, kInputSocket})
         if (Result<sockaddr_un> address = address_of(staging_path(dir / name)); !address)
             return Error{"outputs.solarxr: " + address.error().message + "; set outputs.solarxr.socket_dir shorter"};

@@ -127,6 +127,32 @@ TEST(HostileSegment, ASegmentOfAnotherUserIsNotBelieved)
     relia_close(&client);
 }
 
+// A segment forged by its trusted owner names another process as its
+// publisher: `relia calibrate` (often run by root) used to send SIGUSR1 to
+// whatever pid it named. It signals only a process that holds the segment
+// open and runs as its owner.
+TEST(HostileSegment, CalibrateSignalsNoProcessButThePublisher)
+{
+    relia::test::ChildProcess bystander({"/bin/sleep", "30"});
+    ASSERT_TRUE(bystander.started());
+    const pid_t target = bystander.pid();
+    const std::string name = segment_name("forged-pid");
+    FakePublisher publisher(name, [target](unsigned char* map) { header_of(map)->publisher_pid = target; });
+    ASSERT_TRUE(publisher.started());
+    const std::string output = ::testing::TempDir() + "/" + name + ".txt";
+    std::filesystem::remove(output);
+    relia::test::ChildProcess tool({RELIA_PATH, "calibrate", "--name", name, "--delay", "0"}, {}, output);
+    EXPECT_EQ(tool.wait(10s), std::optional<int>(1));
+    std::ifstream in(output);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_NE(text.find("not signalling pid " + std::to_string(target) +
+                        ", named by the segment: it does not publish the segment"),
+              std::string::npos)
+        << text;
+    EXPECT_FALSE(bystander.wait(100ms)) << "the bystander was signalled (SIGUSR1 ends a sleep)";
+    std::filesystem::remove(output);
+}
+
 TEST(HostileSegment, AFifoUnderTheNameDoesNotHangOpen)
 {
     const std::string name = segment_name("fifo");

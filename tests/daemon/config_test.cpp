@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <fstream>
+
 namespace relia::daemon {
 namespace {
 
@@ -402,6 +406,44 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     EXPECT_FALSE(config->calibration);
     EXPECT_NE(attached.error().message.find("running uncalibrated"), std::string::npos);
     std::filesystem::remove_all(dir);
+}
+
+// A calibration folder another user may write in lets them swap the file
+// under reliad (or plant links in it): reliad refuses to save there, and says
+// what to do. A file over 1 MiB is refused before it is read.
+TEST(CalibrationFile, NotSavedInAFolderOthersMayWriteInNorReadWhenHuge)
+{
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "relia-calibration-shared-test";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    ASSERT_EQ(chmod(dir.c_str(), 01777), 0);  // like /tmp
+    model::Calibration calibration;
+    calibration.height = 1.8f;
+    const Status saved = save_calibration(dir / "calibration.toml", calibration);
+    ASSERT_FALSE(saved);
+    EXPECT_NE(saved.error().message.find("not saving the calibration: " + dir.string() + " must be a folder of uid"),
+              std::string::npos)
+        << saved.error().message;
+    EXPECT_NE(saved.error().message.find("chmod go-w"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir / "calibration.toml"));
+
+    ASSERT_EQ(chmod(dir.c_str(), 0755), 0);
+    ASSERT_TRUE(save_calibration(dir / "calibration.toml", calibration));
+    std::ofstream(dir / "calibration.toml", std::ios::app) << std::string(std::size_t{1} << 20, '#');
+    const auto huge = load_calibration(dir / "calibration.toml");
+    ASSERT_FALSE(huge);
+    EXPECT_NE(huge.error().message.find("more than the 1 MiB"), std::string::npos) << huge.error().message;
+    std::filesystem::remove_all(dir);
+}
+
+// A relative calibration_file passed --check but could never be saved: it is refused where it is read.
+TEST(Config, ARelativeCalibrationFileIsRefused)
+{
+    const auto relative = parse_config("calibration_file = \"state/calibration.toml\"\n", "reliad.toml");
+    ASSERT_FALSE(relative);
+    EXPECT_EQ(relative.error().message,
+              "reliad.toml:1: 'calibration_file' must be an absolute path (got \"state/calibration.toml\"); leave it "
+              "out for the state folder's calibration.toml");
 }
 
 // The user service's configuration is what its unit says: the runtime's

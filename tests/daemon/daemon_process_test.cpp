@@ -1003,6 +1003,32 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
     EXPECT_EQ(contents(calibration_file), saved);
     ASSERT_EQ(relia_read_calibration(&client, &status), RELIA_OK);
     EXPECT_EQ(status.state, RELIA_CALIBRATION_REFUSED);
+
+    // A reload during the capture is not its outcome: the tool used to print
+    // the previous calibration and exit 0 while reliad refused the capture.
+    const std::string third = (dir_ / "calibrate-3.txt").string();
+    {
+        ChildProcess tool({RELIA_PATH, "calibrate", "--name", name_, "--delay", "0"}, {}, third);
+        std::this_thread::sleep_for(1500ms);
+        daemon->signal(SIGHUP);
+        EXPECT_EQ(tool.wait(30s), std::optional<int>(1)) << contents(third);
+    }
+    EXPECT_NE(contents(third).find("refused: you moved"), std::string::npos) << contents(third);
+
+    // A configuration broken during the capture: nothing saved, and the tool says why.
+    moving = false;
+    const std::string good_config = contents(config_path());
+    const std::string fourth = (dir_ / "calibrate-4.txt").string();
+    {
+        ChildProcess tool({RELIA_PATH, "calibrate", "--name", name_, "--delay", "0"}, {}, fourth);
+        std::this_thread::sleep_for(1000ms);
+        write_file(config_path(), "frame_rate = \"fast\"\n");
+        EXPECT_EQ(tool.wait(30s), std::optional<int>(1)) << contents(fourth);
+    }
+    write_file(config_path(), good_config);
+    EXPECT_NE(contents(fourth).find("refused: not saved: the configuration is not valid now"), std::string::npos)
+        << contents(fourth);
+    EXPECT_EQ(contents(calibration_file), saved);
     relia_close(&client);
 }
 

@@ -1,5 +1,7 @@
 #include "relia/data/bvh.hpp"
+#include "relia/data/retarget.hpp"
 
+#include <cmath>
 #include <gtest/gtest.h>
 #include <numbers>
 
@@ -92,6 +94,30 @@ TEST(Bvh, ErrorsNameTheFileAndLine)
     std::string nan = kTwoBones;
     nan.replace(nan.rfind("-90"), 3, "nan");
     EXPECT_FALSE(parse_bvh(nan, "nan.bvh"));
+}
+
+// An OFFSET of -0.77e77 (found by fuzz_bvh) parsed, then made a retargeting
+// check NaN, and a NaN check passed: such a skeleton is refused where it is read.
+TEST(Bvh, AnOffsetNoSkeletonHasIsRefusedWithItsJointAndLine)
+{
+    std::string huge = kTwoBones;
+    huge.replace(huge.find("0 -40 0"), 7, "0 -40 -0.7740885e77");
+    const auto m = parse_bvh(huge, "huge.bvh");
+    ASSERT_FALSE(m);
+    EXPECT_NE(m.error().message.find("huge.bvh:8: OFFSET value -7.74089e+76 in knee is no bone length"),
+              std::string::npos)
+        << m.error().message;
+    std::string metres = kTwoBones;  // a kilometre in millimetres is still read
+    metres.replace(metres.find("0 -40 0"), 7, "0 -999999 0");
+    EXPECT_TRUE(parse_bvh(metres, "long.bvh"));
+}
+
+TEST(RetargetCheck, ANaNValueFails)
+{
+    const RetargetReport::Check nan{"head seen from the hips", std::nan(""), 10.0, 1};
+    EXPECT_TRUE(nan.failed());
+    const RetargetReport::Check unmeasured{"head seen from the hips", 0.0, 10.0, 0};
+    EXPECT_FALSE(unmeasured.failed());
 }
 
 // Files that end before the frames they declare (8 of the CMU takes in the

@@ -24,6 +24,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -324,6 +325,25 @@ TEST_F(Solarxr, TheSocketFilesGoWithTheServer)
     EXPECT_NE(server.error().message.find("set outputs.solarxr.socket_dir"), std::string::npos);
 }
 
+// One folder, one spelling: a socket_dir respelled with a trailing slash
+// (or a dot) is the folder reliad already serves, so a reload keeps its
+// server instead of blaming "another SolarXR server"; a folder that does not
+// exist is refused by --check, not at bind.
+TEST_F(Solarxr, TheSocketFolderIsOneSpellingAndMustExist)
+{
+    const auto plain = solarxr_socket_dir({dir_});
+    ASSERT_TRUE(plain) << plain.error().message;
+    for (const std::filesystem::path& spelling : {std::filesystem::path(dir_.string() + "/"), dir_ / "." / ""}) {
+        const auto respelled = solarxr_socket_dir({spelling});
+        ASSERT_TRUE(respelled) << respelled.error().message;
+        EXPECT_EQ(respelled->string(), plain->string()) << spelling;
+    }
+    const auto missing = solarxr_socket_dir({dir_ / "nowhere"});
+    ASSERT_FALSE(missing);
+    EXPECT_NE(missing.error().message.find((dir_ / "nowhere").string() + " does not exist"), std::string::npos)
+        << missing.error().message;
+}
+
 // The headset feeds the head, the controllers the hands.
 RuntimeSource::DeviceOfRole each_device_its_own_role()
 {
@@ -514,6 +534,88 @@ TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
     }
 }
 
+// A source made at a reload starts at the devices' current reports: a device
+// that reported before it and then fell silent is not fresh (it came back
+// valid for 83 ms after each SIGHUP, 503 with max_sample_age_ms = 500). Each
+// role carries its own device's time, not the newest device's.
+TEST(RuntimeDevices, ASourceMadeAtAReloadTakesNothingOldAndEachRoleHasItsOwnTime)
+{
+    FeederStream feeder;
+    auto devices = std::make_shared<RuntimeDevices>();
+    RuntimeDevices::Feed feed(*devices);
+    std::string error;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
+    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+    send(feeder.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
+    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
+    const Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+    for (int id = 0; id < 3; ++id) send(feeder.position(id, q, Eigen::Vector3f(0.1f * id, 1.2f, 0)));
+
+    RuntimeSource reloaded(devices, each_device_its_own_role(), "runtime");
+    TrackerFrame frame;
+    EXPECT_EQ(reloaded.poll(frame, std::chrono::milliseconds(20)), PollResult::Timeout)
+        << "reports from before the source counted as new";
+    send(feeder.position(0, q, Eigen::Vector3f(0, 1.6f, 0)));
+    const std::int64_t head_sent = monotonic_now_ns();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    send(feeder.position(1, q, Eigen::Vector3f(0.1f, 1.2f, 0)));
+    ASSERT_EQ(reloaded.poll(frame, std::chrono::milliseconds(100)), PollResult::Frame);
+    EXPECT_EQ(frame.updated_mask, role_bit(TrackerRole::Head) | role_bit(TrackerRole::LeftHand));
+    EXPECT_LE(frame.measured_ns(0), head_sent);
+    EXPECT_GE(frame.measured_ns(1) - frame.measured_ns(0), 15'000'000) << "the head took the hand's time";
+    EXPECT_EQ(frame.timestamp_ns, frame.measured_ns(1));
+}
+
+// NaN, inf and non-unit quaternions from the runtime were dropped and never
+// counted, so relia watch showed the head lost with no cause; and a position
+// right after a status other than OK made the tracker valid again.
+TEST(RuntimeDevices, RefusedPosesAreCountedAndANotTrackedDeviceStaysLostUntilOk)
+{
+    FeederStream feeder;
+    auto devices = std::make_shared<RuntimeDevices>();
+    TrackerInputs inputs;
+    LoopStats stats;
+    RuntimeDevices::Feed feed(*devices);
+    std::string error;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
+    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
+    SourceThread thread(std::make_unique<RuntimeSource>(devices, each_device_its_own_role(), "runtime"), kHeadAndHands,
+                        inputs, "runtime", nullptr, 0, 0, &stats);
+    thread.start();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const Eigen::Vector3f at(0, 1.6f, 0);
+    send(feeder.position(0, Eigen::Quaternionf(nan, 0, 0, 0), at));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    send(feeder.position(0, Eigen::Quaternionf(0, 0, 0, 0), at));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    send(feeder.position(0, Eigen::Quaternionf::Identity(),
+                         Eigen::Vector3f(std::numeric_limits<float>::infinity(), 1, 0)));
+    const auto settled = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (stats.refused_total(0) < 3 && std::chrono::steady_clock::now() < settled)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_EQ(stats.refused[0][static_cast<int>(Refusal::NotFinite) - 1].load(), 2u);
+    EXPECT_EQ(stats.refused[0][static_cast<int>(Refusal::NotARotation) - 1].load(), 1u);
+    EXPECT_EQ(stats.describe_refusals(), "head 2 not finite, head 1 not a unit quaternion");
+    TrackerReading head;
+    ASSERT_TRUE(inputs[0].take(head));
+    EXPECT_FALSE(head.sample.valid());
+
+    const Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+    const auto right_after = [&](const std::vector<std::uint8_t>& message) {
+        send(message);
+        send(feeder.position(2, q, Eigen::Vector3f(0.2f, 1.2f, 0)));
+        std::this_thread::sleep_for(std::chrono::milliseconds(30));
+        TrackerReading right;
+        EXPECT_TRUE(inputs[2].take(right));
+        return right.sample.valid();
+    };
+    EXPECT_FALSE(right_after(feeder.status(2, FeederStream::kOccluded))) << "a position made an occluded device valid";
+    EXPECT_FALSE(right_after({}));  // still not tracked
+    EXPECT_TRUE(right_after(feeder.status(2, FeederStream::kOk)));
+    EXPECT_EQ(stats.refused_total(2), 0u);
+}
+
 // Idle connections (no handshake) never lock the real runtime out: each
 // socket has its own few places, a newcomer takes an idle one's, and an idle
 // one goes after the handshake deadline.
@@ -549,6 +651,64 @@ TEST_F(Solarxr, IdleConnectionsNeverLockTheRuntimeOut)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     EXPECT_LE(server->counts().dropped, 16u) << "the runtime or its feeder was dropped";
     EXPECT_EQ(server->counts().clients, 1u);
+}
+
+// Runtimes that did the handshake and then stopped reading held every place
+// for good ("4 runtimes already on SlimeVRRpc", the real one refused). When
+// the socket is full, a newcomer takes the place of the one whose output has
+// waited longest; and whoever takes nothing for 2 s is dropped. On
+// SlimeVRInput a connection counts only after a whole, valid message: four
+// that wrote one byte each locked the runtime's feeder out.
+TEST_F(Solarxr, ClientsThatStopReadingLoseTheirPlaceAndPartialFeedersAreIdle)
+{
+    {
+        const auto server = start();
+        std::vector<std::unique_ptr<Runtime>> stalled;
+        for (int i = 0; i < 4; ++i) {
+            stalled.push_back(std::make_unique<Runtime>());
+            ASSERT_TRUE(handshake(*stalled.back()));
+        }
+        model::BodyFrame frame = facing_forward();
+        const auto stream_for = [&](std::chrono::milliseconds span) {
+            for (const auto until = std::chrono::steady_clock::now() + span;
+                 std::chrono::steady_clock::now() < until;) {
+                server->offer(frame);
+                std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            }
+        };
+        stream_for(std::chrono::milliseconds(700));  // their sockets fill: the output waits
+        Runtime newcomer;
+        ASSERT_TRUE(handshake(newcomer)) << "a full socket of stalled runtimes refused the real one";
+        std::atomic<bool> done{false};
+        std::thread reading([&] {
+            while (!done) newcomer.receive();
+        });
+        stream_for(std::chrono::milliseconds(2600));
+        done = true;
+        reading.join();
+        for (auto& client : stalled) EXPECT_TRUE(client->closed_by_server());
+        EXPECT_EQ(server->counts().clients, 1u);
+        server->offer(frame);
+        EXPECT_TRUE(newcomer.receive()) << "the runtime that reads was dropped";
+    }
+    // With a solarxr source, so that SlimeVRInput is read, not drained.
+    auto opened = SolarxrServer::open({}, Skeleton::kMeanShapeHeight, std::make_shared<RuntimeDevices>());
+    ASSERT_TRUE(opened) << opened.error().message;
+    std::vector<std::unique_ptr<Runtime>> partial;
+    for (int i = 0; i < 4; ++i) {
+        partial.push_back(std::make_unique<Runtime>("SlimeVRInput"));
+        partial.back()->send_bytes({0x10});  // the first byte of a length, and no more
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    Runtime feeder("SlimeVRInput");
+    ASSERT_TRUE(feeder.connected());
+    FeederStream stream;
+    feeder.send_bytes(stream.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+    EXPECT_FALSE(feeder.closed_by_server()) << "the feeder was refused";
+    // One made room for the feeder; the others, never a runtime, went at the handshake deadline.
+    int closed = 0;
+    for (auto& connection : partial) closed += connection->closed_by_server() ? 1 : 0;
+    EXPECT_EQ(closed, 4);
 }
 
 // One client writing as fast as it can on SlimeVRInput does not slow the

@@ -2,8 +2,14 @@
 // (RELIA_CALIBRATE_SIGNAL) and says what it measured, or why it refused.
 #include "commands.hpp"
 
+#include "relia/core/result.hpp"
+#include "relia/core/unique_fd.hpp"
 #include "relia/model/calibration.hpp"
 #include "relia/relia_client.h"
+
+#include <sys/stat.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
@@ -11,6 +17,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <thread>
 
@@ -18,6 +25,50 @@ namespace relia::cli {
 namespace {
 
 using namespace std::chrono_literals;
+
+// The segment names the pid to signal, and anyone who can write a segment
+// reliad's readers trust (its service user) can name any process there. So
+// the process must hold this very segment open, and run as its owner: only
+// the publisher does. A pidfd pins the process between the checks and the
+// signal, so a pid reused meanwhile is never signalled.
+Status signal_publisher(const relia_client& client, int signal, int value)
+{
+    const pid_t pid = client.header->publisher_pid;
+    const std::string who = "pid " + std::to_string(pid) + ", named by the segment";
+    struct stat segment {};
+    if (pid <= 0 || fstat(client.fd, &segment) != 0) return Error{"the segment names no publisher (" + who + ")"};
+    const UniqueFd process(static_cast<int>(syscall(SYS_pidfd_open, pid, 0)));
+    if (!process) return Error{"cannot reach reliad (" + who + "): " + std::strerror(errno)};
+    const std::filesystem::path proc = "/proc/" + std::to_string(pid);
+    struct stat owner {};
+    if (stat(proc.c_str(), &owner) != 0 || owner.st_uid != segment.st_uid)
+        return Error{"not signalling " + who + ": it is not run by the segment's owner (uid " +
+                     std::to_string(segment.st_uid) + "); is another program publishing under this name?"};
+    bool holds_segment = false;
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator(proc / "fd", error)) {
+        struct stat open_file {};
+        if (stat(entry.path().c_str(), &open_file) == 0 && open_file.st_dev == segment.st_dev &&
+            open_file.st_ino == segment.st_ino) {
+            holds_segment = true;
+            break;
+        }
+    }
+    if (!holds_segment)
+        return Error{"not signalling " + who + ": it does not publish the segment" +
+                     (error ? " (cannot look: " + error.message() + ")" : std::string())};
+    siginfo_t info{};
+    info.si_signo = signal;
+    info.si_code = SI_QUEUE;
+    info.si_pid = getpid();
+    info.si_uid = getuid();
+    info.si_value.sival_int = value;
+    if (syscall(SYS_pidfd_send_signal, process.get(), signal, &info, 0) != 0)
+        return Error{errno == EPERM ? "not allowed to signal reliad (" + who +
+                                          ", another user's): run this as that user, or with sudo"
+                                    : "cannot reach reliad (" + who + "): " + std::strerror(errno)};
+    return Ok{};
+}
 
 struct CalibrateOptions {
     std::string name = RELIA_DEFAULT_NAME;
@@ -36,7 +87,6 @@ int calibrate(const CalibrateOptions& options)
     relia_source_status status{};
     if (relia_read_calibration(&client, &status) != RELIA_OK)
         fail("this reliad is older than calibration (shared-memory ABI 1.4): update it");
-    const pid_t pid = client.header->publisher_pid;
 
     std::printf("Stand straight, arms down at your sides, palms in, and look ahead.\n");
     for (int left = static_cast<int>(std::lround(options.delay)); left > 0; --left) {
@@ -45,12 +95,10 @@ int calibrate(const CalibrateOptions& options)
         std::this_thread::sleep_for(1s);
     }
     const std::uint32_t before = status.sequence;
-    sigval value{};
-    value.sival_int = static_cast<int>(std::lround(options.height * 1000.0));
-    if (sigqueue(pid, RELIA_CALIBRATE_SIGNAL, value) != 0)
-        fail(errno == EPERM ? "not allowed to signal reliad (pid " + std::to_string(pid) +
-                                  ", another user's): run this as that user, or with sudo"
-                            : "cannot reach reliad (pid " + std::to_string(pid) + "): " + std::strerror(errno));
+    if (Status sent =
+            signal_publisher(client, RELIA_CALIBRATE_SIGNAL, static_cast<int>(std::lround(options.height * 1000.0)));
+        !sent)
+        fail(sent.error().message);
     std::printf("Hold still for %.0f s...\n", model::kCalibrationSeconds);
     std::fflush(stdout);
     // Measuring, then the outcome (a reload applies it: allow for a model load).

@@ -88,7 +88,17 @@ struct TrackerFrame {
     // report one at a time (the runtime's headset and controllers) clears the
     // others' bits, so that a silent device's last sample keeps its own age.
     std::uint8_t updated_mask = kAllRoles;
+    // Such a source's devices are each measured at their own time: role r's
+    // when role_timestamp_ns[r] is set (0: timestamp_ns, as for every other
+    // source), and why it refused a pose its device sent for role r (the
+    // sample then not valid; None: not refused), so the refusal is counted.
+    std::array<std::int64_t, kTrackerRoleCount> role_timestamp_ns{};
+    std::array<Refusal, kTrackerRoleCount> refusals{};
 
+    std::int64_t measured_ns(int role) const
+    {
+        return role_timestamp_ns[role] ? role_timestamp_ns[role] : timestamp_ns;
+    }
     TrackerSample& operator[](TrackerRole role) { return trackers[static_cast<int>(role)]; }
     const TrackerSample& operator[](TrackerRole role) const { return trackers[static_cast<int>(role)]; }
     // Bit r set when the tracker of role r is valid.

@@ -24,10 +24,12 @@ public:
     // The source has placed its sensors into its frames' role slots; it feeds
     // the roles in `roles` (a tracker mask). Each sample is good for the loop
     // for `max_sample_age_ns` when above 0, otherwise for a window learned
-    // from its own device's rate (SampleWindow).
+    // from its own device's rate (SampleWindow). Poses the source itself
+    // refused are counted in `stats` and the shared output, as the input
+    // stage's refusals are.
     SourceThread(std::unique_ptr<TrackerSource> source, std::uint8_t roles, TrackerInputs& inputs,
                  std::string name = {}, Publisher* status_out = nullptr, std::uint32_t index = 0,
-                 std::int64_t max_sample_age_ns = 0);
+                 std::int64_t max_sample_age_ns = 0, LoopStats* stats = nullptr);
     ~SourceThread();  // stops and joins
     SourceThread(const SourceThread&) = delete;
     SourceThread& operator=(const SourceThread&) = delete;
@@ -43,6 +45,7 @@ private:
     void run(std::stop_token stop);
 
     void report(const DeviceStatus& status);
+    void count_refusal(int role, Refusal refusal);
 
     std::unique_ptr<TrackerSource> source_;
     std::uint8_t roles_;
@@ -50,6 +53,7 @@ private:
     std::string name_;
     Publisher* status_out_;
     std::uint32_t index_;
+    LoopStats* stats_;
     std::array<SampleWindow, kTrackerRoleCount> windows_;  // one per role: each device keeps its own rate
     std::atomic<std::int64_t> first_sample_ns_{0};
     mutable std::mutex status_mutex_;

@@ -42,7 +42,8 @@ struct RetargetReport {
         std::string what;
         double value = 0.0, limit = 0.0;
         int frames = 0;
-        bool failed() const { return frames > 0 && value > limit; }
+        // A NaN (from a skeleton too large to measure) fails too: it proves nothing.
+        bool failed() const { return frames > 0 && !(value <= limit); }
     };
     static constexpr double kBoneLimitDeg = 10.0;
 

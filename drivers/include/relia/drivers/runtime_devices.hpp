@@ -40,11 +40,17 @@ public:
         explicit Feed(RuntimeDevices& devices) : devices_(devices) { devices_.feed_count(1); }
         ~Feed();  // the runtime's devices go lost with its connection
         bool consume(std::span<const std::uint8_t> bytes, std::string& error);
+        // A whole, valid message has arrived: a runtime, not an idle connection.
+        bool heard_message() const { return heard_message_; }
 
     private:
         RuntimeDevices& devices_;
         std::vector<std::uint8_t> pending_;
         std::array<int, 64> role_of_id_{};  // tracker id -> TrackerRole + 1; 0: not one Relia uses
+        // The runtime's word on each id: a position after a status other
+        // than OK is not a tracked pose until the status is OK again.
+        std::array<bool, 64> not_tracked_{};
+        bool heard_message_ = false;
     };
 
     // Every device's newest sample, and the change count at each one's last
@@ -53,13 +59,16 @@ public:
         TrackerFrame frame;  // its sequence counts every report of any device
         std::array<std::uint64_t, kTrackerRoleCount> reported_at{};
         std::array<std::int64_t, kTrackerRoleCount> measured_ns{};  // CLOCK_MONOTONIC, at its last report
+        std::array<Refusal, kTrackerRoleCount> refusals{};          // why its last pose was refused, if it was
     };
     // The snapshot once some device reported after `sequence`, waiting at most `timeout`.
     std::optional<Snapshot> wait_newer(std::uint64_t sequence, std::chrono::nanoseconds timeout);
+    // The count of every report so far: a source made now takes only what comes after it.
+    std::uint64_t sequence() const;
     bool connected() const;
 
 private:
-    void set(TrackerRole role, const std::optional<RigidPose>& pose);
+    void set(TrackerRole role, const std::optional<RigidPose>& pose, Refusal refusal = Refusal::None);
     void feed_count(int delta);
 
     mutable std::mutex mutex_;
@@ -73,10 +82,13 @@ public:
     // `device_of_role[r]`: which of the runtime's devices (head, left_hand,
     // right_hand) feeds role r; none: the role is not fed by this source.
     using DeviceOfRole = std::array<std::optional<TrackerRole>, kTrackerRoleCount>;
+    // It starts at the devices' current reports (a source made at a reload
+    // must not take a device that reported long ago, and fell silent, for fresh).
     RuntimeSource(std::shared_ptr<RuntimeDevices> devices, DeviceOfRole device_of_role, std::string name)
         : devices_(std::move(devices)),
           device_of_role_(device_of_role),
-          name_(std::move(name))
+          name_(std::move(name)),
+          sequence_(devices_->sequence())
     {
     }
     PollResult poll(TrackerFrame& frame, std::chrono::nanoseconds timeout) override;
@@ -87,7 +99,7 @@ private:
     std::shared_ptr<RuntimeDevices> devices_;
     DeviceOfRole device_of_role_;
     std::string name_;
-    std::uint64_t sequence_ = 0;
+    std::uint64_t sequence_;
 };
 
 }  // namespace relia::drivers
