@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Builds the Debian package and checks it (docs/packaging.md):
 #   packaging/build-deb.sh [BUILD_DIR]      (default build-deb)
 # A Release build for /usr with Debian's hardening flags, without libtorch

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Installs the package on a clean Debian 12 tree and purges it, and says
 # what it left behind (docs/packaging.md). As root, with the Debian mirror:
 #   packaging/test-install-purge.sh DEB [TREE]     (TREE default /tmp/relia-bookworm)
@@ -50,6 +51,11 @@ for f in /usr/bin/reliad /usr/bin/relia /usr/share/relia/models/default.rlw /usr
          /usr/lib/systemd/user/reliad.service /usr/lib/sysusers.d/relia.conf /usr/lib/udev/rules.d/70-relia.rules; do
     [ -e "$tree$f" ] || { echo "not installed: $f"; exit 1; }
 done
+# postinst records the unit's state, so that purge can remove links an admin made.
+if [ -x "$tree/usr/bin/deb-systemd-helper" ]; then
+    [ -e "$tree/var/lib/systemd/deb-systemd-helper-enabled/reliad.service.dsh-also" ] ||
+        { echo "postinst did not record reliad.service's state (deb-systemd-helper update-state)"; exit 1; }
+fi
 in_tree getent passwd relia
 in_tree getent group relia
 in_tree /usr/bin/reliad --check --config /usr/share/relia/reliad.example.toml

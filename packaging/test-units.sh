@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Both services under a real, booted systemd (docs/packaging.md): the
 # package installed on a Debian 12 tree (test-install-purge.sh makes it),
 # booted with systemd-nspawn, and checked from outside with nsenter. As root:

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # The tree stays as .clang-format lays it out. Checked with the clang-format
 # the style was applied with (Debian 12's 14); skipped with another or none.
 # Monado's parser in tests/support/monado_solarxr/ stays as Monado wrote it.

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # cmake --install puts everything in place, and a C consumer builds against
 # the installed client header through pkg-config alone.
 #   install_test.sh BUILD_DIR WORK_DIR INSTALL_PREFIX

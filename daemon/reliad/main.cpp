@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // reliad: the tracking daemon. Reads the configuration, publishes the body
 // over shared memory at a fixed rate, speaks the systemd notify protocol;
 // SIGTERM/SIGINT stop it, SIGHUP reloads the configuration, SIGUSR1

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/daemon/config.hpp"
 
 #include "relia/daemon/calibration_file.hpp"

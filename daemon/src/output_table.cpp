@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/daemon/output_table.hpp"
 
 #include "table_reader.hpp"

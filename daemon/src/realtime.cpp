@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/daemon/realtime.hpp"
 
 #include "relia/core/log.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reads one TOML table of reliad's configuration (config.cpp, and the
 // output table's rows): every lookup records the key as known, so that
 // finish() can reject the keys nobody asked for; errors name the file, the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/data/joint_map.hpp"
 
 #include "builtin_maps.hpp"

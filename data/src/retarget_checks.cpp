@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "retarget_checks.hpp"
 
 #include "relia/core/rotations.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The retargeting report's checks (RetargetReport::checks): measurements a
 // correct joint map keeps small and a wrong one cannot, because each
 // compares a mapped SMPL frame with geometry taken from the source positions

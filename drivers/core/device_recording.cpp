@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/drivers/device_recording.hpp"
 
 #include "relia/core/file_io.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/drivers/runtime_devices.hpp"
 
 #include "slimevr_bridge.pb.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/drivers/usb/libusb_link.hpp"
 
 #include "relia/drivers/permissions.hpp"

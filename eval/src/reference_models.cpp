@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/eval/reference_models.hpp"
 
 #include "relia/model/features.hpp"

@@ -1,8 +1,10 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/calibration.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 
 namespace relia::model {
@@ -170,10 +172,15 @@ Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTracker
         calibration.height = (head_height - request.floor_height) / head_joint_share();
     }
     if (!(calibration.height >= kMinHeightM && calibration.height <= kMaxHeightM)) {
+        // Three decimals: 0.999 m must not read as the 1.00 the range allows.
         char text[48];
-        std::snprintf(text, sizeof text, "%.2f m", calibration.height);
-        return Error{std::string("a height of ") + text + " is not plausible (1.0-2.3 m): is the floor at " +
-                     std::to_string(calibration.floor_height) + " m? Give the height instead (--height)"};
+        std::snprintf(text, sizeof text, "%.3f m", calibration.height);
+        if (request.height)
+            return Error{std::string("a height of ") + text + " is not plausible (1.0-2.3 m): give yours in metres"};
+        std::snprintf(text + std::strlen(text), sizeof text - std::strlen(text), " above a floor at %.2f m",
+                      calibration.floor_height);
+        return Error{std::string("a height of ") + text +
+                     " is not plausible (1.0-2.3 m): is the floor right? Give the height instead (--height)"};
     }
     for (int hand : {left, right}) {
         const float share = (mean[hand].position.y() - calibration.floor_height) / calibration.height;

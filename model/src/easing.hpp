@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The easing of the corrections' fades (anchoring, transition blend,
 // grounding): 0 to 1 with no kick at either end.
 #pragma once

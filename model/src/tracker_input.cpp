@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/tracker_input.hpp"
 
 namespace relia::model {

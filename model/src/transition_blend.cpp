@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/transition_blend.hpp"
 
 #include "easing.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Two-bone inverse kinematics of a limb (shoulder-elbow-wrist, hip-knee-ankle),
 // shared by the anchoring of the hands and the grounding of the feet.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // liblo helpers for the OSC encoders: a bundle that owns its messages, and
 // the vectors and quaternions as float arguments.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "solarxr_protocol.hpp"
 
 #include "all_generated.h"

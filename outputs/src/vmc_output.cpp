@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/outputs/vmc_output.hpp"
 
 #include "osc_bundle.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/replay/recording.hpp"
 
 #include "relia/core/bytes.hpp"

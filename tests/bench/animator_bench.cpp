@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One Animator::step() per config and kernel path, and the project's libtorch
 // network at batch 1 on the same weights, in one run (Google Benchmark):
 //   ./build/tests/relia_bench

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // End-to-end latency of reliad: from a tracker sample's timestamp to the
 // frame being readable in another process, and the loop's jitter, as
 // percentiles. Runs the real reliad with the shipped model and the replay

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // reliad under abuse, as a command: reader processes hammering the shared
 // memory for a while, then kill -9, SIGSTOP and SIGHUP cycles, with what
 // the readers saw and how fast they noticed.

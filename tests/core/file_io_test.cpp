@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Whole-file reads refuse what is not a regular file, with a message, and
 // never hang or size a buffer from a bogus length.
 #include "relia/core/file_io.hpp"

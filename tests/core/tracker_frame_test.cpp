@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one plausibility rule and the validity mask of a tracker frame.
 #include "relia/core/tracker_frame.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The animator's step(), the daemon's tick and a streaming driver must not allocate: this binary
 // counts every malloc (operator new and Eigen both end there) while they run.
 #include "random_weights.hpp"

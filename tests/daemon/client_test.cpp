@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The consumer client against publishers that lie: hostile segments made by
 // a fake publisher process, and a real reliad that hangs (SIGSTOP). A reader
 // must never crash, hang, or take a frame from a dead or hung publisher.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // reliad as a real process: readers in other processes, kill -9 and restart,
 // the notify protocol on a socket this test listens on, configuration errors.
 #include "child_process.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/daemon/publisher.hpp"
 #include "relia/core/latest_value.hpp"
 

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # reliad links only what it runs: no importers, evaluation or trainer code
 # in the binary, and none of their libraries (libzip, libtorch) loaded.
 # Usage: reliad_links_test.sh RELIAD

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The loop with the shipped model, a real publisher and a reader: what
 // drivers hand over is checked before the model sees it, and nothing
 // non-finite reaches the output.

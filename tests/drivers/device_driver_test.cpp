@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DeviceDriver's state machine against a scripted device, the CAN driver
 // through a socketpair behind the real socket Link, and device recordings.
 #include "fake_link.hpp"

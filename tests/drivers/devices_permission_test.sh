@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # relia devices, for a device that is present but not openable: it must say
 # "permission denied" and what to do. Runs relia as nobody (root bypasses
 # permissions) under umockdev-run with the emulated Hydra's node made

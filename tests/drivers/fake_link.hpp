@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A Link that a test scripts: what reads return, and what was written. Its
 // state is shared, so the test keeps a handle after the driver owns the link.
 #pragma once

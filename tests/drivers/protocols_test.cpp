@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device parsers, fed byte vectors built from the documented layouts,
 // including every corrupt case.
 #include "fake_link.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device messages built from the documented byte layouts
 // (docs/hardware.md, "Byte layouts"), for feeding parsers and fakes.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The real hidapi (hidraw) code path against emulated devices: umockdev
 // provides sysfs, udev and the /dev/hidraw nodes; this test answers the
 // hidraw ioctls (report descriptor, feature reports) and writes input

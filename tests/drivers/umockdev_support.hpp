@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A umockdev testbed for the driver tests, and the skip rule: these tests
 // exit 77 (skipped) unless run under umockdev-wrapper.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The real libusb code path against an emulated Polhemus Liberty Latus:
 // umockdev provides sysfs, udev and the usbfs node, and replays the bulk
 // transfers of tests/fixtures/latus-stream.ioctl (the start commands must

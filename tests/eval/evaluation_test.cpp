@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The evaluation: its metrics against hand-computed cases, the scenarios'
 // masks against the paper, an oracle scoring zero, and the report.
 #include "relia/eval/evaluation.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: BVH files, then retargeting with a map built from the file's
 // own joints, in file order (so random hierarchies get past the joint names
 // and reach the alignment, the checks and the root-offset detection).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the user's calibration file (daemon/calibration_file.hpp).
 // Whatever the text, an error names the file, and an accepted calibration has
 // a height and floor within the configuration's bounds and unit turns.

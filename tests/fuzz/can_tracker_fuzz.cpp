@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: CAN tracker frames, 16 bytes (a struct can_frame) at a time.
 #include "device_check.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: reliad's TOML configuration. Whatever the text, an error names
 // the file, and an accepted configuration keeps every documented bound.
 #include "fuzz_check.hpp"

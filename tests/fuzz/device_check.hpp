@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What every device parser must guarantee whatever the bytes: a reading it
 // calls valid has a finite pose and a unit quaternion.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: device recording files (relia record-device, candump -l).
 #include "fuzz_check.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A fuzz target's promises: a broken one aborts, so the fuzzer reports it.
 #pragma once
 

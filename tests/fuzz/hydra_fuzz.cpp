@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: Razer Hydra input reports.
 #include "device_check.hpp"
 

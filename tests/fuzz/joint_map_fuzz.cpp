@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: joint maps. An accepted map maps the pelvis, and every entry
 // has a rotation for axes and a finite twist.
 #include "fuzz_check.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the Latus bulk byte stream, cut into reads of varying size
 // (the first byte picks the size).
 #include "device_check.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: .npy arrays (the members of AMASS .npz files). An accepted
 // array holds exactly the product of its shape, whatever the header claims.
 #include "fuzz_check.hpp"

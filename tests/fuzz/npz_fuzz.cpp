@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: .npz archives (zip of .npy members, stored or deflated) as
 // AMASS ships them, read from memory through libzip and then imported. No
 // crash, no allocation from a member's claimed size, an error names the file.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: .rrec recordings, then resampling to the model's rate and
 // writing them back. An accepted recording has a sane rate, finite poses and
 // unit quaternions, and survives resampling and a write/read round trip.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs a fuzz target over files and folders of inputs: how the corpora in
 // tests/fuzz/corpus are checked by every build (no libFuzzer needed).
 #include <cstdint>

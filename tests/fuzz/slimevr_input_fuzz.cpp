@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: what a runtime writes to the SolarXR server's SlimeVRInput
 // socket (framed SlimeVR bridge protobuf messages), cut into two reads.
 // No crash; a refusal says why; a sample called valid has a finite

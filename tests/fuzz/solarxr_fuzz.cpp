@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: SolarXR message bundles as a runtime's solarxr driver sends
 // them to reliad's server (the bytes after the length). Whatever arrives, no
 // crash, no read outside the buffer (the FlatBuffers verifier runs first).

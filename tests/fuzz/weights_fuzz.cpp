@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Fuzz target: .rlw weights files. The harness fixes up the trailing CRC-32,
 // so the fuzzer reaches the table and shape checks behind the checksum. An
 // accepted file has every tensor of its config's layout, each the right size.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The stand-still calibration: a user of any height, facing any way, whose
 // headset is read half a turn wrong and whose controllers are held askew,
 // comes out with the right height and every joint as the body has it; a
@@ -111,6 +112,11 @@ TEST(Calibration, AGivenHeightMeasuresTheFloor)
     const Result<Calibration> guessed = calibrate(capture(body, askew_mounts()), head_and_hands(), {});
     ASSERT_FALSE(guessed);
     EXPECT_NE(guessed.error().message.find("not plausible"), std::string::npos) << guessed.error().message;
+    EXPECT_NE(guessed.error().message.find("Give the height instead"), std::string::npos);
+    // A height given out of range says so as it is (999 mm read "1.00 m"), and not to give the height.
+    const Result<Calibration> short_of = calibrate(capture(body, askew_mounts()), head_and_hands(), {0.999f, 0.0f});
+    ASSERT_FALSE(short_of);
+    EXPECT_EQ(short_of.error().message, "a height of 0.999 m is not plausible (1.0-2.3 m): give yours in metres");
 }
 
 TEST(Calibration, ACaptureItCannotTrustIsRefusedWithTheReason)

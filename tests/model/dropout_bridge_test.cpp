@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/dropout_bridge.hpp"
 
 #include <gtest/gtest.h>

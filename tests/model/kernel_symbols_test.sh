@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # The per-instruction-set kernel objects define their own functions and
 # nothing else: no weak or inline symbol the linker could pick, over the
 # portable one, for a CPU without AVX2 or AVX-512 (model/src/kernels/gemm.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Every kernel path's matrix product against the plain definition, on shapes
 // that exercise every row-block size, partial panels and each epilogue.
 #include "relia/model/kernels.hpp"

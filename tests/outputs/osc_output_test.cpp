@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OSC outputs against a real OSC implementation: a liblo server on
 // loopback decodes what VmcOutput and VrchatOutput send, and the values are checked against
 // the frame after the documented conversion to Unity's frame, worked out

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SolarXR server against a stand-in for Monado's solarxr driver that
 // does what the driver's code does: the same socket lookup, the exact bytes
 // it sends (docs/outputs.md, "SolarXR": the handshake and the steady state), the same framing, and

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # The importers, the evaluation and the trainer read recordings without the
 # device libraries: the tracker-source interface lives in core/, so nothing
 # below daemon/ and tools/ pulls in the drivers, hidapi or libusb. Checked on

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* A consumer written in C against relia_client.h, for the multi-process
  * tests: reads frames for a while and checks each one.
  *

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A child process for tests: spawned with arguments and extra environment,
 // killed (SIGKILL) and reaped on destruction unless waited for.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A process that publishes a hand-made shared-memory segment and holds its
 // lock, as a live reliad does: for tests of readers against publishers that
 // lie or die.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What Monado's solarxr driver makes of a SolarXR server's messages, read
 // with the driver's own parser (monado_solarxr/protocol.c) the way its code
 // walks them (solarxr_device.c): the handshake's checks in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A real OSC receiver for the output tests: a liblo server on a free
 // loopback UDP port that records every message it decodes.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A network of random weights (normal, mean 0, `sd`; norm gains around 1),
 // deterministic for a seed: for tests and benchmarks that need no training.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Training clips for the trainer's tests: the bundled recording cut into clips of 400 frames.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A stand-in for Monado's solarxr driver, for the SolarXR server's tests:
 // the driver's socket lookup, the exact bytes it sends (docs/outputs.md,
 // "SolarXR": the handshake and the steady state), its framing, and flatc-generated readers (with the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "synthetic_bvh.hpp"
 
 #include "relia/data/joint_map.hpp"

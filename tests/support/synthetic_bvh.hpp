@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Synthetic BVH motion with a known SMPL pose behind it, for retargeting tests.
 // The source skeleton is the SMPL mean shape, each joint with its own axis
 // frame (as a MotionBuilder-style rig has), so retargeting it back must

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writes a synthetic BVH file on a built-in rig's skeleton (joint names and
 // axes; Bandai Namco's by default), for the command-line tests:
 // write_fixture OUT.bvh [bandai|cmu|mixamo]

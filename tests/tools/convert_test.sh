@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # relia convert as a person runs it: a folder with a bad file converts the
 # rest and summarises; messages say what to do; the built-in rigs and
 # --describe work on files of those rigs.

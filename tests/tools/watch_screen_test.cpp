@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // relia watch's screen when the daemon dies between reading the frame and
 // reading the sources: the client detaches midway, and the screen must still
 // be drawn from what was read (it dereferenced the detached header before).

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # Data-parallel `relia train` as people run it, two ranks on 127.0.0.1: a
 # rank killed mid-run stops the other with a clear error within the timeout,
 # and the restarted ranks resume from the checkpoint and end exactly where an

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Data-parallel training on c10d (Gloo over 127.0.0.1): two ranks train
 // exactly what one process trains with the combined batch, and a rank that
 // never joins is a clear error in bounded time, never a hang.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A run's first weights: the pelvis model grown from the head-and-hands one
 // starts out computing exactly what that one did.
 #include "relia/train/initial_weights.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Every layer of the Eigen animator against libtorch's own operator on the
 // same weights and inputs (the whole network's parity is parity_test.cpp).
 #include "relia/model/layers/encoder_layer.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Eigen animator and the libtorch network are one model: over a 300-frame
 // sequence with tracker losses they must agree to 1e-4.
 #include "relia/model/animator.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // relia calibrate: asks the running reliad to measure the user standing still
 // (RELIA_CALIBRATE_SIGNAL) and says what it measured, or why it refused.
 #include "commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Subcommands of the relia tool; each registers itself on the CLI11 app.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // relia devices: the supported trackers that are plugged in, and whether
 // reliad could open them. relia record-device: saves what a device sends, so
 // a bug report can be replayed. relia play-device: plays such a recording

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // relia eval: the paper's benchmark on a folder of test recordings, for the
 // given model beside the windowed baseline and two trivial references.
 #include "commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "skeleton_view.hpp"
 
 #include "relia/core/skeleton.hpp"

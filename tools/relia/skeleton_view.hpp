@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `relia watch --view`: the body drawn in the terminal, from the front and
 // from the side, with braille characters (2 x 4 dots a character cell).
 #pragma once

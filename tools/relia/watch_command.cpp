@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // relia watch: the live output of reliad for a person, updated in place.
 #include "commands.hpp"
 #include "skeleton_view.hpp"

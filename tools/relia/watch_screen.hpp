@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What `relia watch` shows of one frame: the publisher, the frame's rate and
 // latency, the trackers, a few joints, every source's state and every output's.
 #pragma once

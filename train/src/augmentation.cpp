@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/train/augmentation.hpp"
 
 #include "relia/core/random.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/train/initial_weights.hpp"
 
 #include "relia/model/tensor_names.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/train/torch_network.hpp"
 
 #include "relia/model/tensor_names.hpp"

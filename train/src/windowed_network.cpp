@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/train/windowed_network.hpp"
 
 #include "relia/model/features.hpp"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 OR MIT */
 /* Relia shared-memory output: the layout reliad publishes and a header-only
  * reader for consumers, usable from C (C99 and later) and C++ with GCC or
  * Clang. No library to link: `pkg-config --cflags relia-client`.
@@ -268,7 +269,11 @@ static inline int relia_valid_layout_(const relia_header* h, size_t size)
 }
 
 /* Whose segments a reader believes: root's, its own (a reliad started by
- * hand), and the service user's (looked up once, in relia_open). */
+ * hand), and the service user's (looked up once, in relia_open). Such an
+ * owner truncating the segment between a read's size check and its copy
+ * makes the reader take SIGBUS: not caught here (a signal handler is the host
+ * program's to choose), and no more than that owner could do by writing
+ * poses into it (docs/daemon.md, "The shared-memory output"). */
 static inline int relia_trusted_owner_(const relia_client* c, uid_t owner)
 {
     return owner == 0 || owner == geteuid() || (c->has_service_uid && owner == c->service_uid);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/drivers/can/can_tracker.hpp"
 
 #include "relia/drivers/axes.hpp"

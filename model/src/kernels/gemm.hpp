@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The matrix-product kernel behind every dense layer, built once per
 // instruction set (gemm_portable.cpp, gemm_avx2.cpp, gemm_avx512.cpp compile
 // gemm_kernel.inc with their own flags, each in its own namespace) and picked

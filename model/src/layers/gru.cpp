@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/layers/gru.hpp"
 
 #include "relia/model/tensor_names.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "relia/model/layers/sparse_linear.hpp"
 
 #include "relia/model/tensor_names.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Little-endian bytes for the project's file formats: appending values to a
 // buffer, and bounds-checked reads from a span where every failure names the
 // source and the byte offset. Shared by the file formats of model/ and replay/.

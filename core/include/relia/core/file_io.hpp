@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Whole-file reads and atomic writes shared by the recording and importer code.
 #pragma once
 

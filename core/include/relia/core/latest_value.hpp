@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A lock-free, wait-free latest-value slot between one writer thread (a
 // driver) and one reader thread (the loop): a triple buffer. The writer never
 // waits for the reader and the reader always gets the newest complete value.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Logging to stderr with the "<N>" priority prefixes journald understands
 // (sd-daemon(3)), one write() per line. Not for the real-time loop: it
 // formats strings; the loop counts events and the supervisor logs them.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one uniform draw of the project's seeded simulations (tracker loss,
 // training augmentation): identical on every platform for a given seed.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Errors as values at module boundaries: a Result<T> holds a T or an Error whose
 // message says what went wrong and where (file, byte offset, field).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Rotation conversions between the representations the project uses:
 // rotation matrix, unit quaternion, axis-angle (rotation vector) and the
 // continuous 6D representation of Zhou et al. 2019.

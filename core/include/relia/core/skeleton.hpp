@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SMPL 22-joint body skeleton (neutral mean shape, betas = 0) and its
 // forward kinematics.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One frame of tracker poses, as every source delivers it and every consumer
 // reads it: up to four tracker roles, each with its validity, stamped with
 // CLOCK_MONOTONIC time.

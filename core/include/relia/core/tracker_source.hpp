@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The interface every tracker source implements: hardware drivers and the
 // replay driver alike. A source yields tracker frames (core/tracker_frame.hpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The user's calibration on disk (docs/daemon.md, "Calibration"): what
 // `relia calibrate` measured, kept by reliad over reloads and restarts.
 // A small TOML file: height, floor_height, and each measured tracker's turn

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A calibration started by RELIA_CALIBRATE_SIGNAL (`relia calibrate`): the
 // loop's step samples over model::kCalibrationSeconds, calibrated against the
 // running configuration without its calibration. Runs on the supervisor's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // reliad's configuration: a TOML file (daemon/reliad.example.toml documents
 // every key). Unknown keys and bad values are errors naming the key and line.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The systemd notify protocol (sd_notify(3)) spoken directly: datagrams of
 // "KEY=VALUE" lines to the socket named by $NOTIFY_SOCKET.
 #pragma once

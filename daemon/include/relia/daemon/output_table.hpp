@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one table of outputs: each row is a protocol's [outputs.<name>] table,
 // how to read it and how to open it. Adding an output is its class in
 // outputs/, its settings in OutputSettings and its row in output_table.cpp

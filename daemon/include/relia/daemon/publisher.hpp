@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shared-memory output: one writer, any number of read-only readers.
 // The layout is relia/relia_client.h, which consumers include as well.
 #pragma once

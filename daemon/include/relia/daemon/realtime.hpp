@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Real-time scheduling for the loop thread and the driver threads feeding it.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // How long a tracker's sample stays good for the loop: about one period of
 // its own device's rate, measured from the sample's own timestamp. A device
 // whose clock beats against the loop's then never misses a tick, and a device

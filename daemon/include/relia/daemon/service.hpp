@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // reliad's parts put together: the output, the sources on their threads and
 // the loop on its own, built from a configuration and rebuilt on reload
 // without dropping the output.

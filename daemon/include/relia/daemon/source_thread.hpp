@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A tracker source polled on its own thread, handing each sample to the loop
 // through the latest-value slot of every role it feeds.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The fixed-rate loop: each step takes the newest sample of every tracker,
 // rejects bad ones and runs the model's step chain (model/body_stream.hpp) at
 // the model's rate (frame_rate); each output tick publishes the body at the

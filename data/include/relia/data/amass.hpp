@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Import of AMASS motion (.npz with `poses`, `trans`, `mocap_framerate`) into
 // a Relia recording in the project frame (y up), resampled to the model rate.
 #pragma once

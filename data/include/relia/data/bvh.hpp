@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A general BVH (Biovision hierarchy) parser: any hierarchy, any channel set
 // and order per joint, End Sites. A node's rotation is the product of its
 // rotation channels in the listed order. Readers disagree on position

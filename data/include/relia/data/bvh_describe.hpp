@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `relia convert bvh --describe`: what writing a joint map needs, read off a
 // frame where the actor stands with arms hanging.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Building the Bandai Namco train and test sets: unpack the archive into a
 // cache once, convert every BVH file with the built-in joint map, and sort the
 // recordings by the fixed test split.

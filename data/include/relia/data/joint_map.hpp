@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Joint maps: which source (BVH) joint drives each SMPL-22 joint, and how the
 // source joint's axes sit relative to the SMPL joint's. docs/joint-maps.md
 // is the guide; in short, one SMPL joint a line:

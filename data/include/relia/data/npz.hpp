@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // NumPy .npy arrays and .npz archives (a zip of .npy members, stored or
 // deflated), read with libzip. Little-endian float16/32/64 (and integer)
 // arrays in C order; values are widened to double.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Retargeting BVH motion onto the SMPL-22 skeleton, driven by a joint map
 // (relia/data/joint_map.hpp, docs/joint-maps.md).
 //

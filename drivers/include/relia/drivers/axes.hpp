@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device axis conventions, converted into the project frame (right-handed,
 // +y up, +z the direction the body faces, metres).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A hardware tracker source: one device behind a Link, driven through an
 // explicit state machine that is the same for every device:
 //

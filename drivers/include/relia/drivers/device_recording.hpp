@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What a device sent, message by message with timestamps: `relia
 // record-device` writes it, so a user's bug report can be replayed through
 // the real parsing and state machine in a test (RecordedLink).

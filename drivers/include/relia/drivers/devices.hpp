@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The supported tracking devices: building a driver for one from options,
 // and finding the ones that are plugged in (`relia devices`).
 #pragma once

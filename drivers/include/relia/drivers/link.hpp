@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The transport seam every hardware driver talks through: read one message
 // with a timeout, write one, and HID feature reports. The real transports
 // (hidapi, libusb, SocketCAN) and the test ones (a socketpair, a recorded

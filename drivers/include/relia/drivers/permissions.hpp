@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Why a device node could not be opened, said so that a person can fix it.
 #pragma once
 

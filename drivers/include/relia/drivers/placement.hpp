@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Where a device's sensors go: which sensor feeds which tracker role, and
 // where the device's origin is in the room. Turning a device frame into a
 // tracker frame is a pure function, so every driver does it the same way.

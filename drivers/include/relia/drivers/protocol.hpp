@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The device-specific half of a hardware driver: the commands that start and
 // stop streaming, and the parsing of what the device sends into sensor
 // readings in device coordinates (metres, right-handed, +y up). Everything

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenXR runtime's own headset and controllers as a tracker source
 // (`driver = "solarxr"`). Monado's newer solarxr driver (the one current
 // WiVRn needs) writes their poses to the SolarXR server's SlimeVRInput

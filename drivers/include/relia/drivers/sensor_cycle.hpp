@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // For devices that send one message per sensor (WintrackerIII, Latus, CAN
 // trackers): collects the readings of one round over the sensors into a frame.
 // A round ends at the highest sensor wanted, or when a sensor number repeats

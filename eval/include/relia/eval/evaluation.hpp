@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The benchmark of the ReliaAvatar paper (section 4.3) on our recordings:
 // every model streams frame by frame through the replay driver with loss
 // injection, exactly as the daemon feeds it, and is scored on the same metrics.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The standard pose-error metrics, one definition for the trainer's
 // validation, the tests and the evaluation.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // How the trackers sit on the user, for the evaluation's miscalibration
 // scenario (docs/evaluation.md, "Miscalibrated trackers"): each recording's
 // trackers worn with a fixed offset drawn from realistic bounds and the

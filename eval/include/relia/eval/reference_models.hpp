@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reference models the animator is measured against: what a daemon
 // without a robust model would do, and the rest pose hung from the head.
 #pragma once

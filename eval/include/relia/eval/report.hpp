@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The evaluation's results for people: a text table for the terminal, and a
 // report folder (report.md with SVG figures drawn here, no plotting program).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tracker anchoring: after the network, the published head joint and wrists
 // land on their valid trackers. The network's body is right in
 // shape but can be centimetres off where the user's head and hands are; a

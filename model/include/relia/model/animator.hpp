@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The embedded animator: the ReliaAvatar network in Eigen, one tracker frame
 // at a time, composed of the layer classes in layers/. Weights are loaded once
 // into pre-laid-out matrices; step() does no allocation and throws nothing.

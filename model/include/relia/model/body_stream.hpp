@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What happens to the network's body on its way to a consumer, as one chain
 // that reliad's loop and `relia eval` both run:
 //   1. the model steps at its rate (frame_rate) on each tracker input;

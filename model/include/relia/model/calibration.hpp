@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The calibration a user does in seconds (docs/daemon.md, "Calibration"):
 // stand straight, arms down at the sides, look ahead, for 3 s. From the
 // trackers' joints over those seconds (each role's configured offset applied)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Brief drop-outs bridged by prediction. A tracker that misses a
 // frame or a few (a radio packet lost, a controller occluded for a moment)
 // has not gone anywhere: it is where its last measured pose, carried on by

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Input features of the network, built frame by frame from tracker poses.
 //
 // Invariance: features are expressed in a canonical frame per frame: origin at

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Anything that turns one tracker frame into one body pose: the animator,
 // the baselines and the reference models (eval/) all run through the same
 // evaluation as this.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Grounding: after the network and the anchoring, the feet stand on the floor.
 // The anchoring moves the whole body onto the head tracker, so a network body
 // a little taller than the user's stance (a crouch, a lunge, another studio's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The dense layers' matrix products, one kernel per instruction set, picked
 // at load time: the same binary runs on any x86-64 and uses AVX2 or AVX-512
 // where the CPU has them (model/src/kernels/).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The ReliaAvatar network's sizes, and the one list of its weight tensors
 // (names and shapes) that the libtorch trainer and the Eigen animator share.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one table of the network's tensor names: the weight layout
 // (network_config.cpp), the Eigen layers that load them (layers/) and the
 // torch network that trains them (train/) all spell a name through here.

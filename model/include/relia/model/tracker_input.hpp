@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one data path from tracker samples to the animator's input, shared by
 // reliad's loop, `relia eval` and `relia replay --animate`, so that an
 // evaluation streams exactly what the daemon would feed:

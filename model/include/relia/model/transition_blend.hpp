@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // No snapping when trackers come back. When a tracker returns
 // after kMinLostFrames or more, the network's output jumps, since its input
 // changed, and settles over a few frames. Instead of publishing that, the

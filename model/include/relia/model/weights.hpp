@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The weights file (.rlw): a network config and its named float32 tensors.
 //
 // Layout, version 1, little-endian:

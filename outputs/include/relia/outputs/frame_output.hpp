@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the loop hands each published body to besides the shared memory: an
 // output with a thread of its own (VMC, VRChat OSC, SolarXR). offer() runs on
 // the loop thread and must neither allocate nor block.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the OSC outputs (VMC, VRChat) share: a UDP destination, and a thread
 // of its own that sends the newest offered body, fed through a latest-value
 // slot, so that the loop never allocates or blocks on an output; a slow

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A SolarXR server for Monado's and WiVRn's `solarxr` driver: with it every
 // OpenXR app on those runtimes gets Relia's body (XR_FB_body_tracking,
 // XR_META_body_tracking_full_body) and generic trackers.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Relia's body in Unity's frame, for the outputs that speak it (VMC, VRChat
 // OSC). Relia's world is right-handed, +y up, metres; SMPL's body frame faces
 // +z with +x the body's left. Unity is left-handed, +x right, +y up, +z

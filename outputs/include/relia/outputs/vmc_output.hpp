@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // [outputs.vmc]: the body over the VMC protocol, performer side, as VTuber
 // tools (VSeeFace, VMagicMirror, Warudo...) receive it: every bone's local
 // rotation in Unity's frame, the hips carrying the world pose.

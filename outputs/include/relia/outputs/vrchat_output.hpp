@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // [outputs.vrchat]: VRChat's OSC trackers: up to eight tracker slots, each a
 // position and Euler angles in Unity's frame, and the head for VRChat's
 // alignment.

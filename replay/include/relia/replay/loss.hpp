@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Seeded, reproducible tracker-loss simulation, the one place it is written:
 //   - the evaluation's scenarios (the ReliaAvatar paper, section 4.3) plus
 //     hand-only gaps, as a streaming state machine (LossInjector), so that

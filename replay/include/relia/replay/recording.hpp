@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Relia motion recording (.rrec): body motion at a fixed frame rate, as
 // the 22 SMPL local joint rotations plus the pelvis position per frame.
 // Tracker poses are derived from it by forward kinematics, never stored.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The replay driver: plays a recording as a tracker source, in real time or as
 // fast as possible, looping or not, with seeded loss injection.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Training-data augmentation, drawn per sequence: left-right
 // mirroring, playback speed, body size, heading and room placement, and the
 // tracker-to-joint calibration error real devices have. Each is switched on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Data-parallel training on PyTorch's own distributed engine (c10d, as
 // Debian's libtorch ships it): a TCPStore rendezvous, then Gloo collectives
 // on the CPU. Every rank builds the same global batch from the iteration's

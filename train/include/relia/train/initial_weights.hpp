@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The weights a new training run starts from (`relia train --init`): a model
 // of the run's own config, or a 3-tracker model grown into its 4-tracker
 // (pelvis) twin so the pelvis model starts as the head-and-hands one.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The ReliaAvatar network in libtorch, over whole sequences, for training.
 // Its weights are the tensors of relia::model::weight_layout(), and its
 // forward pass is the same computation as relia::model::Animator::step(),

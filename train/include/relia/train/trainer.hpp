@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Training the ReliaAvatar network (paper sections 3.4, 3.5, 4.1) on motion
 // clips: autoregressive sequences of L frames, simulated data loss, the five
 // L1 losses, Adam with a halving learning rate; checkpoints for resuming.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The windowed baseline, AvatarPoser-style: a Transformer over the tracker
 // features of the last `window` frames predicts the current frame's body. No
 // recurrence and no feedback; a lost tracker's features are zero (its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CAN frames over a socket: a SocketCAN raw socket bound to an interface in
 // use, or any socket that keeps 16-byte struct can_frame boundaries (tests use
 // socketpair(AF_UNIX, SOCK_SEQPACKET)).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Relia CAN tracker protocol, version 1: how custom tracker hardware
 // sends 6DoF poses over CAN (documented for implementers in drivers/can/PROTOCOL.md).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HID devices through hidapi (hidraw backend): enumeration, and the Link for
 // an open device. A device with separate data and command interfaces (the
 // Hydra) reads from one and sends output and feature reports to the other;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Razer Hydra (USB HID 1532:0300): two magnetic 6DoF controllers around a base.
 // Byte layouts: docs/hardware.md.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VR-Space WintrackerIII (USB HID 09d9:64df): a magnetic tracker with three
 // sensors (head and both hands). Byte layouts: docs/hardware.md.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Polhemus Liberty Latus (USB 0f44:ff20, bulk endpoints): magnetic 6DoF with
 // several wireless stations. Byte layouts: docs/hardware.md.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // USB devices with bulk endpoints through libusb: the Link reads the IN
 // endpoint and writes the OUT endpoint of one claimed interface.
 #pragma once

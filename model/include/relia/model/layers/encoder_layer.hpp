@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One pre-norm Transformer encoder layer over the joint tokens (a row each):
 // tokens += attention(norm1(tokens)); tokens += ffn(norm2(tokens)), with a
 // ReLU feed-forward and multi-head self-attention, no dropout. Every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PyTorch's GRU cell, one time step: gates r, z, n; h' = (1 - z) n + z h.
 // Several sequences that share the weights (the trackers' GRU) step together,
 // their gates as one matrix product.

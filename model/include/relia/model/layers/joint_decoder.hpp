@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The SFC decoder: a two-layer MLP per joint (token -> d -> 9: 6D rotation
 // and position), each joint with its own weights.
 #pragma once

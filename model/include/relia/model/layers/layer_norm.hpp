@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Layer normalisation over each row (token), epsilon 1e-5 as in PyTorch.
 #pragma once
 

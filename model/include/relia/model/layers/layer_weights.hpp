@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reading a layer's tensors out of a loaded weights file, laid out once as
 // the matrices the layers compute with.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A fully connected layer, y = W x + b (W is [out, in] as in PyTorch), its
 // weights packed for the chosen kernel (relia/model/kernels.hpp).
 #pragma once

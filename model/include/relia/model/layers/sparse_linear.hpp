@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The sparse FC of the paper's encoders: a block-diagonal linear layer, one
 // dense block per input group (network_config.hpp lays the blocks out).
 #pragma once
