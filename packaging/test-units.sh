@@ -9,7 +9,8 @@
 # a user in the relia group reads the segment from their own session and one
 # outside it is refused; VMC reaches a receiver on localhost while the
 # VRChat output aimed elsewhere only fails (IPAddressDeny); the user unit
-# starts in a user's manager and reaches READY with the SolarXR sockets.
+# starts in a user's manager and reaches READY with the SolarXR sockets, and
+# each of its sandbox settings is in force on the running process.
 # The container runs in a network namespace this script makes: loopback, and
 # "elsewhere" (TEST-NET-1, 192.0.2.0/24) on a veth pair whose far end sinks
 # every packet inside the namespace, so nothing the test sends leaves it.
@@ -172,4 +173,37 @@ user_ctl show -P StatusText reliad.service | grep -q "relia/relia" || fail "no S
 run test -S "/run/user/$uid/SlimeVRRpc" && run test -S "/run/user/$uid/SlimeVRInput" ||
     fail "the user service has no SolarXR sockets"
 echo "user unit: started in alice's manager, READY, SlimeVRRpc and SlimeVRInput in /run/user/$uid"
+
+# Each of the user unit's sandbox settings, seen on the running service.
+pid=$(user_ctl show -P MainPID reliad.service)
+proc_status=$(run cat "/proc/$pid/status")
+has() { printf '%s\n' "$proc_status" | grep -q "$1"; }
+has '^NoNewPrivs:[[:space:]]*1$' || fail "user unit: NoNewPrivileges not in force"
+has '^CapBnd:[[:space:]]*0000000000000000$' || fail "user unit: CapabilityBoundingSet= not empty"
+# One filter stack: SystemCallFilter, RestrictAddressFamilies, RestrictNamespaces, MemoryDenyWriteExecute...
+has '^Seccomp:[[:space:]]*2$' || fail "user unit: no system-call filter"
+[ "$(run cat "/proc/$pid/uid_map" | tr -s ' ' | sed 's/^ //')" != "0 0 4294967295" ] || fail "user unit: PrivateUsers not in force"
+[ "$(run readlink "/proc/$pid/ns/uts")" != "$(run readlink /proc/1/ns/uts)" ] || fail "user unit: ProtectHostname not in force"
+# Its mount namespace (as the container's root, who may write anything not read-only).
+in_service() { run nsenter -t "$pid" -m -- "$@" 2>/dev/null; }
+mounts=$(in_service cat /proc/self/mountinfo)
+mount_options() { printf '%s\n' "$mounts" | awk -v p="$1" '$5 == p {print $6 " " $NF}' | tail -1; }
+in_service touch /usr/relia-probe && fail "user unit: ProtectSystem=strict, but /usr is writable"
+in_service touch /etc/relia-probe && fail "user unit: ProtectSystem=strict, but /etc is writable"
+in_service touch /home/alice/relia-probe && fail "user unit: ProtectHome=read-only, but the home is writable"
+in_service touch "/home/alice/.local/state/relia/probe" || fail "user unit: its state folder is not writable"
+in_service touch "/run/user/$uid/relia-probe" || fail "user unit: \$XDG_RUNTIME_DIR is not writable"
+run rm -f "/home/alice/.local/state/relia/probe" "/run/user/$uid/relia-probe"
+run touch /tmp/relia-outside
+in_service test -e /tmp/relia-outside && fail "user unit: PrivateTmp not in force"
+run test -e /dev/console && in_service test -e /dev/console && fail "user unit: PrivateDevices not in force"
+# ProtectKernelTunables: /proc/sys read-only (absent altogether under ProcSubset=pid).
+if in_service test -e /proc/sys/kernel; then
+    mount_options /proc/sys | grep -q '^ro' || fail "user unit: ProtectKernelTunables: /proc/sys is $(mount_options /proc/sys)"
+fi
+mount_options /sys/fs/cgroup | grep -q '^ro' || fail "user unit: ProtectControlGroups: /sys/fs/cgroup is $(mount_options /sys/fs/cgroup)"
+mount_options /proc | grep -q 'hidepid=invisible' || fail "user unit: ProtectProc=invisible: /proc is $(mount_options /proc)"
+mount_options /proc | grep -q 'subset=pid' || fail "user unit: ProcSubset=pid: /proc is $(mount_options /proc)"
+score=$(run systemd-analyze --user security --offline=yes /usr/lib/systemd/user/reliad.service 2>/dev/null | tail -1 || true)
+echo "user unit: sandbox in force (no new privileges, no capabilities, system-call filter, own user and UTS namespaces; /usr, /etc and home read-only, the state folder and runtime folder writable; private /tmp and /dev; kernel tunables and cgroups read-only; /proc pids only, others' invisible); ${score#→ }"
 echo "both units checked under a booted systemd"

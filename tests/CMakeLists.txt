@@ -234,6 +234,11 @@ add_test(NAME systemd.security_score_at_most_2
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze security --offline=yes --threshold=20 \"$1\" | tail -1" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
 set_tests_properties(systemd.security_score_at_most_2 PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "Overall exposure level for reliad.service: (0\\.[0-9]|1\\.[0-9]|2\\.0) ")
+# The user unit's, by a user manager's rules: at most 5.0 (issue 37's goal; it scores 1.8 now).
+add_test(NAME systemd.user_security_score_at_most_5
+  COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; d=$(mktemp -d); XDG_RUNTIME_DIR=$d systemd-analyze --user security --offline=yes --threshold=50 \"$1\" | tail -1; s=$?; rm -rf \"$d\"; exit $s" sh ${CMAKE_CURRENT_BINARY_DIR}/user-unit/reliad.service)
+set_tests_properties(systemd.user_security_score_at_most_5 PROPERTIES SKIP_RETURN_CODE 77
+  PASS_REGULAR_EXPRESSION "Overall exposure level for reliad.service: ([0-4]\\.[0-9]|5\\.0) ")
 add_test(NAME daemon.reliad_links_only_what_it_runs
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/daemon/reliad_links_test.sh $<TARGET_FILE:reliad>)
 set_tests_properties(daemon.reliad_links_only_what_it_runs PROPERTIES SKIP_RETURN_CODE 77
