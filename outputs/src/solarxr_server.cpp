@@ -408,13 +408,13 @@ Result<std::filesystem::path> solarxr_socket_dir(const SolarxrConfig& config)
     // One spelling of a folder, so that a reload compares like with like ("/run/user/1000/" is "/run/user/1000").
     dir = dir.lexically_normal();
     if (!dir.has_filename() && dir.has_relative_path()) dir = dir.parent_path();
+    for (const char* name : {kRpcSocket, kInputSocket})
+        if (Result<sockaddr_un> address = address_of(staging_path(dir / name)); !address)
+            return Error{"outputs.solarxr: " + address.error().message + "; set outputs.solarxr.socket_dir shorter"};
     std::error_code error;
     if (!std::filesystem::is_directory(dir, error))
         return Error{"outputs.solarxr: the socket folder " + dir.string() +
                      " does not exist (or is not a folder): create it, or set outputs.solarxr.socket_dir to one"};
-    for (const char* name : {kRpcSocket, kInputSocket})
-        if (Result<sockaddr_un> address = address_of(staging_path(dir / name)); !address)
-            return Error{"outputs.solarxr: " + address.error().message + "; set outputs.solarxr.socket_dir shorter"};
     return dir;
 }
 

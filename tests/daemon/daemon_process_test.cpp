@@ -642,6 +642,11 @@ TEST_F(DaemonProcess, CheckSaysWhatTheEnvironmentCannotGive)
     EXPECT_EQ(check(std::string(kMinimalConfig) + "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" + deep + "\"\n"),
               std::optional<int>(1));
     EXPECT_NE(log_text().find("too long for a socket path"), std::string::npos) << log_text();
+    // A folder that is not there: refused here, not by a failed bind at start-up.
+    EXPECT_EQ(check(std::string(kMinimalConfig) + "[outputs.solarxr]\nenabled = true\nsocket_dir = \"" +
+                    (dir_ / "none").string() + "\"\n"),
+              std::optional<int>(1));
+    EXPECT_NE(log_text().find((dir_ / "none").string() + " does not exist"), std::string::npos) << log_text();
 }
 
 TEST_F(DaemonProcess, SendsTheBodyOverOscAndAReloadRemovesAnOutput)

@@ -475,22 +475,38 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
     EXPECT_EQ(source.status().state, DeviceState::Lost);
 }
 
+// The runtime's devices fed by one SlimeVRInput stream that announced a
+// headset and two controllers (ids 0, 1, 2), as the driver does.
+struct AnnouncedFeed {
+    FeederStream feeder;
+    std::shared_ptr<RuntimeDevices> devices = std::make_shared<RuntimeDevices>();
+    RuntimeDevices::Feed feed{*devices};
+
+    AnnouncedFeed()
+    {
+        send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
+        send(feeder.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
+        send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
+    }
+    void send(const std::vector<std::uint8_t>& bytes)
+    {
+        std::string error;
+        EXPECT_TRUE(feed.consume(bytes, error)) << error;
+    }
+};
+
 // Each device keeps its own age: the runtime's messages about one device
 // never refresh another's sample (a headset that falls silent while the
 // controllers stream goes lost), and a device whose id is re-announced as
 // something else, or reported not tracked, takes its role with it.
 TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
 {
-    FeederStream feeder;
-    auto devices = std::make_shared<RuntimeDevices>();
+    AnnouncedFeed runtime;
+    const FeederStream& feeder = runtime.feeder;
+    const auto& devices = runtime.devices;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { runtime.send(bytes); };
     const RuntimeSource::DeviceOfRole device_of_role = each_device_its_own_role();
     TrackerInputs inputs;
-    RuntimeDevices::Feed feed(*devices);
-    std::string error;
-    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
-    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
-    send(feeder.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
-    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
     const Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
     const auto stream_all = [&](int id_from) {
         for (int id = id_from; id < 3; ++id) send(feeder.position(id, q, Eigen::Vector3f(0.1f * id, 1.2f, 0)));
@@ -541,18 +557,13 @@ TEST(RuntimeDevices, ASilentOrReannouncedDeviceNeverStaysValid)
 // role carries its own device's time, not the newest device's.
 TEST(RuntimeDevices, ASourceMadeAtAReloadTakesNothingOldAndEachRoleHasItsOwnTime)
 {
-    FeederStream feeder;
-    auto devices = std::make_shared<RuntimeDevices>();
-    RuntimeDevices::Feed feed(*devices);
-    std::string error;
-    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
-    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
-    send(feeder.tracker_added(1, FeederStream::kLeftController, "L", "Left"));
-    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
+    AnnouncedFeed runtime;
+    const FeederStream& feeder = runtime.feeder;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { runtime.send(bytes); };
     const Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
     for (int id = 0; id < 3; ++id) send(feeder.position(id, q, Eigen::Vector3f(0.1f * id, 1.2f, 0)));
 
-    RuntimeSource reloaded(devices, each_device_its_own_role(), "runtime");
+    RuntimeSource reloaded(runtime.devices, each_device_its_own_role(), "runtime");
     TrackerFrame frame;
     EXPECT_EQ(reloaded.poll(frame, std::chrono::milliseconds(20)), PollResult::Timeout)
         << "reports from before the source counted as new";
@@ -572,17 +583,13 @@ TEST(RuntimeDevices, ASourceMadeAtAReloadTakesNothingOldAndEachRoleHasItsOwnTime
 // right after a status other than OK made the tracker valid again.
 TEST(RuntimeDevices, RefusedPosesAreCountedAndANotTrackedDeviceStaysLostUntilOk)
 {
-    FeederStream feeder;
-    auto devices = std::make_shared<RuntimeDevices>();
+    AnnouncedFeed runtime;
+    const FeederStream& feeder = runtime.feeder;
+    const auto send = [&](const std::vector<std::uint8_t>& bytes) { runtime.send(bytes); };
     TrackerInputs inputs;
     LoopStats stats;
-    RuntimeDevices::Feed feed(*devices);
-    std::string error;
-    const auto send = [&](const std::vector<std::uint8_t>& bytes) { ASSERT_TRUE(feed.consume(bytes, error)) << error; };
-    send(feeder.tracker_added(0, FeederStream::kHmd, "HMD", "HMD"));
-    send(feeder.tracker_added(2, FeederStream::kRightController, "R", "Right"));
-    SourceThread thread(std::make_unique<RuntimeSource>(devices, each_device_its_own_role(), "runtime"), kHeadAndHands,
-                        inputs, "runtime", nullptr, 0, 0, &stats);
+    SourceThread thread(std::make_unique<RuntimeSource>(runtime.devices, each_device_its_own_role(), "runtime"),
+                        kHeadAndHands, inputs, "runtime", nullptr, 0, 0, &stats);
     thread.start();
     const float nan = std::numeric_limits<float>::quiet_NaN();
     const Eigen::Vector3f at(0, 1.6f, 0);
