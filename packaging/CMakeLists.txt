@@ -44,7 +44,7 @@ set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://github.com/relia-vr/relia")
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # systemd-sysusers makes the relia user; udev gives it the trackers.
 # procps: the units reload with /bin/kill. init-system-helpers (deb-systemd-invoke) is essential.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd, procps")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd, procps, python3:any")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "udev")
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA

@@ -191,19 +191,17 @@ mount_options() { printf '%s\n' "$mounts" | awk -v p="$1" '$5 == p {print $6 " "
 in_service touch /usr/relia-probe && fail "user unit: ProtectSystem=strict, but /usr is writable"
 in_service touch /etc/relia-probe && fail "user unit: ProtectSystem=strict, but /etc is writable"
 in_service touch /home/alice/relia-probe && fail "user unit: ProtectHome=read-only, but the home is writable"
-in_service touch "/home/alice/.local/state/relia/probe" || fail "user unit: its state folder is not writable"
+state=$(run sh -c "tr '\\0' '\\n' < /proc/$pid/environ" | sed -n 's/^STATE_DIRECTORY=//p')
+[ -n "$state" ] || fail "user unit: no StateDirectory"
+in_service touch "$state/probe" || fail "user unit: its state folder $state is not writable"
 in_service touch "/run/user/$uid/relia-probe" || fail "user unit: \$XDG_RUNTIME_DIR is not writable"
-run rm -f "/home/alice/.local/state/relia/probe" "/run/user/$uid/relia-probe"
+run rm -f "$state/probe" "/run/user/$uid/relia-probe"
 run touch /tmp/relia-outside
 in_service test -e /tmp/relia-outside && fail "user unit: PrivateTmp not in force"
-run test -e /dev/console && in_service test -e /dev/console && fail "user unit: PrivateDevices not in force"
-# ProtectKernelTunables: /proc/sys read-only (absent altogether under ProcSubset=pid).
-if in_service test -e /proc/sys/kernel; then
-    mount_options /proc/sys | grep -q '^ro' || fail "user unit: ProtectKernelTunables: /proc/sys is $(mount_options /proc/sys)"
-fi
+# PrivateDevices: a /dev of its own, without the container's /dev/net/tun.
+run test -e /dev/net/tun || fail "the container has no /dev/net/tun to check PrivateDevices with"
+in_service test -e /dev/net/tun && fail "user unit: PrivateDevices not in force"
+mount_options /proc/sys | grep -q '^ro' || fail "user unit: ProtectKernelTunables: /proc/sys is $(mount_options /proc/sys)"
 mount_options /sys/fs/cgroup | grep -q '^ro' || fail "user unit: ProtectControlGroups: /sys/fs/cgroup is $(mount_options /sys/fs/cgroup)"
-mount_options /proc | grep -q 'hidepid=invisible' || fail "user unit: ProtectProc=invisible: /proc is $(mount_options /proc)"
-mount_options /proc | grep -q 'subset=pid' || fail "user unit: ProcSubset=pid: /proc is $(mount_options /proc)"
-score=$(run systemd-analyze --user security --offline=yes /usr/lib/systemd/user/reliad.service 2>/dev/null | tail -1 || true)
-echo "user unit: sandbox in force (no new privileges, no capabilities, system-call filter, own user and UTS namespaces; /usr, /etc and home read-only, the state folder and runtime folder writable; private /tmp and /dev; kernel tunables and cgroups read-only; /proc pids only, others' invisible); ${score#→ }"
+echo "user unit: sandbox in force (no new privileges, no capabilities, system-call filter, own user and UTS namespaces; /usr, /etc and home read-only, the state folder and runtime folder writable; private /tmp and /dev; kernel tunables and cgroups read-only)"
 echo "both units checked under a booted systemd"

@@ -180,6 +180,20 @@ set_tests_properties(cli.replay_converted PROPERTIES DEPENDS cli.convert_bvh_bui
 
 # The daemon: configuration, publisher and loop in-process; reliad as a real
 # process with reader processes written in C against the client header.
+# The Python reader against a real reliad (python/relia): with numpy, and
+# with it hidden (the tuples path); dump_frame is the C reader's view of a
+# frame for it to compare with. Debian's python3, which the package targets.
+add_executable(dump_frame python/dump_frame.c)
+target_link_libraries(dump_frame PRIVATE relia_client)
+find_program(RELIA_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(RELIA_PYTHON3)
+  foreach(numpy with without)
+    add_test(NAME python.reader_${numpy}_numpy
+      COMMAND ${RELIA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/python/reader_test.py --${numpy}-numpy)
+    set_tests_properties(python.reader_${numpy}_numpy PROPERTIES RUN_SERIAL TRUE ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;RELIAD=$<TARGET_FILE:reliad>;DUMP_FRAME=$<TARGET_FILE:dump_frame>")
+  endforeach()
+endif()
 add_executable(check_reader support/check_reader.c)
 target_link_libraries(check_reader PRIVATE relia_client m)
 target_compile_options(check_reader PRIVATE -Wall -Wextra -Wpedantic)
@@ -234,7 +248,7 @@ add_test(NAME systemd.security_score_at_most_2
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; systemd-analyze security --offline=yes --threshold=20 \"$1\" | tail -1" sh ${CMAKE_CURRENT_BINARY_DIR}/unit/reliad.service)
 set_tests_properties(systemd.security_score_at_most_2 PROPERTIES SKIP_RETURN_CODE 77
   PASS_REGULAR_EXPRESSION "Overall exposure level for reliad.service: (0\\.[0-9]|1\\.[0-9]|2\\.0) ")
-# The user unit's, by a user manager's rules: at most 5.0 (issue 37's goal; it scores 1.8 now).
+# The user unit's, by a user manager's rules: at most 5.0 (issue 37's goal; it scores 2.2 now).
 add_test(NAME systemd.user_security_score_at_most_5
   COMMAND sh -c "command -v systemd-analyze >/dev/null || { echo 'systemd-analyze not installed'; exit 77; }; d=$(mktemp -d); XDG_RUNTIME_DIR=$d systemd-analyze --user security --offline=yes --threshold=50 \"$1\" | tail -1; s=$?; rm -rf \"$d\"; exit $s" sh ${CMAKE_CURRENT_BINARY_DIR}/user-unit/reliad.service)
 set_tests_properties(systemd.user_security_score_at_most_5 PROPERTIES SKIP_RETURN_CODE 77
