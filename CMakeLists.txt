@@ -72,6 +72,7 @@ endif()
 add_subdirectory(outputs)
 add_subdirectory(daemon)
 add_subdirectory(tools/relia)
+add_subdirectory(python)
 add_subdirectory(systemd)
 add_subdirectory(packaging)
 
