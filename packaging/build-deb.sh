@@ -31,7 +31,8 @@ for f in ./usr/bin/reliad ./usr/bin/relia ./usr/include/relia/relia_client.h \
          ./usr/lib/systemd/system/reliad.service ./usr/lib/systemd/user/reliad.service \
          ./usr/lib/sysusers.d/relia.conf ./usr/lib/udev/rules.d/70-relia.rules \
          ./usr/share/doc/relia/copyright ./usr/share/doc/relia/changelog.gz ./usr/share/doc/relia/README.md \
-         ./usr/share/doc/relia/docs/daemon.md ./usr/share/man/man1/relia.1.gz ./usr/share/man/man8/reliad.8.gz; do
+         ./usr/share/doc/relia/docs/daemon.md ./usr/share/man/man1/relia.1.gz ./usr/share/man/man8/reliad.8.gz \
+         ./usr/lib/python3/dist-packages/relia/__init__.py ./usr/share/doc/relia/examples/python/record_npz.py; do
     printf '%s\n' "$contents" | grep -qx "$f" || { echo "the package lacks $f"; exit 1; }
 done
 dpkg-deb --field "$deb" Depends | grep -q 'libhidapi-hidraw0' || { echo "no library dependencies"; exit 1; }

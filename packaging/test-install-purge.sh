@@ -60,6 +60,8 @@ in_tree getent passwd relia
 in_tree getent group relia
 in_tree /usr/bin/reliad --check --config /usr/share/relia/reliad.example.toml
 in_tree /usr/bin/relia --help
+# Debian's python3 imports the reader (and the byte-code it compiles goes with the package).
+in_tree python3 -c 'import relia; assert relia.JOINT_NAMES[relia.HEAD] == "head"'
 mkdir -p "$tree/var/lib/relia" && echo "height = 1.8" > "$tree/var/lib/relia/calibration.toml"  # as a calibration leaves it
 
 in_tree apt-get purge -y relia

@@ -193,6 +193,12 @@ if(RELIA_PYTHON3)
     set_tests_properties(python.reader_${numpy}_numpy PROPERTIES RUN_SERIAL TRUE ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;RELIAD=$<TARGET_FILE:reliad>;DUMP_FRAME=$<TARGET_FILE:dump_frame>")
   endforeach()
+  # The bench, briefly, so that it keeps working (its figures: docs/measured.md).
+  add_test(NAME bench.python_reader_short
+    COMMAND ${RELIA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/bench/python_reader_bench.py 2)
+  set_tests_properties(bench.python_reader_short PROPERTIES RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "python reader \\([a-z]+\\): [1-9][0-9]* frames"
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;RELIAD=$<TARGET_FILE:reliad>")
 endif()
 add_executable(check_reader support/check_reader.c)
 target_link_libraries(check_reader PRIVATE relia_client m)

@@ -75,7 +75,7 @@ RuntimeDevices::Feed::~Feed()
 {
     for (int role : role_of_id_)
         if (role != 0) devices_.set(static_cast<TrackerRole>(role - 1), std::nullopt);
-    devices_.feed_count(-1);
+    if (heard_message_) devices_.feed_count(-1);
 }
 
 bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::string& error)
@@ -96,6 +96,7 @@ bool RuntimeDevices::Feed::consume(std::span<const std::uint8_t> bytes, std::str
             return false;
         }
         at += length;
+        if (!heard_message_) devices_.feed_count(1);
         heard_message_ = true;
         if (message.has_tracker_added()) {
             const auto& added = message.tracker_added();

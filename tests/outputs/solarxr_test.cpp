@@ -427,6 +427,10 @@ TEST(RuntimeDevices, TheFeedersByteStreamBecomesTrackerSamples)
     {
         RuntimeDevices::Feed feed(*devices);
         std::string error;
+        // A connection that wrote part of a message is not the runtime: the source stays lost.
+        ASSERT_TRUE(feed.consume(std::span(stream).first(3), error)) << error;
+        EXPECT_EQ(source.status().state, DeviceState::Lost) << "a partial writer showed the runtime connected";
+        stream.erase(stream.begin(), stream.begin() + 3);
         // As the socket delivers it: in pieces of any size.
         for (std::size_t at = 0; at < stream.size(); at += 13)
             ASSERT_TRUE(

@@ -38,7 +38,9 @@ public:
     // connection should go), with the reason in `error`.
     class Feed {
     public:
-        explicit Feed(RuntimeDevices& devices) : devices_(devices) { devices_.feed_count(1); }
+        // It counts as the runtime's connection (the source CONNECTED) from its
+        // first whole, valid message, not from the connect.
+        explicit Feed(RuntimeDevices& devices) : devices_(devices) {}
         ~Feed();  // the runtime's devices go lost with its connection
         bool consume(std::span<const std::uint8_t> bytes, std::string& error);
         // A whole, valid message has arrived: a runtime, not an idle connection.
