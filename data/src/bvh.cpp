@@ -15,9 +15,11 @@
 namespace relia::data {
 namespace {
 
-// No skeleton's bone is a kilometre long in any unit (millimetres included);
-// a larger OFFSET is a broken file, and squaring it in the checks overflows.
+// No skeleton's bone is a kilometre long in any unit (millimetres included),
+// nor does a take move that far or turn a joint that many degrees: a larger
+// OFFSET or channel value is a broken file, and squaring it in the checks overflows.
 constexpr double kMaxOffset = 1e6;
+constexpr double kMaxChannelValue = 1e6;
 
 std::string compact(double value)
 {
@@ -234,10 +236,14 @@ Result<BvhMotion> parse_bvh(std::string_view text, std::string_view name)
             motion.values.resize(static_cast<std::size_t>(frame) * motion.channel_count);
             return motion;
         }
+        const std::string where =
+            "frame " + std::to_string(frame) + ", channel " + std::to_string(i % motion.channel_count);
         if (!in.number(motion.values[i]))
-            return in.error("frame " + std::to_string(frame) + ", channel " + std::to_string(i % motion.channel_count) +
-                            ": missing or non-numeric value (" + std::to_string(motion.channel_count) +
+            return in.error(where + ": missing or non-numeric value (" + std::to_string(motion.channel_count) +
                             " channels per frame)");
+        if (std::abs(motion.values[i]) > kMaxChannelValue)
+            return in.error(where + ": " + compact(motion.values[i]) +
+                            " is no position or angle of a take (more than 1e6)");
     }
     if (in.next(token)) return in.error("more values than Frames x channels");
     return motion;

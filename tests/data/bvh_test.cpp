@@ -108,6 +108,14 @@ TEST(Bvh, AnOffsetNoSkeletonHasIsRefusedWithItsJointAndLine)
     EXPECT_NE(m.error().message.find("huge.bvh:8: OFFSET value -7.74089e+76 in knee is no bone length"),
               std::string::npos)
         << m.error().message;
+    // A channel value as absurd (found by fuzz_bvh: a position of 9.1e128).
+    std::string far = kTwoBones;
+    far.replace(far.rfind("10 90 5"), 7, "10 9.1e128 5");
+    const auto moved = parse_bvh(far, "far.bvh");
+    ASSERT_FALSE(moved);
+    EXPECT_NE(moved.error().message.find("far.bvh:20: frame 1, channel 1: 9.1e+128 is no position or angle"),
+              std::string::npos)
+        << moved.error().message;
     std::string metres = kTwoBones;  // a kilometre in millimetres is still read
     metres.replace(metres.find("0 -40 0"), 7, "0 -999999 0");
     EXPECT_TRUE(parse_bvh(metres, "long.bvh"));
