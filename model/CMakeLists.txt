@@ -23,6 +23,7 @@ relia_add_library(relia_model
   src/layers/linear.cpp
   src/layers/sparse_linear.cpp
   src/network_config.cpp
+  src/procedural_body.cpp
   src/tracker_input.cpp
   src/two_bone_ik.cpp
   src/weights.cpp

@@ -15,6 +15,7 @@ add_executable(relia_tests
   model/anchoring_test.cpp
   model/calibration_test.cpp
   model/grounding_test.cpp
+  model/procedural_body_test.cpp
   model/animator_test.cpp
   model/dropout_bridge_test.cpp
   model/kernels_test.cpp

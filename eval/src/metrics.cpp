@@ -124,6 +124,7 @@ void GroundTotals::add(const JointPositions& predicted, const JointPositions& tr
             const bool truth_contact = in_contact(truth[j], previous_truth_[side]);
             const bool predicted_contact = in_contact(predicted[j], previous_[side]);
             predicted_contacts_ += predicted_contact;
+            if (predicted_contact) planted_slide_sum_ += horizontal_speed(predicted[j], previous_[side], frame_rate_);
             if (!truth_contact) continue;
             ++truth_contacts_;
             both_contacts_ += predicted_contact;
@@ -157,6 +158,7 @@ void GroundTotals::merge(const GroundTotals& o)
     floating_ += o.floating_;
     skate_sum_ += o.skate_sum_;
     truth_skate_sum_ += o.truth_skate_sum_;
+    planted_slide_sum_ += o.planted_slide_sum_;
 }
 
 void ErrorTotals::merge(const ErrorTotals& o)

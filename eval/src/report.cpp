@@ -213,10 +213,11 @@ std::string format_table(const EvaluationTable& t)
                    (role == TrackerRole::RightHand ? "\n" : ", ");
         std::snprintf(line, sizeof line,
                       "%-22s below floor %% (truth) %5.1f (%4.1f)  depth cm %5.2f  skating cm/s (truth) %5.1f (%4.1f)  "
-                      "contact F1 %4.2f  floating %% %5.1f\n",
+                      "sliding while planted cm/s (truth) %5.1f (%4.1f)  contact F1 %4.2f  floating %% %5.1f\n",
                       "feet (standard)", 100.0 * standard.ground.below_floor_share(),
                       100.0 * standard.ground.truth_below_floor_share(), standard.ground.below_floor_depth_cm(),
                       standard.ground.skating_cm_s(), standard.ground.truth_skating_cm_s(),
+                      standard.ground.planted_sliding_cm_s(), standard.ground.truth_planted_sliding_cm_s(),
                       standard.ground.contact_f1(), 100.0 * standard.ground.floating_share());
         out += line;
     }
@@ -347,9 +348,11 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
         fixed(100.0 * GroundTotals::kPenetrationDepth, 0) +
         " cm under it (the truth's own beside it), and the mean depth of the deepest. Skating: the horizontal "
         "speed of the body's foot while the truth's is in contact (the truth's own speed then beside it). "
+        "Sliding while planted: the horizontal speed of the body's foot while that foot is itself in contact by "
+        "the same rule, the slide a user sees (the truth's by the same rule is its skating). "
         "Floating: the share of the truth's contacts in which the body's foot is above the contact height.\n\n"
-        "| model | scenario | below floor % | truth's % | depth cm | skating cm/s | truth's cm/s | contact F1 | "
-        "floating % |\n|---|---|---|---|---|---|---|---|---|\n";
+        "| model | scenario | below floor % | truth's % | depth cm | skating cm/s | truth's cm/s | "
+        "sliding while planted cm/s | contact F1 | floating % |\n|---|---|---|---|---|---|---|---|---|---|\n";
     const auto ground_rows = [&](const std::vector<std::vector<ScenarioResult>>& results, const std::string& prefix) {
         for (std::size_t m = 0; m < t.models.size(); ++m)
             for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
@@ -357,8 +360,8 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
                 md += "| " + prefix + t.models[m] + " | " + t.scenarios[s].name + " | " +
                       fixed(100.0 * g.below_floor_share(), 1) + " | " + fixed(100.0 * g.truth_below_floor_share(), 1) +
                       " | " + fixed(g.below_floor_depth_cm()) + " | " + fixed(g.skating_cm_s(), 1) + " | " +
-                      fixed(g.truth_skating_cm_s(), 1) + " | " + fixed(g.contact_f1()) + " | " +
-                      fixed(100.0 * g.floating_share(), 1) + " |\n";
+                      fixed(g.truth_skating_cm_s(), 1) + " | " + fixed(g.planted_sliding_cm_s(), 1) + " | " +
+                      fixed(g.contact_f1()) + " | " + fixed(100.0 * g.floating_share(), 1) + " |\n";
             }
     };
     ground_rows(t.results, "");

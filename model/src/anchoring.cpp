@@ -7,15 +7,6 @@
 #include <algorithm>
 
 namespace relia::model {
-namespace {
-
-// The elbow's hinge axis is its -y (left) or +y (right) in SMPL's rest frame.
-constexpr Limb kLeftArm{
-    joints::kLeftCollar, joints::kLeftShoulder, joints::kLeftElbow, joints::kLeftWrist, 0, -1, 0, false};
-constexpr Limb kRightArm{
-    joints::kRightCollar, joints::kRightShoulder, joints::kRightElbow, joints::kRightWrist, 0, 1, 0, false};
-
-}  // namespace
 
 void Anchoring::reset()
 {

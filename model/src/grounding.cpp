@@ -10,10 +10,6 @@
 namespace relia::model {
 namespace {
 
-// The knee flexes about its +x in SMPL's rest frame (the shin swings back).
-constexpr std::array<Limb, 2> kLegs = {
-    Limb{joints::kPelvis, joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle, 1, 0, 0, true},
-    Limb{joints::kPelvis, joints::kRightHip, joints::kRightKnee, joints::kRightAnkle, 1, 0, 0, true}};
 constexpr std::array<int, 2> kBalls = {joints::kLeftFoot, joints::kRightFoot};  // SMPL's foot joint
 constexpr float kUnmoved = 1e-6f;  // metres: an ankle this close to its goal is left alone
 

@@ -6,6 +6,7 @@
 #include "relia/core/skeleton.hpp"
 
 #include <Eigen/Geometry>
+#include <array>
 
 namespace relia::model {
 
@@ -19,6 +20,16 @@ struct Limb {
     // bend plane and the hinge decides it only as the limb nears straight.
     bool hinge_only;
 };
+
+// SMPL's limbs. The elbow's hinge axis is its -y (left) or +y (right) in the
+// rest frame; the knee flexes about its +x (the shin swings back).
+inline constexpr Limb kLeftArm{
+    joints::kLeftCollar, joints::kLeftShoulder, joints::kLeftElbow, joints::kLeftWrist, 0, -1, 0, false};
+inline constexpr Limb kRightArm{
+    joints::kRightCollar, joints::kRightShoulder, joints::kRightElbow, joints::kRightWrist, 0, 1, 0, false};
+inline constexpr std::array<Limb, 2> kLegs = {
+    Limb{joints::kPelvis, joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle, 1, 0, 0, true},
+    Limb{joints::kPelvis, joints::kRightHip, joints::kRightKnee, joints::kRightAnkle, 1, 0, 0, true}};
 
 struct LimbReach {
     Eigen::Quaternionf middle_rotation;  // the middle joint's new global rotation

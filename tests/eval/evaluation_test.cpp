@@ -118,6 +118,19 @@ TEST(Metrics, FeetBelowTheFloorSkatingAndContactsByHand)
     merged.merge(ground);
     merged.merge(lifted);
     EXPECT_EQ(merged.frames(), 14);
+
+    // Sliding while planted: a foot slow enough to count as standing (20 cm/s)
+    // that still slides. The body's 20 contacts: the left slides 20 cm/s in 10,
+    // the right stands; the foot that skated at 60 cm/s above was no contact of the body's.
+    GroundTotals sliding(60.0);
+    JointPositions slow = truth;
+    for (int f = 0; f < 11; ++f) {
+        sliding.add(slow, truth);
+        slow[joints::kLeftFoot].x() += 0.2f / 60.0f;
+    }
+    EXPECT_NEAR(sliding.planted_sliding_cm_s(), 10.0, 1e-3);
+    EXPECT_NEAR(sliding.truth_planted_sliding_cm_s(), 0.0, 1e-9);
+    EXPECT_NEAR(ground.planted_sliding_cm_s(), 0.0, 1e-9);  // its one standing foot stood still
 }
 
 TEST(Scenarios, AreThePapersWithTheirMasks)

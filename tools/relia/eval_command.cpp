@@ -7,6 +7,7 @@
 #include "relia/eval/reference_models.hpp"
 #include "relia/eval/report.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/procedural_body.hpp"
 #include "relia/model/weights.hpp"
 #ifdef RELIA_HAVE_TORCH
 #include "relia/train/windowed_network.hpp"
@@ -172,9 +173,9 @@ int run_eval(const EvalOptions& o)
     const std::vector<std::string> wanted = split_list(o.models);
     const auto want = [&](const char* name) { return std::find(wanted.begin(), wanted.end(), name) != wanted.end(); };
     for (const std::string& name : wanted)
-        if (name != "relia" && name != "ungrounded" && name != "bare" && name != "window" && name != "hold" &&
-            name != "rest")
-            fail_eval("--models: unknown model \"" + name + "\" (relia, ungrounded, bare, window, hold, rest)");
+        if (name != "relia" && name != "ungrounded" && name != "bare" && name != "ik" && name != "window" &&
+            name != "hold" && name != "rest")
+            fail_eval("--models: unknown model \"" + name + "\" (relia, ungrounded, bare, ik, window, hold, rest)");
     std::vector<eval::EvaluatedModel> models;
     if (want("relia"))
         models.push_back({"Relia (" + model_file.stem().string() + ")", [shared_weights, kernels] {
@@ -192,6 +193,8 @@ int run_eval(const EvalOptions& o)
                               animator->set_corrections(false);
                               return animator;
                           }});
+    if (want("ik"))
+        models.push_back({"procedural IK (VRIK-style)", [] { return std::make_unique<model::ProceduralBody>(); }});
 #ifdef RELIA_HAVE_TORCH
     torch::set_num_threads(1);
     const fs::path baseline_file =

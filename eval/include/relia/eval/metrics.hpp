@@ -100,6 +100,14 @@ public:
     double below_floor_depth_cm() const { return below_ ? 100.0 * depth_sum_ / below_ : 0.0; }
     double skating_cm_s() const { return truth_contacts_ ? 100.0 * skate_sum_ / truth_contacts_ : 0.0; }
     double truth_skating_cm_s() const { return truth_contacts_ ? 100.0 * truth_skate_sum_ / truth_contacts_ : 0.0; }
+    // Sliding while planted: a foot's horizontal speed while that foot is itself
+    // in contact by the same rule (the slide a user sees), the body's over its
+    // own contacts and the truth's over the truth's.
+    double planted_sliding_cm_s() const
+    {
+        return predicted_contacts_ ? 100.0 * planted_slide_sum_ / predicted_contacts_ : 0.0;
+    }
+    double truth_planted_sliding_cm_s() const { return truth_skating_cm_s(); }
     double contact_f1() const;
     double floating_share() const { return truth_contacts_ ? static_cast<double>(floating_) / truth_contacts_ : 0.0; }
     long frames() const { return frames_; }
@@ -111,7 +119,7 @@ private:
     long frames_ = 0, below_ = 0, truth_below_ = 0;
     double depth_sum_ = 0.0;
     long truth_contacts_ = 0, predicted_contacts_ = 0, both_contacts_ = 0, floating_ = 0;
-    double skate_sum_ = 0.0, truth_skate_sum_ = 0.0;
+    double skate_sum_ = 0.0, truth_skate_sum_ = 0.0, planted_slide_sum_ = 0.0;
 };
 
 }  // namespace relia::eval
