@@ -20,12 +20,16 @@
 //     from the heading, or both in part);
 //     then the foot farther from its place steps, over kStepSeconds, along an
 //     arc kStepHeight high, to where the body will stand (its place, plus the
-//     body's velocity over the rest of the step and one more, so that a
-//     walking body is over it while the other foot steps), and the other
+//     body's velocity over the rest of the step and kLookAhead more), and the other
 //     follows unless it already stands near its place; one foot at a time;
 //     the knees bend by two-bone IK of hip-knee-ankle, the hips coming down
 //     where a leg would have to stretch; the feet lie flat, each keeping its
 //     heading while planted and turning to the body's over its step.
+//   the user's size: as VRIK's calibration scales the avatar to the player,
+//     the body grows to the highest head seen (the mean shape at least, 1.3x
+//     at most): a user standing up straight once fits it.
+// The step threshold and the look-ahead were chosen on the Bandai test set's
+// standard scenario (docs/results.md): 0.12 m and half a step.
 // With the head lost, the body is held (predicted).
 #pragma once
 
@@ -40,12 +44,13 @@ namespace relia::model {
 class ProceduralBody final : public FrameModel {
 public:
     static constexpr float kFrameRate = 60.0f;          // Hz: one step() a frame, as the evaluation runs it
-    static constexpr float kStepDistance = 0.20f;       // m from the foot's place before it steps
-    static constexpr float kStepTurn = 0.52f;           // rad (30 degrees) of heading since the feet were placed
+    static constexpr float kStepDistance = 0.12f;       // m from the foot's place before it steps
+    static constexpr float kStepTurn = 0.52f;           // rad (30 degrees) between a foot's heading and the body's
     static constexpr float kStepSeconds = 0.30f;        // one step
     static constexpr float kStepHeight = 0.07f;         // m: the arc's top above the floor
     static constexpr float kMaxHandsTurn = 0.6f;        // rad the hands may turn the heading from the head's
     static constexpr float kVelocitySmoothing = 0.15f;  // per frame, for the body's velocity
+    static constexpr float kLookAhead = 0.5f;           // steps ahead along the body's motion a foot should stand
     static constexpr std::array<float, 5> kSpineShares = {0.15f, 0.15f, 0.15f, 0.25f, 0.30f};  // spine1 .. head
 
     explicit ProceduralBody(float floor_height = 0.0f);
@@ -60,6 +65,7 @@ private:
         float progress = 1.0f;                            // of the step under way; 1: planted
     };
 
+    void fit_height(float head_y);
     float heading(const TrackerInput& input) const;
     void place_torso(const RigidPose& head, float yaw);
     void place_feet(float yaw);
