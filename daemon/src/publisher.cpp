@@ -279,6 +279,7 @@ static_assert(static_cast<int>(Refusal::NotFinite) - 1 == RELIA_REFUSED_NOT_FINI
 
 void Publisher::add_refusal(int role, Refusal cause)
 {
+    if (cause == Refusal::None) return;
     std::atomic_ref(header_->refused[role][static_cast<int>(cause) - 1]).fetch_add(1, std::memory_order_relaxed);
 }
 

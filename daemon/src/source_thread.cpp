@@ -31,8 +31,7 @@ void SourceThread::report(const DeviceStatus& status)
 
 void SourceThread::count_refusal(int role, Refusal refusal)
 {
-    if (refusal == Refusal::None) return;
-    if (stats_) stats_->refused[role][static_cast<int>(refusal) - 1].fetch_add(1, std::memory_order_relaxed);
+    if (stats_) stats_->count_refusal(role, refusal);
     if (status_out_) status_out_->add_refusal(role, refusal);
 }
 

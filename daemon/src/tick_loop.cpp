@@ -20,6 +20,11 @@ void sleep_until(std::int64_t deadline_ns)
 
 }  // namespace
 
+void LoopStats::count_refusal(int role, Refusal refusal)
+{
+    if (refusal != Refusal::None) refused[role][static_cast<int>(refusal) - 1].fetch_add(1, std::memory_order_relaxed);
+}
+
 std::uint64_t LoopStats::refused_total(int role) const
 {
     std::uint64_t sum = 0;
@@ -63,10 +68,8 @@ void TickLoop::take_samples(std::int64_t step_time_ns)
 void TickLoop::fill_trackers(std::int64_t& oldest_sample_ns)
 {
     for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (const Refusal refusal = placed_.refusals[r]; refusal != Refusal::None) {
-            stats_.refused[r][static_cast<int>(refusal) - 1].fetch_add(1, std::memory_order_relaxed);
-            publisher_.add_refusal(r, refusal);
-        }
+        stats_.count_refusal(r, placed_.refusals[r]);
+        publisher_.add_refusal(r, placed_.refusals[r]);
         if (input_.valid(r)) {
             oldest_sample_ns = std::min(oldest_sample_ns, readings_[r].timestamp_ns);
             frame_.trackers[r] = placed_.joints[r];

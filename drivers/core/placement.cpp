@@ -14,11 +14,15 @@ void place(const Placement& placement, const SensorFrame& device, std::uint64_t 
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         TrackerSample& sample = out.trackers[r];
         sample = {};
+        out.refusals[r] = Refusal::None;
         const int sensor = placement.sensor_of_role[r];
         if (sensor < 0 || sensor >= kMaxSensors) continue;
         const SensorReading& reading = device.sensors[sensor];
+        if (!reading.present || !reading.valid) continue;
         RigidPose pose = reading.pose;
-        if (!reading.present || !reading.valid || !make_plausible(pose, placement.device_range)) continue;
+        // A reading the one rule refuses is counted (by the source's thread), as the input stage's are.
+        out.refusals[r] = check_plausible(pose, placement.device_range, Eigen::Vector3f::Zero());
+        if (out.refusals[r] != Refusal::None) continue;
         sample.pose.position = placement.base.orientation * pose.position + placement.base.position;
         sample.pose.orientation = (placement.base.orientation * pose.orientation).normalized();
         sample.flags = kTrackerValid;
@@ -30,6 +34,7 @@ void mark_all_invalid(TrackerFrame& frame, std::int64_t timestamp_ns, std::uint6
     frame.timestamp_ns = timestamp_ns;
     frame.sequence = sequence;
     frame.trackers.fill({});
+    frame.refusals.fill(Refusal::None);
 }
 
 }  // namespace relia::drivers

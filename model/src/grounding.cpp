@@ -13,11 +13,6 @@ namespace {
 constexpr std::array<int, 2> kBalls = {joints::kLeftFoot, joints::kRightFoot};  // SMPL's foot joint
 constexpr float kUnmoved = 1e-6f;  // metres: an ankle this close to its goal is left alone
 
-float horizontal_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b)
-{
-    return Eigen::Vector2f(a.x() - b.x(), a.z() - b.z()).norm();
-}
-
 }  // namespace
 
 void Grounding::reset() { feet_ = {}; }

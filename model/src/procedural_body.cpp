@@ -37,19 +37,9 @@ float wrapped(float angle) { return std::remainder(angle, 2.0f * kPi); }
 
 Eigen::Quaternionf about_y(float yaw) { return Eigen::Quaternionf(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY())); }
 
-float horizontal_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b)
-{
-    return Eigen::Vector2f(a.x() - b.x(), a.z() - b.z()).norm();
-}
-
 }  // namespace
 
-ProceduralBody::ProceduralBody(float floor_height)
-    : floor_(floor_height),
-      ankle_height_(skeleton_.rest_pelvis_height() + skeleton_.rest_joints()[joints::kLeftAnkle].y())
-{
-    reset();
-}
+ProceduralBody::ProceduralBody(float floor_height) : floor_(floor_height) { reset(); }
 
 void ProceduralBody::reset()
 {
@@ -57,7 +47,6 @@ void ProceduralBody::reset()
     skeleton_.forward(local_, global_);
     pose_ = BodyPose::rest();
     skeleton_ = Skeleton();
-    ankle_height_ = skeleton_.rest_pelvis_height() + skeleton_.rest_joints()[joints::kLeftAnkle].y();
     hand_seen_ = {};
     feet_ = {};
     started_ = false;
@@ -72,7 +61,11 @@ void ProceduralBody::fit_height(float head_y)
     const float scale = (head_y - floor_) / kRestHeadHeight;
     if (scale <= skeleton_.scale() * (1.0f + kRefit) || scale > kMaxScale) return;
     skeleton_ = Skeleton(scale);
-    ankle_height_ = skeleton_.rest_pelvis_height() + skeleton_.rest_joints()[joints::kLeftAnkle].y();
+}
+
+float ProceduralBody::ankle_height() const
+{
+    return skeleton_.rest_pelvis_height() + skeleton_.rest_joints()[joints::kLeftAnkle].y();
 }
 
 float ProceduralBody::heading(const TrackerInput& input) const
@@ -173,7 +166,7 @@ void ProceduralBody::place_feet(float yaw)
                 follow_ = 1 - side;  // considered next frame: never both feet in the air
             }
         }
-        ankle_goals[side] = Eigen::Vector3f(foot.plant.x(), floor_ + ankle_height_ + lift, foot.plant.z());
+        ankle_goals[side] = Eigen::Vector3f(foot.plant.x(), floor_ + ankle_height() + lift, foot.plant.z());
     }
     // A planted foot never slides: where a leg would have to stretch past its
     // length, the hips come down to it (the head then a little under its

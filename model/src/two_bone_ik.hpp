@@ -31,6 +31,12 @@ inline constexpr std::array<Limb, 2> kLegs = {
     Limb{joints::kPelvis, joints::kLeftHip, joints::kLeftKnee, joints::kLeftAnkle, 1, 0, 0, true},
     Limb{joints::kPelvis, joints::kRightHip, joints::kRightKnee, joints::kRightAnkle, 1, 0, 0, true}};
 
+// Distance in the floor's plane (x, z): how far a foot has moved or stands from a spot.
+inline float horizontal_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b)
+{
+    return Eigen::Vector2f(a.x() - b.x(), a.z() - b.z()).norm();
+}
+
 struct LimbReach {
     Eigen::Quaternionf middle_rotation;  // the middle joint's new global rotation
     bool reached = true;                 // false: the goal was out of reach and the limb points at it

@@ -99,26 +99,23 @@ TEST(Bvh, ErrorsNameTheFileAndLine)
 
 // An OFFSET of -0.77e77 (found by fuzz_bvh) parsed, then made a retargeting
 // check NaN, and a NaN check passed: such a skeleton is refused where it is read.
-TEST(Bvh, AnOffsetNoSkeletonHasIsRefusedWithItsJointAndLine)
+TEST(Bvh, AnOffsetOrAValueNoTakeHasIsRefusedWithWhereItIs)
 {
-    std::string huge = kTwoBones;
-    huge.replace(huge.find("0 -40 0"), 7, "0 -40 -0.7740885e77");
-    const auto m = parse_bvh(huge, "huge.bvh");
-    ASSERT_FALSE(m);
-    EXPECT_NE(m.error().message.find("huge.bvh:8: OFFSET value -7.74089e+76 in knee is no bone length"),
-              std::string::npos)
-        << m.error().message;
+    // kTwoBones with `from` (its first match, or its last) replaced by `to`: the parser's message.
+    const auto refusal = [](const std::string& from, bool last, const std::string& to) {
+        std::string text = kTwoBones;
+        text.replace(last ? text.rfind(from) : text.find(from), from.size(), to);
+        const auto parsed = parse_bvh(text, "broken.bvh");
+        return parsed ? std::string("parsed") : parsed.error().message;
+    };
+    EXPECT_NE(refusal("0 -40 0", false, "0 -40 -0.7740885e77")
+                  .find("broken.bvh:8: OFFSET value -7.74089e+76 in knee is no bone length"),
+              std::string::npos);
     // A channel value as absurd (found by fuzz_bvh: a position of 9.1e128).
-    std::string far = kTwoBones;
-    far.replace(far.rfind("10 90 5"), 7, "10 9.1e128 5");
-    const auto moved = parse_bvh(far, "far.bvh");
-    ASSERT_FALSE(moved);
-    EXPECT_NE(moved.error().message.find("far.bvh:20: frame 1, channel 1: 9.1e+128 is no position or angle"),
-              std::string::npos)
-        << moved.error().message;
-    std::string metres = kTwoBones;  // a kilometre in millimetres is still read
-    metres.replace(metres.find("0 -40 0"), 7, "0 -999999 0");
-    EXPECT_TRUE(parse_bvh(metres, "long.bvh"));
+    EXPECT_NE(refusal("10 90 5", true, "10 9.1e128 5")
+                  .find("broken.bvh:20: frame 1, channel 1: 9.1e+128 is no position or angle"),
+              std::string::npos);
+    EXPECT_EQ(refusal("0 -40 0", false, "0 -999999 0"), "parsed");  // a kilometre in millimetres is still read
 }
 
 TEST(RetargetCheck, ANaNValueFails)

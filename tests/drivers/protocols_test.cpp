@@ -420,9 +420,14 @@ TEST(Placement, BaseTransformRolesAndPlausibility)
     EXPECT_EQ(frame.validity_mask(), 1u << 1);  // only the left hand (sensor 0)
     expect_near(frame[TrackerRole::LeftHand].pose.position, {0, 1, -1});
     expect_same_rotation(frame[TrackerRole::LeftHand].pose.orientation, placement.base.orientation);
-    device.sensors[0].valid = false;
+    // Refused readings say why, so that reliad counts them (relia watch shows the cause).
+    EXPECT_EQ(frame.refusals[static_cast<int>(TrackerRole::Head)], Refusal::NotFinite);
+    EXPECT_EQ(frame.refusals[static_cast<int>(TrackerRole::Pelvis)], Refusal::TooFar);
+    EXPECT_EQ(frame.refusals[static_cast<int>(TrackerRole::LeftHand)], Refusal::None);
+    device.sensors[0].valid = false;  // the device itself says not valid: lost, not refused
     place(placement, device, 8, frame);
     EXPECT_EQ(frame.validity_mask(), 0u);
+    EXPECT_EQ(frame.refusals[static_cast<int>(TrackerRole::LeftHand)], Refusal::None);
 }
 
 }  // namespace

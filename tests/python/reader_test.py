@@ -9,7 +9,6 @@ import ctypes
 import math
 import os
 import shutil
-import signal
 import struct
 import subprocess
 import sys
@@ -23,6 +22,7 @@ if "--without-numpy" in sys.argv:  # the tuple path, whatever is installed
     sys.argv.remove("--without-numpy")
     sys.modules["numpy"] = None
 import relia  # noqa: E402
+from reliad_process import Daemon  # noqa: E402
 
 RELIAD = os.environ["RELIAD"]
 DUMP_FRAME = os.environ["DUMP_FRAME"]
@@ -32,56 +32,18 @@ def as_lists(array):
     return [list(row) for row in array]
 
 
-class Daemon:
-    """reliad replaying the bundled recording, published at 90 Hz under a name of the test's."""
-
-    def __init__(self, folder, name):
-        self.config = os.path.join(folder, "reliad.toml")
-        with open(self.config, "w") as out:
-            out.write('output_rate = 90\n[output]\nname = "%s"\n[realtime]\nenabled = false\n'
-                      '[sources.replay]\ndriver = "replay"\n[roles.head]\nsource = "replay"\n'
-                      '[roles.left_hand]\nsource = "replay"\n[roles.right_hand]\nsource = "replay"\n' % name)
-        self.log = open(os.path.join(folder, "reliad.log"), "ab")
-        self.process = None
-
-    def start(self, reader):
-        self.process = subprocess.Popen([RELIAD, "--config", self.config], stdout=self.log, stderr=self.log)
-        until = time.monotonic() + 10
-        while time.monotonic() < until:
-            try:
-                if reader.read() is not None:
-                    return
-            except (relia.NotFound, relia.DaemonDead):
-                pass
-            time.sleep(0.01)
-        raise AssertionError("reliad published no frame within 10 s")
-
-    def kill(self):
-        if self.process and self.process.poll() is None:
-            self.process.send_signal(signal.SIGKILL)
-            self.process.wait()
-
-
 class ReaderAgainstReliad(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.folder = tempfile.mkdtemp(prefix="relia-python-")
-        os.chmod(cls.folder, 0o700)
-        os.environ["XDG_RUNTIME_DIR"] = cls.folder  # a user's reliad publishes in its relia/ folder
         cls.name = "relia-python-test-%d" % os.getpid()
-        cls.daemon = Daemon(cls.folder, cls.name)
+        cls.daemon = Daemon(RELIAD, cls.name)
         cls.reader = relia.Reader(cls.name)
         cls.daemon.start(cls.reader)
 
     @classmethod
     def tearDownClass(cls):
         cls.reader.close()
-        cls.daemon.kill()
-        shutil.rmtree(cls.folder, ignore_errors=True)
-        try:
-            os.unlink(os.path.join(relia.SYSTEM_DIR, cls.name))  # root's reliad publishes there
-        except OSError:
-            pass
+        cls.daemon.close()
 
     def test_1_frames_are_whole_and_in_order_at_90_hz(self):
         numbers = []

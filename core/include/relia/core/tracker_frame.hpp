@@ -90,10 +90,10 @@ struct TrackerFrame {
     // others' bits, so that a silent device's last sample keeps its own age.
     std::uint8_t updated_mask = kAllRoles;
     // Such a source's devices are each measured at their own time: role r's
-    // when role_timestamp_ns[r] is set (0: timestamp_ns, as for every other
-    // source), and why it refused a pose its device sent for role r (the
-    // sample then not valid; None: not refused), so the refusal is counted.
+    // when role_timestamp_ns[r] is set (0: timestamp_ns, as for every other source).
     std::array<std::int64_t, kTrackerRoleCount> role_timestamp_ns{};
+    // Why the source refused the pose its device sent for role r (the sample
+    // then not valid; None: not refused), so that reliad counts the refusal.
     std::array<Refusal, kTrackerRoleCount> refusals{};
 
     std::int64_t measured_ns(int role) const

@@ -50,6 +50,7 @@ struct LoopStats {
     std::atomic<std::uint64_t> held_frames{0};         // the model's output was not finite, or implausible
     // Samples the input stage refused, per role and cause (Refusal after None).
     std::array<std::array<std::atomic<std::uint64_t>, kRefusalCauses>, kTrackerRoleCount> refused{};
+    void count_refusal(int role, Refusal refusal);  // None counts nothing
     std::uint64_t refused_total(int role) const;
     // "head 120 too far, ..." as RefusalCounts says it; empty when none.
     std::string describe_refusals() const;

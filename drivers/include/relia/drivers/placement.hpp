@@ -27,7 +27,8 @@ struct Placement {
 
 // The tracker frame for a device frame. A role is valid only when its sensor
 // was present and valid in `device`, finite, within device_range, and its
-// quaternion is a unit one.
+// quaternion is a unit one; a present, valid reading the rule refuses has
+// its cause in `out.refusals`, for reliad to count.
 void place(const Placement& placement, const SensorFrame& device, std::uint64_t sequence, TrackerFrame& out);
 
 // A frame in which every tracker is invalid: what a source reports when its

@@ -17,6 +17,9 @@
 
 namespace relia::model {
 
+// The rate every model steps at: its training data's (reliad's frame_rate default).
+inline constexpr float kModelFrameRate = 60.0f;  // Hz
+
 struct BodyPose {
     std::array<Eigen::Quaternionf, kJointCount> local_rotations;   // joint 0: global root orientation
     std::array<Eigen::Vector3f, kJointCount> positions;            // world, by forward kinematics

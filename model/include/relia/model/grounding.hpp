@@ -45,7 +45,7 @@ public:
     static constexpr float kLiftSpeed = 0.6f;        // m/s: the hysteresis above kContactSpeed
     static constexpr float kMaxDrift = 0.15f;        // m, horizontal
     static constexpr int kReleaseFrames = 12;        // 0.2 s at the model's 60 Hz
-    static constexpr float kFrameRate = 60.0f;       // the model's step rate
+    static constexpr float kFrameRate = kModelFrameRate;
 
     explicit Grounding(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
 

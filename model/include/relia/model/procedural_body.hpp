@@ -43,14 +43,14 @@ namespace relia::model {
 
 class ProceduralBody final : public FrameModel {
 public:
-    static constexpr float kFrameRate = 60.0f;          // Hz: one step() a frame, as the evaluation runs it
-    static constexpr float kStepDistance = 0.12f;       // m from the foot's place before it steps
-    static constexpr float kStepTurn = 0.52f;           // rad (30 degrees) between a foot's heading and the body's
-    static constexpr float kStepSeconds = 0.30f;        // one step
-    static constexpr float kStepHeight = 0.07f;         // m: the arc's top above the floor
-    static constexpr float kMaxHandsTurn = 0.6f;        // rad the hands may turn the heading from the head's
-    static constexpr float kVelocitySmoothing = 0.15f;  // per frame, for the body's velocity
-    static constexpr float kLookAhead = 0.5f;           // steps ahead along the body's motion a foot should stand
+    static constexpr float kFrameRate = kModelFrameRate;  // one step() a frame
+    static constexpr float kStepDistance = 0.12f;         // m from the foot's place before it steps
+    static constexpr float kStepTurn = 0.52f;             // rad (30 degrees) between a foot's heading and the body's
+    static constexpr float kStepSeconds = 0.30f;          // one step
+    static constexpr float kStepHeight = 0.07f;           // m: the arc's top above the floor
+    static constexpr float kMaxHandsTurn = 0.6f;          // rad the hands may turn the heading from the head's
+    static constexpr float kVelocitySmoothing = 0.15f;    // per frame, for the body's velocity
+    static constexpr float kLookAhead = 0.5f;             // steps ahead along the body's motion a foot should stand
     static constexpr std::array<float, 5> kSpineShares = {0.15f, 0.15f, 0.15f, 0.25f, 0.30f};  // spine1 .. head
 
     explicit ProceduralBody(float floor_height = 0.0f);
@@ -66,6 +66,7 @@ private:
     };
 
     void fit_height(float head_y);
+    float ankle_height() const;  // the rest pose's ankle joint above the floor
     float heading(const TrackerInput& input) const;
     void place_torso(const RigidPose& head, float yaw);
     void place_feet(float yaw);
@@ -74,7 +75,6 @@ private:
 
     Skeleton skeleton_;
     float floor_;
-    float ankle_height_;  // the rest pose's ankle joint above the floor
     LocalPose local_;
     GlobalPose global_;
     BodyPose pose_;
