@@ -13,6 +13,7 @@ add_executable(relia_tests
   core/skeleton_test.cpp
   core/tracker_frame_test.cpp
   model/anchoring_test.cpp
+  model/body_stream_test.cpp
   model/calibration_test.cpp
   model/grounding_test.cpp
   model/procedural_body_test.cpp

@@ -50,7 +50,7 @@ TickLoop::TickLoop(model::Animator animator, const DaemonConfig& config, Publish
       output_period_(1e9 / config.published_rate()),
       period_ns_(static_cast<std::int64_t>(std::llround(period_))),
       output_period_ns_(static_cast<std::int64_t>(std::llround(output_period_))),
-      stream_(animator_, stage_.calibration().scale(), period_ns_),
+      stream_(animator_, stage_.calibration().scale(), period_ns_, output_period_ns_),
       stats_(stats),
       outputs_(std::move(outputs)),
       step_samples_(step_samples)
@@ -107,7 +107,13 @@ void TickLoop::step(std::int64_t tick_time_ns)
 
 void TickLoop::publish(std::int64_t output_time_ns)
 {
-    stream_.body_at(output_time_ns, frame_);
+    // The samples since the step, counted as refused at the next step if they are.
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        inputs_[r].take(readings_[r]);
+        newest_samples_[r] = readings_[r].fresh_at(output_time_ns) ? readings_[r].sample : TrackerSample{};
+    }
+    stage_.apply(newest_samples_, newest_input_, newest_placed_);
+    stream_.body_at(output_time_ns, frame_, &newest_input_);
     frame_.publish_time_ns = monotonic_now_ns();
     publisher_.publish(frame_);
     publisher_.heartbeat(frame_.publish_time_ns);

@@ -278,6 +278,9 @@ void PublishedResult::merge(const PublishedResult& other)
     published.merge(other.published);
     held += other.held;
     implausible += other.implausible;
+    tracked_error_sum_cm += other.tracked_error_sum_cm;
+    tracked_samples += other.tracked_samples;
+    tracked_on_sample += other.tracked_on_sample;
 }
 
 namespace {
@@ -294,11 +297,19 @@ void evaluate_published_recording(model::FrameModel& model, const TestRecording&
     const std::vector<model::TrackerInput> inputs =
         stream_inputs(recording, loss, seed, model.uses_pelvis(), placed.stage, shown, nullptr,
                       placed.mounts ? &*placed.mounts : nullptr);
-    const Recording resampled = resample(recording.recording, result.output_rate);
+    TestRecording resampled;
+    resampled.recording = resample(recording.recording, result.output_rate);
+    std::vector<std::size_t> tick_shown;
+    const std::vector<model::TrackerInput> tick_inputs =
+        stream_inputs(resampled, LossSpec{}, seed, model.uses_pelvis(), placed.stage, tick_shown, nullptr,
+                      placed.mounts ? &*placed.mounts : nullptr);
+    const std::size_t ticks = std::min(resampled.recording.frames.size(), tick_inputs.size());
+    const float scale = placed.stage.calibration().scale();
     const Skeleton skeleton;
     const double step_period = 1e9 / kModelFrameRate, output_period = 1e9 / result.output_rate;
-    model::BodyStream stream(model, placed.stage.calibration().scale(), std::llround(step_period));
+    model::BodyStream stream(model, scale, std::llround(step_period), std::llround(output_period));
     model::BodyFrame frame;
+    model::TrackerInput newest;
     GlobalPose truth;
     result.model.restart_sequence();
     result.stepped.restart_sequence();
@@ -311,21 +322,31 @@ void evaluate_published_recording(model::FrameModel& model, const TestRecording&
             const model::StepOutcome outcome = stream.step(inputs[step], step_at);
             result.held += outcome.held;
             result.implausible += outcome.implausible;
-            stream.body_at(step_at, frame);
             const std::size_t i = shown[step];
             std::array<Eigen::Vector3f, kJointCount> model_positions = outcome.model_body->positions;
-            for (Eigen::Vector3f& p : model_positions) p *= placed.stage.calibration().scale();
+            for (Eigen::Vector3f& p : model_positions) p *= scale;
             result.model.add(model_positions, outcome.model_body->local_rotations, recording.truth[i].positions,
                              recording.recording.frames[i].rotations);
-            result.stepped.add(frame.body.positions, frame.body.local_rotations, recording.truth[i].positions,
-                               recording.recording.frames[i].rotations);
+            result.stepped.add(stream.stepped().positions, stream.stepped().local_rotations,
+                               recording.truth[i].positions, recording.recording.frames[i].rotations);
             ++step;
         }
-        if (tick_at <= step_at && tick < resampled.frames.size()) {
-            stream.body_at(tick_at, frame);
-            skeleton.forward(resampled.frames[tick], truth);
+        if (tick_at <= step_at && tick < ticks) {
+            newest = tick_inputs[tick];
+            newest.valid_mask &= inputs[step - 1].valid_mask;
+            stream.body_at(tick_at, frame, &newest);
+            skeleton.forward(resampled.recording.frames[tick], truth);
             result.published.add(frame.body.positions, frame.body.local_rotations, truth.positions,
-                                 resampled.frames[tick].rotations);
+                                 resampled.recording.frames[tick].rotations);
+            for (TrackerRole role : kHeadAndHandRoles) {
+                const int r = static_cast<int>(role);
+                if (!newest.valid(r)) continue;
+                const double cm =
+                    100.0 * (frame.body.positions[kTrackerJoint[r]] - scale * newest.poses[r].position).norm();
+                result.tracked_error_sum_cm += cm;
+                ++result.tracked_samples;
+                result.tracked_on_sample += cm <= PublishedResult::kOnSampleCm;
+            }
             ++tick;
         }
     }

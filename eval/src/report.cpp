@@ -237,22 +237,24 @@ std::string format_table(const EvaluationTable& t)
             out += "\n";
         }
     }
-    if (t.published) {
-        const double rate = t.published->results.empty() ? 0.0 : t.published->results[0].output_rate;
-        std::snprintf(line, sizeof line,
-                      "\nwhat reliad publishes (%s, first seed): stepped at 60 Hz, published at %.0f Hz\n%-22s %9s "
-                      "%9s %9s %9s %9s %6s\n",
-                      t.published->model.c_str(), rate, "scenario", "MPJPE net", "MPJPE 60", "MPJPE out", "Jitter 60",
-                      "Jitter out", "held");
-        out += line;
-        for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
-            const PublishedResult& r = t.published->results[s];
-            std::snprintf(line, sizeof line, "%-22s %9.2f %9.2f %9.2f %9.2f %9.2f %6ld\n", t.scenarios[s].name.c_str(),
-                          r.model.mpjpe_cm(), r.stepped.mpjpe_cm(), r.published.mpjpe_cm(), r.stepped.jitter(),
-                          r.published.jitter(), r.held);
+    if (t.published)
+        for (std::size_t k = 0; k < t.published->rates.size(); ++k) {
+            std::snprintf(line, sizeof line,
+                          "\nwhat reliad publishes (%s, every seed): stepped at 60 Hz, published at %.0f Hz\n%-22s %9s "
+                          "%9s %9s %9s %9s %9s %7s %8s %6s\n",
+                          t.published->model.c_str(), t.published->rates[k], "scenario", "MPJPE net", "MPJPE 60",
+                          "MPJPE out", "Jitter 60", "Jitter out", "truth's", "ratio", "trk cm", "held");
             out += line;
+            for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+                const PublishedResult& r = t.published->results[k][s];
+                std::snprintf(line, sizeof line, "%-22s %9.2f %9.2f %9.2f %9.2f %9.2f %9.2f %6.2fx %8.2f %6ld\n",
+                              t.scenarios[s].name.c_str(), r.model.mpjpe_cm(), r.stepped.mpjpe_cm(),
+                              r.published.mpjpe_cm(), r.stepped.jitter(), r.published.jitter(),
+                              r.published.truth_jitter(), r.published.jitter() / r.published.truth_jitter(),
+                              r.tracked_error_cm(), r.held);
+                out += line;
+            }
         }
-    }
     return out;
 }
 
@@ -383,27 +385,35 @@ Status write_report(const EvaluationTable& t, const SkeletonStrip& strip, const 
             }
     }
 
-    if (t.published && !t.published->results.empty()) {
-        const std::string rate = fixed(t.published->results[0].output_rate, 0);
-        md += "\n## What reliad publishes, at " + rate + " Hz\n\n" + t.published->model +
-              " through the whole step chain reliad runs (model/body_stream.hpp): stepped at 60 Hz on the same "
-              "inputs, a body held when a joint would move faster than a person can, and each output tick predicted "
-              "to its own time from the last two steps. The " +
-              rate + " Hz column is scored against the truth resampled to " + rate +
-              " Hz at the tick's time; the scenario's first seed only, the model's own body on that seed beside it. "
-              "Jitter in 100 m/s^3.\n\n| scenario | MPJPE of the model | MPJPE stepped | MPJPE published | MPJVE "
-              "stepped | MPJVE published | jitter stepped | jitter published | "
-              "truth's jitter at " +
-              rate + " Hz | held steps |\n|---|---|---|---|---|---|---|---|---|---|\n";
-        for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
-            const PublishedResult& r = t.published->results[s];
-            md += "| " + t.scenarios[s].name + " | " + fixed(r.model.mpjpe_cm()) + " | " + fixed(r.stepped.mpjpe_cm()) +
-                  " | " + fixed(r.published.mpjpe_cm()) + " | " + fixed(r.stepped.mpjve_cm_s()) + " | " +
-                  fixed(r.published.mpjve_cm_s()) + " | " + fixed(r.stepped.jitter()) + " | " +
-                  fixed(r.published.jitter()) + " | " + fixed(r.published.truth_jitter()) + " | " +
-                  std::to_string(r.held) + " |\n";
+    if (t.published)
+        for (std::size_t k = 0; k < t.published->rates.size(); ++k) {
+            const std::string rate = fixed(t.published->rates[k], 0);
+            md +=
+                "\n## What reliad publishes, at " + rate + " Hz\n\n" + t.published->model +
+                " through the whole step chain reliad runs (model/body_stream.hpp, docs/animator.md): stepped at 60 "
+                "Hz on the same inputs, a body held only when a joint jumps faster than a person can with nothing "
+                "the trackers did to explain it, each output tick predicted to its own time and settled onto each "
+                "new step, the head and hands following the newest samples. The trackers report at " +
+                rate + " Hz (the recording resampled), and the ticks are scored against the truth resampled to " +
+                rate +
+                " Hz at the tick's time; every seed of the scenario, the model's own body on the same seeds beside "
+                "it. Jitter in 100 m/s^3; \"to sample\": the head and wrists at each tick against the newest valid "
+                "sample, mean cm and the share within " +
+                fixed(PublishedResult::kOnSampleCm) +
+                " cm.\n\n| scenario | MPJPE of the model | MPJPE stepped | MPJPE published | jitter stepped | "
+                "jitter published | truth's jitter at " +
+                rate +
+                " Hz | ratio | to sample, cm | within | held steps |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+            for (std::size_t s = 0; s < t.scenarios.size(); ++s) {
+                const PublishedResult& r = t.published->results[k][s];
+                md += "| " + t.scenarios[s].name + " | " + fixed(r.model.mpjpe_cm()) + " | " +
+                      fixed(r.stepped.mpjpe_cm()) + " | " + fixed(r.published.mpjpe_cm()) + " | " +
+                      fixed(r.stepped.jitter()) + " | " + fixed(r.published.jitter()) + " | " +
+                      fixed(r.published.truth_jitter()) + " | " +
+                      fixed(r.published.jitter() / r.published.truth_jitter()) + "x | " + fixed(r.tracked_error_cm()) +
+                      " | " + fixed(100.0 * r.tracked_on_sample_share(), 1) + " % | " + std::to_string(r.held) + " |\n";
+            }
         }
-    }
 
     // Error after loss (paper Table 10), from the longest prolonged scenario.
     const std::vector<std::size_t> prolonged = group(t, "prolonged");

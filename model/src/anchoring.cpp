@@ -27,18 +27,22 @@ void Anchoring::apply(const TrackerInput& input, std::uint8_t usable, BodyPose& 
     started_ = true;
     if (!any) return;
     // Eased, so that the fade starts and ends without a kick.
-    std::array<float, kAnchored> eased;
+    Weights eased;
     for (int r = 0; r < kAnchored; ++r) eased[r] = smoothstep(weight_[r]);
+    place(target_, eased, pose);
+}
 
+void Anchoring::place(const Targets& targets, const Weights& weights, BodyPose& pose)
+{
     local_.rotations = pose.local_rotations;
     local_.root_position = pose.root_translation;
     global_.rotations = pose.global_rotations;  // the pose's own forward kinematics
     global_.positions = pose.positions;
     constexpr int kHead = static_cast<int>(TrackerRole::Head);
-    if (eased[kHead] > 0.0f) anchor_head(target_[kHead], eased[kHead]);
+    if (weights[kHead] > 0.0f) anchor_head(targets[kHead], weights[kHead]);
     for (TrackerRole hand : {TrackerRole::LeftHand, TrackerRole::RightHand}) {
         const int r = static_cast<int>(hand);
-        if (eased[r] > 0.0f) anchor_hand(hand, target_[r], eased[r]);
+        if (weights[r] > 0.0f) anchor_hand(hand, targets[r], weights[r]);
     }
     pose.local_rotations = local_.rotations;
     pose.root_translation = local_.root_position;

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <unistd.h>
@@ -230,9 +231,11 @@ TEST(TickLoop, EvaluationStreamsExactlyWhatTheLoopFeeds)
     EXPECT_GT((streamed[0].poses[0].position - truth.positions[kTrackerJoint[0]]).norm(), 0.05f);
 }
 
-// A body that moves faster than a person can is held and counted, for a
-// few ticks at most: then a real jump (a recentred play space) goes through.
-TEST(TickLoop, AnImpossibleJumpIsHeldBrieflyAndCounted)
+// The play space recentred: every tracker 5 m to the side from one tick to
+// the next (300 m/s). The trackers explain the jump, so nothing is held and
+// the body is there at once (model/body_stream.hpp; the hold of a jump the
+// trackers do not explain is tested on a scripted model there).
+TEST(TickLoop, ARecentredPlaySpaceGoesThroughAtOnce)
 {
     LoopFixture f;
     relia_frame frame{};
@@ -243,21 +246,14 @@ TEST(TickLoop, AnImpossibleJumpIsHeldBrieflyAndCounted)
         frame = f.tick(t += period);
     }
     ASSERT_EQ(frame.flags & RELIA_FRAME_HELD, 0u);
-    const float head_x = frame.positions[15][0];
-    // Every tracker 5 m to the side from one tick to the next: 300 m/s.
     const GlobalPose truth = Skeleton().forward(LocalPose::rest(Eigen::Vector3f(5.0f, 0.95f, 0.0f)));
-    int held = 0;
-    for (int i = 0; i < 10; ++i) {
+    for (int i = 0; i < 3; ++i) {
         for (int r = 0; r < 3; ++r) f.inputs_[r].publish({{truth.joint(kTrackerJoint[r]), kTrackerValid}, t});
         frame = f.tick(t += period);
-        if (frame.flags & RELIA_FRAME_HELD) {
-            ++held;
-            EXPECT_FLOAT_EQ(frame.positions[15][0], head_x) << "a held frame repeats the last body";
-        }
+        EXPECT_EQ(frame.flags & RELIA_FRAME_HELD, 0u) << i;
     }
-    EXPECT_EQ(held, 3);
-    EXPECT_EQ(f.stats_.implausible_frames.load(), 3u);
-    EXPECT_GT(frame.positions[15][0], 4.0f) << "the jump went through after the hold";
+    EXPECT_EQ(f.stats_.implausible_frames.load(), 0u);
+    EXPECT_GT(frame.positions[15][0], 4.0f) << "the body went with the trackers";
 }
 
 TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
@@ -277,9 +273,10 @@ TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)
     EXPECT_GT(last.tick_time_ns, start + 9 * f.loop_.period_ns()) << "re-based on now, no catching up";
 }
 
-// At a headset's 90 Hz over the model's 60: a frame published at a step is the
-// step's body; one between steps is that body moved on by the step's own
-// motion, in proportion to how far past the step its tick lies.
+// At a headset's 90 Hz over the model's 60: a frame between steps is the
+// body at its own time, moved on from the step by the step's own motion
+// (the mechanism is tested on a scripted model in model/body_stream_test),
+// its bones their length, and the head on a sample that came after the step.
 TEST(TickLoop, AtAHeadsetRateFramesBetweenStepsArePredictedToTheirOwnTime)
 {
     DaemonConfig config = default_config();
@@ -287,42 +284,40 @@ TEST(TickLoop, AtAHeadsetRateFramesBetweenStepsArePredictedToTheirOwnTime)
     LoopFixture f(config);
     EXPECT_EQ(f.loop_.output_period_ns(), 11'111'111);
     const std::int64_t step = f.loop_.period_ns();
-    relia_frame before{}, stepped{}, between{};
+    relia_frame stepped{}, between{};
     for (std::size_t i = 0; i < 40; ++i) {
         const std::int64_t t = 1'000'000'000 + static_cast<std::int64_t>(i) * step;
         f.feed_recording_frame(i, t);
         f.loop_.step(t);
-        before = stepped;
         stepped = f.read_after_publish(t);
         between = f.read_after_publish(t + step / 2);
         ASSERT_TRUE(all_finite(between)) << "frame " << i;
-        // The first step has none before it to predict from: its own body, at its own time.
-        ASSERT_EQ(between.tick_time_ns, i == 0 ? t : t + step / 2) << "frame " << i;
+        ASSERT_EQ(between.tick_time_ns, t + step / 2) << "frame " << i;
         ASSERT_EQ(between.sample_time_ns, stepped.sample_time_ns) << "the step's own samples";
     }
     ASSERT_EQ(stepped.flags & RELIA_FRAME_HELD, 0u);
-    // Half a step ahead: the root half a step's motion on, every rotation half its step's turn.
-    for (int a = 0; a < 3; ++a)
-        EXPECT_NEAR(between.root_translation[a],
-                    stepped.root_translation[a] + 0.5f * (stepped.root_translation[a] - before.root_translation[a]),
-                    1e-5f);
-    const auto q = [](const float(&v)[4]) { return Eigen::Quaternionf(v[3], v[0], v[1], v[2]); };
-    double turned = 0;
-    for (int j = 0; j < kJointCount; ++j) {
-        const double step_turn = q(before.local_rotations[j]).angularDistance(q(stepped.local_rotations[j]));
-        EXPECT_NEAR(q(stepped.local_rotations[j]).angularDistance(q(between.local_rotations[j])), 0.5 * step_turn, 1e-4)
-            << "joint " << j;
-        turned += step_turn;
-    }
-    EXPECT_GT(turned, 1e-3) << "the recording moves, so the prediction is not the step's body";
-    // The positions are forward kinematics of the predicted rotations: the bones keep their length.
     const auto position = [](const relia_frame& frame, int j) {
         return Eigen::Vector3f(frame.positions[j][0], frame.positions[j][1], frame.positions[j][2]);
     };
+    // Half a step on, the stream has moved on from where it was at the step.
+    float moved = 0;
+    for (int j = 0; j < kJointCount; ++j) moved = std::max(moved, (position(between, j) - position(stepped, j)).norm());
+    EXPECT_GT(moved, 1e-4f) << "the recording moves, so the tick is not the step's body";
+    // The positions are forward kinematics of the predicted rotations: the bones keep their length.
     for (int j = 1; j < kJointCount; ++j)
         EXPECT_NEAR((position(between, j) - position(between, kParents[j])).norm(),
-                    (position(stepped, j) - position(stepped, kParents[j])).norm(), 1e-5)
+                    (position(stepped, j) - position(stepped, kParents[j])).norm(), 1e-3)
             << "joint " << j;
+    // A head sample 2 cm higher after the step: the published head follows it.
+    const relia_frame still = f.read_after_publish(1'000'000'000 + 39 * step + step / 2);
+    GlobalPose global;
+    static const replay::Recording recording = *replay::read_recording(replay::default_recording_path());
+    Skeleton().forward(recording.frames[39], global);
+    RigidPose head = global.joint(kTrackerJoint[0]);
+    head.position.y() += 0.02f;
+    f.inputs_[0].publish({{head, kTrackerValid}, 1'000'000'000 + 39 * step + step / 3});
+    const relia_frame followed = f.read_after_publish(1'000'000'000 + 39 * step + step / 2);
+    EXPECT_NEAR(followed.positions[joints::kHead][1] - still.positions[joints::kHead][1], 0.02f, 1e-3f);
 }
 
 // A driver that yields NaN heads, far-away hands and good right hands, on

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -35,7 +36,7 @@ struct EvalOptions {
     std::string weights = "fp32";
     bool compare_weights = false;
     float max_tracker_distance = kDefaultMaxTrackerDistance;
-    double output_rate = 90.0;  // Hz: what reliad publishes for a 90 Hz headset; 0: not evaluated
+    std::string output_rates = "90";  // Hz, a list: what reliad publishes for a 90 Hz headset; 0: not evaluated
     std::string command;
 };
 
@@ -73,6 +74,20 @@ std::vector<std::string> split_list(const std::string& list)
         from = comma + 1;
     }
     return out;
+}
+
+// --output-rate's list ("72,90,120,144"); "0" alone: none.
+std::vector<double> output_rates(const std::string& list)
+{
+    std::vector<double> rates;
+    for (const std::string& item : split_list(list)) {
+        char* end = nullptr;
+        const double rate = std::strtod(item.c_str(), &end);
+        if (end == item.c_str() || *end != '\0' || !(rate >= 0.0 && rate <= 1000.0))
+            fail_eval("--output-rate: \"" + item + "\" is not a rate in Hz (0 to 1000, e.g. 72,90,120,144)");
+        if (rate > 0) rates.push_back(rate);
+    }
+    return rates;
 }
 
 // The paper's scenarios of the groups asked for ("hand-gaps" for "hand gaps").
@@ -275,16 +290,23 @@ int run_eval(const EvalOptions& o)
             }
         }
     }
-    if (o.output_rate > 0) {
+    if (const std::vector<double> rates = output_rates(o.output_rates); !rates.empty()) {
         eval::EvaluationTable::Published& p = table.published.emplace();
         p.model = models[0].name;
-        for (const eval::Scenario& s : table.scenarios) {
-            p.results.push_back(eval::evaluate_published(models[0].make, recordings, s.loss, s.seeds[0], o.output_rate,
-                                                         o.threads, stage, s.placement));
-            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-            std::printf("  published at %.0f Hz: %-22s MPJPE %6.2f cm  (%.0f s)\n", o.output_rate, s.name.c_str(),
-                        p.results.back().published.mpjpe_cm(), elapsed);
-            std::fflush(stdout);
+        p.rates = rates;
+        for (double rate : rates) {
+            std::vector<eval::PublishedResult>& at_rate = p.results.emplace_back();
+            for (const eval::Scenario& s : table.scenarios) {
+                eval::PublishedResult merged{rate};
+                for (std::uint64_t seed : s.seeds)
+                    merged.merge(eval::evaluate_published(models[0].make, recordings, s.loss, seed, rate, o.threads,
+                                                          stage, s.placement));
+                at_rate.push_back(merged);
+                const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+                std::printf("  published at %.0f Hz: %-22s MPJPE %6.2f cm  (%.0f s)\n", rate, s.name.c_str(),
+                            merged.published.mpjpe_cm(), elapsed);
+                std::fflush(stdout);
+            }
         }
     }
     table.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
@@ -351,10 +373,9 @@ void add_eval_command(CLI::App& app)
                     "refuses it; 0: no limit (long runs across a large hall)")
         ->check(CLI::Range(0.0f, 1000.0f))
         ->capture_default_str();
-    cmd->add_option("--output-rate", o->output_rate,
-                    "also evaluate what reliad publishes at this output rate (Hz): the first model's whole step "
-                    "chain, predicted to each tick, against the truth resampled to it; 0: skip")
-        ->check(CLI::Range(0.0, 1000.0))
+    cmd->add_option("--output-rate", o->output_rates,
+                    "also evaluate what reliad publishes at these output rates (Hz, a list such as 72,90,120,144): "
+                    "the first model's whole step chain, every seed, against the truth resampled to each; 0: skip")
         ->capture_default_str();
     cmd->callback([o] {
         o->command = "relia eval " + o->model + " --data " + o->data.string() +
@@ -365,7 +386,7 @@ void add_eval_command(CLI::App& app)
                      (o->max_tracker_distance != kDefaultMaxTrackerDistance
                           ? " --max-tracker-distance " + std::to_string(o->max_tracker_distance)
                           : "") +
-                     (o->output_rate != 90.0 ? " --output-rate " + std::to_string(o->output_rate) : "") +
+                     (o->output_rates != "90" ? " --output-rate " + o->output_rates : "") +
                      (o->report.empty() ? "" : " --report " + o->report.string());
         if (const int code = run_eval(*o)) throw CLI::RuntimeError(code);
     });

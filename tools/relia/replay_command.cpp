@@ -3,9 +3,11 @@
 
 #include "relia/eval/metrics.hpp"
 #include "relia/model/animator.hpp"
+#include "relia/model/body_stream.hpp"
 #include "relia/model/tracker_input.hpp"
 #include "relia/replay/replay_source.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -78,16 +80,20 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
     const Skeleton skeleton;
     GlobalPose truth;
     eval::ErrorTotals file_totals(o.rate);
-    if (animator) animator->reset();
+    model::InputCalibration calibration;  // reliad's input stage, with the limit asked for
+    calibration.limit_all({Eigen::Vector3f::Zero(), o.max_tracker_distance});
+    const model::InputStage stage(calibration);
+    // reliad's step chain (model/body_stream.hpp), stepped and shown on every frame.
+    const std::int64_t period_ns = std::llround(1e9 / o.rate);
+    std::optional<model::BodyStream> stream;
+    if (animator) stream.emplace(*animator, calibration.scale(), period_ns, period_ns);
+    model::BodyFrame body;
 
     const int roles = o.pelvis ? kTrackerRoleCount : kTrackerRoleCount - 1;
     std::uint64_t frames = 0;
     std::uint64_t lost[kTrackerRoleCount] = {};
     std::int64_t start_ns = 0;
     TrackerFrame frame;
-    model::InputCalibration calibration;  // reliad's input stage, with the limit asked for
-    calibration.limit_all({Eigen::Vector3f::Zero(), o.max_tracker_distance});
-    const model::InputStage stage(calibration);
     RefusalCounts refused;
     totals.restart_sequence();
     for (;;) {
@@ -99,8 +105,10 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
         for (int r = 0; r < roles; ++r) lost[r] += !frame.trackers[r].valid();
         const bool show = print_stream && frame.sequence % o.every == 0;
         if (show) print_trackers(frame, start_ns, roles);
-        if (animator) {
-            const model::BodyPose& pose = animator->step(stage.apply(frame, &refused));
+        if (stream) {
+            stream->step(stage.apply(frame, &refused), frame.timestamp_ns);
+            stream->body_at(frame.timestamp_ns, body);
+            const model::BodyPose& pose = body.body;
             const LocalPose& expected = source.recording().frames[source.recording_frame(frame.sequence)];
             skeleton.forward(expected, truth);
             totals.add(pose.positions, pose.local_rotations, truth.positions, expected.rotations);
@@ -121,7 +129,7 @@ void play(const fs::path& file, const ReplayCommandOptions& o, const rp::LossSpe
             "# WARNING: the input stage refused %llu samples (%s); they count as lost trackers%s\n",
             static_cast<unsigned long long>(refused.total()), refused.describe().c_str(),
             refused.counts[0][static_cast<int>(Refusal::TooFar) - 1] ? " (--max-tracker-distance 0: no limit)" : "");
-    if (animator) print_errors("body error", file_totals);
+    if (stream) print_errors("body error", file_totals);
 }
 
 int run_replay(const ReplayCommandOptions& o)

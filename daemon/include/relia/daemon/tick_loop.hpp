@@ -3,8 +3,9 @@
 // rejects bad ones and runs the model's step chain (model/body_stream.hpp) at
 // the model's rate (frame_rate); each output tick publishes the body at the
 // output rate (output_rate, e.g. a 90 Hz headset's), predicted to the tick's
-// own time. At one rate every tick is a step and publishes the step's body as
-// it is. It never allocates, never blocks on a driver or a consumer, and
+// own time, its head and hands following the samples that came since the
+// step (a 90 Hz runtime's, say). At one rate every tick is a step and
+// publishes the step's body as it is. It never allocates, never blocks on a driver or a consumer, and
 // never publishes NaN.
 #pragma once
 
@@ -70,7 +71,8 @@ public:
     // One model step: samples in, the animator run, the body kept for output.
     void step(std::int64_t step_time_ns);
     // One output tick: the last step's body, predicted to `output_time_ns`
-    // (from the last two steps; not past one step period), published.
+    // (from the last two steps; not past one step period) with the head and
+    // hands moved as their newest samples moved since the step, published.
     void publish(std::int64_t output_time_ns);
     // Steps and output ticks on absolute CLOCK_MONOTONIC deadlines, the first
     // of both at `first_tick_ns`, until `stop` is set. Waking a step period or
@@ -101,6 +103,9 @@ private:
     std::array<TrackerSample, kTrackerRoleCount> samples_{};    // what this step uses
     model::TrackerInput input_;
     model::PlacedTrackers placed_;
+    std::array<TrackerSample, kTrackerRoleCount> newest_samples_{};  // at the output tick
+    model::TrackerInput newest_input_;                               // and through the input stage
+    model::PlacedTrackers newest_placed_;
     model::BodyFrame frame_;  // the last step's trackers, and the body of the last output tick
     LoopStats& stats_;
     std::vector<outputs::FrameOutput*> outputs_;

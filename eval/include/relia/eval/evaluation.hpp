@@ -111,16 +111,30 @@ std::vector<model::TrackerInput> stream_inputs(const TestRecording& recording, c
                                                const std::array<RigidPose, kTrackerRoleCount>* mounts = nullptr);
 
 // What reliad publishes, not only what the network steps: the model's whole
-// step chain (model/body_stream.hpp: the speed hold, and the prediction to the
-// output rate), stepped at the model rate on the same inputs, its body taken
-// at every output tick and scored against the truth resampled to the output
-// rate (replay::resample) at the tick's own time.
+// step chain (model/body_stream.hpp: the speed hold, the prediction to the
+// output rate, the trackers followed at each tick), stepped at the model rate
+// on the same inputs, its body taken at every output tick and scored against
+// the truth resampled to the output rate (replay::resample) at the tick's own
+// time. The trackers report at the output rate too (the recording resampled
+// to it, through the same placement and input stage); a tracker the loss took
+// at a step stays lost until the next step.
 struct PublishedResult {
+    // A tracked joint counts as on its newest sample within this distance.
+    static constexpr double kOnSampleCm = 0.5;
+
     double output_rate = 90.0;
     ErrorTotals model{kModelFrameRate};    // the model's own body at each step, for comparison
     ErrorTotals stepped{kModelFrameRate};  // the stream's body at each step (the speed hold applied)
     ErrorTotals published{output_rate};    // at each output tick
     long held = 0, implausible = 0;        // steps held, and of those too fast to be a person
+    // The head and wrists at each tick against the newest valid sample's joint.
+    double tracked_error_sum_cm = 0;
+    long tracked_samples = 0, tracked_on_sample = 0;  // of those, within kOnSampleCm
+    double tracked_error_cm() const { return tracked_samples ? tracked_error_sum_cm / tracked_samples : 0.0; }
+    double tracked_on_sample_share() const
+    {
+        return tracked_samples ? static_cast<double>(tracked_on_sample) / tracked_samples : 0.0;
+    }
     void merge(const PublishedResult& other);
 };
 PublishedResult evaluate_published(const ModelFactory& make, const std::vector<TestRecording>& recordings,

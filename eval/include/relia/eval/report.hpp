@@ -46,7 +46,8 @@ struct EvaluationTable {
     // per scenario (its first seed), when asked for.
     struct Published {
         std::string model;
-        std::vector<PublishedResult> results;  // [scenario]
+        std::vector<double> rates;                          // output rates, Hz
+        std::vector<std::vector<PublishedResult>> results;  // [rate][scenario], every seed of it
     };
     std::optional<Published> published;
 };

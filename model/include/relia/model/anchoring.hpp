@@ -26,6 +26,9 @@ namespace relia::model {
 class Anchoring {
 public:
     static constexpr int kBlendFrames = 12;  // 0.2 s at the model's 60 Hz
+    static constexpr int kAnchored = 3;      // head and hands: the first three roles
+    using Targets = std::array<RigidPose, kAnchored>;
+    using Weights = std::array<float, kAnchored>;
 
     explicit Anchoring(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
 
@@ -37,18 +40,21 @@ public:
     // How much of the correction a role gets now, 0 to 1 (head, left hand, right hand).
     float weight(TrackerRole role) const { return weight_[static_cast<int>(role)]; }
 
-private:
-    static constexpr int kAnchored = 3;  // head and hands
+    // The correction alone, with no fade of its own: each anchored joint of
+    // `pose` moved `weights[r]` of the way to `targets[r]` (0: untouched).
+    // The stream's output ticks use it with the newest samples.
+    void place(const Targets& targets, const Weights& weights, BodyPose& pose);
 
+private:
     void anchor_head(const RigidPose& target, float weight);
     void anchor_hand(TrackerRole hand, const RigidPose& target, float weight);
     void forward() { skeleton_.forward(local_, global_); }
 
     Skeleton skeleton_;
     bool started_ = false;
-    std::array<float, kAnchored> weight_{};
-    std::array<RigidPose, kAnchored> target_{};  // the last valid pose, for fading out
-    LocalPose local_;                            // scratch
+    Weights weight_{};
+    Targets target_{};  // the last valid pose, for fading out
+    LocalPose local_;   // scratch
     GlobalPose global_;
 };
 
