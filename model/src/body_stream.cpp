@@ -9,7 +9,7 @@
 namespace relia::model {
 namespace {
 
-constexpr float kUnmovedMetres = 1e-5f, kUnmovedRadians = 1e-5f;
+constexpr float kThereMetres = 1e-5f, kThereRadians = 1e-5f;
 
 // Before the first good body: identity rotations at the origin.
 void set_origin(BodyPose& body)
@@ -141,14 +141,14 @@ void BodyStream::follow_trackers(const TrackerInput& newest, BodyPose& body)
         if (!newest.usable(r) || !step_input_.valid(r)) continue;
         const RigidPose& then = step_input_.poses[r];
         const RigidPose& now = newest.poses[r];
-        // Unmoved since the step: the joint stays as it is (the arm's IK would bend a straight arm a little).
-        if ((now.position - then.position).norm() < kUnmovedMetres &&
-            now.orientation.angularDistance(then.orientation) < kUnmovedRadians)
-            continue;
         const int joint = kTrackerJoint[r];
         targets[r].position = stepped_.positions[joint] + scale_ * (now.position - then.position);
         targets[r].orientation =
             (now.orientation * then.orientation.conjugate() * stepped_.global_rotations[joint]).normalized();
+        // Already there (a tick at the step itself): left as it is, since the arm's IK would bend a straight arm a little.
+        if ((body.positions[joint] - targets[r].position).norm() < kThereMetres &&
+            body.global_rotations[joint].angularDistance(targets[r].orientation) < kThereRadians)
+            continue;
         weights[r] = 1.0f;
     }
     anchoring_.place(targets, weights, body);

@@ -171,6 +171,30 @@ TEST(BodyStream, AtTheModelsOwnRateEachStepIsShownAsItIs)
     }
 }
 
+// The tick at a step itself, while the stream is still settling onto it:
+// the head and hands are on the step's (their samples have not moved since),
+// not where the settling stream has them, so the tracked joints do not
+// alternate between the two from tick to tick.
+TEST(BodyStream, AtAStepsOwnTickTheTrackedJointsAreTheSteps)
+{
+    ScriptedModel model([](int step, const TrackerInput&) { return standing(step < 10 ? 0.0f : 0.05f * (step - 9)); });
+    BodyStream stream(model, 1.0f, kStepNs, kTickNs);
+    for (int step = 0; step < 12; ++step) {
+        const TrackerInput input = trackers_of(standing(step < 10 ? 0.0f : 0.05f * (step - 9)));
+        stream.step(input, step * kStepNs);
+        const BodyFrame settling = at(stream, step * kStepNs);
+        const BodyFrame following = at(stream, step * kStepNs, &input);
+        for (int joint : {joints::kHead, joints::kLeftWrist, joints::kRightWrist})
+            EXPECT_LT((following.body.positions[joint] - stream.stepped().positions[joint]).norm(), 1e-4f)
+                << step << " joint " << joint;
+        if (step == 11) {
+            EXPECT_GT((settling.body.positions[joints::kHead] - stream.stepped().positions[joints::kHead]).norm(),
+                      0.01f)
+                << "the stream itself is still settling";
+        }
+    }
+}
+
 // A tracker lost or back: the model's new body is shown at its step, not settled onto.
 TEST(BodyStream, AfterATrackerIsLostTheNewStepIsShownAtOnce)
 {
