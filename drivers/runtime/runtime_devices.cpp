@@ -21,11 +21,6 @@ constexpr std::uint32_t kMaxMessageBytes = 64 * 1024;
 // with +X to the subject's left (docs/conventions.md): the same axes turned
 // half a turn about +Y. Without it the body came back turned about 137 degrees.
 const Eigen::Quaternionf kViewToHeadJoint(0.0f, 0.0f, 1.0f, 0.0f);  // w, x, y, z: 180 degrees about +Y
-// Where the view pose (midway between the eyes) is in the head joint's frame:
-// SMPL's head joint sits at the top of the neck, about at eye level (the mean
-// shape's eyes are 10-11 cm below the top of its head, the joint 10 cm) and
-// about 9 cm behind the eyes.
-const Eigen::Vector3f kEyesInHeadJoint(0.0f, -0.01f, 0.09f);
 
 // The grip space's axes in SMPL's wrist frame (+X along the left arm to the
 // fingers, +Y out of the back of the hand in the T-pose, +Z forward), from

@@ -15,6 +15,7 @@ using fb::datatypes::BodyPart;
 // A bone end: an SMPL joint, or one of these.
 constexpr int kHipsMidpoint = -2;      // between the hip joints
 constexpr int kBeyondWrist = -3;       // the hand's tip: a hand length from the wrist, along its own frame
+constexpr int kHeadset = -4;           // the headset's view pose, kEyesInHeadJoint from the head joint
 constexpr float kHandLengthM = 0.09f;  // SMPL-22 ends at the wrist; a mean hand, scaled with the body
 
 // How a bone's rotation_g is made from its SMPL joint's global rotation G
@@ -22,8 +23,11 @@ constexpr float kHandLengthM = 0.09f;  // SMPL-22 ends at the wrist; a mean hand
 // turned to face -z, as SolarXR's identity does.
 enum class Shape : std::uint8_t {
     // G F: identity when standing, the joint's own turn. The head alone: it
-    // must nod with the headset. Its tail (the neck) is moved by the neck's
-    // rotation, not the head's, so it misses it by a few cm when the head nods.
+    // must nod with the headset. As SlimeVR-Server's HEAD bone (HumanSkeleton.kt,
+    // updateHeadTransforms: the head bone's position and rotation are the head
+    // tracker's), it starts at the headset and is as long as from there to the
+    // head joint; its tail, a length below the headset in its own frame, is
+    // near the head joint, not on it (it lies 9 cm behind the eyes).
     OwnTurn,
     // G F A, A turning "tail down" onto the bone's rest direction: the joint
     // turns the segment to its child, so the tail is exact (limbs, hips).
@@ -48,7 +52,7 @@ struct BoneSpec {
 using namespace joints;
 // Each bone's head sits at the SMPL joint of the OpenXR joint the driver maps it to, and turns with that joint.
 constexpr std::array<BoneSpec, kBoneCount> kBones = {{
-    {BodyPart::HEAD, kHead, kNeck, kHead, Shape::OwnTurn},
+    {BodyPart::HEAD, kHeadset, kHead, kHead, Shape::OwnTurn},
     {BodyPart::NECK, kNeck, kSpine3, kNeck, Shape::SwungToTail},
     {BodyPart::UPPER_CHEST, kSpine3, kSpine2, kSpine3, Shape::SwungToTail},
     {BodyPart::CHEST, kSpine2, kSpine1, kSpine2, Shape::SwungToTail},
@@ -101,9 +105,11 @@ Eigen::Vector3f rest_hand_direction(const Skeleton& rest, int wrist)
     return (rest.rest_joints()[wrist] - rest.rest_joints()[kParents[wrist]]).normalized();
 }
 
-Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, int which)
+Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints,
+                      const std::array<Eigen::Quaternionf, kJointCount>& global, int which)
 {
     if (which == kHipsMidpoint) return 0.5f * (joints[kLeftHip] + joints[kRightHip]);
+    if (which == kHeadset) return joints[kHead] + global[kHead] * kEyesInHeadJoint;
     return joints[which];
 }
 
@@ -111,7 +117,10 @@ Eigen::Vector3f point(const std::array<Eigen::Vector3f, kJointCount>& joints, in
 Eigen::Vector3f rest_bone(const Skeleton& rest, const BoneSpec& spec)
 {
     if (spec.tail == kBeyondWrist) return kHandLengthM * rest.scale() * rest_hand_direction(rest, spec.head);
-    Eigen::Vector3f bone = point(rest.rest_joints(), spec.tail) - point(rest.rest_joints(), spec.head);
+    std::array<Eigen::Quaternionf, kJointCount> upright;
+    upright.fill(Eigen::Quaternionf::Identity());
+    Eigen::Vector3f bone =
+        point(rest.rest_joints(), upright, spec.tail) - point(rest.rest_joints(), upright, spec.head);
     if (spec.shape == Shape::Horizontal) bone.y() = 0.0f;
     return bone;
 }
@@ -144,10 +153,10 @@ void BodyMapper::map(const model::BodyFrame& frame, Body& out) const
     const auto& global = frame.body.global_rotations;
     for (int b = 0; b < kBoneCount; ++b) {
         const BoneSpec& spec = kBones[b];
-        const Eigen::Vector3f head = point(joints, spec.head);
+        const Eigen::Vector3f head = point(joints, global, spec.head);
         Eigen::Quaternionf rotation = global[spec.rotation_joint] * kFaceMinusZ * rest_alignment_[b];
         if (spec.shape == Shape::SwungToTail) {
-            const Eigen::Vector3f to_tail = point(joints, spec.tail) - head;
+            const Eigen::Vector3f to_tail = point(joints, global, spec.tail) - head;
             if (to_tail.squaredNorm() > 1e-12f)
                 rotation = Eigen::Quaternionf::FromTwoVectors(rotation * kTailDown, to_tail) * rotation;
         }

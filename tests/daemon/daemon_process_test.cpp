@@ -873,11 +873,10 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
         const Eigen::Vector3f view_forward = to[0].orientation * Eigen::Vector3f(0, 0, -1);
         const float yaw_off = std::atan2(hip_forward.cross(view_forward).y(), hip_forward.dot(view_forward));
         EXPECT_LT(std::abs(yaw_off) * 180.0f / kPi, 10.0f) << "hips turned " << yaw_off * 180.0f / kPi << " degrees";
-        // The head joint and the wrists where the converted view and grip poses put them.
-        const relia::RigidPose head_joint = drivers::openxr_pose_to_joint(TrackerRole::Head, to[0]);
-        EXPECT_LT((head->head_position - head_joint.position).norm(), 0.01f) << head->head_position.transpose();
-        std::printf("%s: hips %.1f degrees from the headset's yaw, head joint %.2f cm off\n", stance.name,
-                    yaw_off * 180.0f / kPi, (head->head_position - head_joint.position).norm() * 100.0f);
+        // HEAD starts at the headset (the runtime's view pose), the wrists where the converted grip poses put them.
+        EXPECT_LT((head->head_position - to[0].position).norm(), 0.01f) << head->head_position.transpose();
+        std::printf("%s: hips %.1f degrees from the headset's yaw, HEAD %.2f cm off the view pose\n", stance.name,
+                    yaw_off * 180.0f / kPi, (head->head_position - to[0].position).norm() * 100.0f);
         for (auto [part, device] : {std::pair{SOLARXR_BODY_PART_LEFT_HAND, 1}, {SOLARXR_BODY_PART_RIGHT_HAND, 2}}) {
             const auto& hand = (*body)[part];
             ASSERT_TRUE(hand);

@@ -119,6 +119,13 @@ TEST_F(Solarxr, AnswersTheDriversHandshakeThenStreamsAndAnswersPolls)
     const auto* hip = bone(update, BodyPart::HIP);
     EXPECT_TRUE(vec(hip->head_position_g()).isApprox(joint(joints::kPelvis), 1e-5f));
     EXPECT_LT(quat(bone(update, BodyPart::HEAD)->rotation_g()).angularDistance(Eigen::Quaternionf::Identity()), 1e-4f);
+    // HEAD starts at the headset, as SlimeVR's does: 9 cm ahead of the head joint (-z), a cm below it,
+    // and is as long as from there to the head joint.
+    const auto* head_bone = bone(update, BodyPart::HEAD);
+    const Eigen::Vector3f eyes = joint(joints::kHead) + frame.body.global_rotations[joints::kHead] * kEyesInHeadJoint;
+    EXPECT_TRUE(vec(head_bone->head_position_g()).isApprox(eyes, 1e-5f)) << vec(head_bone->head_position_g());
+    EXPECT_NEAR(vec(head_bone->head_position_g()).z() - joint(joints::kHead).z(), -0.09f, 1e-4f);
+    EXPECT_NEAR(head_bone->bone_length(), (eyes - joint(joints::kHead)).norm(), 1e-5f);
     const Eigen::Quaternionf slimevr_foot(Eigen::AngleAxisf(kPi / 2, Eigen::Vector3f::UnitX()));
     for (BodyPart foot : {BodyPart::LEFT_FOOT, BodyPart::RIGHT_FOOT})
         EXPECT_LT(quat(bone(update, foot)->rotation_g()).angularDistance(slimevr_foot), 1e-4f);
@@ -204,15 +211,16 @@ TEST_F(Solarxr, EveryBonesTailReachesTheNextJointInAnyPose)
             EXPECT_LT(miss, 1e-3f) << "bone " << static_cast<int>(part) << " trial " << trial;
         }
         EXPECT_LT((tail_of(BodyPart::HIP) - 0.5f * (joints[kLeftHip] + joints[kRightHip])).norm(), 1e-3f);
-        head_worst = std::max(head_worst, (tail_of(BodyPart::HEAD) - joints[kNeck]).norm());
+        head_worst = std::max(head_worst, (tail_of(BodyPart::HEAD) - joints[kHead]).norm());
         // The head bone turns as the head joint does (SolarXR's identity faces -z: SMPL's frame turned
         // half a turn), so OpenXR's head joint nods and turns with the headset.
         const Eigen::Quaternionf head_joint =
             frame.body.global_rotations[kHead] * Eigen::Quaternionf(Eigen::AngleAxisf(kPi, Eigen::Vector3f::UnitY()));
         EXPECT_LT(quat(bone(update, BodyPart::HEAD)->rotation_g()).angularDistance(head_joint), 1e-4f);
     }
-    std::printf("tails: at most %.2f mm off the next joint; the head's %.1f cm (it turns with the head)\n",
-                worst * 1e3f, head_worst * 1e2f);
+    std::printf(
+        "tails: at most %.2f mm off the next joint; the head's %.1f cm off the head joint (it turns with the head)\n",
+        worst * 1e3f, head_worst * 1e2f);
 }
 
 TEST_F(Solarxr, ABadClientIsDroppedAndNothingElseDisturbed)

@@ -51,6 +51,13 @@ struct RigidPose {
     Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
 };
 
+// Where a headset's view pose (midway between the eyes) is in the head
+// joint's frame: SMPL's head joint sits at the top of the neck, about at eye
+// level (the mean shape's eyes are 10-11 cm below the top of its head, the
+// joint 10 cm) and about 9 cm behind the eyes. The runtime's driver places
+// the head joint by it, and SolarXR's HEAD bone starts from it.
+inline const Eigen::Vector3f kEyesInHeadJoint(0.0f, -0.01f, 0.09f);
+
 // A body pose as recordings store it: the local rotation of every joint
 // relative to its parent (joint 0's is the global root orientation) and the
 // world position of the pelvis joint.
