@@ -231,7 +231,9 @@ void store(const Eigen::Vector3f& v, float (&out)[3])
 
 void pack(const model::BodyFrame& body, relia_frame& frame)
 {
-    frame.flags = (body.body.predicted ? RELIA_FRAME_PREDICTED : 0u) | (body.held ? RELIA_FRAME_HELD : 0u);
+    frame.flags = (body.body.predicted ? RELIA_FRAME_PREDICTED : 0u) | (body.held ? RELIA_FRAME_HELD : 0u) |
+                  (body.body.planted_feet & model::kLeftFootPlanted ? RELIA_FRAME_LEFT_FOOT_PLANTED : 0u) |
+                  (body.body.planted_feet & model::kRightFootPlanted ? RELIA_FRAME_RIGHT_FOOT_PLANTED : 0u);
     frame.tick_time_ns = body.time_ns;
     frame.sample_time_ns = body.sample_time_ns;
     frame.publish_time_ns = body.publish_time_ns;

@@ -160,6 +160,7 @@ const BodyPose& Animator::step(const TrackerInput& input)
     // A bridged tracker fed the network but measured nothing: the frame counts it as lost.
     decode(frame, std::popcount(static_cast<unsigned>(usable & ~bridged)));
     // After the network and outside its recurrence: the feedback stays the network's own output.
+    pose_.planted_feet = 0;  // the grounding, when on, says which feet stand
     if (corrections_on_) {
         transition_blend_.apply(usable, pose_);
         const bool head_usable = usable & role_bit(TrackerRole::Head);

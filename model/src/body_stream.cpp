@@ -70,6 +70,7 @@ void BodyStream::show(const BodyPose& body)
     for (int j = 0; j < kJointCount; ++j) stepped_.positions[j] = body.positions[j] * scale_;
     stepped_.root_translation = body.root_translation * scale_;
     stepped_.valid_trackers = body.valid_trackers;
+    stepped_.planted_feet = body.planted_feet;
 }
 
 StepOutcome BodyStream::step(const TrackerInput& input, std::int64_t step_time_ns)
@@ -171,6 +172,7 @@ void BodyStream::body_at(std::int64_t output_time_ns, BodyFrame& frame, const Tr
     out.root_translation = predicted_local_.root_position;
     out.valid_trackers = stepped_.valid_trackers;
     out.predicted = stepped_.predicted;
+    out.planted_feet = stepped_.planted_feet;
     if (newest && !stepped_held_) follow_trackers(*newest, out);
 }
 

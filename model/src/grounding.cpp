@@ -84,6 +84,7 @@ void Grounding::apply(BodyPose& pose, bool may_plant)
         moved = true;
         if (!leg_reach.reached && foot.planted) lift(foot, network_ball);
     }
+    pose.planted_feet = (feet_[0].planted ? kLeftFootPlanted : 0) | (feet_[1].planted ? kRightFootPlanted : 0);
     if (!moved) return;
     skeleton_.forward(local_, global_);
     pose.local_rotations = local_.rotations;

@@ -209,6 +209,8 @@ void ProceduralBody::finish(int valid_trackers, bool predicted)
     pose_.global_rotations = global_.rotations;
     pose_.valid_trackers = valid_trackers;
     pose_.predicted = predicted;
+    pose_.planted_feet =
+        (feet_[0].progress >= 1.0f ? kLeftFootPlanted : 0) | (feet_[1].progress >= 1.0f ? kRightFootPlanted : 0);
 }
 
 const BodyPose& ProceduralBody::step(const TrackerInput& input)

@@ -51,6 +51,8 @@ SERVICE_USER = "relia"
 READ_RETRIES = 16
 FRAME_PREDICTED = 1
 FRAME_HELD = 2
+FRAME_LEFT_FOOT_PLANTED = 4  # ABI 1.5
+FRAME_RIGHT_FOOT_PLANTED = 8
 
 JOINT_NAMES = (
     "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
@@ -205,6 +207,11 @@ class Frame:
     def held(self):
         """The model's output was unusable; the previous body is repeated."""
         return bool(self.flags & FRAME_HELD)
+
+    @property
+    def planted_feet(self):
+        """(left, right): whether each foot stands on the floor (ABI 1.5; False from an older reliad)."""
+        return bool(self.flags & FRAME_LEFT_FOOT_PLANTED), bool(self.flags & FRAME_RIGHT_FOOT_PLANTED)
 
     def valid(self, tracker):
         """Whether tracker `tracker` (0 head, 1 left hand, 2 right hand, 3 pelvis) was measured."""

@@ -23,11 +23,19 @@ struct LoopFixture {
     explicit LoopFixture(DaemonConfig config = default_config())
         : config_(std::move(config)),
           publisher_(make_publisher(config_)),
-          loop_(*model::Animator::load(model::default_weights_path()), config_, *publisher_, inputs_, stats_)
+          loop_(animator_for(config_), config_, *publisher_, inputs_, stats_)
     {
         relia_open(&client_, config_.output.name.c_str());
     }
     ~LoopFixture() { relia_close(&client_); }
+
+    // The shipped model, as the service sets it up for `config`.
+    static model::Animator animator_for(const DaemonConfig& config)
+    {
+        model::Animator animator = *model::Animator::load(model::default_weights_path());
+        animator.set_grounding(config.grounding);
+        return animator;
+    }
 
     static Result<Publisher> make_publisher(DaemonConfig& config)
     {
@@ -88,7 +96,7 @@ TEST(TickLoop, PublishesTheBodyOfValidTrackers)
     }
     EXPECT_EQ(frame.validity_mask, 0b111u);
     EXPECT_FLOAT_EQ(frame.confidence, 1.0f);
-    EXPECT_EQ(frame.flags, 0u);
+    EXPECT_EQ(frame.flags & (RELIA_FRAME_PREDICTED | RELIA_FRAME_HELD), 0u);
     EXPECT_EQ(frame.frame_number, 30u);
     EXPECT_EQ(frame.sample_time_ns, 1029);
     EXPECT_EQ(frame.tick_time_ns, 5029);
@@ -254,6 +262,26 @@ TEST(TickLoop, ARecentredPlaySpaceGoesThroughAtOnce)
     }
     EXPECT_EQ(f.stats_.implausible_frames.load(), 0u);
     EXPECT_GT(frame.positions[15][0], 4.0f) << "the body went with the trackers";
+}
+
+// Standing still, both feet stand on the floor, and readers see it in the
+// frame's flags (ABI 1.5); with the grounding off nothing decides contact.
+TEST(TickLoop, AStandingBodysFeetArePublishedPlanted)
+{
+    for (bool grounding : {true, false}) {
+        DaemonConfig config = default_config();
+        config.grounding = grounding;
+        LoopFixture f(config);
+        relia_frame frame{};
+        std::int64_t t = 0;
+        for (int i = 0; i < 60; ++i) {
+            f.feed_recording_frame(0, t);
+            frame = f.tick(t += f.loop_.period_ns());
+        }
+        const std::uint32_t both = RELIA_FRAME_LEFT_FOOT_PLANTED | RELIA_FRAME_RIGHT_FOOT_PLANTED;
+        EXPECT_EQ(frame.flags & both, grounding ? both : 0u) << "grounding " << grounding;
+        EXPECT_GE(f.client_.header->abi_minor, 5u);
+    }
 }
 
 TEST(TickLoop, AnOverrunIsCountedAndTheDeadlinesRebased)

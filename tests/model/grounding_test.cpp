@@ -157,6 +157,9 @@ TEST(Grounding, AFootThatLiftsFadesBackToTheNetworksWithoutAJump)
             ASSERT_TRUE(grounding.planted(Side::Left));
         }
         if (frame > 1 && lifted_at < 0 && !grounding.planted(Side::Left)) lifted_at = frame;
+        // What readers get (BodyPose::planted_feet, published in the frame's flags) is the contact itself.
+        ASSERT_EQ((pose.planted_feet & kLeftFootPlanted) != 0, grounding.planted(Side::Left)) << frame;
+        ASSERT_EQ((pose.planted_feet & kRightFootPlanted) != 0, grounding.planted(Side::Right)) << frame;
         if (frame > 0) {
             largest_step = std::max(largest_step, (ball - previous_ball).norm());
             network_largest_step = std::max(network_largest_step, (network_ball - network_previous).norm());

@@ -86,6 +86,8 @@ class ReaderAgainstReliad(unittest.TestCase):
             return [f32(v) for row in array for v in row]
 
         self.assertEqual(frame.flags, int(fields["flags"]))
+        flags = int(fields["flags"])
+        self.assertEqual(frame.planted_feet, (bool(flags & 4), bool(flags & 8)))  # RELIA_FRAME_*_FOOT_PLANTED
         self.assertEqual(frame.sample_time_ns, int(fields["sample_time_ns"]))
         self.assertEqual(frame.tick_time_ns, int(fields["tick_time_ns"]))
         self.assertEqual(frame.publish_time_ns, int(fields["publish_time_ns"]))

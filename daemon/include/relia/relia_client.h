@@ -55,9 +55,9 @@ extern "C" {
 
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
-/* RELIA_ABI_MINOR is bumped when fields are appended (1.1: source status, 1.2: outputs, 1.3: refusals,
- * 1.4: calibration). */
-#define RELIA_ABI_MINOR 4
+/* RELIA_ABI_MINOR is bumped when fields are appended or meanings added (1.1: source status, 1.2: outputs,
+ * 1.3: refusals, 1.4: calibration, 1.5: the planted feet in relia_frame.flags). */
+#define RELIA_ABI_MINOR 5
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
@@ -100,6 +100,10 @@ extern "C" {
 /* relia_frame.flags */
 #define RELIA_FRAME_PREDICTED 1u /* no tracker measured: the model's prediction alone */
 #define RELIA_FRAME_HELD 2u      /* the model's output was unusable; the previous body is repeated */
+/* ABI 1.5: the foot stands on the floor (the grounding's contact: low and slow, with hysteresis; see
+ * docs/animator.md), so an app may place a footstep; never set by an older publisher. */
+#define RELIA_FRAME_LEFT_FOOT_PLANTED 4u
+#define RELIA_FRAME_RIGHT_FOOT_PLANTED 8u
 
 /* Return values. */
 #define RELIA_OK 0

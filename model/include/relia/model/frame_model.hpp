@@ -20,6 +20,8 @@ namespace relia::model {
 // The rate every model steps at: its training data's (reliad's frame_rate default).
 inline constexpr float kModelFrameRate = 60.0f;  // Hz
 
+inline constexpr std::uint8_t kLeftFootPlanted = 1, kRightFootPlanted = 2;  // BodyPose::planted_feet
+
 struct BodyPose {
     std::array<Eigen::Quaternionf, kJointCount> local_rotations;   // joint 0: global root orientation
     std::array<Eigen::Vector3f, kJointCount> positions;            // world, by forward kinematics
@@ -27,6 +29,10 @@ struct BodyPose {
     Eigen::Vector3f root_translation = Eigen::Vector3f::Zero();    // world position of the pelvis
     int valid_trackers = 0;  // how many trackers measured this frame (and fed the regression path)
     bool predicted = false;  // no tracker measured: the body is the model's prediction
+    // The feet that stand on the floor (kLeftFootPlanted, kRightFootPlanted):
+    // the grounding's contact, or a procedural body's planted feet; 0 when
+    // nothing decides contact (the grounding off).
+    std::uint8_t planted_feet = 0;
 
     // The mean-shape rest pose standing at the origin.
     static BodyPose rest();
