@@ -15,6 +15,7 @@ relia_add_library(relia_model
   src/kernels/gemm_portable.cpp
   src/kernels/kernels.cpp
   src/transition_blend.cpp
+  src/layers/contact_head.cpp
   src/layers/encoder_layer.cpp
   src/layers/gru.cpp
   src/layers/joint_decoder.cpp

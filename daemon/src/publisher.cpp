@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
@@ -233,7 +234,14 @@ void pack(const model::BodyFrame& body, relia_frame& frame)
 {
     frame.flags = (body.body.predicted ? RELIA_FRAME_PREDICTED : 0u) | (body.held ? RELIA_FRAME_HELD : 0u) |
                   (body.body.planted_feet & model::kLeftFootPlanted ? RELIA_FRAME_LEFT_FOOT_PLANTED : 0u) |
-                  (body.body.planted_feet & model::kRightFootPlanted ? RELIA_FRAME_RIGHT_FOOT_PLANTED : 0u);
+                  (body.body.planted_feet & model::kRightFootPlanted ? RELIA_FRAME_RIGHT_FOOT_PLANTED : 0u) |
+                  (body.body.contact_learned ? RELIA_FRAME_CONTACT_PROBABILITY : 0u);
+    for (int foot : {RELIA_LEFT_FOOT, RELIA_RIGHT_FOOT})
+        frame.contact_probability[foot] =
+            body.body.contact_learned
+                ? static_cast<std::uint16_t>(std::lround(std::clamp(body.body.contact_probability[foot], 0.0f, 1.0f) *
+                                                         static_cast<float>(RELIA_CONTACT_PROBABILITY_ONE)))
+                : 0;
     frame.tick_time_ns = body.time_ns;
     frame.sample_time_ns = body.sample_time_ns;
     frame.publish_time_ns = body.publish_time_ns;

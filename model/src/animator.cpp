@@ -37,6 +37,7 @@ Animator::Animator(const Weights& w, KernelChoice kernels)
       final_norm_(w, names::join(names::kTransformer, names::kFinalNorm)),
       decoder_(w, static_cast<int>(w.config.width), static_cast<int>(w.config.token_width()), kernels)
 {
+    if (w.has_contact_head()) contact_head_.emplace(w, static_cast<int>(w.config.token_width()), kernels);
     const auto d = config_.width, width = config_.token_width(), t = config_.trackers;
     for (std::uint32_t l = 0; l < config_.layers; ++l)
         encoder_layers_.emplace_back(w, names::encoder_layer(names::kTransformer, l), static_cast<int>(config_.heads),
@@ -133,6 +134,8 @@ void Animator::decode(const CanonicalFrame& frame, int valid_trackers)
     earlier_rotations_ = previous_rotations_;
     earlier_positions_ = previous_positions_;
     decode_body(decoded_, frame, skeleton_, previous_rotations_, previous_positions_, global_, pose_);
+    pose_.contact_learned = learned_contact();
+    if (pose_.contact_learned) pose_.contact_probability = contact_head_->apply(normed_);
     history_ = std::min(history_ + 1, 2);
     pose_.valid_trackers = valid_trackers;
     pose_.predicted = valid_trackers == 0;

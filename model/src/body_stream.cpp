@@ -71,6 +71,8 @@ void BodyStream::show(const BodyPose& body)
     stepped_.root_translation = body.root_translation * scale_;
     stepped_.valid_trackers = body.valid_trackers;
     stepped_.planted_feet = body.planted_feet;
+    stepped_.contact_learned = body.contact_learned;
+    stepped_.contact_probability = body.contact_probability;
 }
 
 StepOutcome BodyStream::step(const TrackerInput& input, std::int64_t step_time_ns)
@@ -173,6 +175,8 @@ void BodyStream::body_at(std::int64_t output_time_ns, BodyFrame& frame, const Tr
     out.valid_trackers = stepped_.valid_trackers;
     out.predicted = stepped_.predicted;
     out.planted_feet = stepped_.planted_feet;
+    out.contact_learned = stepped_.contact_learned;
+    out.contact_probability = stepped_.contact_probability;
     if (newest && !stepped_held_) follow_trackers(*newest, out);
 }
 

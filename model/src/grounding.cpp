@@ -24,7 +24,8 @@ void Grounding::lift(Foot& foot, const Eigen::Vector3f& network_ball)
     foot.frames_since_release = 0;
 }
 
-Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant)
+Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant,
+                                      const float* contact_probability)
 {
     const float scale = skeleton_.scale();
     // Unlocked, the ball follows the network's, plus what is left of the fade after a lift.
@@ -37,10 +38,19 @@ Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network
         foot.seen ? kFrameRate * horizontal_distance(free, foot.previous) : std::numeric_limits<float>::infinity();
     foot.previous = free;
     foot.seen = true;
+    // Learned, the foot stands by its probability (what the network's foot
+    // does cannot say so on motion whose legs it gets out of phase), or, where
+    // the probability is only middling, if the network's foot is low and slow
+    // too; otherwise by the network's foot's height and speed alone.
+    const bool low_and_slow = height < kContactHeight * scale && speed < kContactSpeed;
+    const bool stands = contact_probability ? *contact_probability > kPlantProbability ||
+                                                  (low_and_slow && *contact_probability > kLiftProbability)
+                                            : low_and_slow;
+    const bool leaves = contact_probability ? *contact_probability < kLiftProbability
+                                            : height > kLiftHeight * scale || speed > kLiftSpeed;
     if (foot.planted) {
         // On the frame it lifts the ball still stands where it was; the fade starts with the next.
-        if (height > kLiftHeight * scale || speed > kLiftSpeed ||
-            horizontal_distance(foot.plant, free) > kMaxDrift * scale) {
+        if (leaves || horizontal_distance(foot.plant, free) > kMaxDrift * scale) {
             lift(foot, network_ball);
         } else {
             ++foot.stance_frames;
@@ -48,7 +58,7 @@ Eigen::Vector3f Grounding::place_ball(Foot& foot, const Eigen::Vector3f& network
         }
         return foot.plant;
     }
-    if (may_plant && height < kContactHeight * scale && speed < kContactSpeed) {
+    if (may_plant && stands && height < kLiftHeight * scale) {
         foot.planted = true;
         foot.plant = free;
         foot.stance_frames = 1;
@@ -75,8 +85,9 @@ void Grounding::apply(BodyPose& pose, bool may_plant)
         Foot& foot = feet_[side];
         const Eigen::Vector3f network_ball = pose.positions[kBalls[side]];
         const Eigen::Quaternionf foot_rotation = pose.global_rotations[leg.end];  // the network's, kept
-        Eigen::Vector3f ankle_goal =
-            place_ball(foot, network_ball, may_plant) - foot_rotation * skeleton_.bone_offset(kBalls[side]);
+        Eigen::Vector3f ankle_goal = place_ball(foot, network_ball, may_plant,
+                                                pose.contact_learned ? &pose.contact_probability[side] : nullptr) -
+                                     foot_rotation * skeleton_.bone_offset(kBalls[side]);
         ankle_goal.y() = std::max(ankle_goal.y(), ankle_floor);
         if ((ankle_goal - pose.positions[leg.end]).norm() < kUnmoved) continue;
         const LimbReach leg_reach = reach(leg, skeleton_, ankle_goal, global_, local_);

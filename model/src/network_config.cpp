@@ -140,4 +140,15 @@ std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
     return specs;
 }
 
+std::vector<TensorSpec> contact_layout(const NetworkConfig& c)
+{
+    namespace names = tensor_names;
+    constexpr std::uint32_t feet = kContactTokens.size(), h = kContactHiddenWidth;
+    const std::uint32_t in = kContactTokens[0].size() * c.token_width();
+    return {{names::join(names::kContactHidden, names::kWeight), {feet, h, in}},
+            {names::join(names::kContactHidden, names::kBias), {feet, h}},
+            {names::join(names::kContactOut, names::kWeight), {feet, 1, h}},
+            {names::join(names::kContactOut, names::kBias), {feet, 1}}};
+}
+
 }  // namespace relia::model

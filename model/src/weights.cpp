@@ -4,6 +4,7 @@
 #include "relia/core/bytes.hpp"
 #include "relia/core/file_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -41,7 +42,8 @@ std::vector<std::byte> serialize_weights(const Weights& w)
 {
     std::vector<std::byte> out;
     append_bytes(out, kMagic, sizeof kMagic);
-    append(out, kWeightsVersion);
+    // Version 1 where it suffices, so that a build from before the contact head reads the file.
+    append(out, w.has_contact_head() ? kWeightsVersion : kFirstWeightsVersion);
     append(out, static_cast<std::uint32_t>(w.config.name.size()));
     append_bytes(out, w.config.name.data(), w.config.name.size());
     for (std::uint32_t v : {w.config.trackers, w.config.width, w.config.layers, w.config.heads, w.config.ffn_width})
@@ -108,6 +110,7 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
 
     std::map<std::string, TensorSpec> expected;
     for (TensorSpec& spec : weight_layout(c)) expected.emplace(spec.name, spec);
+    for (TensorSpec& spec : contact_layout(c)) expected.emplace(spec.name, spec);
     std::map<std::string, Tensor> found;
     for (std::uint32_t i = 0; i < count; ++i) {
         const std::size_t entry_at = table.offset();
@@ -146,8 +149,22 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
         if (it == found.end()) return Error{std::string(name) + ": tensor \"" + spec.name + "\" is missing"};
         w.tensors.push_back(std::move(it->second));
     }
+    const std::vector<TensorSpec> contact = contact_layout(c);
+    const auto contact_found = std::count_if(contact.begin(), contact.end(),
+                                             [&](const TensorSpec& spec) { return found.count(spec.name) > 0; });
+    for (const TensorSpec& spec : contact) {
+        auto it = found.find(spec.name);
+        if (it != found.end()) {
+            w.tensors.push_back(std::move(it->second));
+        } else if (contact_found > 0) {
+            return Error{std::string(name) + ": the contact head is incomplete: tensor \"" + spec.name +
+                         "\" is missing"};
+        }
+    }
     return w;
 }
+
+bool Weights::has_contact_head() const { return find(contact_layout(config).front().name) != nullptr; }
 
 Result<Weights> read_weights(const std::filesystem::path& path)
 {

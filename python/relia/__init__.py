@@ -53,6 +53,8 @@ FRAME_PREDICTED = 1
 FRAME_HELD = 2
 FRAME_LEFT_FOOT_PLANTED = 4  # ABI 1.5
 FRAME_RIGHT_FOOT_PLANTED = 8
+FRAME_CONTACT_PROBABILITY = 16  # ABI 1.6
+CONTACT_PROBABILITY_ONE = 65535
 
 JOINT_NAMES = (
     "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
@@ -99,7 +101,7 @@ class _Frame(ctypes.Structure):
         ("sample_time_ns", ctypes.c_int64), ("tick_time_ns", ctypes.c_int64), ("publish_time_ns", ctypes.c_int64),
         ("validity_mask", ctypes.c_uint32), ("confidence", ctypes.c_float), ("trackers", _Pose * TRACKER_COUNT),
         ("local_rotations", (ctypes.c_float * 4) * JOINT_COUNT), ("positions", (ctypes.c_float * 3) * JOINT_COUNT),
-        ("root_translation", ctypes.c_float * 3), ("reserved", ctypes.c_uint32),
+        ("root_translation", ctypes.c_float * 3), ("contact_probability_", ctypes.c_uint16 * 2),
     ]
 
 
@@ -212,6 +214,14 @@ class Frame:
     def planted_feet(self):
         """(left, right): whether each foot stands on the floor (ABI 1.5; False from an older reliad)."""
         return bool(self.flags & FRAME_LEFT_FOOT_PLANTED), bool(self.flags & FRAME_RIGHT_FOOT_PLANTED)
+
+    @property
+    def contact_probability(self):
+        """(left, right): each foot's probability of standing, 0..1, from the model's contact head
+        (ABI 1.6); None from a model without one or an older reliad."""
+        if not self.flags & FRAME_CONTACT_PROBABILITY:
+            return None
+        return tuple(v / CONTACT_PROBABILITY_ONE for v in self.contact_probability_)
 
     def valid(self, tracker):
         """Whether tracker `tracker` (0 head, 1 left hand, 2 right hand, 3 pelvis) was measured."""

@@ -125,7 +125,7 @@ TEST(TickLoop, ASampleStaysValidForItsWindowAndNoLonger)
     // Past its window the device is silent: lost, whatever came before.
     const relia_frame stale = f.tick(10 + kWindow + 1);
     EXPECT_EQ(stale.validity_mask, 0u);
-    EXPECT_EQ(stale.flags, RELIA_FRAME_PREDICTED);
+    EXPECT_EQ(stale.flags & (RELIA_FRAME_PREDICTED | RELIA_FRAME_HELD), RELIA_FRAME_PREDICTED);
     EXPECT_EQ(stale.sample_time_ns, 10 + kWindow + 1) << "no sample: the tick's own time";
     EXPECT_EQ(stale.trackers[0].position[1], 0.0f) << "a lost tracker carries no pose";
     EXPECT_TRUE(all_finite(stale));
@@ -265,7 +265,8 @@ TEST(TickLoop, ARecentredPlaySpaceGoesThroughAtOnce)
 }
 
 // Standing still, both feet stand on the floor, and readers see it in the
-// frame's flags (ABI 1.5); with the grounding off nothing decides contact.
+// frame's flags (ABI 1.5) and the contact probabilities (1.6); with the
+// grounding off nothing plants.
 TEST(TickLoop, AStandingBodysFeetArePublishedPlanted)
 {
     for (bool grounding : {true, false}) {
@@ -280,7 +281,11 @@ TEST(TickLoop, AStandingBodysFeetArePublishedPlanted)
         }
         const std::uint32_t both = RELIA_FRAME_LEFT_FOOT_PLANTED | RELIA_FRAME_RIGHT_FOOT_PLANTED;
         EXPECT_EQ(frame.flags & both, grounding ? both : 0u) << "grounding " << grounding;
-        EXPECT_GE(f.client_.header->abi_minor, 5u);
+        EXPECT_GE(f.client_.header->abi_minor, 6u);
+        // The shipped model's contact head says both feet stand (ABI 1.6), grounding or not.
+        ASSERT_NE(frame.flags & RELIA_FRAME_CONTACT_PROBABILITY, 0u);
+        for (int foot : {RELIA_LEFT_FOOT, RELIA_RIGHT_FOOT})
+            EXPECT_GT(frame.contact_probability[foot], RELIA_CONTACT_PROBABILITY_ONE / 2) << foot;
     }
 }
 

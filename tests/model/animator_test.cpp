@@ -245,7 +245,7 @@ TEST(Weights, RoundTripAndEveryRejection)
     corrupted[bytes.size() - 100] ^= std::byte{0x40};
     expect_error(corrupted, "checksum mismatch");
     auto newer = bytes;
-    newer[8] = std::byte{2};
+    newer[8] = std::byte{kWeightsVersion + 1};
     expect_error(newer, "newer");
     auto magic = bytes;
     magic[0] = std::byte{'X'};
@@ -261,4 +261,53 @@ TEST(Weights, RoundTripAndEveryRejection)
     Weights other = w;
     other.config.width = 32;
     expect_error(serialize_weights(other), "has shape");
+}
+
+TEST(Weights, TheContactHeadIsOptionalWholeAndVersionTwo)
+{
+    const Weights body = random_weights(*find_config("tiny"));
+    const Weights with_head = random_weights(*find_config("tiny"), 1, 0.1f, /*contact_head=*/true);
+    EXPECT_FALSE(body.has_contact_head());
+    ASSERT_TRUE(with_head.has_contact_head());
+    // A file without the head stays version 1, which builds from before it read.
+    const auto plain = serialize_weights(body);
+    EXPECT_EQ(plain[8], std::byte{kFirstWeightsVersion});
+    const auto bytes = serialize_weights(with_head);
+    EXPECT_EQ(bytes[8], std::byte{kWeightsVersion});
+    auto back = parse_weights(bytes, "contact.rlw");
+    ASSERT_TRUE(back) << back.error().message;
+    ASSERT_TRUE(back->has_contact_head());
+    EXPECT_EQ(back->tensors.size(), with_head.tensors.size());
+    EXPECT_EQ(back->tensors.back().values, with_head.tensors.back().values);
+    // Part of a head is refused, naming what is missing.
+    Weights partial = with_head;
+    partial.tensors.erase(partial.tensors.end() - 2);
+    auto refused = parse_weights(serialize_weights(partial), "partial.rlw");
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find("contact head is incomplete: tensor \"contact.out.weight\" is missing"),
+              std::string::npos)
+        << refused.error().message;
+    // The body moves the same with the head or without it (the head feeds nothing back), and only
+    // the head's weights carry each foot's probability.
+    Animator a(body), b(with_head);
+    a.set_grounding(false);
+    b.set_grounding(false);
+    TrackerInput in;
+    in.valid_mask = 0x07;
+    for (int r = 0; r < 3; ++r)
+        in.poses[r] = {Eigen::Vector3f(0.2f * static_cast<float>(r) - 0.2f, 1.2f + 0.3f * (r == 0), 0.1f),
+                       Eigen::Quaternionf::Identity()};
+    for (int frame = 0; frame < 5; ++frame) {
+        const BodyPose& pa = a.step(in);
+        const BodyPose& pb = b.step(in);
+        EXPECT_FALSE(pa.contact_learned);
+        ASSERT_TRUE(pb.contact_learned);
+        for (int j = 0; j < kJointCount; ++j) EXPECT_LT((pa.positions[j] - pb.positions[j]).norm(), 1e-6f) << j;
+        for (float p : pb.contact_probability) {
+            EXPECT_GT(p, 0.0f);
+            EXPECT_LT(p, 1.0f);
+        }
+    }
+    b.set_learned_contact(false);
+    EXPECT_FALSE(b.step(in).contact_learned);
 }

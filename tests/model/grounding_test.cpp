@@ -312,3 +312,66 @@ TEST(Grounding, NoFootPlantsWhileTheCallerSaysNotNow)
     grounding.apply(pose);
     EXPECT_TRUE(grounding.planted(Side::Left));
 }
+
+TEST(Grounding, LearnedContactDecidesInsteadOfTheNetworksFoot)
+{
+    // The network's feet slide at 0.45 m/s, faster than kLiftSpeed, so its
+    // own feet would never count as standing; with the learned probability
+    // high the left foot plants and stands on the floor anyway, while the
+    // right, its probability low, follows the network.
+    Grounding grounding;
+    const auto step = [&](int frame, float left, float right) {
+        BodyPose pose = BodyPose::from_local(standing(Eigen::Vector3f(0.0f, 0.0f, 0.0075f * frame)));
+        pose.contact_learned = true;
+        pose.contact_probability = {left, right};
+        const Eigen::Vector3f network_right = pose.positions[joints::kRightFoot];
+        grounding.apply(pose);
+        return std::pair{pose, network_right};
+    };
+    Eigen::Vector3f planted_at = Eigen::Vector3f::Zero();
+    for (int frame = 0; frame < 12; ++frame) {
+        const auto [pose, network_right] = step(frame, 0.95f, 0.05f);
+        ASSERT_TRUE(grounding.planted(Side::Left)) << frame;
+        ASSERT_FALSE(grounding.planted(Side::Right)) << frame;
+        EXPECT_EQ(pose.planted_feet, kLeftFootPlanted);
+        EXPECT_LT((pose.positions[joints::kRightFoot] - network_right).norm(), 1e-4f);
+        if (frame == 0) planted_at = pose.positions[joints::kLeftFoot];
+        // The planted spot is the mean of the network's balls so far: it moves at most half as fast as they do.
+        EXPECT_LT(horizontal(pose.positions[joints::kLeftFoot] - planted_at), 0.5f * 0.0075f * frame + 1e-4f);
+    }
+    // Hysteresis: a probability between the two thresholds keeps the state it finds.
+    constexpr float kBetween[2] = {Grounding::kLiftProbability + 0.01f, Grounding::kPlantProbability - 0.01f};
+    for (int frame = 12; frame < 20; ++frame) {
+        step(frame, kBetween[frame % 2], kBetween[frame % 2]);
+        ASSERT_TRUE(grounding.planted(Side::Left)) << frame;
+        ASSERT_FALSE(grounding.planted(Side::Right)) << frame;
+    }
+    step(20, Grounding::kLiftProbability - 0.01f, Grounding::kPlantProbability + 0.01f);
+    EXPECT_FALSE(grounding.planted(Side::Left));
+    EXPECT_TRUE(grounding.planted(Side::Right));
+    // A middling probability plants a foot that is also low and slow (a user standing still), not a sliding one.
+    constexpr float kMiddling = 0.5f * (Grounding::kLiftProbability + Grounding::kPlantProbability);
+    Grounding still, sliding;
+    for (int frame = 0; frame < 6; ++frame) {
+        for (Grounding* g : {&still, &sliding}) {
+            BodyPose pose = BodyPose::from_local(
+                standing(Eigen::Vector3f(0.0f, 0.0f, g == &sliding ? 0.0075f * static_cast<float>(frame) : 0.0f)));
+            pose.contact_learned = true;
+            pose.contact_probability = {kMiddling, kMiddling};
+            g->apply(pose);
+        }
+        if (frame > 0) {  // the first frame has no speed yet
+            EXPECT_TRUE(still.planted(Side::Left)) << frame;
+            EXPECT_FALSE(sliding.planted(Side::Left)) << frame;
+        }
+    }
+    // Without the learned probability the same sliding feet do not plant: the thresholds decide.
+    Grounding thresholds;
+    for (int frame = 0; frame < 12; ++frame) {
+        BodyPose pose = BodyPose::from_local(standing(Eigen::Vector3f(0.0f, 0.0f, 0.0075f * frame)));
+        thresholds.apply(pose);
+        if (frame > 0) {
+            EXPECT_FALSE(thresholds.planted(Side::Left)) << frame;
+        }
+    }
+}

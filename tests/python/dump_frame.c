@@ -48,6 +48,8 @@ int main(int argc, char** argv)
     floats("local_rotations", &frame.local_rotations[0][0], sizeof frame.local_rotations / sizeof(float));
     floats("positions", &frame.positions[0][0], sizeof frame.positions / sizeof(float));
     floats("root_translation", frame.root_translation, 3);
+    printf("contact_probability %u %u\n", frame.contact_probability[RELIA_LEFT_FOOT],
+           frame.contact_probability[RELIA_RIGHT_FOOT]);
     relia_source_status calibration;
     if (relia_read_calibration(&client, &calibration) == RELIA_OK)
         printf("calibration %u %s\n", calibration.state, calibration.message);

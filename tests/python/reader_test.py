@@ -88,6 +88,11 @@ class ReaderAgainstReliad(unittest.TestCase):
         self.assertEqual(frame.flags, int(fields["flags"]))
         flags = int(fields["flags"])
         self.assertEqual(frame.planted_feet, (bool(flags & 4), bool(flags & 8)))  # RELIA_FRAME_*_FOOT_PLANTED
+        # The shipped model has the contact head (RELIA_FRAME_CONTACT_PROBABILITY, ABI 1.6).
+        self.assertTrue(flags & 16)
+        left, right = (int(v) for v in fields["contact_probability"].split())
+        self.assertEqual(frame.contact_probability, (left / 65535, right / 65535))
+        self.assertTrue(all(0.0 <= p <= 1.0 for p in frame.contact_probability))
         self.assertEqual(frame.sample_time_ns, int(fields["sample_time_ns"]))
         self.assertEqual(frame.tick_time_ns, int(fields["tick_time_ns"]))
         self.assertEqual(frame.publish_time_ns, int(fields["publish_time_ns"]))

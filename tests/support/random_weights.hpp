@@ -9,12 +9,17 @@
 
 namespace relia::testing {
 
-inline model::Weights random_weights(const model::NetworkConfig& config, unsigned seed = 1, float sd = 0.1f)
+// `contact_head`: with the contact head's tensors too (model::contact_layout).
+inline model::Weights random_weights(const model::NetworkConfig& config, unsigned seed = 1, float sd = 0.1f,
+                                     bool contact_head = false)
 {
     std::mt19937 rng(seed);
     std::normal_distribution<float> n(0.0f, sd);
     model::Weights w{config, {}};
-    for (const model::TensorSpec& spec : model::weight_layout(config)) {
+    std::vector<model::TensorSpec> layout = model::weight_layout(config);
+    if (contact_head)
+        for (model::TensorSpec& spec : model::contact_layout(config)) layout.push_back(std::move(spec));
+    for (const model::TensorSpec& spec : layout) {
         model::Tensor t{spec.name, spec.shape, std::vector<float>(spec.size())};
         const bool gain = spec.name.find("norm") != std::string::npos && spec.name.ends_with(".weight");
         for (float& v : t.values) v = n(rng) + (gain ? 1.0f : 0.0f);

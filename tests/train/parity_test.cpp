@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The Eigen animator and the libtorch network are one model: over a 300-frame
-// sequence with tracker losses they must agree to 1e-4.
+// sequence with tracker losses they must agree to 1e-4, the contact head too.
 #include "relia/model/animator.hpp"
 #include "relia/model/features.hpp"
 #include "relia/replay/loss.hpp"
@@ -50,7 +50,7 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
     if (!model::kernel_path_supported(path)) GTEST_SKIP() << "this CPU cannot run " << model::kernel_path_name(path);
     const model::NetworkConfig config = *model::find_config(name);
     torch::manual_seed(3);
-    const train::TorchNetwork net(config);
+    const train::TorchNetwork net(config, /*contact_head=*/true);
     const model::Weights weights = net.to_weights();
     const auto stream = tracker_stream(static_cast<int>(config.trackers));
     const int length = static_cast<int>(stream.size());
@@ -72,9 +72,14 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
 
     model::Animator animator(weights, {path});
     animator.set_corrections(false);  // the network's own output; the corrections come after it
-    double worst_rotation = 0, worst_position = 0;
+    ASSERT_TRUE(animator.has_contact_head());
+    double worst_rotation = 0, worst_position = 0, worst_contact = 0;
     for (int t = 0; t < length; ++t) {
         animator.step(stream[t]);
+        ASSERT_TRUE(animator.pose().contact_learned);
+        for (int side = 0; side < 2; ++side)
+            worst_contact = std::max(worst_contact, std::abs(double(animator.pose().contact_probability[side]) -
+                                                             torch::sigmoid(out.contact[0][t][side]).item<double>()));
         const Eigen::Matrix3f frame_rotation =
             Eigen::Map<Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(rot.data() + t * 9);
         for (int j = 0; j < kJointCount; ++j) {
@@ -94,6 +99,7 @@ TEST_P(Parity, EigenStepMatchesTorchForward)
     }
     EXPECT_LT(worst_rotation, 1e-4) << config.name << " on " << model::kernel_path_name(path);
     EXPECT_LT(worst_position, 1e-4) << config.name << " on " << model::kernel_path_name(path);
+    EXPECT_LT(worst_contact, 1e-4) << config.name << " on " << model::kernel_path_name(path);
     RecordProperty("worst_rotation", std::to_string(worst_rotation));
     RecordProperty("worst_position", std::to_string(worst_position));
 }

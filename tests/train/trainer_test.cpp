@@ -256,3 +256,46 @@ TEST(WindowedBaseline, TrainsAndItsBatchedRunMatchesStepping)
     }
     fs::remove_all(dir);
 }
+
+TEST(Trainer, TheContactHeadLearnsTheTruthsContactWhileTheFrozenBodyStaysAsItWas)
+{
+    const fs::path dir = fs::path(::testing::TempDir()) / ("relia-contact-test-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const auto clips = sample_clips();
+    auto o = tiny_options(dir, 60);
+    o.contact_weight = 1.0;
+    o.freeze_body = true;
+    o.learning_rate = 1e-2;  // the head alone, from scratch: a few steps must show it learning
+    o.halve_every = 1000;
+    auto result = train::train(clips, o);
+    ASSERT_TRUE(result) << result.error().message;
+    EXPECT_GT(result->first.contact, 0.0);
+    EXPECT_LT(result->last.contact, result->first.contact) << "the head's cross-entropy falls";
+    auto trained = train::load_run(dir);
+    ASSERT_TRUE(trained) << trained.error().message;
+    ASSERT_TRUE(trained->has_contact_head()) << "exported with the head";
+    // The body's tensors are the initialisation's, drawn first from the same seed; the head's moved.
+    torch::manual_seed(o.seed);
+    const model::Weights initial = train::TorchNetwork(o.config, /*contact_head=*/true).to_weights();
+    ASSERT_EQ(initial.tensors.size(), trained->tensors.size());
+    const std::size_t body = model::weight_layout(o.config).size();
+    for (std::size_t i = 0; i < initial.tensors.size(); ++i) {
+        if (i < body) {
+            EXPECT_EQ(initial.tensors[i].values, trained->tensors[i].values) << initial.tensors[i].name;
+        } else {
+            EXPECT_NE(initial.tensors[i].values, trained->tensors[i].values) << initial.tensors[i].name;
+        }
+    }
+    // A run with the head resumes only with it; --freeze-body needs the head's loss.
+    auto without = tiny_options(dir, 50);
+    const auto refused = train::train(clips, without);
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find("another config"), std::string::npos) << refused.error().message;
+    fs::remove_all(dir);
+    auto frozen_alone = tiny_options(dir, 1);
+    frozen_alone.freeze_body = true;
+    const auto nothing = train::train(clips, frozen_alone);
+    ASSERT_FALSE(nothing);
+    EXPECT_NE(nothing.error().message.find("--contact-loss"), std::string::npos) << nothing.error().message;
+    fs::remove_all(dir);
+}

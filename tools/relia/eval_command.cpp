@@ -188,14 +188,25 @@ int run_eval(const EvalOptions& o)
     const std::vector<std::string> wanted = split_list(o.models);
     const auto want = [&](const char* name) { return std::find(wanted.begin(), wanted.end(), name) != wanted.end(); };
     for (const std::string& name : wanted)
-        if (name != "relia" && name != "ungrounded" && name != "bare" && name != "ik" && name != "window" &&
-            name != "hold" && name != "rest")
-            fail_eval("--models: unknown model \"" + name + "\" (relia, ungrounded, bare, ik, window, hold, rest)");
+        if (name != "relia" && name != "thresholds" && name != "ungrounded" && name != "bare" && name != "ik" &&
+            name != "window" && name != "hold" && name != "rest")
+            fail_eval("--models: unknown model \"" + name +
+                      "\" (relia, thresholds, ungrounded, bare, ik, window, hold, rest)");
+    if (want("thresholds") && !shared_weights->has_contact_head())
+        fail_eval("--models thresholds: " + model_file.string() +
+                  " has no contact head, so its grounding already plants by thresholds (evaluate \"relia\")");
     std::vector<eval::EvaluatedModel> models;
     if (want("relia"))
         models.push_back({"Relia (" + model_file.stem().string() + ")", [shared_weights, kernels] {
                               return std::make_unique<model::Animator>(*shared_weights, kernels);
                           }});
+    if (want("thresholds"))
+        models.push_back(
+            {"Relia (" + model_file.stem().string() + "), contact by thresholds", [shared_weights, kernels] {
+                 auto animator = std::make_unique<model::Animator>(*shared_weights, kernels);
+                 animator->set_learned_contact(false);
+                 return animator;
+             }});
     if (want("ungrounded"))
         models.push_back({"Relia (" + model_file.stem().string() + "), no grounding", [shared_weights, kernels] {
                               auto animator = std::make_unique<model::Animator>(*shared_weights, kernels);
@@ -362,8 +373,9 @@ void add_eval_command(CLI::App& app)
                     "also evaluate on this folder of recordings kept out of training, and report the ratio")
         ->check(CLI::ExistingDirectory);
     cmd->add_option("--models", o->models,
-                    "which to evaluate: relia, ungrounded (without the grounding of the feet), bare (the network "
-                    "alone, no correction), window, hold, rest")
+                    "which to evaluate: relia, thresholds (the grounding plants by the network's feet, not its "
+                    "contact head), ungrounded (without the grounding of the feet), bare (the network alone, no "
+                    "correction), ik (procedural), window, hold, rest")
         ->capture_default_str();
     cmd->add_option("--scenarios", o->scenarios,
                     "all, or a list of standard, instantaneous, prolonged, hand-gaps, miscalibrated")

@@ -152,6 +152,11 @@ void add_train_commands(CLI::App& app)
     cmd->add_option("--floor-loss", o->floor_weight,
                     "weight of a loss on the feet: under the floor, or moving while the truth's stands (0: none)")
         ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--contact-loss", o->contact_weight,
+                    "weight of the contact head's loss: each foot's contact against the truth's (0: no contact head)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--freeze-body", o->freeze_body,
+                  "train the contact head alone; the body network keeps --init's weights (needs --contact-loss)");
     cmd->add_option("--augment", *augment,
                     "augmentations drawn per sequence: none, all, or a comma-separated list of " +
                         std::string(train::Augmentation::kNames))

@@ -105,7 +105,7 @@ torch::Tensor transformer_encoder(torch::Tensor z, const ParameterLookup& p, con
     return norm(z, names::join(prefix, names::kFinalNorm));
 }
 
-TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
+TorchNetwork::TorchNetwork(const model::NetworkConfig& config, bool contact_head)
     : config_(config),
       regression_blocks_(model::regression_blocks(config)),
       prediction_blocks_(model::prediction_blocks(config))
@@ -115,17 +115,32 @@ TorchNetwork::TorchNetwork(const model::NetworkConfig& config)
         names_.push_back(spec.name);
         parameters_.push_back(initial_value(spec, config.width).set_requires_grad(true));
     }
+    body_parameters_ = parameters_.size();
+    if (contact_head) add_contact_head();
 }
 
-TorchNetwork::TorchNetwork(const model::Weights& weights)
+TorchNetwork::TorchNetwork(const model::Weights& weights, bool contact_head)
     : config_(weights.config),
       regression_blocks_(model::regression_blocks(weights.config)),
       prediction_blocks_(model::prediction_blocks(weights.config))
 {
+    body_parameters_ = model::weight_layout(weights.config).size();  // the file's order: the body's first
     for (const model::Tensor& t : weights.tensors) {
         names_.push_back(t.name);
         parameters_.push_back(from_values(t.values, t.shape).set_requires_grad(true));
     }
+    contact_head_ = weights.has_contact_head();
+    if (contact_head && !contact_head_) add_contact_head();
+}
+
+void TorchNetwork::add_contact_head()
+{
+    torch::NoGradGuard no_grad;
+    for (const model::TensorSpec& spec : model::contact_layout(config_)) {
+        names_.push_back(spec.name);
+        parameters_.push_back(initial_value(spec, config_.width).set_requires_grad(true));
+    }
+    contact_head_ = true;
 }
 
 const torch::Tensor& TorchNetwork::p(const std::string& name) const
@@ -232,6 +247,22 @@ torch::Tensor TorchNetwork::decode_joints(const torch::Tensor& z) const
            p(names::join(names::kDecoderOut, names::kBias));
 }
 
+// The contact head: per foot, its own two-layer MLP over its ankle's and
+// foot's tokens: [B, 22, 2d] -> [B, 2] logits.
+torch::Tensor TorchNetwork::contact_logits(const torch::Tensor& z) const
+{
+    std::vector<torch::Tensor> sides;
+    for (const auto& tokens : model::kContactTokens)
+        sides.push_back(z.index_select(1, torch::tensor({tokens[0], tokens[1]}, torch::kLong)).flatten(1));
+    const torch::Tensor legs = torch::stack(sides, 1);  // [B, 2, 2 x 2d]
+    const torch::Tensor hidden =
+        torch::relu(torch::einsum("bsi,soi->bso", {legs, p(names::join(names::kContactHidden, names::kWeight))}) +
+                    p(names::join(names::kContactHidden, names::kBias)));
+    return (torch::einsum("bsi,soi->bso", {hidden, p(names::join(names::kContactOut, names::kWeight))}) +
+            p(names::join(names::kContactOut, names::kBias)))
+        .squeeze(-1);
+}
+
 SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
 {
     const std::int64_t batch = input.features.size(0), length = input.features.size(1);
@@ -241,7 +272,7 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
     state.prediction_hidden = torch::zeros({batch, config_.width}, options);
     state.regression_sfc = block_diagonal(names::kRegressionSfc, regression_blocks_);
     state.prediction_sfc = block_diagonal(names::kPredictionSfc, prediction_blocks_);
-    std::vector<torch::Tensor> rotations, positions, decoded;
+    std::vector<torch::Tensor> rotations, positions, decoded, contact;
     for (std::int64_t step = 0; step < length; ++step) {
         const torch::Tensor x = input.features.select(1, step);
         const torch::Tensor frame_rotation = input.rotation.select(1, step);     // [B, 3, 3]
@@ -270,8 +301,10 @@ SequenceOutput TorchNetwork::forward(const SequenceInput& input) const
         rotations.push_back(rotation);
         positions.push_back(position);
         decoded.push_back(out);
+        if (contact_head_) contact.push_back(contact_logits(z));
     }
-    return {torch::stack(rotations, 1), torch::stack(positions, 1), torch::stack(decoded, 1)};
+    return {torch::stack(rotations, 1), torch::stack(positions, 1), torch::stack(decoded, 1),
+            contact_head_ ? torch::stack(contact, 1) : torch::Tensor()};
 }
 
 }  // namespace relia::train

@@ -129,10 +129,13 @@ torch::Tensor forward_kinematics(const torch::Tensor& rotations, const torch::Te
     return torch::stack(position, 2);
 }
 
-std::string config_line(const model::NetworkConfig& c)
+constexpr std::string_view kContactHeadWord = "contact-head";  // config.txt: the run's network has one
+
+std::string config_line(const model::NetworkConfig& c, bool contact_head)
 {
     return c.name + " " + std::to_string(c.trackers) + " " + std::to_string(c.width) + " " + std::to_string(c.layers) +
-           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width);
+           " " + std::to_string(c.heads) + " " + std::to_string(c.ffn_width) +
+           (contact_head ? " " + std::string(kContactHeadWord) : "");
 }
 
 std::string config_line(const WindowedConfig& c)
@@ -151,18 +154,21 @@ public:
     virtual int context() const = 0;
     virtual int trackers() const = 0;
     virtual std::string config_line() const = 0;
+    // Whether parameters()[i] is part of the body network (not the contact head).
+    virtual bool is_body_parameter(std::size_t i) const = 0;
     // A snapshot that steps frames, for validation.
     virtual std::unique_ptr<model::FrameModel> frame_model() const = 0;
 };
 
 class ReliaTrainable final : public Trainable {
 public:
-    explicit ReliaTrainable(const model::NetworkConfig& config) : net_(config) {}
+    ReliaTrainable(const model::NetworkConfig& config, bool contact_head) : net_(config, contact_head) {}
     SequenceOutput forward(const SequenceInput& input) const override { return net_.forward(input); }
     std::vector<torch::Tensor>& parameters() override { return net_.parameters(); }
     int context() const override { return 0; }
     int trackers() const override { return static_cast<int>(net_.config().trackers); }
-    std::string config_line() const override { return train::config_line(net_.config()); }
+    std::string config_line() const override { return train::config_line(net_.config(), net_.has_contact_head()); }
+    bool is_body_parameter(std::size_t i) const override { return !net_.is_contact_parameter(i); }
     std::unique_ptr<model::FrameModel> frame_model() const override
     {
         return std::make_unique<model::Animator>(net_.to_weights());
@@ -180,6 +186,7 @@ public:
     int context() const override { return static_cast<int>(net_.config().window) - 1; }
     int trackers() const override { return static_cast<int>(net_.config().trackers); }
     std::string config_line() const override { return train::config_line(net_.config()); }
+    bool is_body_parameter(std::size_t) const override { return true; }
     std::unique_ptr<model::FrameModel> frame_model() const override
     {
         WindowedNetwork copy(net_.config());
@@ -205,27 +212,40 @@ Batch slice(const Batch& b, std::int64_t from, std::int64_t count)
             part(b.scale)};
 }
 
-// The feet and the floor: the depth of the ankle and foot joints under y = 0,
-// and the step of each foot joint in the frames where the truth's is in
-// contact (under GroundTotals::kContactHeight, slower than kContactSpeed).
-torch::Tensor floor_loss(const torch::Tensor& world, const torch::Tensor& truth_world)
+torch::Tensor per_frame_change(const torch::Tensor& p)
+{
+    return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
+}
+
+const torch::Tensor& foot_joints()
+{
+    static const torch::Tensor feet = torch::tensor({joints::kLeftFoot, joints::kRightFoot}, torch::kLong);
+    return feet;
+}
+
+// Each foot's contact in frames 1..L-1 of the truth [B, L, 22, 3] (world),
+// by eval::GroundTotals' rule: under kContactHeight, slower than
+// kContactSpeed. [B, L - 1, 2], 1 where it stands.
+torch::Tensor truth_contact(const torch::Tensor& truth_world)
 {
     using eval::GroundTotals;
+    const torch::Tensor truth_feet = truth_world.index_select(2, foot_joints());
+    const double contact_step = GroundTotals::kContactSpeed / replay::kModelFrameRate;  // m per frame
+    return (truth_feet.narrow(1, 1, truth_feet.size(1) - 1).select(-1, 1) < GroundTotals::kContactHeight)
+        .logical_and(per_frame_change(truth_feet).norm(2, -1) < contact_step)
+        .to(torch::kFloat32);
+}
+
+// The feet and the floor: the depth of the ankle and foot joints under y = 0,
+// and the step of each foot joint in the frames where the truth's is in contact.
+torch::Tensor floor_loss(const torch::Tensor& world, const torch::Tensor& truth_world)
+{
     const torch::Tensor floor_joints =
         torch::tensor({joints::kLeftAnkle, joints::kRightAnkle, joints::kLeftFoot, joints::kRightFoot}, torch::kLong);
-    const torch::Tensor foot_joints = torch::tensor({joints::kLeftFoot, joints::kRightFoot}, torch::kLong);
     const torch::Tensor below = torch::relu(-world.index_select(2, floor_joints).select(-1, 1)).mean();
-    const auto step = [](const torch::Tensor& p) {
-        return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
-    };
-    const torch::Tensor truth_feet = truth_world.index_select(2, foot_joints),
-                        feet = world.index_select(2, foot_joints);
-    const double contact_step = GroundTotals::kContactSpeed / replay::kModelFrameRate;  // m per frame
-    const torch::Tensor contact =
-        (truth_feet.narrow(1, 1, truth_feet.size(1) - 1).select(-1, 1) < GroundTotals::kContactHeight)
-            .logical_and(step(truth_feet).norm(2, -1) < contact_step)
-            .to(torch::kFloat32);
-    const torch::Tensor sliding = (step(feet).norm(2, -1) * contact).sum() / contact.sum().clamp_min(1.0);
+    const torch::Tensor contact = truth_contact(truth_world);
+    const torch::Tensor sliding = (per_frame_change(world.index_select(2, foot_joints())).norm(2, -1) * contact).sum() /
+                                  contact.sum().clamp_min(1.0);
     return below + sliding;
 }
 
@@ -244,9 +264,6 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
     const torch::Tensor fk_world =
         torch::matmul(fk.unsqueeze(-2), batch.input.rotation.transpose(-1, -2).unsqueeze(2)).squeeze(-2) +
         batch.input.origin.unsqueeze(2);
-    const auto per_frame_change = [](const torch::Tensor& p) {
-        return p.narrow(1, 1, p.size(1) - 1) - p.narrow(1, 0, p.size(1) - 1);
-    };
     const torch::Tensor predicted_velocity = per_frame_change(fk_world),
                         true_velocity = per_frame_change(batch.truth_world);
     const torch::Tensor velocity = torch::l1_loss(predicted_velocity, true_velocity);
@@ -257,9 +274,21 @@ LossTerms compute_losses(const Trainable& net, const Batch& batch, const torch::
         torch::l1_loss(per_frame_change(predicted_velocity), per_frame_change(true_velocity));
     if (o.acceleration_weight > 0) total = total + o.acceleration_weight * acceleration;
     if (o.floor_weight > 0) total = total + o.floor_weight * floor_loss(fk_world, batch.truth_world);
-    return {orientation.item<double>(), rotation.item<double>(),
-            fk_position.item<double>(), decoded_position.item<double>(),
-            velocity.item<double>(),    acceleration.item<double>(),
+    double contact = 0.0;
+    if (out.contact.defined()) {
+        // Frame 0 of a sequence has no step before it to label.
+        const torch::Tensor loss = torch::binary_cross_entropy_with_logits(
+            out.contact.narrow(1, 1, out.contact.size(1) - 1), truth_contact(batch.truth_world));
+        total = total + o.contact_weight * loss;
+        contact = loss.item<double>();
+    }
+    return {orientation.item<double>(),
+            rotation.item<double>(),
+            fk_position.item<double>(),
+            decoded_position.item<double>(),
+            velocity.item<double>(),
+            acceleration.item<double>(),
+            contact,
             total.item<double>()};
 }
 
@@ -282,6 +311,8 @@ std::string recipe_line(const TrainOptions& o)
     // Only when asked for, so that the runs from before resume as they did.
     if (o.acceleration_weight > 0) line += ", acceleration loss " + std::to_string(o.acceleration_weight);
     if (o.floor_weight > 0) line += ", floor loss " + std::to_string(o.floor_weight);
+    if (o.contact_weight > 0) line += ", contact loss " + std::to_string(o.contact_weight);
+    if (o.freeze_body) line += ", body frozen";
     return line;
 }
 
@@ -293,6 +324,11 @@ Result<model::NetworkConfig> read_config(const fs::path& run_dir)
         return Error{(run_dir / "config.txt").string() +
                      ": missing or unreadable; is this a ReliaAvatar training run folder?"};
     return c;
+}
+
+bool has_contact_head(const fs::path& run_dir)
+{
+    return read_config_text(run_dir).ends_with(" " + std::string(kContactHeadWord));
 }
 
 Result<WindowedConfig> read_windowed_config(const fs::path& run_dir)
@@ -437,17 +473,19 @@ struct LossWindow {
 };
 
 constexpr std::string_view kLogHeader =
-    "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\tacceleration\ttotal\tval_mpjpe_cm\n";
+    "iteration\torientation\trotation\tfk_position\tdecoded_position\tvelocity\tacceleration\tcontact\ttotal\t"
+    "val_mpjpe_cm\n";
 
 std::string progress_line(int done, int iterations, const LossTerms& mean, double lr, double rate,
                           const double* validation)
 {
     char line[320];
     std::snprintf(line, sizeof line,
-                  "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f acc %.5f)  lr %.2g  "
-                  "%.2f it/s  ETA %.0f min%s",
+                  "iter %d/%d  loss %.4f (ori %.4f rot %.4f smpl-pos %.4f dec-pos %.4f vel %.4f acc %.5f contact "
+                  "%.4f)  lr %.2g  %.2f it/s  ETA %.0f min%s",
                   done, iterations, mean.total, mean.orientation, mean.rotation, mean.fk_position,
-                  mean.decoded_position, mean.velocity, mean.acceleration, lr, rate, (iterations - done) / rate / 60.0,
+                  mean.decoded_position, mean.velocity, mean.acceleration, mean.contact, lr, rate,
+                  (iterations - done) / rate / 60.0,
                   validation ? ("  val MPJPE " + std::to_string(*validation).substr(0, 5) + " cm").c_str() : "");
     return line;
 }
@@ -455,8 +493,8 @@ std::string progress_line(int done, int iterations, const LossTerms& mean, doubl
 void append_history(std::ofstream& history, int done, const LossTerms& mean, const double* validation)
 {
     history << done << '\t' << mean.orientation << '\t' << mean.rotation << '\t' << mean.fk_position << '\t'
-            << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.acceleration << '\t' << mean.total << '\t'
-            << (validation ? std::to_string(*validation) : "") << '\n';
+            << mean.decoded_position << '\t' << mean.velocity << '\t' << mean.acceleration << '\t' << mean.contact
+            << '\t' << mean.total << '\t' << (validation ? std::to_string(*validation) : "") << '\n';
     history.flush();
 }
 
@@ -490,7 +528,7 @@ Result<model::Weights> load_run(const fs::path& run_dir)
 {
     auto config = read_config(run_dir);
     if (!config) return config.error();
-    TorchNetwork net(*config);
+    TorchNetwork net(*config, has_contact_head(run_dir));
     if (Status s = load_parameters(run_dir / "parameters.pt", net.parameters()); !s) return s.error();
     return net.to_weights();
 }
@@ -523,7 +561,9 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
     if (o.windowed)
         net = std::make_unique<WindowedTrainable>(*o.windowed);
     else
-        net = std::make_unique<ReliaTrainable>(o.config);
+        net = std::make_unique<ReliaTrainable>(o.config, o.contact_weight > 0);
+    if (o.freeze_body && o.contact_weight <= 0)
+        return Error{"--freeze-body trains the contact head alone: give it --contact-loss"};
     const int frames = net->context() + o.length;                                     // per sequence
     const int source_frames = source_frames_for(frames, o.augmentation.max_speed());  // at the fastest
     std::erase_if(training, [&](const Clip* c) { return static_cast<int>(c->frames.size()) < source_frames; });
@@ -546,6 +586,11 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
         share = o.batch / o.distributed->world_size;
     }
     const bool lead = !group || group->rank() == 0;  // logs, validates, checkpoints
+    if (o.freeze_body) {
+        // No gradient reaches the body: the pass through it builds no graph and Adam leaves it be.
+        for (std::size_t i = 0; i < net->parameters().size(); ++i)
+            if (net->is_body_parameter(i)) net->parameters()[i].set_requires_grad(false);
+    }
     torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate));
     int start = 0;
     const Checkpoint checkpoint(o.run_dir);
@@ -556,7 +601,8 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             !recorded.empty() && recorded != recipe_line(o))
             return Error{(o.run_dir / "recipe.txt").string() + ": this run was trained with " + recorded + ", not " +
                          recipe_line(o) +
-                         "; resume it with the same --loss-returns, --no-bridge, --acceleration-loss and --floor-loss, "
+                         "; resume it with the same --loss-returns, --no-bridge, --acceleration-loss, --floor-loss, "
+                         "--contact-loss and --freeze-body, "
                          "or use a new "
                          "folder"};
         Result<int> restored = checkpoint.restore(net->parameters(), optimizer);
@@ -570,7 +616,7 @@ Result<TrainResult> train(const std::vector<Clip>& clips, const TrainOptions& o)
             if (!file) return file.error();
             Result<model::Weights> weights = initial_weights_for(*file, o.config);
             if (!weights) return Error{o.initial_weights->string() + ": " + weights.error().message};
-            TorchNetwork initial(*weights);
+            TorchNetwork initial(*weights, o.contact_weight > 0);  // a new head where the file has none
             torch::NoGradGuard no_grad;
             for (std::size_t i = 0; i < net->parameters().size(); ++i)
                 net->parameters()[i].copy_(initial.parameters()[i]);

@@ -69,7 +69,7 @@ SequenceOutput WindowedNetwork::forward(const SequenceInput& input) const
                                       .permute({0, 1, 3, 2})
                                       .reshape({batch * length, window, input.features.size(2)});
     const torch::Tensor out = forward_windows(windows).view({batch, length, kJointCount, model::kDecodedPerJoint});
-    return {matrix_from_sixd(out.narrow(3, 0, 6)), out.narrow(3, 6, 3), out};
+    return {matrix_from_sixd(out.narrow(3, 0, 6)), out.narrow(3, 6, 3), out, torch::Tensor()};  // no contact head
 }
 
 Status WindowedNetwork::save(const std::filesystem::path& file) const

@@ -56,8 +56,9 @@ extern "C" {
 #define RELIA_MAGIC 0x314d5341494c4552ull /* "RELIASM1" as little-endian bytes */
 #define RELIA_ABI_MAJOR 1                 /* bumped when an existing field changes */
 /* RELIA_ABI_MINOR is bumped when fields are appended or meanings added (1.1: source status, 1.2: outputs,
- * 1.3: refusals, 1.4: calibration, 1.5: the planted feet in relia_frame.flags). */
-#define RELIA_ABI_MINOR 5
+ * 1.3: refusals, 1.4: calibration, 1.5: the planted feet in relia_frame.flags, 1.6: each foot's learned
+ * contact probability in what was relia_frame.reserved). */
+#define RELIA_ABI_MINOR 6
 #define RELIA_JOINT_COUNT 22
 #define RELIA_TRACKER_COUNT 4 /* head, left hand, right hand, pelvis */
 #define RELIA_DEFAULT_NAME "relia"
@@ -104,6 +105,13 @@ extern "C" {
  * docs/animator.md), so an app may place a footstep; never set by an older publisher. */
 #define RELIA_FRAME_LEFT_FOOT_PLANTED 4u
 #define RELIA_FRAME_RIGHT_FOOT_PLANTED 8u
+/* ABI 1.6: relia_frame.contact_probability holds each foot's contact probability, from the model's
+ * contact head (a model without one, or an older publisher, leaves the flag clear and the field 0). */
+#define RELIA_FRAME_CONTACT_PROBABILITY 16u
+/* relia_frame.contact_probability[foot] / RELIA_CONTACT_PROBABILITY_ONE is the probability, 0..1. */
+#define RELIA_CONTACT_PROBABILITY_ONE 65535u
+#define RELIA_LEFT_FOOT 0
+#define RELIA_RIGHT_FOOT 1
 
 /* Return values. */
 #define RELIA_OK 0
@@ -144,7 +152,7 @@ typedef struct relia_frame {
     float local_rotations[RELIA_JOINT_COUNT][4]; /* SMPL-22, relative to the parent; joint 0 global */
     float positions[RELIA_JOINT_COUNT][3];       /* world joint positions */
     float root_translation[3];                   /* world position of the pelvis joint */
-    uint32_t reserved;
+    uint16_t contact_probability[2];             /* ABI 1.6, with RELIA_FRAME_CONTACT_PROBABILITY: left, right */
 } relia_frame;
 
 typedef struct relia_slot {

@@ -12,6 +12,7 @@
 #include "relia/model/frame_model.hpp"
 #include "relia/model/grounding.hpp"
 #include "relia/model/kernels.hpp"
+#include "relia/model/layers/contact_head.hpp"
 #include "relia/model/layers/encoder_layer.hpp"
 #include "relia/model/layers/gru.hpp"
 #include "relia/model/layers/joint_decoder.hpp"
@@ -25,6 +26,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 namespace relia::model {
@@ -50,6 +52,13 @@ public:
     // The grounding alone (with the other corrections on): on unless switched off.
     void set_grounding(bool on) { grounding_on_ = on; }
     bool grounding() const { return grounding_on_; }
+    // Whether the weights have the contact head (network_config.hpp): then
+    // each pose carries each foot's contact probability, and the grounding
+    // plants and lifts by it, unless switched off (its fixed thresholds on the
+    // network's feet instead, as for weights without one).
+    bool has_contact_head() const { return contact_head_.has_value(); }
+    void set_learned_contact(bool on) { learned_contact_on_ = on; }
+    bool learned_contact() const { return learned_contact_on_ && has_contact_head(); }
     // The floor's height in the trackers' frame (0 unless set).
     void set_floor(float height) { grounding_.set_floor(height); }
     float floor() const { return grounding_.floor(); }
@@ -88,12 +97,14 @@ private:
     std::vector<layers::EncoderLayer> encoder_layers_;
     layers::LayerNorm final_norm_;
     layers::JointDecoder decoder_;
+    std::optional<layers::ContactHead> contact_head_;
     DropoutBridge dropout_bridge_;
     TransitionBlend transition_blend_;
     Anchoring anchoring_;
     Grounding grounding_;
     bool corrections_on_ = true;
     bool grounding_on_ = true;
+    bool learned_contact_on_ = true;
     int head_lost_for_ = 0;  // frames; a return after TransitionBlend::kMinLostFrames lifts the planted feet
 
     // Recurrent state.

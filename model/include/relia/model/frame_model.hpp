@@ -33,6 +33,10 @@ struct BodyPose {
     // the grounding's contact, or a procedural body's planted feet; 0 when
     // nothing decides contact (the grounding off).
     std::uint8_t planted_feet = 0;
+    // Each foot's probability of standing (left, right), from a network's
+    // contact head; meaningful only where contact_learned.
+    std::array<float, 2> contact_probability{};
+    bool contact_learned = false;
 
     // The mean-shape rest pose standing at the origin.
     static BodyPose rest();

@@ -15,7 +15,13 @@
 //     not now); it lifts once higher than kLiftHeight or faster than
 //     kLiftSpeed, once the network's foot is kMaxDrift away from the planted
 //     spot, once the leg cannot reach it, or when the caller lifts it
-//     (lift_feet);
+//     (lift_feet). Where the pose carries a learned contact probability
+//     (BodyPose::contact_learned, the network's contact head), that decides
+//     instead: a foot plants above kPlantProbability, or above
+//     kLiftProbability if its ball is also low and slow as above (a standing
+//     foot whose probability hovers between the two), in either case only if
+//     its ball is under kLiftHeight; it lifts below kLiftProbability, and the
+//     drift, the reach and the caller still lift it;
 //   locking: a planted foot's ball stands still on the planted spot, which is
 //     the mean of where the network put the ball over the stance so far: the
 //     first frame's guess is as noisy as any, and freezing it measured worse
@@ -45,6 +51,12 @@ public:
     static constexpr float kLiftSpeed = 0.6f;        // m/s: the hysteresis above kContactSpeed
     static constexpr float kMaxDrift = 0.15f;        // m, horizontal
     static constexpr int kReleaseFrames = 12;        // 0.2 s at the model's 60 Hz
+    // Learned contact: a foot plants above kPlantProbability (or above
+    // kLiftProbability while low and slow) and lifts below kLiftProbability
+    // (chosen on Bandai and cmu-pfnn, docs/results.md: lower thresholds plant
+    // more, and cost MPJPE on other studios' capture).
+    static constexpr float kPlantProbability = 0.9f;
+    static constexpr float kLiftProbability = 0.6f;
     static constexpr float kFrameRate = kModelFrameRate;
 
     explicit Grounding(const Skeleton& skeleton = Skeleton()) : skeleton_(skeleton) {}
@@ -81,7 +93,9 @@ private:
     };
 
     // Where the foot's ball goes this frame, and its planted state updated.
-    Eigen::Vector3f place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant);
+    // `contact_probability`: the foot's learned one, or null (thresholds decide).
+    Eigen::Vector3f place_ball(Foot& foot, const Eigen::Vector3f& network_ball, bool may_plant,
+                               const float* contact_probability);
     void lift(Foot& foot, const Eigen::Vector3f& network_ball);
 
     Skeleton skeleton_;

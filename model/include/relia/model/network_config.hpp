@@ -77,6 +77,18 @@ struct TensorSpec {
 // weights are [out, in] as in PyTorch.
 std::vector<TensorSpec> weight_layout(const NetworkConfig& config);
 
+// The contact head, an optional part of a weights file: per foot, a two-layer
+// MLP from the ankle's and the foot's final tokens, concatenated (2 x 2d ->
+// kContactHiddenWidth -> 1), to the logit of that foot standing (the contact
+// rule of relia eval's ground metrics, on the truth). It reads the
+// Transformer's output and feeds nothing back, so a body network with or
+// without it moves the same.
+inline constexpr std::uint32_t kContactHiddenWidth = 32;
+inline constexpr std::array<std::array<int, 2>, 2> kContactTokens = {
+    {{joints::kLeftAnkle, joints::kLeftFoot}, {joints::kRightAnkle, joints::kRightFoot}}};
+// contact.hidden.{weight [2, h, 4d], bias [2, h]}, contact.out.{weight [2, 1, h], bias [2, 1]}.
+std::vector<TensorSpec> contact_layout(const NetworkConfig& config);
+
 // Appends the tensors of pre-norm Transformer encoder layers and their final
 // norm: PREFIX.layerL.{norm1, attention.in, attention.out, norm2, ffn.in,
 // ffn.out}, PREFIX.norm (the baseline's encoder shares this layout).

@@ -25,6 +25,9 @@ inline constexpr std::string_view kJointEmbedding = "transformer.joint_embedding
 inline constexpr std::string_view kTransformer = "transformer";
 inline constexpr std::string_view kDecoderHidden = "decoder.hidden";
 inline constexpr std::string_view kDecoderOut = "decoder.out";
+// The contact head (optional): each foot's contact from its leg's tokens.
+inline constexpr std::string_view kContactHidden = "contact.hidden";
+inline constexpr std::string_view kContactOut = "contact.out";
 
 // Parameters of a linear layer, a layer norm and a sparse FC.
 inline constexpr std::string_view kWeight = "weight";

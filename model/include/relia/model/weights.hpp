@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The weights file (.rlw): a network config and its named float32 tensors.
 //
-// Layout, version 1, little-endian:
+// Layout, version 2 (1 where the file has no contact head), little-endian:
 //   0    8   magic "RELIAWTS"
 //   8    4   u32 format version (1)
 //   12   4   u32 config name length N, then N bytes
@@ -13,7 +13,8 @@
 //   end  4   u32 CRC-32 (zlib) of every byte before it
 // The loader checks the checksum first, then every table entry against the
 // file size, then the set of tensors and every shape against
-// weight_layout(config).
+// weight_layout(config), and contact_layout(config), which a file holds
+// whole or not at all (version 2; a version-1 reader refuses it by version).
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -27,7 +28,8 @@
 
 namespace relia::model {
 
-inline constexpr std::uint32_t kWeightsVersion = 1;
+inline constexpr std::uint32_t kWeightsVersion = 2;       // adds the optional contact head
+inline constexpr std::uint32_t kFirstWeightsVersion = 1;  // the body network alone
 
 struct Tensor {
     std::string name;
@@ -37,9 +39,10 @@ struct Tensor {
 
 struct Weights {
     NetworkConfig config;
-    std::vector<Tensor> tensors;  // in weight_layout(config) order
+    std::vector<Tensor> tensors;  // in weight_layout(config) order, then contact_layout(config)'s if present
 
     const Tensor* find(std::string_view name) const;
+    bool has_contact_head() const;
 };
 
 std::vector<std::byte> serialize_weights(const Weights& weights);

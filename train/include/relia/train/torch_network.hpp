@@ -29,13 +29,17 @@ struct SequenceOutput {
     torch::Tensor rotations;  // [B, L, 22, 3, 3] local rotations, joint 0 in the canonical frame
     torch::Tensor positions;  // [B, L, 22, 3] decoded positions, canonical frame
     torch::Tensor decoded;    // [B, L, 22, 9] raw decoder output
+    torch::Tensor contact;    // [B, L, 2] each foot's contact logit (left, right); undefined without the head
 };
 
 class TorchNetwork {
 public:
-    // Randomly initialised (seeded by torch::manual_seed beforehand).
-    explicit TorchNetwork(const model::NetworkConfig& config);
-    explicit TorchNetwork(const model::Weights& weights);
+    // Randomly initialised (seeded by torch::manual_seed beforehand), with
+    // the contact head (model::contact_layout) if asked for.
+    explicit TorchNetwork(const model::NetworkConfig& config, bool contact_head = false);
+    // The weights' tensors; `contact_head` adds a randomly initialised one
+    // where the weights have none.
+    explicit TorchNetwork(const model::Weights& weights, bool contact_head = false);
 
     // The autoregressive pass over L steps: the output of step t, turned into
     // the canonical frame of step t + 1, feeds the prediction path; gradients
@@ -43,7 +47,10 @@ public:
     SequenceOutput forward(const SequenceInput& input) const;
 
     const model::NetworkConfig& config() const { return config_; }
+    bool has_contact_head() const { return contact_head_; }
     std::vector<torch::Tensor>& parameters() { return parameters_; }
+    // Whether parameters()[i] belongs to the contact head (the rest is the body network).
+    bool is_contact_parameter(std::size_t i) const { return i >= body_parameters_; }
     model::Weights to_weights() const;
 
 private:
@@ -68,10 +75,14 @@ private:
                            const torch::Tensor& origin) const;
     torch::Tensor prediction_tokens(const torch::Tensor& feedback_features, Recurrence& state) const;
     torch::Tensor decode_joints(const torch::Tensor& z) const;
+    torch::Tensor contact_logits(const torch::Tensor& z) const;
+    void add_contact_head();
 
     model::NetworkConfig config_;
     std::vector<std::string> names_;
     std::vector<torch::Tensor> parameters_;
+    std::size_t body_parameters_ = 0;  // parameters_ before the contact head's
+    bool contact_head_ = false;
     std::vector<model::SparseBlock> regression_blocks_, prediction_blocks_;
 };
 

@@ -58,6 +58,14 @@ struct TrainOptions {
     // far the ankle and foot joints are under it, plus how far a foot moves
     // while the truth's is in contact (eval::GroundTotals' contact rule), m.
     double floor_weight = 0.0;
+    // Above 0: the network gets the contact head (model::contact_layout; a
+    // new one where --init's weights have none) and this weight on its loss:
+    // the binary cross-entropy of each foot's logit against the truth's
+    // contact (eval::GroundTotals' rule).
+    double contact_weight = 0.0;
+    // Only the contact head trains; the body network's tensors stay as the
+    // initial weights have them, so the body moves exactly as before.
+    bool freeze_body = false;
     int validate_every = 250;  // validation MPJPE on held-out clips, through the Eigen animator
     int checkpoint_every = 50;
     int log_every = 10;
@@ -81,15 +89,18 @@ struct TrainOptions {
 
 struct LossTerms {
     double orientation = 0, rotation = 0, fk_position = 0, decoded_position = 0, velocity = 0, acceleration = 0,
-           total = 0;
+           contact = 0, total = 0;  // contact: 0 without the contact head
 
     // The terms in the order above, for the sums and exchanges that treat them alike.
-    static constexpr std::size_t kCount = 7;
+    static constexpr std::size_t kCount = 8;
     std::array<double, kCount> values() const
     {
-        return {orientation, rotation, fk_position, decoded_position, velocity, acceleration, total};
+        return {orientation, rotation, fk_position, decoded_position, velocity, acceleration, contact, total};
     }
-    static LossTerms from(const std::array<double, kCount>& v) { return {v[0], v[1], v[2], v[3], v[4], v[5], v[6]}; }
+    static LossTerms from(const std::array<double, kCount>& v)
+    {
+        return {v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
+    }
 };
 
 struct TrainResult {
