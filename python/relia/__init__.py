@@ -178,7 +178,7 @@ class Frame:
 
     __slots__ = ("frame_number", "flags", "sample_time_ns", "tick_time_ns", "publish_time_ns", "validity_mask",
                  "confidence", "trackers", "positions", "root_translation", "local_rotations", "global_rotations",
-                 "calibration", "epoch")
+                 "calibration", "epoch", "contact_probability")
 
     def __init__(self, raw, calibration, epoch):
         self.frame_number = raw.frame_number
@@ -191,6 +191,10 @@ class Frame:
         self.trackers = _array([tuple(t.position) + tuple(t.orientation) for t in raw.trackers])  # 4 x 7
         self.positions = _array([tuple(p) for p in raw.positions])  # 22 x 3
         self.root_translation = tuple(raw.root_translation)
+        # (left, right): each foot's probability of standing, 0..1, from the model's contact head
+        # (ABI 1.6); None from a model without one or an older reliad.
+        self.contact_probability = (tuple(v / CONTACT_PROBABILITY_ONE for v in raw.contact_probability_)
+                                    if raw.flags & FRAME_CONTACT_PROBABILITY else None)
         local = [tuple(q) for q in raw.local_rotations]
         world = [local[0]]  # joint 0's local rotation is global
         for joint in range(1, JOINT_COUNT):
@@ -215,13 +219,6 @@ class Frame:
         """(left, right): whether each foot stands on the floor (ABI 1.5; False from an older reliad)."""
         return bool(self.flags & FRAME_LEFT_FOOT_PLANTED), bool(self.flags & FRAME_RIGHT_FOOT_PLANTED)
 
-    @property
-    def contact_probability(self):
-        """(left, right): each foot's probability of standing, 0..1, from the model's contact head
-        (ABI 1.6); None from a model without one or an older reliad."""
-        if not self.flags & FRAME_CONTACT_PROBABILITY:
-            return None
-        return tuple(v / CONTACT_PROBABILITY_ONE for v in self.contact_probability_)
 
     def valid(self, tracker):
         """Whether tracker `tracker` (0 head, 1 left hand, 2 right hand, 3 pelvis) was measured."""

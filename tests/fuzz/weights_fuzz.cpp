@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzz target: .rlw weights files. The harness fixes up the trailing CRC-32,
 // so the fuzzer reaches the table and shape checks behind the checksum. An
-// accepted file has every tensor of its config's layout, each the right size.
+// accepted file has every tensor of its config's layout, each the right size,
+// and the contact head's whole or none of them.
 #include "fuzz_check.hpp"
 
 #include "relia/model/network_config.hpp"
@@ -24,7 +25,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     const Result<model::Weights> weights = model::parse_weights(bytes, "fuzz.rlw");
     if (fuzz::refused(weights, "fuzz.rlw")) return 0;
-    const std::vector<model::TensorSpec> layout = model::weight_layout(weights->config);
+    std::vector<model::TensorSpec> layout = model::weight_layout(weights->config);
+    if (weights->has_contact_head())  // optional, and then whole
+        for (model::TensorSpec& spec : model::contact_layout(weights->config)) layout.push_back(std::move(spec));
     fuzz::check(layout.size() == weights->tensors.size());
     for (std::size_t i = 0; i < layout.size(); ++i) {
         fuzz::check(weights->tensors[i].name == layout[i].name);
