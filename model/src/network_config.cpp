@@ -101,7 +101,7 @@ void append_encoder_layout(std::vector<TensorSpec>& specs, const std::string& pr
     norm(names::join(prefix, names::kFinalNorm));
 }
 
-std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
+std::vector<TensorSpec> weight_layout(const NetworkConfig& c, bool contact_head)
 {
     namespace names = tensor_names;
     const std::uint32_t d = c.width, w = c.token_width(), t = c.trackers;
@@ -137,6 +137,8 @@ std::vector<TensorSpec> weight_layout(const NetworkConfig& c)
     add(names::join(names::kDecoderHidden, names::kBias), {joints, d});
     add(names::join(names::kDecoderOut, names::kWeight), {joints, kDecodedPerJoint, d});
     add(names::join(names::kDecoderOut, names::kBias), {joints, kDecodedPerJoint});
+    if (contact_head)
+        for (TensorSpec& spec : contact_layout(c)) specs.push_back(std::move(spec));
     return specs;
 }
 

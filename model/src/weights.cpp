@@ -109,8 +109,7 @@ Result<Weights> parse_weights(std::span<const std::byte> bytes, std::string_view
     if (!table.read(count, "tensor count", error)) return error;
 
     std::map<std::string, TensorSpec> expected;
-    for (TensorSpec& spec : weight_layout(c)) expected.emplace(spec.name, spec);
-    for (TensorSpec& spec : contact_layout(c)) expected.emplace(spec.name, spec);
+    for (TensorSpec& spec : weight_layout(c, /*contact_head=*/true)) expected.emplace(spec.name, spec);
     std::map<std::string, Tensor> found;
     for (std::uint32_t i = 0; i < count; ++i) {
         const std::size_t entry_at = table.offset();

@@ -219,7 +219,6 @@ class Frame:
         """(left, right): whether each foot stands on the floor (ABI 1.5; False from an older reliad)."""
         return bool(self.flags & FRAME_LEFT_FOOT_PLANTED), bool(self.flags & FRAME_RIGHT_FOOT_PLANTED)
 
-
     def valid(self, tracker):
         """Whether tracker `tracker` (0 head, 1 left hand, 2 right hand, 3 pelvis) was measured."""
         return bool(self.validity_mask >> tracker & 1)

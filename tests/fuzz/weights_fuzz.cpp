@@ -25,9 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     const Result<model::Weights> weights = model::parse_weights(bytes, "fuzz.rlw");
     if (fuzz::refused(weights, "fuzz.rlw")) return 0;
-    std::vector<model::TensorSpec> layout = model::weight_layout(weights->config);
-    if (weights->has_contact_head())  // optional, and then whole
-        for (model::TensorSpec& spec : model::contact_layout(weights->config)) layout.push_back(std::move(spec));
+    // The contact head is optional, and then whole.
+    const std::vector<model::TensorSpec> layout = model::weight_layout(weights->config, weights->has_contact_head());
     fuzz::check(layout.size() == weights->tensors.size());
     for (std::size_t i = 0; i < layout.size(); ++i) {
         fuzz::check(weights->tensors[i].name == layout[i].name);

@@ -16,10 +16,7 @@ inline model::Weights random_weights(const model::NetworkConfig& config, unsigne
     std::mt19937 rng(seed);
     std::normal_distribution<float> n(0.0f, sd);
     model::Weights w{config, {}};
-    std::vector<model::TensorSpec> layout = model::weight_layout(config);
-    if (contact_head)
-        for (model::TensorSpec& spec : model::contact_layout(config)) layout.push_back(std::move(spec));
-    for (const model::TensorSpec& spec : layout) {
+    for (const model::TensorSpec& spec : model::weight_layout(config, contact_head)) {
         model::Tensor t{spec.name, spec.shape, std::vector<float>(spec.size())};
         const bool gain = spec.name.find("norm") != std::string::npos && spec.name.ends_with(".weight");
         for (float& v : t.values) v = n(rng) + (gain ? 1.0f : 0.0f);

@@ -73,9 +73,10 @@ struct TensorSpec {
     std::size_t size() const;
 };
 
-// Every weight tensor of the network for `config`, in file order. Linear
-// weights are [out, in] as in PyTorch.
-std::vector<TensorSpec> weight_layout(const NetworkConfig& config);
+// Every weight tensor of the network for `config`, in file order, then the
+// contact head's (contact_layout) if asked for. Linear weights are [out, in]
+// as in PyTorch.
+std::vector<TensorSpec> weight_layout(const NetworkConfig& config, bool contact_head = false);
 
 // The contact head, an optional part of a weights file: per foot, a two-layer
 // MLP from the ankle's and the foot's final tokens, concatenated (2 x 2d ->
