@@ -73,6 +73,21 @@ Result<model::Calibration> parse_calibration(std::string_view text, const std::s
         if (Status s = turns.finish(); !s) return s.error();
     }
     if (!status) return status.error();
+    if (const toml::table* t = top.subtable("offsets", status)) {
+        TableReader offsets(*t, file_name, "offsets");
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            const std::string role(kTrackerRoleNames[r]);
+            if (!t->get(role)) continue;
+            Eigen::Vector3f metres = Eigen::Vector3f::Zero();
+            if (Status s = offsets.vector3(role, metres, model::kMaxPivotOffsetM); !s) return s.error();
+            if (metres.norm() > model::kMaxPivotOffsetM)
+                return offsets.error_at(t->get(role)->source(), role, "must move the joint 0.3 m at most");
+            calibration.offsets[r] = metres;
+            calibration.offset_mask |= role_bit(r);
+        }
+        if (Status s = offsets.finish(); !s) return s.error();
+    }
+    if (!status) return status.error();
     if (Status s = top.finish(); !s) return s.error();
     return calibration;
 }
@@ -114,6 +129,15 @@ Status save_calibration(const std::filesystem::path& file, const model::Calibrat
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         if (!(calibration.measured_mask & role_bit(r))) continue;
         const Eigen::Vector3f v = rotation_vector_degrees(calibration.turns[r]);
+        std::snprintf(line, sizeof line, "%s = [%.4f, %.4f, %.4f]\n", std::string(kTrackerRoleNames[r]).c_str(), v.x(),
+                      v.y(), v.z());
+        text += line;
+    }
+    if (calibration.offset_mask)
+        text += "\n# Where each tracker's joint is, from the second pose: metres in its joint's frame.\n[offsets]\n";
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (!(calibration.offset_mask & role_bit(r))) continue;
+        const Eigen::Vector3f& v = calibration.offsets[r];
         std::snprintf(line, sizeof line, "%s = [%.4f, %.4f, %.4f]\n", std::string(kTrackerRoleNames[r]).c_str(), v.x(),
                       v.y(), v.z());
         text += line;

@@ -42,8 +42,8 @@ Result split_over_threads(std::size_t recordings, int threads, const Work& work)
 
 // How recording `index`'s trackers sit under `placement`: the input stage
 // to stream them through, and the mounts they are worn with (none: as the
-// stage says). Calibrated: the calibration on the user standing still first,
-// counted into `result`.
+// stage says). Calibrated: the calibration on the user standing still and in
+// the second pose first, counted into `result`.
 struct Placed {
     model::InputStage stage;
     std::optional<std::array<RigidPose, kTrackerRoleCount>> mounts;
@@ -60,7 +60,8 @@ Placed place(const TestRecording& recording, std::uint64_t seed, Placement place
     if (placement == Placement::Calibrated) {
         const float facing = static_cast<float>((seed % 360) * kRadiansPerDegree);  // any way the user faces
         const Result<model::Calibration> calibration =
-            model::calibrate(standing_capture(facing, wrong.mounts, seed), configured, {});
+            model::calibrate(standing_capture(facing, wrong.mounts, seed), pivot_capture(facing, wrong.mounts, seed),
+                             configured, {});
         if (result) ++result->calibrations;
         if (calibration)
             calibration->apply_to(configured);

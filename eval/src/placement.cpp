@@ -21,6 +21,15 @@ constexpr double kMaxHeightError = 0.10;
 // and 14 for the wrists).
 constexpr double kHeadOwnDeg = 7.0, kWristOwnDeg = 13.0;
 constexpr float kSwayM = 0.01f, kNoiseM = 0.002f, kNoiseDeg = 1.0f;
+// The second pose as people do it when asked (degrees either way): looking
+// around, nodding, rolling and bending the wrists, twisting and tilting the
+// hips; up to this share of the nod in the neck, below the head joint; and
+// 3 mm of each joint's own sway.
+constexpr double kHeadTurnDeg[2] = {20.0, 40.0}, kHeadNodDeg[2] = {12.0, 25.0};
+constexpr double kWristRollDeg[2] = {25.0, 50.0}, kWristBendDeg[2] = {15.0, 35.0};
+constexpr double kHipTwistDeg[2] = {10.0, 20.0}, kHipTiltDeg[2] = {10.0, 20.0};
+constexpr double kMaxNeckShare = 0.4;
+constexpr float kPivotSwayM = 0.003f;
 
 double between(std::mt19937_64& rng, double low, double high) { return low + (high - low) * uniform01(rng); }
 
@@ -35,6 +44,38 @@ Eigen::Quaternionf random_turn(std::mt19937_64& rng, double degrees)
 {
     return Eigen::Quaternionf(
         Eigen::AngleAxisf(static_cast<float>(degrees * kRadiansPerDegree), random_direction(rng)));
+}
+
+// The mean shape standing, arms hanging from the shoulders, facing `yaw`.
+GlobalPose standing_body(float yaw)
+{
+    const Skeleton skeleton;
+    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.0f, skeleton.rest_pelvis_height(), 0.0f));
+    pose.rotations[joints::kPelvis] = Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY());
+    pose.rotations[joints::kLeftShoulder] = Eigen::AngleAxisf(static_cast<float>(-pi / 2), Eigen::Vector3f::UnitZ());
+    pose.rotations[joints::kRightShoulder] = Eigen::AngleAxisf(static_cast<float>(pi / 2), Eigen::Vector3f::UnitZ());
+    return skeleton.forward(pose);
+}
+
+// The joints' orientations standing as the training set's subjects stand,
+// each off that by a person's own way of standing.
+std::array<Eigen::Quaternionf, kTrackerRoleCount> own_stance(float yaw, std::mt19937_64& rng)
+{
+    std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = model::standing_joints(yaw);
+    joints[0] = joints[0] * random_turn(rng, kHeadOwnDeg);
+    for (int hand = 1; hand <= 2; ++hand) joints[hand] = joints[hand] * random_turn(rng, kWristOwnDeg);
+    return joints;
+}
+
+// What a tracker worn with `mount` reports for `joint`, with its noise.
+TrackerSample measured(RigidPose joint, const RigidPose& mount, std::mt19937_64& noise)
+{
+    joint.position += kNoiseM * random_direction(noise);
+    joint.orientation = joint.orientation * random_turn(noise, kNoiseDeg);
+    TrackerSample sample;
+    sample.flags = kTrackerValid;
+    sample.pose = worn(joint, mount);
+    return sample;
 }
 
 }  // namespace
@@ -63,17 +104,8 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> standing_capture(
     float yaw, const std::array<RigidPose, kTrackerRoleCount>& mounts, std::uint64_t seed)
 {
     std::mt19937_64 rng(seed);
-    // The mean shape standing, arms hanging from the shoulders.
-    const Skeleton skeleton;
-    LocalPose pose = LocalPose::rest(Eigen::Vector3f(0.0f, skeleton.rest_pelvis_height(), 0.0f));
-    pose.rotations[joints::kPelvis] = Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY());
-    pose.rotations[joints::kLeftShoulder] = Eigen::AngleAxisf(static_cast<float>(-pi / 2), Eigen::Vector3f::UnitZ());
-    pose.rotations[joints::kRightShoulder] = Eigen::AngleAxisf(static_cast<float>(pi / 2), Eigen::Vector3f::UnitZ());
-    const GlobalPose body = skeleton.forward(pose);
-    std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = model::standing_joints(yaw);
-    joints[0] = joints[0] * random_turn(rng, kHeadOwnDeg);
-    for (int hand = 1; hand <= 2; ++hand) joints[hand] = joints[hand] * random_turn(rng, kWristOwnDeg);
-
+    const GlobalPose body = standing_body(yaw);
+    const std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = own_stance(yaw, rng);
     const int steps = static_cast<int>(std::lround(model::kCalibrationSeconds * kModelFrameRate));
     std::vector<std::array<TrackerSample, kTrackerRoleCount>> capture(static_cast<std::size_t>(steps));
     const Eigen::Vector3f sway_direction = random_direction(rng).cwiseProduct(Eigen::Vector3f(1, 0, 1)).normalized();
@@ -83,12 +115,59 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> standing_capture(
         const float sway = kSwayM * std::sin(static_cast<float>(2.0 * pi * s / steps));
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             std::mt19937_64& noise = r == static_cast<int>(TrackerRole::Pelvis) ? pelvis_rng : rng;
-            RigidPose joint{body.positions[kTrackerJoint[r]], joints[r]};
-            joint.position += sway * sway_direction + kNoiseM * random_direction(noise);
-            joint.orientation = joint.orientation * random_turn(noise, kNoiseDeg);
-            TrackerSample& sample = capture[static_cast<std::size_t>(s)][r];
-            sample.flags = kTrackerValid;
-            sample.pose = worn(joint, mounts[r]);
+            const RigidPose joint{body.positions[kTrackerJoint[r]] + sway * sway_direction, joints[r]};
+            capture[static_cast<std::size_t>(s)][r] = measured(joint, mounts[r], noise);
+        }
+    }
+    return capture;
+}
+
+std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
+    float yaw, const std::array<RigidPose, kTrackerRoleCount>& mounts, std::uint64_t seed)
+{
+    std::mt19937_64 rng(seed ^ 0x2545f4914f6cdd1dull);  // not the standing capture's draws
+    const GlobalPose body = standing_body(yaw);
+    const std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = own_stance(yaw, rng);
+    const Eigen::Vector3f up = Eigen::Vector3f::UnitY();
+    const Eigen::Vector3f across = Eigen::AngleAxisf(yaw, up) * Eigen::Vector3f::UnitX();  // toward the left
+    // Per role, two turns (about `first` and `second`) swinging with their own periods.
+    struct Swing {
+        Eigen::Vector3f first, second;
+        double first_deg, second_deg, first_period_s, second_period_s, phase;
+    };
+    std::array<Swing, kTrackerRoleCount> swings;
+    swings[0] = {up, across, between(rng, kHeadTurnDeg[0], kHeadTurnDeg[1]),
+                 between(rng, kHeadNodDeg[0], kHeadNodDeg[1]), 1.2, 0.8, between(rng, 0.0, 2.0 * pi)};
+    for (int hand : {1, 2}) {
+        const Eigen::Vector3f forearm =
+            (body.positions[kTrackerJoint[hand]] - body.positions[hand == 1 ? joints::kLeftElbow : joints::kRightElbow])
+                .normalized();
+        swings[hand] = {forearm, across, between(rng, kWristRollDeg[0], kWristRollDeg[1]),
+                        between(rng, kWristBendDeg[0], kWristBendDeg[1]), 0.9, 0.7, between(rng, 0.0, 2.0 * pi)};
+    }
+    swings[3] = {up, across, between(rng, kHipTwistDeg[0], kHipTwistDeg[1]),
+                 between(rng, kHipTiltDeg[0], kHipTiltDeg[1]), 1.25, 0.8, between(rng, 0.0, 2.0 * pi)};
+    // Some of the nod is the neck's, so the head joint is not quite still.
+    const float neck_share = static_cast<float>(between(rng, 0.0, kMaxNeckShare));
+    const Eigen::Vector3f neck = body.positions[joints::kNeck];
+
+    const int steps = static_cast<int>(std::lround(model::kPivotSeconds * kModelFrameRate));
+    std::vector<std::array<TrackerSample, kTrackerRoleCount>> capture(static_cast<std::size_t>(steps));
+    for (int s = 0; s < steps; ++s) {
+        const double t = s / kModelFrameRate;
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            const Swing& swing = swings[static_cast<std::size_t>(r)];
+            const auto angle = [&](double degrees, double period, double phase) {
+                return static_cast<float>(degrees * kRadiansPerDegree * std::sin(2.0 * pi * t / period + phase));
+            };
+            const Eigen::Quaternionf turn =
+                Eigen::AngleAxisf(angle(swing.first_deg, swing.first_period_s, swing.phase), swing.first) *
+                Eigen::AngleAxisf(angle(swing.second_deg, swing.second_period_s, 0.0), swing.second);
+            RigidPose joint{body.positions[kTrackerJoint[r]], (turn * joints[r]).normalized()};
+            if (r == static_cast<int>(TrackerRole::Head))
+                joint.position = neck + Eigen::Quaternionf::Identity().slerp(neck_share, turn) * (joint.position - neck);
+            joint.position += kPivotSwayM * random_direction(rng);
+            capture[static_cast<std::size_t>(s)][r] = measured(joint, mounts[r], rng);
         }
     }
     return capture;

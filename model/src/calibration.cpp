@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "relia/model/calibration.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -24,6 +26,26 @@ constexpr float kMinHandsApartM = 0.15f, kMaxHandsApartM = 1.2f;
 constexpr float kHangingWristShare = 0.55f, kHangingWristTolerance = 0.12f;
 
 constexpr std::uint8_t kStanceRoles = kHeadAndHands;
+
+// The second pose: each tracker must turn at least this much (RMS) about
+// the axes of its weakest direction, or its offset along it is not seen...
+constexpr float kMinPivotTurnRad = 0.1047f;  // 6 degrees
+// ...and its joint may wander this far (RMS) from the fixed point it turns about.
+constexpr float kMaxPivotWanderM = 0.02f;
+
+// What each role's tracker does in the second pose, and what must stay still.
+struct PivotAsk {
+    const char* turn;
+    const char* keep_still;
+};
+constexpr std::array<PivotAsk, kTrackerRoleCount> kPivotAsks{{
+    {"look left and right, then up and down", "keep the shoulders still"},
+    {"roll and bend the left wrist", "keep the forearm still"},
+    {"roll and bend the right wrist", "keep the forearm still"},
+    {"twist the hips left and right and tilt them forward and back", "keep the feet planted"},
+}};
+
+std::string role_name(int role) { return std::string(kTrackerRoleNames[role]); }
 
 // The head joint's height above the floor, standing, as a share of the height.
 float head_joint_share()
@@ -87,8 +109,12 @@ std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw)
 
 void Calibration::apply_to(InputCalibration& input) const
 {
-    for (int r = 0; r < kTrackerRoleCount; ++r)
-        input.offsets[r].orientation = (input.offsets[r].orientation * turns[r]).normalized();
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        RigidPose& offset = input.offsets[r];
+        // The offset is in the configured joint's frame, before the turn.
+        offset.position += offset.orientation * offsets[r];
+        offset.orientation = (offset.orientation * turns[r]).normalized();
+    }
     input.height = height;
 }
 
@@ -97,24 +123,40 @@ std::string Calibration::describe() const
     char text[64];
     std::snprintf(text, sizeof text, "height %.2f m, floor %.2f m", height, floor_height);
     std::string out = text;
-    for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (!(measured_mask & role_bit(r))) continue;
-        const Eigen::AngleAxisf turn(turns[r]);
-        std::snprintf(text, sizeof text, "; %s turned %.0f deg", std::string(kTrackerRoleNames[r]).c_str(),
-                      degrees(turn.angle()));
-        out += text;
-    }
+    const auto list = [&](std::uint8_t mask, const char* what, const char* unit, auto value) {
+        if (!mask) return;
+        out += std::string("; ") + what;
+        const char* separator = " ";
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            if (!(mask & role_bit(r))) continue;
+            std::snprintf(text, sizeof text, "%s%s %.*f", separator, role_name(r).c_str(), unit[0] == 'c' ? 1 : 0,
+                          value(r));
+            out += text;
+            separator = ", ";
+        }
+        out += std::string(" ") + unit;
+    };
+    list(measured_mask, "turned", "deg", [&](int r) { return degrees(Eigen::AngleAxisf(turns[r]).angle()); });
+    list(offset_mask, "moved", "cm", [&](int r) { return offsets[r].norm() * 100.0f; });
+    out += offset_mask ? " (standing and second pose)" : " (standing)";
     return out;
 }
 
-Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTrackerRoleCount>> samples,
-                              const InputCalibration& configured, const CalibrationRequest& request)
+namespace {
+
+// The roles a capture measures: the head and hands, and a pelvis tracker when there is one.
+Result<std::uint8_t> capture_roles(const InputCalibration& configured)
 {
     if ((configured.configured_mask & kStanceRoles) != kStanceRoles)
         return Error{"calibration needs the head and both hands tracked; this configuration does not feed them all"};
-    // A pelvis tracker, when there is one, is measured too.
-    const std::uint8_t needed = configured.configured_mask & kAllRoles;
-    // Each step's joints (world, metres), placed as the loop places them.
+    return static_cast<std::uint8_t>(configured.configured_mask & kAllRoles);
+}
+
+// Each step's joints (world, metres), placed as the loop places them; the
+// steps with every `needed` role tracked. `what`: the capture, for people.
+Result<std::vector<PlacedTrackers>> placed_steps(CalibrationCapture samples, const InputCalibration& configured,
+                                                 std::uint8_t needed, const std::string& what)
+{
     const InputStage stage(configured);
     std::vector<PlacedTrackers> steps;
     std::array<int, kTrackerRoleCount> tracked_steps{};
@@ -125,14 +167,24 @@ Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTracker
         for (int r = 0; r < kTrackerRoleCount; ++r) tracked_steps[r] += input.valid(r);
         if ((input.valid_mask & needed) == needed) steps.push_back(placed);
     }
-    const std::uint8_t measured = needed;
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if ((needed & role_bit(r)) && tracked_steps[r] < kMinTrackedShare * static_cast<float>(samples.size()))
-            return Error{"the " + std::string(kTrackerRoleNames[r]) + " tracker was lost for " +
+            return Error{"the " + role_name(r) + " tracker was lost for " +
                          std::to_string(samples.empty() ? 100 : 100 - 100 * tracked_steps[r] / samples.size()) +
-                         " % of the capture: keep every tracker tracked and try again"};
-    if (steps.empty()) return Error{"no steps to calibrate from: stand still for the whole capture and try again"};
+                         " % of " + what + ": keep every tracker tracked and try again"};
+    if (steps.empty()) return Error{"no steps in " + what + ": hold the pose for the whole capture and try again"};
+    return steps;
+}
 
+Result<Calibration> calibrate_standing(CalibrationCapture samples, const InputCalibration& configured,
+                                       const CalibrationRequest& request)
+{
+    const Result<std::uint8_t> roles = capture_roles(configured);
+    if (!roles) return roles.error();
+    const std::uint8_t measured = *roles;
+    const Result<std::vector<PlacedTrackers>> placed = placed_steps(samples, configured, measured, "the capture");
+    if (!placed) return placed.error();
+    const std::vector<PlacedTrackers>& steps = *placed;
     std::array<Mean, kTrackerRoleCount> mean;
     for (int r = 0; r < kTrackerRoleCount; ++r) {
         if (!(measured & role_bit(r))) continue;
@@ -199,6 +251,86 @@ Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTracker
         standing_joints(heading_from_hands(mean[left].position, mean[right].position));
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (measured & role_bit(r)) calibration.turns[r] = (mean[r].orientation.conjugate() * stance[r]).normalized();
+    return calibration;
+}
+
+}  // namespace
+
+Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured)
+{
+    const Result<std::uint8_t> roles = capture_roles(configured);
+    if (!roles) return roles.error();
+    const Result<std::vector<PlacedTrackers>> placed = placed_steps(samples, configured, *roles, "the second pose");
+    if (!placed) return placed.error();
+    const std::vector<PlacedTrackers>& steps = *placed;
+    const double count = static_cast<double>(steps.size());
+    PivotOffsets result;
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        if (!(*roles & role_bit(r))) continue;
+        const PivotAsk& ask = kPivotAsks[static_cast<std::size_t>(r)];
+        // p_i + R_i o = c for all i: with c the mean of p_i + R_i o, o minimises
+        // sum |(p_i - mean p) + (R_i - mean R) o|^2.
+        Eigen::Vector3d mean_position = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d mean_rotation = Eigen::Matrix3d::Zero();
+        for (const PlacedTrackers& step : steps) {
+            mean_position += step.joints[r].position.cast<double>();
+            mean_rotation += step.joints[r].orientation.toRotationMatrix().cast<double>();
+        }
+        mean_position /= count;
+        mean_rotation /= count;
+        Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d right_side = Eigen::Vector3d::Zero();
+        for (const PlacedTrackers& step : steps) {
+            const Eigen::Matrix3d a = step.joints[r].orientation.toRotationMatrix().cast<double>() - mean_rotation;
+            normal += a.transpose() * a / count;
+            right_side -= a.transpose() * (step.joints[r].position.cast<double>() - mean_position) / count;
+        }
+        // The smallest eigenvalue: the mean square turn about the axes of the
+        // direction seen least (none about one axis leaves the offset along it unseen).
+        const double weakest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(normal).eigenvalues()(0);
+        if (!(weakest >= double(kMinPivotTurnRad) * kMinPivotTurnRad))
+            return Error{"in the second pose, the " + role_name(r) + " tracker turned " +
+                         std::to_string(std::lround(degrees(static_cast<float>(std::sqrt(std::max(weakest, 0.0)))))) +
+                         " deg about a second axis, under the " +
+                         std::to_string(std::lround(degrees(kMinPivotTurnRad))) + " it needs: " + ask.turn +
+                         " more widely, and try again"};
+        const Eigen::Vector3d offset = normal.ldlt().solve(right_side);
+        double wander = 0.0;
+        for (const PlacedTrackers& step : steps) {
+            const Eigen::Vector3d joint = step.joints[r].position.cast<double>() +
+                                          step.joints[r].orientation.toRotationMatrix().cast<double>() * offset;
+            wander += (joint - (mean_position + mean_rotation * offset)).squaredNorm() / count;
+        }
+        wander = std::sqrt(wander);
+        if (!(wander <= kMaxPivotWanderM))
+            return Error{"you moved: in the second pose, the " + role_name(r) + " joint wandered " +
+                         centimetres(static_cast<float>(wander)) + " as its tracker turned; " + ask.turn + ", " +
+                         ask.keep_still + ", and try again"};
+        if (!(offset.norm() <= kMaxPivotOffsetM))
+            return Error{"in the second pose, the " + role_name(r) + " tracker turned about a point " +
+                         centimetres(static_cast<float>(offset.norm())) +
+                         " from where the configuration puts its joint: is it worn as configured? Then " + ask.turn +
+                         ", " + ask.keep_still + ", and try again"};
+        result.offsets[r] = offset.cast<float>();
+        result.measured_mask |= role_bit(r);
+    }
+    return result;
+}
+
+Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot,
+                              const InputCalibration& configured, const CalibrationRequest& request)
+{
+    if (pivot.empty()) return calibrate_standing(standing, configured, request);
+    const Result<PivotOffsets> pivots = measure_pivot_offsets(pivot, configured);
+    if (!pivots) return pivots.error();
+    // The standing capture with the joints where the second pose found them.
+    InputCalibration moved = configured;
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        moved.offsets[r].position += moved.offsets[r].orientation * pivots->offsets[r];
+    Result<Calibration> calibration = calibrate_standing(standing, moved, request);
+    if (!calibration) return calibration;
+    calibration->offsets = pivots->offsets;
+    calibration->offset_mask = pivots->measured_mask;
     return calibration;
 }
 

@@ -370,6 +370,9 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     calibration.turns[0] = Eigen::AngleAxisf(3.14159265f, Eigen::Vector3f::UnitY());
     calibration.turns[1] = Eigen::AngleAxisf(0.3f, Eigen::Vector3f(1, 2, 3).normalized());
     calibration.measured_mask = kBothHands | role_bit(TrackerRole::Head);
+    calibration.offsets[0] = Eigen::Vector3f(0.01f, -0.035f, 0.02f);  // from the second pose
+    calibration.offsets[2] = Eigen::Vector3f(-0.04f, 0.0f, 0.015f);
+    calibration.offset_mask = role_bit(TrackerRole::Head) | role_bit(TrackerRole::RightHand);
     const std::filesystem::path file = dir / "state" / "calibration.toml";
     ASSERT_TRUE(save_calibration(file, calibration));
     const Result<std::optional<model::Calibration>> read = load_calibration(file);
@@ -378,6 +381,8 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     EXPECT_NEAR((*read)->floor_height, -0.25f, 1e-4f);
     EXPECT_EQ((*read)->measured_mask, calibration.measured_mask);
     for (int r = 0; r < 3; ++r) EXPECT_LT((*read)->turns[r].angularDistance(calibration.turns[r]), 1e-3f) << r;
+    EXPECT_EQ((*read)->offset_mask, calibration.offset_mask);
+    for (int r = 0; r < 3; ++r) EXPECT_LT(((*read)->offsets[r] - calibration.offsets[r]).norm(), 1e-4f) << r;
 
     // Through the configuration: the height and floor replaced, the offsets turned.
     Result<DaemonConfig> config = parse_config("calibration_file = \"" + file.string() +
@@ -392,6 +397,9 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     EXPECT_FLOAT_EQ(config->floor(), (*read)->floor_height);
     EXPECT_NEAR(config->input_calibration().height, 1.83f, 1e-4f);
     EXPECT_LT(config->input_calibration().offsets[0].orientation.angularDistance(calibration.turns[0]), 1e-3f);
+    // The offset is where the joint is in the configured joint's frame (here the device's): moved, not turned.
+    EXPECT_LT((config->input_calibration().offsets[0].position - calibration.offsets[0]).norm(), 1e-4f);
+    EXPECT_EQ(config->input_calibration(false).offsets[0].position, Eigen::Vector3f::Zero());
     EXPECT_FLOAT_EQ(config->input_calibration(false).height, 1.6f);  // without it: the configuration's
 
     // A missing file is no calibration; a bad one says where and leaves it out.
@@ -406,6 +414,14 @@ TEST(CalibrationFile, SavedIsReadBackAppliedAndABadOneNamesTheKey)
     EXPECT_FALSE(attached);
     EXPECT_FALSE(config->calibration);
     EXPECT_NE(attached.error().message.find("running uncalibrated"), std::string::npos);
+    // An offset that would move a joint farther than any tracker sits from it.
+    ASSERT_TRUE(write_file_atomically(
+        file, std::as_bytes(std::span(std::string_view("height = 1.8\n[offsets]\nleft_hand = [0.2, 0.2, 0.2]\n")))));
+    const Result<std::optional<model::Calibration>> far = load_calibration(file);
+    ASSERT_FALSE(far);
+    EXPECT_NE(far.error().message.find(file.string() + ":3: 'offsets.left_hand' must move the joint 0.3 m at most"),
+              std::string::npos)
+        << far.error().message;
     std::filesystem::remove_all(dir);
 }
 

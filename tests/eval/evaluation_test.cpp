@@ -195,8 +195,8 @@ private:
 
 // Trackers worn askew on a user whose height is configured wrong: the
 // shipped model is worse for it, and the calibration (on the same user
-// standing still first, as reliad runs it) takes back most of the loss. The
-// offsets are within the bounds drawn, and the standing user is accepted.
+// standing still and then in the second pose, as reliad runs it) takes back
+// most of the loss. The offsets are within the bounds drawn, and the user is accepted.
 TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
 {
     for (std::uint64_t seed = 1; seed <= 50; ++seed) {
@@ -211,11 +211,24 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
             EXPECT_LE(degrees, 20.01f);
         }
     }
-    // The standing capture carries a pelvis tracker too, so a 4-tracker model is calibrated, not refused.
-    const Result<model::Calibration> four =
-        model::calibrate(standing_capture(0.3f, draw_miscalibration(5).mounts, 5), model::InputCalibration(), {});
+    // The captures carry a pelvis tracker too, so a 4-tracker model is calibrated, not refused.
+    const Miscalibration fifth = draw_miscalibration(5);
+    const Result<model::Calibration> four = model::calibrate(
+        standing_capture(0.3f, fifth.mounts, 5), pivot_capture(0.3f, fifth.mounts, 5), model::InputCalibration(), {});
     ASSERT_TRUE(four) << four.error().message;
     EXPECT_EQ(four->measured_mask, kAllRoles);
+    EXPECT_EQ(four->offset_mask, kAllRoles);
+    // The second pose finds the hands' and the pelvis's offsets within millimetres; the head's
+    // within the part of the nod in the neck (up to 0.4 of it), which moves the head joint.
+    for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+        const Miscalibration m = draw_miscalibration(seed);
+        const Result<model::PivotOffsets> found =
+            model::measure_pivot_offsets(pivot_capture(0.01f * seed, m.mounts, seed), model::InputCalibration());
+        ASSERT_TRUE(found) << seed << ": " << found.error().message;
+        for (int r = 0; r < kTrackerRoleCount; ++r)
+            EXPECT_LT((found->offsets[r] - m.mounts[r].position).norm(), r == 0 ? 0.04f : 0.006f)
+                << "seed " << seed << ", " << kTrackerRoleNames[r];
+    }
     const std::vector<TestRecording> set = tiny_set();
     const ModelFactory shipped = [] {
         return std::make_unique<model::Animator>(*model::Animator::load(model::default_weights_path()));

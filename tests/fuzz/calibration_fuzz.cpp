@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Fuzz target: the user's calibration file (daemon/calibration_file.hpp).
 // Whatever the text, an error names the file, and an accepted calibration has
-// a height and floor within the configuration's bounds and unit turns.
+// a height and floor within the configuration's bounds, unit turns and offsets
+// within 0.3 m.
 #include "fuzz_check.hpp"
 
 #include "relia/daemon/calibration_file.hpp"
@@ -18,5 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::check(std::isfinite(calibration->floor_height) && std::abs(calibration->floor_height) <= 10.0f);
     for (const Eigen::Quaternionf& turn : calibration->turns)
         fuzz::check(turn.coeffs().allFinite() && std::abs(turn.norm() - 1.0f) < 1e-4f);
+    for (const Eigen::Vector3f& offset : calibration->offsets)
+        fuzz::check(offset.allFinite() && offset.norm() <= model::kMaxPivotOffsetM);
     return 0;
 }

@@ -151,5 +151,118 @@ TEST(Calibration, ACaptureItCannotTrustIsRefusedWithTheReason)
     EXPECT_NE(no_hands.error().message.find("needs the head and both hands"), std::string::npos);
 }
 
+// Trackers worn 3-5 cm off their joints, each way, and turned as before.
+std::array<RigidPose, kTrackerRoleCount> offset_mounts()
+{
+    std::array<RigidPose, kTrackerRoleCount> mounts = askew_mounts();
+    mounts[0].position = Eigen::Vector3f(0.0f, 0.03f, -0.035f);  // the headset higher and farther forward
+    mounts[1].position = Eigen::Vector3f(0.04f, -0.02f, 0.01f);
+    mounts[2].position = Eigen::Vector3f(-0.02f, 0.0f, -0.045f);
+    mounts[3].position = Eigen::Vector3f(0.0f, 0.0f, 0.05f);
+    return mounts;
+}
+
+// The second pose: each joint of `body` stays put while its tracker turns
+// about it, `degrees` either way about `axes` (the head's first about up, a
+// wrist's about its forearm), each with its own period; `wander` moves the
+// joints, as a user who does not keep still.
+std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(
+    const GlobalPose& body, const std::array<RigidPose, kTrackerRoleCount>& mounts, float degrees = 25.0f,
+    bool two_axes = true, float wander = 0.0f, unsigned seed = 2)
+{
+    std::mt19937 random(seed);
+    std::normal_distribution<float> noise(0.0f, 1.0f);
+    const int steps = static_cast<int>(kPivotSeconds * 60.0);
+    std::vector<std::array<TrackerSample, kTrackerRoleCount>> samples(static_cast<std::size_t>(steps));
+    for (int s = 0; s < steps; ++s)
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            const float t = s / 60.0f;
+            RigidPose joint = body.joint(kTrackerJoint[r]);
+            const bool hand = r == 1 || r == 2;
+            const Eigen::Vector3f first =
+                hand ? Eigen::Vector3f(joint.position - body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
+                     : Eigen::Vector3f::UnitY();
+            const Eigen::Quaternionf swing =
+                turn(degrees * std::sin(2.0f * pi_v<float> * t / 1.1f + r), first) *
+                turn(two_axes ? 0.8f * degrees * std::sin(2.0f * pi_v<float> * t / 0.7f) : 0.0f,
+                     Eigen::Vector3f::UnitX());
+            joint.orientation = swing * joint.orientation;
+            joint.position += wander * Eigen::Vector3f(std::sin(3.0f * t), 0.0f, std::cos(3.0f * t)) +
+                              0.002f * Eigen::Vector3f(noise(random), noise(random), noise(random));
+            TrackerSample& sample = samples[static_cast<std::size_t>(s)][r];
+            sample.flags = kTrackerValid;
+            sample.pose.orientation = (joint.orientation * mounts[r].orientation.conjugate()).normalized();
+            sample.pose.position = joint.position - sample.pose.orientation * mounts[r].position;
+        }
+    return samples;
+}
+
+// Where a tracker sits on its joint, which standing cannot show: the second
+// pose finds it within millimetres for every tracker (the pelvis's too, when
+// configured), and the height measured from the head joint it finds is
+// right where the standing capture alone is off by the headset's offset.
+TEST(Calibration, TheSecondPoseFindsWhereEachTrackerSitsOnItsJoint)
+{
+    const std::array<RigidPose, kTrackerRoleCount> mounts = offset_mounts();
+    for (const float yaw : {0.0f, 120.0f}) {
+        SCOPED_TRACE(testing::Message() << "facing " << yaw << " deg");
+        GlobalPose body = standing(1.80f, yaw, 0.0f);
+        const Result<PivotOffsets> found = measure_pivot_offsets(pivot(body, mounts), InputCalibration());
+        ASSERT_TRUE(found) << found.error().message;
+        EXPECT_EQ(found->measured_mask, kAllRoles);
+        for (int r = 0; r < kTrackerRoleCount; ++r)
+            EXPECT_LT((found->offsets[r] - mounts[r].position).norm(), 0.003f)
+                << kTrackerRoleNames[r] << " found at " << found->offsets[r].transpose();
+
+        const Result<Calibration> standing_only = calibrate(capture(body, mounts), head_and_hands(), {});
+        const Result<Calibration> both = calibrate(capture(body, mounts), pivot(body, mounts), head_and_hands(), {});
+        ASSERT_TRUE(standing_only && both) << (both ? standing_only.error().message : both.error().message);
+        EXPECT_GT(std::abs(standing_only->height - 1.80f), 0.015f) << "the headset sits 3 cm below its joint";
+        EXPECT_NEAR(both->height, 1.80f, 0.01f);
+        EXPECT_EQ(both->offset_mask, kHeadAndHands);
+        EXPECT_EQ(standing_only->offset_mask, 0);
+        EXPECT_NE(both->describe().find("(standing and second pose)"), std::string::npos) << both->describe();
+        // Applied, every tracker's joint is where the body has it, within the sway.
+        InputCalibration input = head_and_hands();
+        both->apply_to(input);
+        const auto steps = capture(body, mounts);
+        TrackerInput placed_input;
+        PlacedTrackers placed;
+        InputStage(input).apply(steps[0], placed_input, placed);
+        for (int r = 0; r < 3; ++r)
+            EXPECT_LT((placed.joints[r].position - body.positions[kTrackerJoint[r]]).norm(), 0.01f)
+                << kTrackerRoleNames[r];
+    }
+}
+
+TEST(Calibration, ASecondPoseItCannotTrustIsRefusedWithWhatToDo)
+{
+    const GlobalPose body = standing(1.75f, 0.0f, 0.0f);
+    const std::array<RigidPose, kTrackerRoleCount> mounts = offset_mounts();
+    const auto refusal = [&](const std::vector<std::array<TrackerSample, kTrackerRoleCount>>& steps) {
+        const Result<Calibration> calibration = calibrate(capture(body, mounts), steps, head_and_hands(), {});
+        return calibration ? std::string("accepted") : calibration.error().message;
+    };
+    EXPECT_EQ(refusal(pivot(body, mounts)), "accepted");
+    // Turned about one axis only: the offset along it is not seen.
+    const std::string one_axis = refusal(pivot(body, mounts, 25.0f, false));
+    EXPECT_NE(one_axis.find("in the second pose, the head tracker turned 0 deg about a second axis"),
+              std::string::npos)
+        << one_axis;
+    EXPECT_NE(one_axis.find("look left and right, then up and down more widely"), std::string::npos) << one_axis;
+    // Barely turned.
+    EXPECT_NE(refusal(pivot(body, mounts, 4.0f)).find("about a second axis, under the 6 it needs"),
+              std::string::npos);
+    // Walking about while turning.
+    const std::string walking = refusal(pivot(body, mounts, 25.0f, true, 0.1f));
+    EXPECT_NE(walking.find("you moved: in the second pose, the head joint wandered"), std::string::npos) << walking;
+    EXPECT_NE(walking.find("keep the shoulders still"), std::string::npos) << walking;
+    // A hand lost for half of it.
+    auto lost = pivot(body, mounts);
+    for (std::size_t s = 0; s < lost.size() / 2; ++s) lost[s][2].flags = 0;
+    EXPECT_NE(refusal(lost).find("the right_hand tracker was lost for 5"), std::string::npos) << refusal(lost);
+    EXPECT_NE(refusal(lost).find("of the second pose"), std::string::npos) << refusal(lost);
+}
+
 }  // namespace
 }  // namespace relia::model

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // relia calibrate: asks the running reliad to measure the user standing still
-// (RELIA_CALIBRATE_SIGNAL) and says what it measured, or why it refused.
+// and then in the second pose (RELIA_CALIBRATE_SIGNAL), shows each pose's
+// prompt, and says what it measured, or why it refused.
 #include "commands.hpp"
 
 #include "relia/core/result.hpp"
@@ -100,15 +101,23 @@ int calibrate(const CalibrateOptions& options)
             signal_publisher(client, RELIA_CALIBRATE_SIGNAL, static_cast<int>(std::lround(options.height * 1000.0)));
         !sent)
         fail(sent.error().message);
-    std::printf("Hold still for %.0f s...\n", model::kCalibrationSeconds);
+    std::printf("Hold still for %.0f s; then a second pose of %.1f s, as asked.\n", model::kCalibrationSeconds,
+                model::kPivotSeconds);
     std::fflush(stdout);
-    // Measuring, then the outcome (a reload applies it: allow for a model load).
+    // Measuring (each pose's prompt as reliad gives it), then the outcome (a
+    // reload applies it: allow for a model load).
     bool measuring = false;
-    const auto give_up =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(model::kCalibrationSeconds) + 30s;
+    std::uint32_t prompted = before;
+    const auto give_up = std::chrono::steady_clock::now() +
+                         std::chrono::duration<double>(model::kCalibrationSeconds + model::kPivotSeconds) + 30s;
     while (std::chrono::steady_clock::now() < give_up) {
         std::this_thread::sleep_for(20ms);
         if (relia_read_calibration(&client, &status) != RELIA_OK || status.sequence == before) continue;
+        if (status.state == RELIA_CALIBRATION_CAPTURING && status.sequence != prompted) {
+            std::printf("  %s\n", status.message);
+            std::fflush(stdout);
+            prompted = status.sequence;
+        }
         measuring = measuring || status.state == RELIA_CALIBRATION_CAPTURING;
         if (!measuring) continue;
         if (status.state == RELIA_CALIBRATION_APPLIED) {
@@ -132,7 +141,7 @@ void add_calibrate_command(CLI::App& app)
 {
     auto options = std::make_shared<CalibrateOptions>();
     CLI::App* command =
-        app.add_subcommand("calibrate", "measure your height, the floor and how each tracker sits: stand still 3 s");
+        app.add_subcommand("calibrate", "measure your height, the floor and how each tracker sits: stand still 3 s, then look around and roll your wrists 2.5 s");
     command->add_option("--name", options->name, "output name of the reliad to calibrate")->capture_default_str();
     command->add_option("--height", options->height, "your height in metres: then the floor is measured instead")
         ->check(CLI::Range(1.0, 2.3));

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The user's calibration on disk (docs/daemon.md, "Calibration"): what
 // `relia calibrate` measured, kept by reliad over reloads and restarts.
-// A small TOML file: height, floor_height, and each measured tracker's turn
-// as a rotation vector in degrees (the axis scaled by the angle).
+// A small TOML file: height, floor_height, each measured tracker's turn
+// as a rotation vector in degrees (the axis scaled by the angle), and, from
+// the second pose, where each tracker's joint is in metres ([offsets]).
 #pragma once
 
 #include "relia/core/result.hpp"

@@ -3,7 +3,8 @@
 // scenario (docs/evaluation.md, "Miscalibrated trackers"): each recording's
 // trackers worn with a fixed offset drawn from realistic bounds and the
 // height configured wrong, evaluated as they are, and after the calibration
-// (model/calibration.hpp) run on the same user standing still for 3 s first.
+// (model/calibration.hpp) run on the same user standing still for 3 s and
+// then in the second pose first.
 #pragma once
 
 #include "relia/core/skeleton.hpp"
@@ -37,6 +38,12 @@ RigidPose worn(const RigidPose& joint, const RigidPose& mount);
 // each joint off that by a person's own way of standing (7 degrees for the
 // head, 13 for the wrists), with 1 cm of sway and the trackers' noise.
 std::vector<std::array<TrackerSample, kTrackerRoleCount>> standing_capture(
+    float yaw, const std::array<RigidPose, kTrackerRoleCount>& mounts, std::uint64_t seed);
+// The same user in the second pose for model::kPivotSeconds: looking
+// around and nodding (part of the nod in the neck, so the head joint moves
+// a little), rolling and bending the wrists with the forearms still, and
+// twisting and tilting the hips, each with its own amplitude and period.
+std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
     float yaw, const std::array<RigidPose, kTrackerRoleCount>& mounts, std::uint64_t seed);
 
 // How the training set's subjects stand with the arms down (still frames,

@@ -10,6 +10,14 @@
 // askew or a wrong height are put right for any source: runtime, hardware or
 // a replay. A capture it cannot trust (a moving user, a lost tracker, an
 // implausible height, hands not at the sides) is refused with the reason.
+//
+// Where each tracker sits on its joint (a controller's handle against the
+// wrist, a headset against the head joint) a standing capture cannot see.
+// A second pose shows it: the user looks around (left, right, up, down) and
+// rolls and bends both wrists, shoulders and forearms still, and twists the
+// hips if a pelvis tracker is worn. Each joint then stays put while its
+// tracker turns about it, so the tracker's offset from its joint solves
+// p_i + R_i o = c by least squares over the samples (measure_pivot_offsets).
 #pragma once
 
 #include "relia/core/result.hpp"
@@ -26,6 +34,10 @@ namespace relia::model {
 
 // How long the user stands still.
 inline constexpr double kCalibrationSeconds = 3.0;
+// How long the second pose is measured: looking around and rolling the wrists.
+inline constexpr double kPivotSeconds = 2.5;
+// The farthest a measured offset may move a joint from where the configuration puts it.
+inline constexpr float kMaxPivotOffsetM = 0.3f;
 
 // The joints (world orientations) of each role for a body facing `yaw`
 // (radians about +y, 0: SMPL's +z): SMPL's upright head and its T-pose arms
@@ -46,8 +58,13 @@ struct Calibration {
         Eigen::Quaternionf::Identity(), Eigen::Quaternionf::Identity(), Eigen::Quaternionf::Identity(),
         Eigen::Quaternionf::Identity()};
     std::uint8_t measured_mask = 0;  // roles whose turn it measured
+    // Where each role's joint is in its configured joint's frame (metres), from
+    // the second pose; zero where not measured.
+    std::array<Eigen::Vector3f, kTrackerRoleCount> offsets{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero(),
+                                                           Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()};
+    std::uint8_t offset_mask = 0;  // roles whose offset it measured: the second pose was measured
 
-    // The input stage with it: each role's offset turned, the height set.
+    // The input stage with it: each role's offset moved and turned, the height set.
     void apply_to(InputCalibration& input) const;
     // "height 1.74 m, floor 0.00 m; head turned 180 deg, ..." for people.
     std::string describe() const;
@@ -59,10 +76,30 @@ struct CalibrationRequest {
     float floor_height = 0.0f;
 };
 
-// `samples`: each step's tracker samples over the capture (world frame, as
-// the drivers deliver them); `configured`: the input stage without any
+using CalibrationCapture = std::span<const std::array<TrackerSample, kTrackerRoleCount>>;
+
+struct PivotOffsets {
+    std::array<Eigen::Vector3f, kTrackerRoleCount> offsets{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero(),
+                                                           Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero()};
+    std::uint8_t measured_mask = 0;
+};
+
+// The second pose: each configured role's joint in its configured joint's
+// frame, from `samples` over the capture. Refused, with what to do, when a
+// tracker was lost, turned too little about two axes, or its joint moved.
+Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured);
+
+// `standing`: each step's tracker samples over the standing capture (world
+// frame, as the drivers deliver them); `pivot`: the second pose's, or empty
+// to keep the configured offsets; `configured`: the input stage without any
 // calibration (offsets, roles, height), which places them.
-Result<Calibration> calibrate(std::span<const std::array<TrackerSample, kTrackerRoleCount>> samples,
+Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot,
                               const InputCalibration& configured, const CalibrationRequest& request);
+// The standing capture alone.
+inline Result<Calibration> calibrate(CalibrationCapture standing, const InputCalibration& configured,
+                                     const CalibrationRequest& request)
+{
+    return calibrate(standing, {}, configured, request);
+}
 
 }  // namespace relia::model
