@@ -59,9 +59,8 @@ Placed place(const TestRecording& recording, std::uint64_t seed, Placement place
     if (!with_pelvis) configured.configured_mask &= kHeadAndHands;
     if (placement == Placement::Calibrated) {
         const float facing = static_cast<float>((seed % 360) * kRadiansPerDegree);  // any way the user faces
-        const Result<model::Calibration> calibration =
-            model::calibrate(standing_capture(facing, wrong.mounts, seed), pivot_capture(facing, wrong.mounts, seed),
-                             configured, {});
+        const Result<model::Calibration> calibration = model::calibrate(
+            standing_capture(facing, wrong.mounts, seed), pivot_capture(facing, wrong.mounts, seed), configured, {});
         if (result) ++result->calibrations;
         if (calibration)
             calibration->apply_to(configured);

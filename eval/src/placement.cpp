@@ -21,13 +21,21 @@ constexpr double kMaxHeightError = 0.10;
 // and 14 for the wrists).
 constexpr double kHeadOwnDeg = 7.0, kWristOwnDeg = 13.0;
 constexpr float kSwayM = 0.01f, kNoiseM = 0.002f, kNoiseDeg = 1.0f;
-// The second pose as people do it when asked (degrees either way): looking
-// around, nodding, rolling and bending the wrists, twisting and tilting the
-// hips; up to this share of the nod in the neck, below the head joint; and
-// 3 mm of each joint's own sway.
-constexpr double kHeadTurnDeg[2] = {20.0, 40.0}, kHeadNodDeg[2] = {12.0, 25.0};
-constexpr double kWristRollDeg[2] = {25.0, 50.0}, kWristBendDeg[2] = {15.0, 35.0};
-constexpr double kHipTwistDeg[2] = {10.0, 20.0}, kHipTiltDeg[2] = {10.0, 20.0};
+// The second pose as people do it when asked, per role: two turns, the
+// first about up (a wrist's: about its forearm), the second about the body's
+// left; each's amplitude drawn from a range (degrees either way) and its period.
+struct SwingRange {
+    double degrees[2][2];
+    double period_s[2];
+};
+constexpr std::array<SwingRange, kTrackerRoleCount> kSecondPose{{
+    {{{20.0, 40.0}, {12.0, 25.0}}, {1.2, 0.8}},   // the head: looking left and right, nodding
+    {{{25.0, 50.0}, {15.0, 35.0}}, {0.9, 0.7}},   // a wrist: rolling, bending
+    {{{25.0, 50.0}, {15.0, 35.0}}, {0.9, 0.7}},   //
+    {{{10.0, 20.0}, {10.0, 20.0}}, {1.25, 0.8}},  // the hips: twisting, tilting
+}};
+// Up to this share of the nod is in the neck, below the head joint; and
+// each joint wanders 3 mm of its own.
 constexpr double kMaxNeckShare = 0.4;
 constexpr float kPivotSwayM = 0.003f;
 
@@ -130,23 +138,25 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
     const std::array<Eigen::Quaternionf, kTrackerRoleCount> joints = own_stance(yaw, rng);
     const Eigen::Vector3f up = Eigen::Vector3f::UnitY();
     const Eigen::Vector3f across = Eigen::AngleAxisf(yaw, up) * Eigen::Vector3f::UnitX();  // toward the left
-    // Per role, two turns (about `first` and `second`) swinging with their own periods.
+    // Per role, two turns about its axes, each with its amplitude (drawn), period and phase.
     struct Swing {
-        Eigen::Vector3f first, second;
-        double first_deg, second_deg, first_period_s, second_period_s, phase;
+        Eigen::Vector3f axes[2];
+        double degrees[2], phase;
     };
     std::array<Swing, kTrackerRoleCount> swings;
-    swings[0] = {up, across, between(rng, kHeadTurnDeg[0], kHeadTurnDeg[1]),
-                 between(rng, kHeadNodDeg[0], kHeadNodDeg[1]), 1.2, 0.8, between(rng, 0.0, 2.0 * pi)};
-    for (int hand : {1, 2}) {
-        const Eigen::Vector3f forearm =
-            (body.positions[kTrackerJoint[hand]] - body.positions[hand == 1 ? joints::kLeftElbow : joints::kRightElbow])
-                .normalized();
-        swings[hand] = {forearm, across, between(rng, kWristRollDeg[0], kWristRollDeg[1]),
-                        between(rng, kWristBendDeg[0], kWristBendDeg[1]), 0.9, 0.7, between(rng, 0.0, 2.0 * pi)};
+    for (int r = 0; r < kTrackerRoleCount; ++r) {
+        const SwingRange& range = kSecondPose[static_cast<std::size_t>(r)];
+        const int joint = kTrackerJoint[r];
+        const bool wrist =
+            r == static_cast<int>(TrackerRole::LeftHand) || r == static_cast<int>(TrackerRole::RightHand);
+        // A wrist rolls about its forearm: from its parent, the elbow.
+        const Eigen::Vector3f first =
+            wrist ? Eigen::Vector3f((body.positions[joint] - body.positions[kParents[joint]]).normalized()) : up;
+        swings[static_cast<std::size_t>(r)] = {{first, across},
+                                               {between(rng, range.degrees[0][0], range.degrees[0][1]),
+                                                between(rng, range.degrees[1][0], range.degrees[1][1])},
+                                               between(rng, 0.0, 2.0 * pi)};
     }
-    swings[3] = {up, across, between(rng, kHipTwistDeg[0], kHipTwistDeg[1]),
-                 between(rng, kHipTiltDeg[0], kHipTiltDeg[1]), 1.25, 0.8, between(rng, 0.0, 2.0 * pi)};
     // Some of the nod is the neck's, so the head joint is not quite still.
     const float neck_share = static_cast<float>(between(rng, 0.0, kMaxNeckShare));
     const Eigen::Vector3f neck = body.positions[joints::kNeck];
@@ -157,15 +167,18 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
         const double t = s / kModelFrameRate;
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             const Swing& swing = swings[static_cast<std::size_t>(r)];
-            const auto angle = [&](double degrees, double period, double phase) {
-                return static_cast<float>(degrees * kRadiansPerDegree * std::sin(2.0 * pi * t / period + phase));
-            };
-            const Eigen::Quaternionf turn =
-                Eigen::AngleAxisf(angle(swing.first_deg, swing.first_period_s, swing.phase), swing.first) *
-                Eigen::AngleAxisf(angle(swing.second_deg, swing.second_period_s, 0.0), swing.second);
+            const SwingRange& range = kSecondPose[static_cast<std::size_t>(r)];
+            Eigen::Quaternionf turn = Eigen::Quaternionf::Identity();
+            for (int axis = 0; axis < 2; ++axis) {
+                const double phase = axis == 0 ? swing.phase : 0.0;
+                const double radians =
+                    swing.degrees[axis] * kRadiansPerDegree * std::sin(2.0 * pi * t / range.period_s[axis] + phase);
+                turn = turn * Eigen::AngleAxisf(static_cast<float>(radians), swing.axes[axis]);
+            }
             RigidPose joint{body.positions[kTrackerJoint[r]], (turn * joints[r]).normalized()};
             if (r == static_cast<int>(TrackerRole::Head))
-                joint.position = neck + Eigen::Quaternionf::Identity().slerp(neck_share, turn) * (joint.position - neck);
+                joint.position =
+                    neck + Eigen::Quaternionf::Identity().slerp(neck_share, turn) * (joint.position - neck);
             joint.position += kPivotSwayM * random_direction(rng);
             capture[static_cast<std::size_t>(s)][r] = measured(joint, mounts[r], rng);
         }

@@ -317,8 +317,8 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
     return result;
 }
 
-Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot,
-                              const InputCalibration& configured, const CalibrationRequest& request)
+Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot, const InputCalibration& configured,
+                              const CalibrationRequest& request)
 {
     if (pivot.empty()) return calibrate_standing(standing, configured, request);
     const Result<PivotOffsets> pivots = measure_pivot_offsets(pivot, configured);

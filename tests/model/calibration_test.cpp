@@ -166,9 +166,10 @@ std::array<RigidPose, kTrackerRoleCount> offset_mounts()
 // about it, `degrees` either way about `axes` (the head's first about up, a
 // wrist's about its forearm), each with its own period; `wander` moves the
 // joints, as a user who does not keep still.
-std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(
-    const GlobalPose& body, const std::array<RigidPose, kTrackerRoleCount>& mounts, float degrees = 25.0f,
-    bool two_axes = true, float wander = 0.0f, unsigned seed = 2)
+std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(const GlobalPose& body,
+                                                                const std::array<RigidPose, kTrackerRoleCount>& mounts,
+                                                                float degrees = 25.0f, bool two_axes = true,
+                                                                float wander = 0.0f, unsigned seed = 2)
 {
     std::mt19937 random(seed);
     std::normal_distribution<float> noise(0.0f, 1.0f);
@@ -180,7 +181,8 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(
             RigidPose joint = body.joint(kTrackerJoint[r]);
             const bool hand = r == 1 || r == 2;
             const Eigen::Vector3f first =
-                hand ? Eigen::Vector3f(joint.position - body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
+                hand ? Eigen::Vector3f(joint.position -
+                                       body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
                      : Eigen::Vector3f::UnitY();
             const Eigen::Quaternionf swing =
                 turn(degrees * std::sin(2.0f * pi_v<float> * t / 1.1f + r), first) *
@@ -246,13 +248,11 @@ TEST(Calibration, ASecondPoseItCannotTrustIsRefusedWithWhatToDo)
     EXPECT_EQ(refusal(pivot(body, mounts)), "accepted");
     // Turned about one axis only: the offset along it is not seen.
     const std::string one_axis = refusal(pivot(body, mounts, 25.0f, false));
-    EXPECT_NE(one_axis.find("in the second pose, the head tracker turned 0 deg about a second axis"),
-              std::string::npos)
+    EXPECT_NE(one_axis.find("in the second pose, the head tracker turned 0 deg about a second axis"), std::string::npos)
         << one_axis;
     EXPECT_NE(one_axis.find("look left and right, then up and down more widely"), std::string::npos) << one_axis;
     // Barely turned.
-    EXPECT_NE(refusal(pivot(body, mounts, 4.0f)).find("about a second axis, under the 6 it needs"),
-              std::string::npos);
+    EXPECT_NE(refusal(pivot(body, mounts, 4.0f)).find("about a second axis, under the 6 it needs"), std::string::npos);
     // Walking about while turning.
     const std::string walking = refusal(pivot(body, mounts, 25.0f, true, 0.1f));
     EXPECT_NE(walking.find("you moved: in the second pose, the head joint wandered"), std::string::npos) << walking;

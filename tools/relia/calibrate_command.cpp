@@ -140,8 +140,9 @@ int calibrate(const CalibrateOptions& options)
 void add_calibrate_command(CLI::App& app)
 {
     auto options = std::make_shared<CalibrateOptions>();
-    CLI::App* command =
-        app.add_subcommand("calibrate", "measure your height, the floor and how each tracker sits: stand still 3 s, then look around and roll your wrists 2.5 s");
+    CLI::App* command = app.add_subcommand("calibrate",
+                                           "measure your height, the floor and how each tracker sits: stand still 3 s, "
+                                           "then look around and roll your wrists 2.5 s");
     command->add_option("--name", options->name, "output name of the reliad to calibrate")->capture_default_str();
     command->add_option("--height", options->height, "your height in metres: then the floor is measured instead")
         ->check(CLI::Range(1.0, 2.3));

@@ -90,8 +90,8 @@ extern "C" {
 /* relia_header.calibration.state (ABI 1.4): the stand-still calibration
  * (`relia calibrate`; docs/daemon.md, "Calibration"). */
 #define RELIA_CALIBRATION_NONE 0u      /* none: the configuration's height and offsets */
-#define RELIA_CALIBRATION_CAPTURING 1u /* measuring: standing still, then the second pose (the message says what to do) */
-#define RELIA_CALIBRATION_APPLIED 2u   /* in use; the message says what it measured, and from which poses */
+#define RELIA_CALIBRATION_CAPTURING 1u /* standing still, then the second pose: the message says what to do */
+#define RELIA_CALIBRATION_APPLIED 2u   /* in use; the message says what it measured, from which poses */
 #define RELIA_CALIBRATION_REFUSED 3u   /* the last capture was refused (the message says why); the one before stays */
 /* Starts a calibration: sigqueue() it to publisher_pid with sival_int the
  * user's height in millimetres (the floor is then measured), or 0 (the

@@ -93,8 +93,8 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
 // frame, as the drivers deliver them); `pivot`: the second pose's, or empty
 // to keep the configured offsets; `configured`: the input stage without any
 // calibration (offsets, roles, height), which places them.
-Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot,
-                              const InputCalibration& configured, const CalibrationRequest& request);
+Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot, const InputCalibration& configured,
+                              const CalibrationRequest& request);
 // The standing capture alone.
 inline Result<Calibration> calibrate(CalibrationCapture standing, const InputCalibration& configured,
                                      const CalibrationRequest& request)
