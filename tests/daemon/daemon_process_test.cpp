@@ -6,6 +6,7 @@
 #include "monado_driver.hpp"
 #include "osc_receiver.hpp"
 #include "random_weights.hpp"
+#include "relia/daemon/calibration_file.hpp"
 #include "relia/drivers/runtime_devices.hpp"
 #include "relia/model/calibration.hpp"
 #include "relia/model/grounding.hpp"
@@ -892,11 +893,13 @@ TEST_F(DaemonProcess, TheRuntimesHeadsetAndControllersDriveTheBodyItGetsBack)
 }
 
 // The calibration a user does in seconds, end to end: a 1.85 m user on the
-// runtime's headset and controllers, the controllers held 20 degrees askew
-// and no height configured, stands still while `relia calibrate` runs. It
-// takes 3 s, measures the height, puts the wrists as the body has them, is
-// kept in its file over a reload, and a capture of a user who moves is
-// refused with the reason, the calibration before it kept.
+// runtime's headset and controllers, the controllers held 20 degrees askew,
+// each device 4 cm off where the runtime's built-in estimates put its joint
+// and no height configured, stands still and then does the second pose as
+// `relia calibrate` asks. It takes under 10 s with the reload, measures the
+// height, finds each offset within 1 cm, puts the joints where the body has
+// them, is kept in its file over a reload, and a capture of a user who moves
+// is refused with the reason, the calibration before it kept.
 TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
 {
     namespace sx = relia::testing::solarxr;
@@ -921,26 +924,56 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
     const GlobalPose body = skeleton.forward(pose);
     const auto standing = model::standing_joints(yaw);
     const Eigen::Quaternionf askew(Eigen::AngleAxisf(20.0f * kPi / 180.0f, Eigen::Vector3f(1, 1, 0).normalized()));
-    std::array<relia::RigidPose, 3> devices;  // what the runtime reports: the view pose and the grip poses
-    for (int r = 0; r < 3; ++r) {
+    // Where each joint is from the runtime's estimate of it (openxr_pose_to_joint), in the estimate's frame.
+    const std::array<Eigen::Vector3f, 3> off_estimate{Eigen::Vector3f(0.0f, -0.03f, 0.028f),
+                                                      Eigen::Vector3f(0.03f, 0.02f, -0.02f),
+                                                      Eigen::Vector3f(-0.025f, 0.03f, 0.01f)};
+    // What the runtime reports (the view pose, the grip poses) for joint r turned by `swing` about itself.
+    const auto device = [&](int r, const Eigen::Quaternionf& swing) {
         const auto role = static_cast<TrackerRole>(r);
-        const Eigen::Quaternionf joint = r == 0 ? standing[0] : standing[r] * askew;
+        const Eigen::Quaternionf joint = swing * (r == 0 ? standing[0] : standing[r] * askew);
+        const RigidPose estimate{body.positions[kTrackerJoint[r]] - joint * off_estimate[r], joint};
         // openxr_pose_to_joint: joint = device x a fixed turn, and a fixed offset in the joint's frame.
-        const relia::RigidPose unit = drivers::openxr_pose_to_joint(role, {Eigen::Vector3f::Zero(), joint});
-        const Eigen::Quaternionf device = joint * (unit.orientation.conjugate() * joint);
-        const relia::RigidPose offset = drivers::openxr_pose_to_joint(role, {Eigen::Vector3f::Zero(), device});
-        devices[r] = {body.positions[kTrackerJoint[r]] - offset.position, device};
-    }
+        const Eigen::Quaternionf fixed_turn = drivers::openxr_pose_to_joint(role, {}).orientation;
+        const Eigen::Quaternionf orientation = (estimate.orientation * fixed_turn.conjugate()).normalized();
+        const RigidPose offset = drivers::openxr_pose_to_joint(role, {Eigen::Vector3f::Zero(), orientation});
+        return RigidPose{estimate.position - offset.position, orientation};
+    };
     std::atomic<bool> moving{false}, done{false};
     std::thread feeding([&] {
+        // The user does what reliad asks: the second pose once its prompt is up.
+        relia_client asking;
+        bool open = false;
         for (int tick = 0; !done; ++tick) {
+            open = open || relia_open(&asking, name_.c_str()) == RELIA_OK;
+            relia_source_status asked{};
+            const bool second_pose = open && relia_read_calibration(&asking, &asked) == RELIA_OK &&
+                                     asked.state == RELIA_CALIBRATION_CAPTURING &&
+                                     std::strstr(asked.message, "now look left") != nullptr;
+            const float t = tick * 0.016f;
             for (int r = 0; r < 3; ++r) {
-                Eigen::Vector3f at = devices[r].position;
-                if (moving && r > 0) at.y() += 0.15f * std::sin(tick * 0.2f);  // swinging the arms
-                feeder.send_bytes(stream.position(r, devices[r].orientation, at));
+                // Looking around; rolling the wrists about the forearms and bending them.
+                const Eigen::Vector3f first =
+                    r == 0 ? Eigen::Vector3f::UnitY()
+                           : Eigen::Vector3f(body.positions[kTrackerJoint[r]] -
+                                             body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
+                                 .normalized();
+                const Eigen::Quaternionf swing =
+                    second_pose
+                        ? Eigen::Quaternionf(Eigen::AngleAxisf(0.5f * std::sin(5.0f * t), first) *
+                                             Eigen::AngleAxisf(0.35f * std::sin(8.0f * t), Eigen::Vector3f::UnitZ()))
+                        : Eigen::Quaternionf::Identity();
+                const RigidPose at = device(r, swing);
+                Eigen::Vector3f position = at.position;
+                // A hand's and a head's own tremor, 2 mm.
+                position +=
+                    0.002f * Eigen::Vector3f(std::sin(1.7f * tick + r), std::cos(2.3f * tick), std::sin(3.1f * tick));
+                if (moving && r > 0) position.y() += 0.15f * std::sin(tick * 0.2f);  // swinging the arms
+                feeder.send_bytes(stream.position(r, at.orientation, position));
             }
             std::this_thread::sleep_for(16ms);
         }
+        if (open) relia_close(&asking);
     });
     // Drain the body stream, as a runtime does.
     std::thread draining([&] {
@@ -971,11 +1004,25 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
     const auto started = std::chrono::steady_clock::now();
     EXPECT_EQ(calibrate(first), std::optional<int>(0)) << contents(first) << log_text();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    EXPECT_LT(seconds, 6.0) << "the standing still and the reload";
+    EXPECT_LT(seconds, 10.0) << "both poses and the reload";
+    EXPECT_NE(contents(first).find("now look left, right, up and down"), std::string::npos) << contents(first);
     EXPECT_NE(contents(first).find("calibrated: height 1.8"), std::string::npos) << contents(first);
     ASSERT_TRUE(std::filesystem::exists(calibration_file));
     const std::string saved = contents(calibration_file);
-    // What the model sees now: each tracker's joint as the body has it (within the trackers' 20 degrees, to 3).
+    // Each device's offset from the runtime's estimate found within 1 cm, and kept in the file.
+    const Result<std::optional<model::Calibration>> kept = daemon::load_calibration(calibration_file);
+    ASSERT_TRUE(kept && *kept) << saved;
+    EXPECT_EQ((*kept)->offset_mask, kHeadAndHands) << saved;
+    std::printf("  calibrated in %.1f s; each offset found within %.2f, %.2f, %.2f cm\n", seconds,
+                ((*kept)->offsets[0] - off_estimate[0]).norm() * 100.0f,
+                ((*kept)->offsets[1] - off_estimate[1]).norm() * 100.0f,
+                ((*kept)->offsets[2] - off_estimate[2]).norm() * 100.0f);
+    for (int r = 0; r < 3; ++r)
+        EXPECT_LT(((*kept)->offsets[r] - off_estimate[r]).norm(), 0.01f)
+            << kTrackerRoleNames[r] << " found at " << (*kept)->offsets[r].transpose() << "\n"
+            << saved;
+    // What the model sees now: each tracker's joint as the body has it: within 1 cm, and (within the
+    // trackers' 20 degrees) to 3 degrees.
     relia_client client;
     relia_frame frame{};
     std::this_thread::sleep_for(500ms);
@@ -985,10 +1032,14 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
         const float* q = frame.trackers[r].orientation;
         const Eigen::Quaternionf seen(q[3], q[0], q[1], q[2]);
         EXPECT_LT(seen.angularDistance(standing[r]) * 180.0f / kPi, 3.0f) << kTrackerRoleNames[r];
+        const Eigen::Vector3f at(frame.trackers[r].position[0], frame.trackers[r].position[1],
+                                 frame.trackers[r].position[2]);
+        EXPECT_LT((at - body.positions[kTrackerJoint[r]]).norm(), 0.01f) << kTrackerRoleNames[r];
     }
     relia_source_status status;
     ASSERT_EQ(relia_read_calibration(&client, &status), RELIA_OK);
     EXPECT_EQ(status.state, RELIA_CALIBRATION_APPLIED) << status.message;
+    EXPECT_NE(std::string(status.message).find("(standing and second pose)"), std::string::npos) << status.message;
 
     // Kept over a reload.
     daemon->signal(SIGHUP);
