@@ -5,6 +5,7 @@
 #include "relia/core/rotations.hpp"
 #include "relia/model/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -34,9 +35,11 @@ constexpr std::array<SwingRange, kTrackerRoleCount> kSecondPose{{
     {{{25.0, 50.0}, {15.0, 35.0}}, {0.9, 0.7}},   //
     {{{10.0, 20.0}, {10.0, 20.0}}, {1.25, 0.8}},  // the hips: twisting, tilting
 }};
-// Up to this share of the nod is in the neck, below the head joint; and
+// The neck's share of the head's turn left and right, and of its nod:
+// between the 10th and 90th percentiles over the training set's recordings
+// (`relia dataset stance /tmp/bandai-new/train`; measure_neck_shares). And
 // each joint wanders 3 mm of its own.
-constexpr double kMaxNeckShare = 0.4;
+constexpr double kNeckShareOfTurn[2] = {0.127, 0.638}, kNeckShareOfNod[2] = {0.349, 0.716};
 constexpr float kPivotSwayM = 0.003f;
 
 double between(std::mt19937_64& rng, double low, double high) { return low + (high - low) * uniform01(rng); }
@@ -157,8 +160,9 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
                                                 between(rng, range.degrees[1][0], range.degrees[1][1])},
                                                between(rng, 0.0, 2.0 * pi)};
     }
-    // Some of the nod is the neck's, so the head joint is not quite still.
-    const float neck_share = static_cast<float>(between(rng, 0.0, kMaxNeckShare));
+    // Some of each turn of the head is the neck's, so the head joint is not still.
+    const float turn_share = static_cast<float>(between(rng, kNeckShareOfTurn[0], kNeckShareOfTurn[1]));
+    const float nod_share = static_cast<float>(between(rng, kNeckShareOfNod[0], kNeckShareOfNod[1]));
     const Eigen::Vector3f neck = body.positions[joints::kNeck];
 
     const int steps = static_cast<int>(std::lround(model::kPivotSeconds * kModelFrameRate));
@@ -168,17 +172,17 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot_capture(
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             const Swing& swing = swings[static_cast<std::size_t>(r)];
             const SwingRange& range = kSecondPose[static_cast<std::size_t>(r)];
-            Eigen::Quaternionf turn = Eigen::Quaternionf::Identity();
+            Eigen::Quaternionf turn = Eigen::Quaternionf::Identity(), neck_turn = Eigen::Quaternionf::Identity();
             for (int axis = 0; axis < 2; ++axis) {
                 const double phase = axis == 0 ? swing.phase : 0.0;
                 const double radians =
                     swing.degrees[axis] * kRadiansPerDegree * std::sin(2.0 * pi * t / range.period_s[axis] + phase);
                 turn = turn * Eigen::AngleAxisf(static_cast<float>(radians), swing.axes[axis]);
+                const float share = axis == 0 ? turn_share : nod_share;
+                neck_turn = neck_turn * Eigen::AngleAxisf(share * static_cast<float>(radians), swing.axes[axis]);
             }
             RigidPose joint{body.positions[kTrackerJoint[r]], (turn * joints[r]).normalized()};
-            if (r == static_cast<int>(TrackerRole::Head))
-                joint.position =
-                    neck + Eigen::Quaternionf::Identity().slerp(neck_share, turn) * (joint.position - neck);
+            if (r == static_cast<int>(TrackerRole::Head)) joint.position = neck + neck_turn * (joint.position - neck);
             joint.position += kPivotSwayM * random_direction(rng);
             capture[static_cast<std::size_t>(s)][r] = measured(joint, mounts[r], rng);
         }
@@ -234,6 +238,49 @@ StandingStance measure_standing_stance(const std::vector<TestRecording>& recordi
         stance.spread_deg[r] = spread / static_cast<double>(relative[r].size()) * kDegreesPerRadian;
     }
     return stance;
+}
+
+NeckShares measure_neck_shares(const std::vector<TestRecording>& recordings)
+{
+    // Per recording, the slope of the neck's rotation (from the chest) over
+    // the head's, about the chest's left (a nod) and up (a turn).
+    constexpr int kAxes[2] = {1, 0};  // turn: y; nod: x
+    std::array<std::vector<double>, 2> slopes;
+    for (const TestRecording& recording : recordings) {
+        std::vector<Eigen::Vector3d> head, neck;
+        Eigen::Vector3d head_mean = Eigen::Vector3d::Zero(), neck_mean = Eigen::Vector3d::Zero();
+        for (const GlobalPose& body : recording.truth) {
+            const Eigen::Quaternionf chest(body.rotations[joints::kSpine3]);
+            const Eigen::AngleAxisf h(chest.conjugate() * Eigen::Quaternionf(body.rotations[joints::kHead]));
+            const Eigen::AngleAxisf n(chest.conjugate() * Eigen::Quaternionf(body.rotations[joints::kNeck]));
+            head.push_back((h.axis() * h.angle()).cast<double>());
+            neck.push_back((n.axis() * n.angle()).cast<double>());
+            head_mean += head.back();
+            neck_mean += neck.back();
+        }
+        if (head.size() < 2) continue;
+        head_mean /= static_cast<double>(head.size());
+        neck_mean /= static_cast<double>(neck.size());
+        for (int k = 0; k < 2; ++k) {
+            double both = 0.0, head_only = 0.0;
+            for (std::size_t f = 0; f < head.size(); ++f) {
+                const double dh = head[f][kAxes[k]] - head_mean[kAxes[k]];
+                both += (neck[f][kAxes[k]] - neck_mean[kAxes[k]]) * dh;
+                head_only += dh * dh;
+            }
+            if (head_only > 0.0) slopes[static_cast<std::size_t>(k)].push_back(both / head_only);
+        }
+    }
+    NeckShares shares;
+    shares.recordings = static_cast<long>(slopes[0].size());
+    for (int k = 0; k < 2; ++k) {
+        std::vector<double>& v = slopes[static_cast<std::size_t>(k)];
+        if (v.empty()) continue;
+        std::sort(v.begin(), v.end());
+        const auto at = [&](double q) { return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))]; };
+        (k == 0 ? shares.turn : shares.nod) = {at(0.1), at(0.5), at(0.9)};
+    }
+    return shares;
 }
 
 }  // namespace relia::eval

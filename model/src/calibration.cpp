@@ -2,6 +2,7 @@
 #include "relia/model/calibration.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +27,19 @@ constexpr float kMinHandsApartM = 0.15f, kMaxHandsApartM = 1.2f;
 constexpr float kHangingWristShare = 0.55f, kHangingWristTolerance = 0.12f;
 
 constexpr std::uint8_t kStanceRoles = kHeadAndHands;
+
+// The neck's share of a head's turn, as the training set's subjects move
+// (`relia dataset stance /tmp/bandai-new/train`: the median over recordings
+// of the neck's rotation against the head's, both from the chest, of a nod
+// and of a turn left or right).
+constexpr float kNeckShareOfNod = 0.505f, kNeckShareOfTurn = 0.405f;
+
+// From SMPL's neck joint to its head joint, standing (the mean shape's rest pose).
+Eigen::Vector3f neck_to_head_rest()
+{
+    const Skeleton mean;
+    return mean.rest_joints()[joints::kHead] - mean.rest_joints()[joints::kNeck];
+}
 
 // The second pose: each tracker must turn at least this much (RMS) about
 // the axes of its weakest direction, or its offset along it is not seen...
@@ -176,8 +190,9 @@ Result<std::vector<PlacedTrackers>> placed_steps(CalibrationCapture samples, con
     return steps;
 }
 
+// `heading`, when given: which way the body faced (heading_from_hands).
 Result<Calibration> calibrate_standing(CalibrationCapture samples, const InputCalibration& configured,
-                                       const CalibrationRequest& request)
+                                       const CalibrationRequest& request, float* heading = nullptr)
 {
     const Result<std::uint8_t> roles = capture_roles(configured);
     if (!roles) return roles.error();
@@ -247,8 +262,9 @@ Result<Calibration> calibrate_standing(CalibrationCapture samples, const InputCa
     if (apart < kMinHandsApartM || apart > kMaxHandsApartM)
         return Error{"the hands were " + centimetres(apart) +
                      " apart: hold them at your sides, by the hips, and try again"};
-    const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance =
-        standing_joints(heading_from_hands(mean[left].position, mean[right].position));
+    const float facing = heading_from_hands(mean[left].position, mean[right].position);
+    if (heading) *heading = facing;
+    const std::array<Eigen::Quaternionf, kTrackerRoleCount> stance = standing_joints(facing);
     for (int r = 0; r < kTrackerRoleCount; ++r)
         if (measured & role_bit(r)) calibration.turns[r] = (mean[r].orientation.conjugate() * stance[r]).normalized();
     return calibration;
@@ -256,7 +272,8 @@ Result<Calibration> calibrate_standing(CalibrationCapture samples, const InputCa
 
 }  // namespace
 
-Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured)
+Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured,
+                                           const PivotBody& body)
 {
     const Result<std::uint8_t> roles = capture_roles(configured);
     if (!roles) return roles.error();
@@ -312,6 +329,17 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
                          " from where the configuration puts its joint: is it worn as configured? Then " + ask.turn +
                          ", " + ask.keep_still + ", and try again"};
         result.offsets[r] = offset.cast<float>();
+        if (r == static_cast<int>(TrackerRole::Head)) {
+            // Part of each turn is the neck's, so the headset turned about a point
+            // that share of the way from the head joint to the neck: the joint is above it.
+            const Eigen::Vector3f neck_to_head = Eigen::AngleAxisf(body.heading, Eigen::Vector3f::UnitY()) *
+                                                 neck_to_head_rest() * (body.height / Skeleton::kMeanShapeHeight);
+            const Eigen::Vector3f lift(kNeckShareOfTurn * neck_to_head.x(), kNeckShareOfNod * neck_to_head.y(),
+                                       kNeckShareOfTurn * neck_to_head.z());
+            const Eigen::JacobiSVD<Eigen::Matrix3d> nearest(mean_rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
+            const Eigen::Matrix3d mean_turn = nearest.matrixU() * nearest.matrixV().transpose();
+            result.offsets[r] += (mean_turn.transpose() * lift.cast<double>()).cast<float>();
+        }
         result.measured_mask |= role_bit(r);
     }
     return result;
@@ -320,8 +348,11 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
 Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pivot, const InputCalibration& configured,
                               const CalibrationRequest& request)
 {
-    if (pivot.empty()) return calibrate_standing(standing, configured, request);
-    const Result<PivotOffsets> pivots = measure_pivot_offsets(pivot, configured);
+    float heading = 0.0f;
+    // Standing first, as reliad refuses it: its heading and height place the neck for the second pose.
+    const Result<Calibration> first = calibrate_standing(standing, configured, request, &heading);
+    if (!first || pivot.empty()) return first;
+    const Result<PivotOffsets> pivots = measure_pivot_offsets(pivot, configured, {heading, first->height});
     if (!pivots) return pivots.error();
     // The standing capture with the joints where the second pose found them.
     InputCalibration moved = configured;

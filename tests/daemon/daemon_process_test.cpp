@@ -929,10 +929,14 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
                                                       Eigen::Vector3f(0.03f, 0.02f, -0.02f),
                                                       Eigen::Vector3f(-0.025f, 0.03f, 0.01f)};
     // What the runtime reports (the view pose, the grip poses) for joint r turned by `swing` about itself.
-    const auto device = [&](int r, const Eigen::Quaternionf& swing) {
+    // The head turns partly in the neck (`neck_swing`), as the training set's subjects do, so its joint moves.
+    const auto device = [&](int r, const Eigen::Quaternionf& swing, const Eigen::Quaternionf& neck_swing) {
         const auto role = static_cast<TrackerRole>(r);
         const Eigen::Quaternionf joint = swing * (r == 0 ? standing[0] : standing[r] * askew);
-        const RigidPose estimate{body.positions[kTrackerJoint[r]] - joint * off_estimate[r], joint};
+        const Eigen::Vector3f& neck = body.positions[joints::kNeck];
+        const Eigen::Vector3f at = r == 0 ? Eigen::Vector3f(neck + neck_swing * (body.positions[joints::kHead] - neck))
+                                          : body.positions[kTrackerJoint[r]];
+        const RigidPose estimate{at - joint * off_estimate[r], joint};
         // openxr_pose_to_joint: joint = device x a fixed turn, and a fixed offset in the joint's frame.
         const Eigen::Quaternionf fixed_turn = drivers::openxr_pose_to_joint(role, {}).orientation;
         const Eigen::Quaternionf orientation = (estimate.orientation * fixed_turn.conjugate()).normalized();
@@ -958,12 +962,14 @@ TEST_F(DaemonProcess, ACalibrationTakesSecondsAndIsKeptAndABadOneIsRefused)
                            : Eigen::Vector3f(body.positions[kTrackerJoint[r]] -
                                              body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
                                  .normalized();
-                const Eigen::Quaternionf swing =
-                    second_pose
-                        ? Eigen::Quaternionf(Eigen::AngleAxisf(0.5f * std::sin(5.0f * t), first) *
-                                             Eigen::AngleAxisf(0.35f * std::sin(8.0f * t), Eigen::Vector3f::UnitZ()))
-                        : Eigen::Quaternionf::Identity();
-                const RigidPose at = device(r, swing);
+                // (The body faces +x: its left is -z.)
+                const float around = second_pose ? 0.5f * std::sin(5.0f * t) : 0.0f;
+                const float nod = second_pose ? 0.35f * std::sin(8.0f * t) : 0.0f;
+                const Eigen::Quaternionf swing(Eigen::AngleAxisf(around, first) *
+                                               Eigen::AngleAxisf(nod, Eigen::Vector3f::UnitZ()));
+                const Eigen::Quaternionf neck_swing(Eigen::AngleAxisf(0.4f * around, first) *
+                                                    Eigen::AngleAxisf(0.5f * nod, Eigen::Vector3f::UnitZ()));
+                const RigidPose at = device(r, swing, neck_swing);
                 Eigen::Vector3f position = at.position;
                 // A hand's and a head's own tremor, 2 mm.
                 position +=

@@ -219,11 +219,12 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
     EXPECT_EQ(four->measured_mask, kAllRoles);
     EXPECT_EQ(four->offset_mask, kAllRoles);
     // The second pose finds the hands' and the pelvis's offsets within millimetres; the head's
-    // within the part of the nod in the neck (up to 0.4 of it), which moves the head joint.
+    // within what a person's own share of the turn in the neck, off the training set's median, moves its joint.
     for (std::uint64_t seed = 1; seed <= 50; ++seed) {
         const Miscalibration m = draw_miscalibration(seed);
         const Result<model::PivotOffsets> found =
-            model::measure_pivot_offsets(pivot_capture(0.01f * seed, m.mounts, seed), model::InputCalibration());
+            model::measure_pivot_offsets(pivot_capture(0.01f * seed, m.mounts, seed), model::InputCalibration(),
+                                         {0.01f * seed, Skeleton::kMeanShapeHeight});
         ASSERT_TRUE(found) << seed << ": " << found.error().message;
         for (int r = 0; r < kTrackerRoleCount; ++r)
             EXPECT_LT((found->offsets[r] - m.mounts[r].position).norm(), r == 0 ? 0.04f : 0.006f)

@@ -163,9 +163,11 @@ std::array<RigidPose, kTrackerRoleCount> offset_mounts()
 }
 
 // The second pose: each joint of `body` stays put while its tracker turns
-// about it, `degrees` either way about `axes` (the head's first about up, a
-// wrist's about its forearm), each with its own period; `wander` moves the
-// joints, as a user who does not keep still.
+// about it, `degrees` either way about up (a wrist: about its forearm) and
+// 0.8 of that about the body's left, each with its own period; but the head
+// turns partly in the neck, as the training set's subjects do (0.4 of a
+// turn, 0.5 of a nod), so its joint moves. `wander` moves the joints, as a
+// user who does not keep still.
 std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(const GlobalPose& body,
                                                                 const std::array<RigidPose, kTrackerRoleCount>& mounts,
                                                                 float degrees = 25.0f, bool two_axes = true,
@@ -174,6 +176,9 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(const GlobalPose
     std::mt19937 random(seed);
     std::normal_distribution<float> noise(0.0f, 1.0f);
     const int steps = static_cast<int>(kPivotSeconds * 60.0);
+    Eigen::Vector3f left = body.positions[joints::kLeftHip] - body.positions[joints::kRightHip];
+    left.y() = 0.0f;
+    left.normalize();
     std::vector<std::array<TrackerSample, kTrackerRoleCount>> samples(static_cast<std::size_t>(steps));
     for (int s = 0; s < steps; ++s)
         for (int r = 0; r < kTrackerRoleCount; ++r) {
@@ -184,11 +189,14 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(const GlobalPose
                 hand ? Eigen::Vector3f(joint.position -
                                        body.positions[r == 1 ? joints::kLeftElbow : joints::kRightElbow])
                      : Eigen::Vector3f::UnitY();
-            const Eigen::Quaternionf swing =
-                turn(degrees * std::sin(2.0f * pi_v<float> * t / 1.1f + r), first) *
-                turn(two_axes ? 0.8f * degrees * std::sin(2.0f * pi_v<float> * t / 0.7f) : 0.0f,
-                     Eigen::Vector3f::UnitX());
-            joint.orientation = swing * joint.orientation;
+            const float around = degrees * std::sin(2.0f * pi_v<float> * t / 1.1f + r);
+            const float nod = two_axes ? 0.8f * degrees * std::sin(2.0f * pi_v<float> * t / 0.7f) : 0.0f;
+            joint.orientation = turn(around, first) * turn(nod, left) * joint.orientation;
+            if (r == 0) {
+                const Eigen::Vector3f& neck = body.positions[joints::kNeck];
+                joint.position =
+                    neck + turn(0.405f * around, first) * turn(0.505f * nod, left) * (joint.position - neck);
+            }
             joint.position += wander * Eigen::Vector3f(std::sin(3.0f * t), 0.0f, std::cos(3.0f * t)) +
                               0.002f * Eigen::Vector3f(noise(random), noise(random), noise(random));
             TrackerSample& sample = samples[static_cast<std::size_t>(s)][r];
@@ -200,8 +208,8 @@ std::vector<std::array<TrackerSample, kTrackerRoleCount>> pivot(const GlobalPose
 }
 
 // Where a tracker sits on its joint, which standing cannot show: the second
-// pose finds it within millimetres for every tracker (the pelvis's too, when
-// configured), and the height measured from the head joint it finds is
+// pose finds it within 3 mm for every tracker (the pelvis's too, when
+// configured; the head's within 6, through the share of its turn in the neck), and the height measured from the head joint it finds is
 // right where the standing capture alone is off by the headset's offset.
 TEST(Calibration, TheSecondPoseFindsWhereEachTrackerSitsOnItsJoint)
 {
@@ -209,11 +217,12 @@ TEST(Calibration, TheSecondPoseFindsWhereEachTrackerSitsOnItsJoint)
     for (const float yaw : {0.0f, 120.0f}) {
         SCOPED_TRACE(testing::Message() << "facing " << yaw << " deg");
         GlobalPose body = standing(1.80f, yaw, 0.0f);
-        const Result<PivotOffsets> found = measure_pivot_offsets(pivot(body, mounts), InputCalibration());
+        const Result<PivotOffsets> found =
+            measure_pivot_offsets(pivot(body, mounts), InputCalibration(), {yaw * pi_v<float> / 180.0f, 1.80f});
         ASSERT_TRUE(found) << found.error().message;
         EXPECT_EQ(found->measured_mask, kAllRoles);
         for (int r = 0; r < kTrackerRoleCount; ++r)
-            EXPECT_LT((found->offsets[r] - mounts[r].position).norm(), 0.003f)
+            EXPECT_LT((found->offsets[r] - mounts[r].position).norm(), r == 0 ? 0.006f : 0.003f)
                 << kTrackerRoleNames[r] << " found at " << found->offsets[r].transpose();
 
         const Result<Calibration> standing_only = calibrate(capture(body, mounts), head_and_hands(), {});

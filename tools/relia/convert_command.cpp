@@ -304,8 +304,8 @@ void add_convert_commands(CLI::App& app)
             recordings.push_back(std::move(*recording));
             names.push_back(file.filename().string());
         }
-        const eval::StandingStance measured =
-            eval::measure_standing_stance(eval::prepare_recordings(std::move(recordings), std::move(names)));
+        const std::vector<eval::TestRecording> set = eval::prepare_recordings(std::move(recordings), std::move(names));
+        const eval::StandingStance measured = eval::measure_standing_stance(set);
         std::printf(
             "%ld still frames with the arms down; each joint from SMPL's upright head and T-pose arms "
             "turned down (palms in, thumbs forward), as w, x, y, z:\n",
@@ -316,6 +316,12 @@ void add_convert_commands(CLI::App& app)
                         std::string(kTrackerRoleNames[r]).c_str(), q.w(), q.x(), q.y(), q.z(),
                         Eigen::AngleAxisf(q).angle() * 180.0 / 3.14159265358979, measured.spread_deg[r]);
         }
+        // The calibration's second pose: how much of a head's turn is the neck's.
+        const eval::NeckShares shares = eval::measure_neck_shares(set);
+        std::printf("the neck's share of the head's turn over %ld recordings (10th, 50th, 90th percentile):\n",
+                    shares.recordings);
+        for (const auto& [what, spread] : {std::pair{"turn left-right", shares.turn}, {"nod", shares.nod}})
+            std::printf("  %-16s %.3f %.3f %.3f\n", what, spread.p10, spread.median, spread.p90);
     });
 }
 

@@ -56,4 +56,17 @@ struct StandingStance {
 };
 StandingStance measure_standing_stance(const std::vector<TestRecording>& recordings);
 
+// How much of a head's turn left and right, and of its nod, the subjects
+// make in the neck rather than at the head joint: per recording, the slope
+// of the neck's rotation from the chest over the head's; its 10th, 50th and
+// 90th percentiles over the recordings.
+struct NeckShares {
+    struct Spread {
+        double p10 = 0, median = 0, p90 = 0;
+    };
+    Spread turn, nod;
+    long recordings = 0;
+};
+NeckShares measure_neck_shares(const std::vector<TestRecording>& recordings);
+
 }  // namespace relia::eval

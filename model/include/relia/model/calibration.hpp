@@ -84,10 +84,19 @@ struct PivotOffsets {
     std::uint8_t measured_mask = 0;
 };
 
+// The body the second pose is measured on, from the standing capture.
+struct PivotBody {
+    float heading = 0.0f;                       // radians about +y from SMPL's +z (heading_from_hands)
+    float height = Skeleton::kMeanShapeHeight;  // metres
+};
+
 // The second pose: each configured role's joint in its configured joint's
-// frame, from `samples` over the capture. Refused, with what to do, when a
-// tracker was lost, turned too little about two axes, or its joint moved.
-Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured);
+// frame, from `samples` over the capture. A head turns partly in the neck
+// (as the training set's subjects do), so its pivot is moved up the neck of
+// `body` to the head joint. Refused, with what to do, when a tracker was
+// lost, turned too little about two axes, or its joint moved.
+Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const InputCalibration& configured,
+                                           const PivotBody& body);
 
 // `standing`: each step's tracker samples over the standing capture (world
 // frame, as the drivers deliver them); `pivot`: the second pose's, or empty
