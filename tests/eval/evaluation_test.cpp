@@ -220,16 +220,22 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
     EXPECT_EQ(four->offset_mask, kAllRoles);
     // The second pose finds the hands' and the pelvis's offsets within millimetres; the head's
     // within what a person's own share of the turn in the neck, off the training set's median, moves its joint.
+    std::array<double, kTrackerRoleCount> mean_error_cm{};
     for (std::uint64_t seed = 1; seed <= 50; ++seed) {
         const Miscalibration m = draw_miscalibration(seed);
         const Result<model::PivotOffsets> found =
             model::measure_pivot_offsets(pivot_capture(0.01f * seed, m.mounts, seed), model::InputCalibration(),
                                          {0.01f * seed, Skeleton::kMeanShapeHeight});
         ASSERT_TRUE(found) << seed << ": " << found.error().message;
-        for (int r = 0; r < kTrackerRoleCount; ++r)
-            EXPECT_LT((found->offsets[r] - m.mounts[r].position).norm(), r == 0 ? 0.04f : 0.006f)
-                << "seed " << seed << ", " << kTrackerRoleNames[r];
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            const float error = (found->offsets[r] - m.mounts[r].position).norm();
+            EXPECT_LT(error, r == 0 ? 0.04f : 0.006f) << "seed " << seed << ", " << kTrackerRoleNames[r];
+            mean_error_cm[static_cast<std::size_t>(r)] += error * 100.0 / 50.0;
+        }
     }
+    std::printf(
+        "second pose: each offset found within, on average, %.2f (head), %.2f, %.2f (hands), %.2f cm (pelvis)\n",
+        mean_error_cm[0], mean_error_cm[1], mean_error_cm[2], mean_error_cm[3]);
     const std::vector<TestRecording> set = tiny_set();
     const ModelFactory shipped = [] {
         return std::make_unique<model::Animator>(*model::Animator::load(model::default_weights_path()));
