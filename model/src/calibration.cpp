@@ -137,21 +137,21 @@ std::string Calibration::describe() const
     char text[64];
     std::snprintf(text, sizeof text, "height %.2f m, floor %.2f m", height, floor_height);
     std::string out = text;
-    const auto list = [&](std::uint8_t mask, const char* what, const char* unit, auto value) {
+    // "; turned head 12, left_hand 20 deg": one figure per role in `mask`.
+    const auto list = [&](std::uint8_t mask, const char* what, const char* unit, int decimals, auto value) {
         if (!mask) return;
         out += std::string("; ") + what;
         const char* separator = " ";
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             if (!(mask & role_bit(r))) continue;
-            std::snprintf(text, sizeof text, "%s%s %.*f", separator, role_name(r).c_str(), unit[0] == 'c' ? 1 : 0,
-                          value(r));
+            std::snprintf(text, sizeof text, "%s%s %.*f", separator, role_name(r).c_str(), decimals, value(r));
             out += text;
             separator = ", ";
         }
         out += std::string(" ") + unit;
     };
-    list(measured_mask, "turned", "deg", [&](int r) { return degrees(Eigen::AngleAxisf(turns[r]).angle()); });
-    list(offset_mask, "moved", "cm", [&](int r) { return offsets[r].norm() * 100.0f; });
+    list(measured_mask, "turned", "deg", 0, [&](int r) { return degrees(Eigen::AngleAxisf(turns[r]).angle()); });
+    list(offset_mask, "moved", "cm", 1, [&](int r) { return offsets[r].norm() * 100.0f; });
     out += offset_mask ? " (standing and second pose)" : " (standing)";
     return out;
 }
@@ -323,11 +323,6 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
             return Error{"you moved: in the second pose, the " + role_name(r) + " joint wandered " +
                          centimetres(static_cast<float>(wander)) + " as its tracker turned; " + ask.turn + ", " +
                          ask.keep_still + ", and try again"};
-        if (!(offset.norm() <= kMaxPivotOffsetM))
-            return Error{"in the second pose, the " + role_name(r) + " tracker turned about a point " +
-                         centimetres(static_cast<float>(offset.norm())) +
-                         " from where the configuration puts its joint: is it worn as configured? Then " + ask.turn +
-                         ", " + ask.keep_still + ", and try again"};
         result.offsets[r] = offset.cast<float>();
         if (r == static_cast<int>(TrackerRole::Head)) {
             // Part of each turn is the neck's, so the headset turned about a point
@@ -340,6 +335,11 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
             const Eigen::Matrix3d mean_turn = nearest.matrixU() * nearest.matrixV().transpose();
             result.offsets[r] += (mean_turn.transpose() * lift.cast<double>()).cast<float>();
         }
+        if (!(result.offsets[r].norm() <= kMaxPivotOffsetM))
+            return Error{"in the second pose, the " + role_name(r) + " tracker turned about a point " +
+                         centimetres(result.offsets[r].norm()) +
+                         " from where the configuration puts its joint: is it worn as configured? Then " + ask.turn +
+                         ", " + ask.keep_still + ", and try again"};
         result.measured_mask |= role_bit(r);
     }
     return result;

@@ -266,6 +266,15 @@ TEST(Calibration, ASecondPoseItCannotTrustIsRefusedWithWhatToDo)
     const std::string walking = refusal(pivot(body, mounts, 25.0f, true, 0.1f));
     EXPECT_NE(walking.find("you moved: in the second pose, the head joint wandered"), std::string::npos) << walking;
     EXPECT_NE(walking.find("keep the shoulders still"), std::string::npos) << walking;
+    // A tracker that turns about a point 40 cm from its joint is not worn as configured.
+    std::array<RigidPose, kTrackerRoleCount> far = mounts;
+    far[1].position = Eigen::Vector3f(0.0f, 0.0f, 0.4f);
+    const Result<PivotOffsets> elsewhere = measure_pivot_offsets(pivot(body, far), head_and_hands(), {0.0f, 1.75f});
+    ASSERT_FALSE(elsewhere);
+    EXPECT_NE(elsewhere.error().message.find("the left_hand tracker turned about a point 40 cm from where the "
+                                             "configuration puts its joint: is it worn as configured?"),
+              std::string::npos)
+        << elsewhere.error().message;
     // A hand lost for half of it.
     auto lost = pivot(body, mounts);
     for (std::size_t s = 0; s < lost.size() / 2; ++s) lost[s][2].flags = 0;
