@@ -57,37 +57,37 @@ Result<model::Calibration> parse_calibration(std::string_view text, const std::s
     if (calibration.height == 0.0f) return Error{file_name + ": 'height' is missing"};
     if (Status s = top.number("floor_height", calibration.floor_height, -kMaxFloor, kMaxFloor, " m"); !s)
         return s.error();
-    Status status = Ok{};
-    if (const toml::table* t = top.subtable("turns", status)) {
-        TableReader turns(*t, file_name, "turns");
+    // Each [table]'s roles: a 3-vector each, its length at most `limit` (`what` says so otherwise).
+    const auto per_role = [&](const std::string& name, float limit, const std::string& what,
+                              const auto& keep) -> Status {
+        Status status = Ok{};
+        const toml::table* t = top.subtable(name, status);
+        if (!t) return status;
+        TableReader roles(*t, file_name, name);
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             const std::string role(kTrackerRoleNames[r]);
             if (!t->get(role)) continue;
-            Eigen::Vector3f degrees = Eigen::Vector3f::Zero();
-            if (Status s = turns.vector3(role, degrees, 360.0); !s) return s.error();
-            if (degrees.norm() > 360.0f)
-                return turns.error_at(t->get(role)->source(), role, "must turn by 360 degrees at most");
-            calibration.turns[r] = from_rotation_vector_degrees(degrees);
-            calibration.measured_mask |= role_bit(r);
+            Eigen::Vector3f v = Eigen::Vector3f::Zero();
+            if (Status s = roles.vector3(role, v, limit); !s) return s;
+            if (v.norm() > limit) return roles.error_at(t->get(role)->source(), role, what);
+            keep(r, v);
         }
-        if (Status s = turns.finish(); !s) return s.error();
-    }
-    if (!status) return status.error();
-    if (const toml::table* t = top.subtable("offsets", status)) {
-        TableReader offsets(*t, file_name, "offsets");
-        for (int r = 0; r < kTrackerRoleCount; ++r) {
-            const std::string role(kTrackerRoleNames[r]);
-            if (!t->get(role)) continue;
-            Eigen::Vector3f metres = Eigen::Vector3f::Zero();
-            if (Status s = offsets.vector3(role, metres, model::kMaxPivotOffsetM); !s) return s.error();
-            if (metres.norm() > model::kMaxPivotOffsetM)
-                return offsets.error_at(t->get(role)->source(), role, "must move the joint 0.3 m at most");
-            calibration.offsets[r] = metres;
-            calibration.offset_mask |= role_bit(r);
-        }
-        if (Status s = offsets.finish(); !s) return s.error();
-    }
-    if (!status) return status.error();
+        return roles.finish();
+    };
+    if (Status s = per_role("turns", 360.0f, "must turn by 360 degrees at most",
+                            [&](int r, const Eigen::Vector3f& degrees) {
+                                calibration.turns[r] = from_rotation_vector_degrees(degrees);
+                                calibration.measured_mask |= role_bit(r);
+                            });
+        !s)
+        return s.error();
+    if (Status s = per_role("offsets", model::kMaxPivotOffsetM, "must move the joint 0.3 m at most",
+                            [&](int r, const Eigen::Vector3f& metres) {
+                                calibration.offsets[r] = metres;
+                                calibration.offset_mask |= role_bit(r);
+                            });
+        !s)
+        return s.error();
     if (Status s = top.finish(); !s) return s.error();
     return calibration;
 }
@@ -125,23 +125,22 @@ Status save_calibration(const std::filesystem::path& file, const model::Calibrat
     std::snprintf(line, sizeof line, "height = %.4f        # metres\nfloor_height = %.4f  # metres\n",
                   calibration.height, calibration.floor_height);
     text += line;
-    text += "\n# Each tracker's joint turned by this, in its own frame: a rotation vector in degrees.\n[turns]\n";
-    for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (!(calibration.measured_mask & role_bit(r))) continue;
-        const Eigen::Vector3f v = rotation_vector_degrees(calibration.turns[r]);
-        std::snprintf(line, sizeof line, "%s = [%.4f, %.4f, %.4f]\n", std::string(kTrackerRoleNames[r]).c_str(), v.x(),
-                      v.y(), v.z());
-        text += line;
-    }
-    if (calibration.offset_mask)
-        text += "\n# Where each tracker's joint is, from the second pose: metres in its joint's frame.\n[offsets]\n";
-    for (int r = 0; r < kTrackerRoleCount; ++r) {
-        if (!(calibration.offset_mask & role_bit(r))) continue;
-        const Eigen::Vector3f& v = calibration.offsets[r];
-        std::snprintf(line, sizeof line, "%s = [%.4f, %.4f, %.4f]\n", std::string(kTrackerRoleNames[r]).c_str(), v.x(),
-                      v.y(), v.z());
-        text += line;
-    }
+    // A [table] of one 3-vector per role in `mask`.
+    const auto per_role = [&](const char* heading, std::uint8_t mask, const auto& vector) {
+        if (!mask) return;
+        text += heading;
+        for (int r = 0; r < kTrackerRoleCount; ++r) {
+            if (!(mask & role_bit(r))) continue;
+            const Eigen::Vector3f v = vector(r);
+            std::snprintf(line, sizeof line, "%s = [%.4f, %.4f, %.4f]\n", std::string(kTrackerRoleNames[r]).c_str(),
+                          v.x(), v.y(), v.z());
+            text += line;
+        }
+    };
+    per_role("\n# Each tracker's joint turned by this, in its own frame: a rotation vector in degrees.\n[turns]\n",
+             calibration.measured_mask, [&](int r) { return rotation_vector_degrees(calibration.turns[r]); });
+    per_role("\n# Where each tracker's joint is, from the second pose: metres in its joint's frame.\n[offsets]\n",
+             calibration.offset_mask, [&](int r) { return calibration.offsets[r]; });
     return write_file_atomically(file, std::as_bytes(std::span(text.data(), text.size())));
 }
 
