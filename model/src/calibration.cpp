@@ -61,6 +61,12 @@ constexpr std::array<PivotAsk, kTrackerRoleCount> kPivotAsks{{
 
 std::string role_name(int role) { return std::string(kTrackerRoleNames[role]); }
 
+// Each role's joint moved by `offsets`, given in its configured joint's frame.
+void move_joints(InputCalibration& input, const std::array<Eigen::Vector3f, kTrackerRoleCount>& offsets)
+{
+    for (int r = 0; r < kTrackerRoleCount; ++r) input.offsets[r].position += input.offsets[r].orientation * offsets[r];
+}
+
 // The head joint's height above the floor, standing, as a share of the height.
 float head_joint_share()
 {
@@ -123,12 +129,9 @@ std::array<Eigen::Quaternionf, kTrackerRoleCount> standing_joints(float yaw)
 
 void Calibration::apply_to(InputCalibration& input) const
 {
-    for (int r = 0; r < kTrackerRoleCount; ++r) {
-        RigidPose& offset = input.offsets[r];
-        // The offset is in the configured joint's frame, before the turn.
-        offset.position += offset.orientation * offsets[r];
-        offset.orientation = (offset.orientation * turns[r]).normalized();
-    }
+    move_joints(input, offsets);  // before the turn: the offsets are in the configured joints' frames
+    for (int r = 0; r < kTrackerRoleCount; ++r)
+        input.offsets[r].orientation = (input.offsets[r].orientation * turns[r]).normalized();
     input.height = height;
 }
 
@@ -287,20 +290,26 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
         const PivotAsk& ask = kPivotAsks[static_cast<std::size_t>(r)];
         // p_i + R_i o = c for all i: with c the mean of p_i + R_i o, o minimises
         // sum |(p_i - mean p) + (R_i - mean R) o|^2.
+        std::vector<Eigen::Vector3d> positions;
+        std::vector<Eigen::Matrix3d> rotations;
         Eigen::Vector3d mean_position = Eigen::Vector3d::Zero();
         Eigen::Matrix3d mean_rotation = Eigen::Matrix3d::Zero();
         for (const PlacedTrackers& step : steps) {
-            mean_position += step.joints[r].position.cast<double>();
-            mean_rotation += step.joints[r].orientation.toRotationMatrix().cast<double>();
+            positions.push_back(step.joints[r].position.cast<double>());
+            rotations.push_back(step.joints[r].orientation.toRotationMatrix().cast<double>());
+            mean_position += positions.back() / count;
+            mean_rotation += rotations.back() / count;
         }
-        mean_position /= count;
-        mean_rotation /= count;
+        // Each step's joint, from where the mean puts it: (p_i - mean p) + (R_i - mean R) o.
+        for (std::size_t i = 0; i < steps.size(); ++i) {
+            positions[i] -= mean_position;
+            rotations[i] -= mean_rotation;
+        }
         Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
         Eigen::Vector3d right_side = Eigen::Vector3d::Zero();
-        for (const PlacedTrackers& step : steps) {
-            const Eigen::Matrix3d a = step.joints[r].orientation.toRotationMatrix().cast<double>() - mean_rotation;
-            normal += a.transpose() * a / count;
-            right_side -= a.transpose() * (step.joints[r].position.cast<double>() - mean_position) / count;
+        for (std::size_t i = 0; i < steps.size(); ++i) {
+            normal += rotations[i].transpose() * rotations[i] / count;
+            right_side -= rotations[i].transpose() * positions[i] / count;
         }
         // The smallest eigenvalue: the mean square turn about the axes of the
         // direction seen least (none about one axis leaves the offset along it unseen).
@@ -313,11 +322,8 @@ Result<PivotOffsets> measure_pivot_offsets(CalibrationCapture samples, const Inp
                          " more widely, and try again"};
         const Eigen::Vector3d offset = normal.ldlt().solve(right_side);
         double wander = 0.0;
-        for (const PlacedTrackers& step : steps) {
-            const Eigen::Vector3d joint = step.joints[r].position.cast<double>() +
-                                          step.joints[r].orientation.toRotationMatrix().cast<double>() * offset;
-            wander += (joint - (mean_position + mean_rotation * offset)).squaredNorm() / count;
-        }
+        for (std::size_t i = 0; i < steps.size(); ++i)
+            wander += (positions[i] + rotations[i] * offset).squaredNorm() / count;
         wander = std::sqrt(wander);
         if (!(wander <= kMaxPivotWanderM))
             return Error{"you moved: in the second pose, the " + role_name(r) + " joint wandered " +
@@ -356,8 +362,7 @@ Result<Calibration> calibrate(CalibrationCapture standing, CalibrationCapture pi
     if (!pivots) return pivots.error();
     // The standing capture with the joints where the second pose found them.
     InputCalibration moved = configured;
-    for (int r = 0; r < kTrackerRoleCount; ++r)
-        moved.offsets[r].position += moved.offsets[r].orientation * pivots->offsets[r];
+    move_joints(moved, pivots->offsets);
     Result<Calibration> calibration = calibrate_standing(standing, moved, request);
     if (!calibration) return calibration;
     calibration->offsets = pivots->offsets;

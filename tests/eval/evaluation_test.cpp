@@ -220,8 +220,9 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
     EXPECT_EQ(four->offset_mask, kAllRoles);
     // The second pose finds the hands' and the pelvis's offsets within millimetres; the head's
     // within what a person's own share of the turn in the neck, off the training set's median, moves its joint.
+    constexpr int kUsers = 50;
     std::array<double, kTrackerRoleCount> mean_error_cm{};
-    for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    for (std::uint64_t seed = 1; seed <= kUsers; ++seed) {
         const Miscalibration m = draw_miscalibration(seed);
         const Result<model::PivotOffsets> found =
             model::measure_pivot_offsets(pivot_capture(0.01f * seed, m.mounts, seed), model::InputCalibration(),
@@ -230,7 +231,7 @@ TEST(Evaluation, MiscalibratedTrackersAreWorseAndTheCalibrationTakesMostBack)
         for (int r = 0; r < kTrackerRoleCount; ++r) {
             const float error = (found->offsets[r] - m.mounts[r].position).norm();
             EXPECT_LT(error, r == 0 ? 0.04f : 0.006f) << "seed " << seed << ", " << kTrackerRoleNames[r];
-            mean_error_cm[static_cast<std::size_t>(r)] += error * 100.0 / 50.0;
+            mean_error_cm[static_cast<std::size_t>(r)] += error * 100.0 / kUsers;
         }
     }
     std::printf(
